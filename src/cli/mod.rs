@@ -1,0 +1,163 @@
+//! The command line: `run`, `validate` (and, as they land, `bench`, `tradeoff`).
+
+use crate::error::{Error, Result};
+use crate::scene::SceneParams;
+use crate::scene::impact::ImpactParams;
+use crate::scene::params::split_assignment;
+use crate::validate::{self, Check, ErrorKind};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// grainlab: discrete-element simulation of frictional spheres.
+#[derive(Parser, Debug)]
+#[command(name = "grainlab", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a scene: a preset name (`impact`) or a TOML scene file.
+    Run {
+        /// Preset name or TOML file.
+        scene: String,
+        /// Parameter overrides, `key=value` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder for summary.json (and profiles).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Run the analytic validation cases; exits non-zero if any is out of tolerance.
+    Validate {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Run only the groups whose name is given (t1 … t8, damping, incline).
+        #[arg(long)]
+        only: Vec<String>,
+    },
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main_with(cli: Cli) -> i32 {
+    let r = match cli.command {
+        Command::Run { scene, set, out } => run(&scene, &set, &out),
+        Command::Validate { json, only } => return validate_cmd(json, &only),
+    };
+    match r {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
+}
+
+/// Reads the `key=value` pairs of a scene: a TOML file's table (its `scene` key names the preset)
+/// followed by the `--set` overrides.
+fn scene_pairs(scene: &str, set: &[String]) -> Result<(String, Vec<(String, String)>)> {
+    let mut pairs = Vec::new();
+    let mut name = scene.to_string();
+    if scene.ends_with(".toml") || Path::new(scene).is_file() {
+        let text = std::fs::read_to_string(scene).map_err(|e| Error::Scene(format!("cannot read scene file {scene}: {e}")))?;
+        let table: toml::Table = text.parse().map_err(|e| Error::Scene(format!("scene file {scene}: {e}")))?;
+        name = String::from("impact");
+        for (k, v) in table {
+            let value = match v {
+                toml::Value::String(s) => s,
+                other => other.to_string(),
+            };
+            if k == "scene" {
+                name = value;
+            } else {
+                pairs.push((k, value));
+            }
+        }
+    }
+    for s in set {
+        let (k, v) = split_assignment(s)?;
+        pairs.push((k.to_string(), v.to_string()));
+    }
+    Ok((name, pairs))
+}
+
+fn run(scene: &str, set: &[String], out: &Path) -> Result<()> {
+    let (name, pairs) = scene_pairs(scene, set)?;
+    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
+    std::fs::create_dir_all(out).map_err(io)?;
+    match name.as_str() {
+        "impact" => {
+            let mut p = ImpactParams::default();
+            p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+            let start = std::time::Instant::now();
+            let r = p.run()?;
+            let summary = json!({
+                "scene": "impact",
+                "contact_duration": r.contact_duration,
+                "max_overlap": r.max_overlap,
+                "max_normal_force": r.max_normal_force,
+                "restitution": r.restitution,
+                "tangential_restitution": if r.tangential_restitution.is_finite() { json!(r.tangential_restitution) } else { json!(null) },
+                "rebound_spin": r.rebound_spin,
+                "rebound_angle_deg": r.rebound_angle_deg,
+                "steps": r.steps,
+                "dt": r.dt,
+                "wall_seconds": start.elapsed().as_secs_f64(),
+                "hertz": { "max_overlap": r.hertz.max_overlap, "max_normal_force": r.hertz.max_force, "contact_duration": r.hertz.duration },
+            });
+            let path = out.join("summary.json");
+            std::fs::write(&path, serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
+            println!("{}", serde_json::to_string(&summary).unwrap());
+            Ok(())
+        }
+        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact"))),
+    }
+}
+
+fn validate_cmd(json_out: bool, only: &[String]) -> i32 {
+    let groups: Vec<_> = validate::groups().into_iter().filter(|g| only.is_empty() || only.iter().any(|o| o == g.name)).collect();
+    let bar = if json_out { ProgressBar::hidden() } else { ProgressBar::new(groups.len() as u64) };
+    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap());
+    let mut checks: Vec<Check> = Vec::new();
+    let mut failures = 0;
+    for g in &groups {
+        bar.set_message(g.title);
+        match (g.run)() {
+            Ok(c) => checks.extend(c),
+            Err(e) => {
+                bar.suspend(|| eprintln!("{}: error: {e}", g.name));
+                failures += 1;
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    failures += checks.iter().filter(|c| !c.passed()).count();
+    if json_out {
+        let cases: Vec<_> = checks.iter().map(|c| json!({
+            "case": c.case, "quantity": c.quantity, "measured": c.measured, "reference": c.reference,
+            "error": c.error, "tolerance": c.tolerance, "kind": format!("{:?}", c.kind), "passed": c.passed(),
+        })).collect();
+        println!("{}", json!({ "passed": failures == 0, "failures": failures, "checks": cases }));
+    } else {
+        println!("{:<22} {:<52} {:>13} {:>13} {:>10} {:>9}  ", "case", "quantity", "measured", "reference", "error", "tol");
+        for c in &checks {
+            let (m, r) = match c.kind {
+                ErrorKind::CurveL1 => (format!("{:.4}", c.measured), "paper".to_string()),
+                ErrorKind::Condition => (format!("{:.4}", c.measured), "holds".to_string()),
+                ErrorKind::Report if c.reference == 0.0 => (format!("{:.4}", c.measured), "paper".to_string()),
+                _ => (format!("{:.6e}", c.measured), format!("{:.6e}", c.reference)),
+            };
+            println!("{:<22} {:<52} {:>13} {:>13} {:>10.2e} {:>9.1e}  {}", c.case, c.quantity, m, r, c.error, c.tolerance,
+                     match (c.kind, c.passed()) { (ErrorKind::Report, _) => if c.error <= c.tolerance { "report: within" } else { "report: UNMET" }, (_, true) => "ok", _ => "FAIL" });
+        }
+        println!("{} checks, {} passed, {} failed", checks.len(), checks.len() - checks.iter().filter(|c| !c.passed()).count(), failures);
+    }
+    if failures == 0 { 0 } else { 1 }
+}

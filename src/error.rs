@@ -1,0 +1,114 @@
+//! Errors of the core. Every message names the parameter, its value and the valid range, or, for
+//! a run that went unstable, the step, the grains and the overlap that tripped the guard.
+
+use std::fmt;
+
+/// An error from building or stepping a world, or from a scene's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    /// A parameter outside its valid range.
+    InvalidParameter {
+        /// The parameter's name as the user gives it (e.g. `poisson_ratio`, `material[0].density`).
+        name: String,
+        /// The offending value, formatted.
+        value: String,
+        /// The valid range, in words (e.g. `-1 < ν < 0.5`).
+        valid: String,
+    },
+    /// An unknown key in a scene's parameters.
+    UnknownKey {
+        /// The key given.
+        key: String,
+        /// The keys that the scene accepts.
+        valid: Vec<String>,
+    },
+    /// The time step exceeds the critical step.
+    TimeStepTooLarge {
+        /// The time step given (s).
+        dt: f64,
+        /// The critical step (s).
+        critical: f64,
+        /// Which criterion binds ("Rayleigh" or "Hertz contact").
+        criterion: &'static str,
+    },
+    /// Two grains (or a grain and a wall) overlap at set-up beyond the allowed fraction.
+    InitialOverlap {
+        /// What overlaps, e.g. "grains 3 and 7" or "grain 3 and wall 1".
+        what: String,
+        /// Overlap divided by the smaller radius.
+        ratio: f64,
+        /// The allowed ratio.
+        limit: f64,
+    },
+    /// A grain lies outside its container at set-up.
+    OutsideContainer {
+        /// Grain index.
+        grain: usize,
+        /// Wall index.
+        wall: usize,
+        /// Signed distance of the centre from the wall plane (m); negative is outside.
+        distance: f64,
+    },
+    /// The run went unstable; the world keeps the state of the last good step.
+    Unstable {
+        /// The step that failed (the world holds the state after step − 1).
+        step: u64,
+        /// What happened, with grain ids and the overlap/radius ratio.
+        reason: String,
+    },
+    /// A scene-level failure (I/O of a packing file, a malformed value).
+    Scene(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::InvalidParameter { name, value, valid } => {
+                write!(f, "invalid parameter `{name}` = {value}: valid range is {valid}")
+            }
+            Error::UnknownKey { key, valid } => {
+                write!(f, "unknown key `{key}`; valid keys are: {}", valid.join(", "))
+            }
+            Error::TimeStepTooLarge { dt, critical, criterion } => write!(
+                f,
+                "invalid parameter `dt` = {dt:.4e} s: valid range is 0 < dt < {critical:.4e} s \
+                 (the {criterion} critical step); it is exceeded {:.2}×",
+                dt / critical
+            ),
+            Error::InitialOverlap { what, ratio, limit } => write!(
+                f,
+                "initial overlap of {what} is {ratio:.4} of the smaller radius; valid range is ≤ {limit}"
+            ),
+            Error::OutsideContainer { grain, wall, distance } => write!(
+                f,
+                "grain {grain} lies outside the container: its centre is {distance:.4e} m from wall {wall} \
+                 (valid range: ≥ 0, inside)"
+            ),
+            Error::Unstable { step, reason } => write!(
+                f,
+                "run went unstable at step {step}: {reason}; the world keeps the state after step {}",
+                step.saturating_sub(1)
+            ),
+            Error::Scene(msg) => write!(f, "{msg}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Result type of the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that `value` lies in a range; `valid` describes it for the message.
+pub fn check(name: &str, value: f64, ok: bool, valid: &str) -> Result<()> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter { name: name.to_string(), value: format!("{value}"), valid: valid.to_string() })
+    }
+}
+
+/// Checks value > 0 (and finite).
+pub fn check_positive(name: &str, value: f64, unit: &str) -> Result<()> {
+    check(name, value, value > 0.0, &format!("> 0 {unit}").trim_end().to_string())
+}

@@ -1,0 +1,199 @@
+//! The contact law, as a stateless function of explicit inputs.
+//!
+//! Conventions (one contact between body i and body j, j possibly a wall):
+//! - `n` is the unit normal pointing from j to i; δ = R_i + R_j − |x_i − x_j| > 0 is the overlap.
+//! - `u` is the velocity of i's surface relative to j's at the contact point,
+//!   u = v_i − v_j + ω_i × r_i − ω_j × r_j, with r_i = −d_i n and r_j = +d_j n the vectors from the
+//!   centres to the contact point. Two equal spheres spinning equally and oppositely about a common
+//!   axis therefore touch with u = 0 (Chung & Ooi 2011, test 7).
+//! - u_n = u·n (< 0 while approaching), u_t = u − u_n n.
+//! - The returned force acts on i; j receives its negative. Compressive normal force is positive.
+//!
+//! The law, evaluated in this order:
+//! 1. Hertz: f_el = k_n δ^{3/2}, k_n = (4/3) E* √R* (Hertz 1882; Johnson 1985 eq. 4.22), written
+//!    f_el = (4/3) E* a δ with the contact radius a = √(R*δ).
+//! 2. Normal dashpot: f_n = f_el − γ_n u_n (restitution damping: Tsuji, Tanaka & Ishida 1992,
+//!    with the LIGGGHTS coefficient γ_n = 2√(5/6)|β|√(S_n m*)); clamped at 0 unless attraction is
+//!    allowed.
+//! 3. Tangential history: δ_t ← δ_t − n(δ_t·n) (optionally rescaled to keep |δ_t|), then
+//!    δ_t ← δ_t + u_t Δt (the course's update; LAMMPS `pair granular` for the rescale).
+//! 4. Tangential force f_t = −k_t δ_t − γ_t u_t, k_t = 8G*a (Mindlin 1949) or constant.
+//! 5. Coulomb cap |f_t| ≤ μ f_n, optional Coulomb–Orowan cap |f_t| ≤ τ_y π a² (Orowan 1943);
+//!    when capped, f_t is rescaled and the spring reset δ_t = −(f_t + γ_t u_t)/k_t, so that the
+//!    spring holds exactly the force the cap allows (Luding 2008, Granular Matter 10:235, eq. 21).
+
+use super::material::{ContactModel, Damping, HistoryRotation, PairParams, TangentialHistory, TangentialStiffness};
+use crate::math::{Real, Vec3};
+
+/// The result of one contact evaluation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactForce {
+    /// Total force on body i (N): f_n n + f_t.
+    pub force: Vec3,
+    /// Tangential part of the force on i (N).
+    pub tangential: Vec3,
+    /// Signed normal force f_n (N), compressive positive.
+    pub normal: Real,
+    /// Whether the Coulomb (or Coulomb–Orowan) cap was active.
+    pub sliding: bool,
+}
+
+/// Evaluates the contact law and advances the tangential history `hist` (m) by one step `dt` (s).
+///
+/// `delta` > 0 is the overlap (m), `r_star` the effective radius (m), `m_star` the effective mass
+/// (kg). With `tangential` false the tangential part is skipped entirely (all friction zero).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn contact_force(
+    p: &PairParams,
+    model: &ContactModel,
+    n: Vec3,
+    delta: Real,
+    r_star: Real,
+    m_star: Real,
+    u: Vec3,
+    dt: Real,
+    hist: &mut Vec3,
+    tangential: bool,
+) -> ContactForce {
+    let a = (r_star * delta).sqrt();
+    let f_el = p.kn_factor * a * delta;
+    let u_n = u.dot(n);
+    let (gamma_n, gamma_t) = match model.damping {
+        Damping::Restitution => {
+            let g = p.gn_factor * (a * m_star).sqrt();
+            (g, g * p.gt_factor)
+        }
+        Damping::Constant { .. } => (p.gn_factor, p.gt_factor),
+    };
+    let mut f_n = f_el - gamma_n * u_n;
+    if !model.allow_attraction && f_n < 0.0 {
+        f_n = 0.0;
+    }
+    if !tangential {
+        return ContactForce { force: f_n * n, tangential: Vec3::ZERO, normal: f_n, sliding: false };
+    }
+
+    let u_t = u - u_n * n;
+    // Turn the remembered displacement onto the current tangent plane, then add this step's slip.
+    let old = *hist;
+    let mut h = old - old.dot(n) * n;
+    if let HistoryRotation::ProjectRescale = model.history_rotation {
+        let l2 = h.length_squared();
+        if l2 > 0.0 {
+            h *= (old.length_squared() / l2).sqrt();
+        }
+    }
+    let k_t = match model.tangential_stiffness {
+        TangentialStiffness::Mindlin => 8.0 * p.g_star * a,
+        TangentialStiffness::Constant(k) => k,
+    };
+    let incremental = model.tangential_history == TangentialHistory::Force;
+    // Displacement history: h is δ_t and the spring force is −k_t δ_t. Force history: h is the
+    // elastic force itself, advanced by −k_t u_t Δt.
+    let spring = if incremental {
+        h -= k_t * dt * u_t;
+        h
+    } else {
+        h += u_t * dt;
+        -k_t * h
+    };
+    let mut f_t = spring - gamma_t * u_t;
+    let cap = (p.friction * f_n.max(0.0)).min(p.orowan * a * a);
+    let ft2 = f_t.length_squared();
+    let mut sliding = false;
+    if ft2 > cap * cap {
+        sliding = true;
+        if ft2 > 0.0 {
+            f_t *= cap / ft2.sqrt();
+        }
+        if incremental {
+            h = f_t + gamma_t * u_t;
+        } else if k_t > 0.0 {
+            h = -(f_t + gamma_t * u_t) / k_t;
+        }
+    }
+    *hist = h;
+    ContactForce { force: f_n * n + f_t, tangential: f_t, normal: f_n, sliding }
+}
+
+/// Elastic energy stored in a Hertz contact, (2/5) k_n δ^{5/2} = (2/5) f_el δ (J).
+#[inline]
+pub fn hertz_energy(p: &PairParams, r_star: Real, delta: Real) -> Real {
+    let a = (r_star * delta).sqrt();
+    0.4 * p.kn_factor * a * delta * delta
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::material::Material;
+
+    fn params(mu: Real) -> (PairParams, ContactModel) {
+        let model = ContactModel { tangential_damping: false, ..Default::default() };
+        let m = Material { friction: mu, ..Default::default() };
+        (PairParams::mix(&m, Some(&m), mu, &model), model)
+    }
+
+    #[test]
+    fn hertz_force_matches_closed_form() {
+        let (p, model) = params(0.0);
+        let (r_star, delta) = (5e-4, 1e-5);
+        let mut h = Vec3::ZERO;
+        let f = contact_force(&p, &model, Vec3::Y, delta, r_star, 1e-6, Vec3::ZERO, 1e-6, &mut h, true);
+        let expect = 4.0 / 3.0 * p.e_star * r_star.sqrt() * delta.powf(1.5);
+        assert!(((f.normal - expect) / expect).abs() < 1e-14, "{} vs {expect}", f.normal);
+    }
+
+    #[test]
+    fn coulomb_cap_resets_spring_to_the_cone() {
+        // Gross slip with γ_t = 0: afterwards |k_t δ_t| = μ f_n to round-off.
+        let mu = 0.3;
+        let (p, model) = params(mu);
+        let (r_star, delta) = (5e-4, 2e-5);
+        let mut h = Vec3::ZERO;
+        let u = Vec3::new(0.5, 0.0, 0.2); // sliding fast in the tangent plane of n = y
+        let mut last = ContactForce::default();
+        for _ in 0..200 {
+            last = contact_force(&p, &model, Vec3::Y, delta, r_star, 1e-6, u, 1e-5, &mut h, true);
+        }
+        assert!(last.sliding);
+        let k_t = 8.0 * p.g_star * (r_star * delta).sqrt();
+        let spring = (k_t * h).length();
+        assert!(((spring - mu * last.normal) / (mu * last.normal)).abs() < 1e-13);
+        assert!(h.dot(Vec3::Y).abs() < 1e-18, "history left the tangent plane");
+    }
+
+    #[test]
+    fn tangential_spring_stays_in_plane_when_contact_turns() {
+        let (p, mut model) = params(10.0);
+        let (r_star, delta) = (5e-4, 2e-5);
+        for rotation in [HistoryRotation::Project, HistoryRotation::ProjectRescale] {
+            model.history_rotation = rotation;
+            let mut h = Vec3::new(1e-6, 0.0, 0.0);
+            // Turn the normal by 30° in the x–y plane with no further slip.
+            let n = Vec3::new(0.5, 3f64.sqrt() / 2.0, 0.0);
+            contact_force(&p, &model, n, delta, r_star, 1e-6, Vec3::ZERO, 1e-6, &mut h, true);
+            assert!(h.dot(n).abs() < 1e-22, "history not in the new tangent plane");
+            let kept = h.length() / 1e-6;
+            match rotation {
+                HistoryRotation::Project => assert!((kept - 3f64.sqrt() / 2.0).abs() < 1e-12),
+                HistoryRotation::ProjectRescale => assert!((kept - 1.0).abs() < 1e-12),
+            }
+        }
+    }
+
+    #[test]
+    fn orowan_cap_binds_below_coulomb() {
+        let mut m = Material { friction: 1.0, ..Default::default() };
+        m.shear_strength = Some(10.0); // Pa: tiny, so τ_y π a² ≪ μ f_n
+        let model = ContactModel { tangential_damping: false, ..Default::default() };
+        let p = PairParams::mix(&m, Some(&m), 1.0, &model);
+        let (r_star, delta) = (5e-4, 2e-5);
+        let mut h = Vec3::new(1e-3, 0.0, 0.0);
+        let f = contact_force(&p, &model, Vec3::Y, delta, r_star, 1e-6, Vec3::ZERO, 1e-6, &mut h, true);
+        let cap = 10.0 * std::f64::consts::PI * r_star * delta;
+        assert!(f.sliding);
+        assert!(((f.tangential.length() - cap) / cap).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,237 @@
+//! Neighbour search: a cell grid builds a Verlet list of candidate pairs within R_i + R_j + skin,
+//! rebuilt only when something has moved more than half the skin since the last build. The lists
+//! also hold the contact history (the tangential displacement δ_t), keyed by the canonical pair
+//! (i < j, or grain–wall), carried across rebuilds by a merge of the two sorted lists: persisting
+//! pairs keep their spring, new pairs start at zero, vanished pairs are dropped. A pair's spring is
+//! advanced exactly once per step, by the single list entry that holds it.
+//!
+//! Order: both lists are sorted (by i then j; by wall then grain), and only touching pairs add a
+//! force, so the sums — and the trajectories — do not depend on when the lists were rebuilt.
+
+use crate::math::{Real, Vec3};
+
+/// Contact candidates with their history. For grain pairs `a` < `b` are grain ids; for the
+/// grain–wall list `a` is the wall index and `b` the grain id.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PairList {
+    /// First member of each pair (grain i, or wall index).
+    pub a: Vec<u32>,
+    /// Second member (grain j > i, or the grain touching the wall).
+    pub b: Vec<u32>,
+    /// Tangential displacement history δ_t (m); zero while the pair is not touching.
+    pub hist: Vec<Vec3>,
+    /// Force on the first grain of the pair in the last step (N) (for grain–wall pairs: on the
+    /// grain); filled only while force recording is on, zero for pairs not touching.
+    pub force: Vec<Vec3>,
+    /// Signed normal force of the last step (N); recorded like `force`.
+    pub normal: Vec<Real>,
+    // Scratch for rebuilds, kept to avoid allocation.
+    new_a: Vec<u32>,
+    new_b: Vec<u32>,
+    new_hist: Vec<Vec3>,
+}
+
+impl PairList {
+    /// Number of candidate pairs.
+    pub fn len(&self) -> usize {
+        self.a.len()
+    }
+    /// Whether the list is empty.
+    pub fn is_empty(&self) -> bool {
+        self.a.is_empty()
+    }
+
+    /// Starts a rebuild: candidates are pushed with [`PairList::push_candidate`] in sorted order.
+    fn begin(&mut self) {
+        self.new_a.clear();
+        self.new_b.clear();
+    }
+
+    #[inline]
+    fn push_candidate(&mut self, a: u32, b: u32) {
+        self.new_a.push(a);
+        self.new_b.push(b);
+    }
+
+    /// Finishes a rebuild: merges the history of the old list into the new one and swaps them.
+    fn finish(&mut self, record: bool) {
+        self.new_hist.clear();
+        let mut k = 0usize;
+        let n_old = self.a.len();
+        for idx in 0..self.new_a.len() {
+            let key = (self.new_a[idx], self.new_b[idx]);
+            while k < n_old && (self.a[k], self.b[k]) < key {
+                k += 1;
+            }
+            let h = if k < n_old && (self.a[k], self.b[k]) == key { self.hist[k] } else { Vec3::ZERO };
+            self.new_hist.push(h);
+        }
+        std::mem::swap(&mut self.a, &mut self.new_a);
+        std::mem::swap(&mut self.b, &mut self.new_b);
+        std::mem::swap(&mut self.hist, &mut self.new_hist);
+        let n = self.a.len();
+        if record {
+            self.force.clear();
+            self.force.resize(n, Vec3::ZERO);
+            self.normal.clear();
+            self.normal.resize(n, 0.0);
+        } else {
+            self.force.clear();
+            self.normal.clear();
+        }
+    }
+
+    /// Ensures the recording arrays match the list length (after recording is switched on).
+    pub(crate) fn ensure_recording(&mut self, record: bool) {
+        let n = if record { self.a.len() } else { 0 };
+        self.force.resize(n, Vec3::ZERO);
+        self.normal.resize(n, 0.0);
+    }
+
+    /// Heap bytes held (including rebuild scratch).
+    pub fn heap_bytes(&self) -> usize {
+        let v3 = std::mem::size_of::<Vec3>();
+        (self.a.capacity() + self.b.capacity() + self.new_a.capacity() + self.new_b.capacity()) * 4
+            + (self.hist.capacity() + self.force.capacity() + self.new_hist.capacity()) * v3
+            + self.normal.capacity() * 8
+    }
+}
+
+/// A uniform cell grid over the grains' bounding box, rebuilt with a counting sort.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Grid {
+    origin: Vec3,
+    inv_h: Real,
+    dims: [usize; 3],
+    cell_start: Vec<u32>,
+    items: Vec<u32>,
+    cell_of: Vec<u32>,
+    cand: Vec<u32>,
+}
+
+impl Grid {
+    /// Builds the grain-pair candidate list into `pairs` (pairs closer than R_i + R_j + skin).
+    pub fn build_pairs(&mut self, x: &[Vec3], radius: &[Real], skin: Real, pairs: &mut PairList, record: bool) {
+        pairs.begin();
+        let n = x.len();
+        if n < 2 {
+            pairs.finish(record);
+            return;
+        }
+        let r_max = radius.iter().copied().fold(0.0, Real::max);
+        let mut lo = x[0];
+        let mut hi = x[0];
+        for p in x {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        let mut h = 2.0 * r_max + skin;
+        let ext = hi - lo;
+        // Keep the cell count within a few per grain even when grains are spread out.
+        let max_cells = (4 * n + 64) as Real;
+        loop {
+            let cells = ((ext.x / h).floor() + 1.0) * ((ext.y / h).floor() + 1.0) * ((ext.z / h).floor() + 1.0);
+            if cells <= max_cells {
+                break;
+            }
+            h *= (cells / max_cells).cbrt() * 1.01;
+        }
+        self.origin = lo;
+        self.inv_h = 1.0 / h;
+        self.dims = [
+            (ext.x * self.inv_h) as usize + 1,
+            (ext.y * self.inv_h) as usize + 1,
+            (ext.z * self.inv_h) as usize + 1,
+        ];
+        let [nx, ny, nz] = self.dims;
+        let n_cells = nx * ny * nz;
+        self.cell_start.clear();
+        self.cell_start.resize(n_cells + 1, 0);
+        self.cell_of.clear();
+        for p in x {
+            let c = self.cell_coords(*p);
+            let id = (c[2] * ny + c[1]) * nx + c[0];
+            self.cell_of.push(id as u32);
+            self.cell_start[id + 1] += 1;
+        }
+        for c in 0..n_cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.items.clear();
+        self.items.resize(n, 0);
+        {
+            // Counting sort, stable in grain id: each cell lists its grains in increasing order.
+            let mut fill: Vec<u32> = std::mem::take(&mut self.cand);
+            fill.clear();
+            fill.extend_from_slice(&self.cell_start[..n_cells]);
+            for i in 0..n {
+                let c = self.cell_of[i] as usize;
+                self.items[fill[c] as usize] = i as u32;
+                fill[c] += 1;
+            }
+            self.cand = fill;
+        }
+        for i in 0..n {
+            let xi = x[i];
+            let ri = radius[i];
+            let c = self.cell_coords(xi);
+            self.cand.clear();
+            for cz in c[2].saturating_sub(1)..=(c[2] + 1).min(nz - 1) {
+                for cy in c[1].saturating_sub(1)..=(c[1] + 1).min(ny - 1) {
+                    for cx in c[0].saturating_sub(1)..=(c[0] + 1).min(nx - 1) {
+                        let id = (cz * ny + cy) * nx + cx;
+                        for &j in &self.items[self.cell_start[id] as usize..self.cell_start[id + 1] as usize] {
+                            if (j as usize) > i {
+                                let cut = ri + radius[j as usize] + skin;
+                                if (x[j as usize] - xi).length_squared() < cut * cut {
+                                    self.cand.push(j);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            self.cand.sort_unstable();
+            for &j in &self.cand {
+                pairs.push_candidate(i as u32, j);
+            }
+        }
+        pairs.finish(record);
+    }
+
+    #[inline]
+    fn cell_coords(&self, p: Vec3) -> [usize; 3] {
+        let q = (p - self.origin) * self.inv_h;
+        [
+            (q.x.max(0.0) as usize).min(self.dims[0] - 1),
+            (q.y.max(0.0) as usize).min(self.dims[1] - 1),
+            (q.z.max(0.0) as usize).min(self.dims[2] - 1),
+        ]
+    }
+
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        (self.cell_start.capacity() + self.items.capacity() + self.cell_of.capacity() + self.cand.capacity()) * 4
+    }
+}
+
+/// Builds the grain–wall candidate list: grain i near wall w when its centre is closer than
+/// R_i + skin to the plane (walls in order, grains in increasing id).
+pub fn build_wall_pairs(
+    x: &[Vec3],
+    radius: &[Real],
+    walls: &[super::walls::Wall],
+    skin: Real,
+    pairs: &mut PairList,
+    record: bool,
+) {
+    pairs.begin();
+    for (w, wall) in walls.iter().enumerate() {
+        for i in 0..x.len() {
+            if wall.distance(x[i]) < radius[i] + skin {
+                pairs.push_candidate(w as u32, i as u32);
+            }
+        }
+    }
+    pairs.finish(record);
+}

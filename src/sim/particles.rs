@@ -1,0 +1,86 @@
+//! Grain state, one `Vec` per field (structure of arrays). Index = grain id; ids never change
+//! (grains are only appended), so contact-history keys stay valid.
+
+use crate::math::{Real, Vec3};
+
+/// The grains of a world.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Particles {
+    /// Centre positions x (m).
+    pub x: Vec<Vec3>,
+    /// Centre velocities v (m/s).
+    pub v: Vec<Vec3>,
+    /// Angular velocities ω (rad/s).
+    pub omega: Vec<Vec3>,
+    /// Contact force Σf on each grain from the last force evaluation (N); gravity is not included.
+    pub force: Vec<Vec3>,
+    /// Contact torque Σ r × f about each centre (N·m).
+    pub torque: Vec<Vec3>,
+    /// Radii R (m).
+    pub radius: Vec<Real>,
+    /// 1/m (1/kg), m = ρ (4/3) π R³.
+    pub inv_mass: Vec<Real>,
+    /// 1/I (1/(kg·m²)), I = (2/5) m R² (solid sphere).
+    pub inv_inertia: Vec<Real>,
+    /// Index into the world's material table.
+    pub material: Vec<u32>,
+}
+
+impl Particles {
+    /// Number of grains.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// Whether there are no grains.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends a solid sphere of radius `radius` (m) and density `density` (kg/m³).
+    pub fn push(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, density: Real, material: u32) {
+        let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius * radius * radius;
+        self.x.push(x);
+        self.v.push(v);
+        self.omega.push(omega);
+        self.force.push(Vec3::ZERO);
+        self.torque.push(Vec3::ZERO);
+        self.radius.push(radius);
+        self.inv_mass.push(1.0 / mass);
+        self.inv_inertia.push(1.0 / (0.4 * mass * radius * radius));
+        self.material.push(material);
+    }
+
+    /// Mass of grain `i` (kg).
+    pub fn mass(&self, i: usize) -> Real {
+        1.0 / self.inv_mass[i]
+    }
+
+    /// Kinetic energy, translational plus rotational (J).
+    pub fn kinetic_energy(&self) -> Real {
+        let mut e = 0.0;
+        for i in 0..self.len() {
+            e += 0.5 * self.v[i].length_squared() / self.inv_mass[i]
+                + 0.5 * self.omega[i].length_squared() / self.inv_inertia[i];
+        }
+        e
+    }
+
+    /// Total linear momentum Σ m v (kg·m/s).
+    pub fn momentum(&self) -> Vec3 {
+        (0..self.len()).fold(Vec3::ZERO, |p, i| p + self.v[i] / self.inv_mass[i])
+    }
+
+    /// Total angular momentum about the origin, Σ (x × m v + I ω) (kg·m²/s).
+    pub fn angular_momentum(&self) -> Vec3 {
+        (0..self.len()).fold(Vec3::ZERO, |l, i| {
+            l + self.x[i].cross(self.v[i]) / self.inv_mass[i] + self.omega[i] / self.inv_inertia[i]
+        })
+    }
+
+    /// Heap bytes held by the state arrays.
+    pub fn heap_bytes(&self) -> usize {
+        let v3 = std::mem::size_of::<Vec3>();
+        let r = std::mem::size_of::<Real>();
+        self.x.capacity() * v3 * 5 + self.radius.capacity() * r * 3 + self.material.capacity() * 4
+    }
+}

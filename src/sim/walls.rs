@@ -1,0 +1,67 @@
+//! Planar walls and the open-top box container.
+//!
+//! A wall is the half-space boundary {x : (x − p)·n = 0}; grains live on the side the unit normal
+//! `n` points to. A grain of radius R touches it when its centre is closer than R; the overlap is
+//! δ = R − (x − p)·n and the contact normal (from wall to grain) is n. The contact point lies on the
+//! plane, R − δ from the centre. Walls are rigid unless given a material, move with a prescribed
+//! velocity (resize, pistons) and record the force the grains exert on them.
+
+use crate::math::{Real, Vec3};
+
+/// One plane wall.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Wall {
+    /// A point on the plane (m).
+    pub point: Vec3,
+    /// Unit normal pointing into the region the grains occupy.
+    pub normal: Vec3,
+    /// Velocity of the wall (m/s); the point moves by `velocity·dt` each step. Default: zero.
+    pub velocity: Vec3,
+    /// Wall friction μ_w of grain–wall contacts (μ_w ≥ 0). Default: `0.5`.
+    pub friction: Real,
+    /// Index of the wall's material; `None` (default) is a rigid wall.
+    pub material: Option<u32>,
+    /// A short name for reports ("floor", "x0", …).
+    pub name: &'static str,
+    /// Force exerted by the grains on the wall during the last step (N).
+    pub force: Vec3,
+    /// Σ of the normal-force magnitudes on the wall during the last step (N).
+    pub normal_force_sum: Real,
+    /// Σ of the tangential-force magnitudes on the wall during the last step (N).
+    pub tangential_force_sum: Real,
+}
+
+impl Wall {
+    /// A rigid, fixed wall through `point` with inward normal `normal` (normalised here).
+    pub fn new(name: &'static str, point: Vec3, normal: Vec3, friction: Real) -> Wall {
+        Wall {
+            point,
+            normal: normal.normalize(),
+            velocity: Vec3::ZERO,
+            friction,
+            material: None,
+            name,
+            force: Vec3::ZERO,
+            normal_force_sum: 0.0,
+            tangential_force_sum: 0.0,
+        }
+    }
+
+    /// Signed distance of `x` from the plane (m), positive on the grains' side.
+    #[inline]
+    pub fn distance(&self, x: Vec3) -> Real {
+        (x - self.point).dot(self.normal)
+    }
+}
+
+/// The open-top box of the silo: floor y = 0, side walls x = 0, x = `length`, z = 0, z = `width`,
+/// all with friction `wall_friction` (μ_w). Order: floor, x0, x1, z0, z1.
+pub fn open_box(length: Real, width: Real, wall_friction: Real) -> Vec<Wall> {
+    vec![
+        Wall::new("floor", Vec3::ZERO, Vec3::Y, wall_friction),
+        Wall::new("x0", Vec3::ZERO, Vec3::X, wall_friction),
+        Wall::new("x1", Vec3::new(length, 0.0, 0.0), -Vec3::X, wall_friction),
+        Wall::new("z0", Vec3::ZERO, Vec3::Z, wall_friction),
+        Wall::new("z1", Vec3::new(0.0, 0.0, width), -Vec3::Z, wall_friction),
+    ]
+}

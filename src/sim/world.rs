@@ -1,0 +1,913 @@
+//! The world: grains, walls, their contacts, and `World::step`.
+//!
+//! One step (velocity Verlet for translation and rotation; Allen & Tildesley 1987, §3.2):
+//! 1. half-kick and drift: v += ½Δt (F/m + g), ω += ½Δt τ/I, x += Δt v; walls move;
+//! 2. neighbours: rebuild the cell grid and Verlet list if anything moved more than half the skin;
+//! 3. contacts: grain–grain, then grain–wall forces and torques, in a fixed order;
+//! 4. guard: overlap/radius and finiteness checks;
+//! 5. second half-kick.
+//!
+//! A failed guard rolls the world back to the state after the last good step (from a checkpoint
+//! and a deterministic replay) and returns [`Error::Unstable`].
+
+use super::contact::{ContactForce, contact_force, hertz_energy};
+use super::material::{ContactModel, Material, PairParams};
+use super::neighbor::{Grid, PairList, build_wall_pairs};
+use super::particles::Particles;
+use super::timers::{StageTimes, Stopwatch};
+use super::walls::Wall;
+use crate::error::{Error, Result, check, check_positive};
+use crate::math::{Real, Vec3, pow};
+
+/// Standard gravity (m/s²).
+pub const STANDARD_GRAVITY: Real = 9.81;
+
+/// Stability guards.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Guard {
+    /// A run stops when an overlap exceeds this fraction of the smaller radius. Default: `0.25`.
+    pub max_overlap_ratio: Real,
+    /// Largest initial overlap allowed at set-up, as a fraction of the smaller radius. Default: `0.05`.
+    pub max_initial_overlap: Real,
+    /// Whether `dt` is checked against the critical step at set-up. Default: `true`. Switched off
+    /// only by stability tests that drive the integrator past its limit on purpose.
+    pub check_time_step: bool,
+}
+
+impl Default for Guard {
+    fn default() -> Self {
+        Guard { max_overlap_ratio: 0.25, max_initial_overlap: 0.05, check_time_step: true }
+    }
+}
+
+/// Settings of a world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldConfig {
+    /// Time step Δt (s). Must be below the critical step. Default: `4e-6` s.
+    pub dt: Real,
+    /// Gravitational acceleration (m/s²). Default: (0, −9.81, 0).
+    pub gravity: Vec3,
+    /// Verlet-list skin (m); `None` (default) takes 0.1 × the mean grain diameter.
+    pub skin: Option<Real>,
+    /// The contact law's sub-models.
+    pub model: ContactModel,
+    /// Stability guards.
+    pub guard: Guard,
+    /// Largest relative impact speed expected (m/s), for the Hertz critical step; the initial
+    /// velocities raise it. Default: `1.0` m/s.
+    pub expected_max_speed: Real,
+    /// Steps between rollback checkpoints; 0 disables rollback. Default: `256`.
+    pub checkpoint_interval: u64,
+    /// Whether per-contact forces are recorded for analysis (stress, force chains). Default: `false`.
+    pub record_forces: bool,
+    /// Whether stage timers run (native only). Default: `false`.
+    pub timing: bool,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        WorldConfig {
+            dt: 4e-6,
+            gravity: Vec3::new(0.0, -STANDARD_GRAVITY, 0.0),
+            skin: None,
+            model: ContactModel::default(),
+            guard: Guard::default(),
+            expected_max_speed: 1.0,
+            checkpoint_interval: 256,
+            record_forces: false,
+            timing: false,
+        }
+    }
+}
+
+/// Counters of the last step and of the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+    /// Touching grain–grain pairs in the last step.
+    pub contacts: usize,
+    /// Touching grain–wall pairs in the last step.
+    pub wall_contacts: usize,
+    /// Contacts at the Coulomb cap in the last step.
+    pub sliding: usize,
+    /// Largest overlap/radius in the last step.
+    pub max_overlap_ratio: Real,
+    /// Largest displacement of any grain in one step so far, as a fraction of the skin.
+    pub max_step_travel_per_skin: Real,
+}
+
+/// The critical time step and which criterion binds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CriticalStep {
+    /// Rayleigh-wave step min π R √(ρ/G)/(0.1631ν + 0.8766) over the grains (s).
+    pub rayleigh: Real,
+    /// Velocity-Verlet stability limit of the stiffest Hertz contact at the expected impact speed,
+    /// 2/ω with ω² = S_n(δ_max)/m* (s) (≈ 0.5 t_c).
+    pub hertz: Real,
+    /// Hertz contact duration t_c = 2.868 (m*²/(R* E*² v))^{1/5} of that contact (s).
+    pub contact_time: Real,
+}
+
+impl CriticalStep {
+    /// The binding limit (s) and its name.
+    pub fn limit(&self) -> (Real, &'static str) {
+        if self.rayleigh <= self.hertz { (self.rayleigh, "Rayleigh") } else { (self.hertz, "Hertz contact") }
+    }
+}
+
+/// Everything that changes during a run (what a checkpoint holds).
+#[derive(Clone, Debug, PartialEq)]
+struct State {
+    particles: Particles,
+    walls: Vec<Wall>,
+    pairs: PairList,
+    wall_pairs: PairList,
+    x_ref: Vec<Vec3>,
+    wall_ref: Vec<Vec3>,
+    needs_rebuild: bool,
+    time: Real,
+    step: u64,
+    stats: StepStats,
+}
+
+/// A DEM world of frictional spheres and plane walls.
+#[derive(Clone, Debug)]
+pub struct World {
+    config: WorldConfig,
+    materials: Vec<Material>,
+    pair_params: Vec<PairParams>,
+    wall_params: Vec<PairParams>,
+    skin: Real,
+    tangential: bool,
+    grid: Grid,
+    s: State,
+    checkpoint: Option<Box<State>>,
+    timers: StageTimes,
+}
+
+/// Builds a world; every parameter is checked in [`WorldBuilder::build`].
+#[derive(Clone, Debug, Default)]
+pub struct WorldBuilder {
+    /// Settings.
+    pub config: WorldConfig,
+    /// Material table; grains refer to it by index.
+    pub materials: Vec<Material>,
+    /// The grains.
+    pub particles: Particles,
+    /// The walls.
+    pub walls: Vec<Wall>,
+}
+
+impl WorldBuilder {
+    /// An empty builder with the given settings.
+    pub fn new(config: WorldConfig) -> WorldBuilder {
+        WorldBuilder { config, ..Default::default() }
+    }
+
+    /// Adds a material and returns its index.
+    pub fn material(&mut self, m: Material) -> u32 {
+        self.materials.push(m);
+        (self.materials.len() - 1) as u32
+    }
+
+    /// Adds a grain of radius `radius` (m) of material `material` at rest.
+    pub fn grain(&mut self, x: Vec3, radius: Real, material: u32) -> usize {
+        self.grain_moving(x, Vec3::ZERO, Vec3::ZERO, radius, material)
+    }
+
+    /// Adds a grain with velocity `v` (m/s) and angular velocity `omega` (rad/s).
+    pub fn grain_moving(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, material: u32) -> usize {
+        let density = self.materials.get(material as usize).map_or(f64::NAN, |m| m.density);
+        self.particles.push(x, v, omega, radius, density, material);
+        self.particles.len() - 1
+    }
+
+    /// Adds a wall and returns its index.
+    pub fn wall(&mut self, w: Wall) -> usize {
+        self.walls.push(w);
+        self.walls.len() - 1
+    }
+
+    /// Checks every parameter and builds the world (with the forces of the initial state).
+    pub fn build(self) -> Result<World> {
+        World::new(self.config, self.materials, self.particles, self.walls)
+    }
+}
+
+impl World {
+    /// Builds a world, checking every parameter, the time step, the container and initial overlaps.
+    pub fn new(config: WorldConfig, materials: Vec<Material>, particles: Particles, walls: Vec<Wall>) -> Result<World> {
+        check_positive("dt", config.dt, "s")?;
+        check("gravity", config.gravity.length(), config.gravity.is_finite(), "finite (m/s²)")?;
+        check_positive("expected_max_speed", config.expected_max_speed, "m/s")?;
+        check("guard.max_overlap_ratio", config.guard.max_overlap_ratio,
+              config.guard.max_overlap_ratio > 0.0 && config.guard.max_overlap_ratio < 1.0, "0 < ratio < 1")?;
+        check("guard.max_initial_overlap", config.guard.max_initial_overlap,
+              config.guard.max_initial_overlap >= 0.0 && config.guard.max_initial_overlap < 1.0, "0 ≤ ratio < 1")?;
+        if materials.is_empty() && !particles.is_empty() {
+            return Err(Error::InvalidParameter { name: "materials".into(), value: "none".into(), valid: "at least one material".into() });
+        }
+        for (k, m) in materials.iter().enumerate() {
+            m.validate("").map_err(|e| rename(e, materials.len(), k))?;
+        }
+        for (w, wall) in walls.iter().enumerate() {
+            check(&format!("wall[{w}].friction"), wall.friction, wall.friction >= 0.0, "μ_w ≥ 0")?;
+            check(&format!("wall[{w}].normal"), wall.normal.length(),
+                  (wall.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
+            if let Some(m) = wall.material {
+                check(&format!("wall[{w}].material"), m as f64, (m as usize) < materials.len(),
+                      &format!("0 ≤ index < {}", materials.len()))?;
+            }
+        }
+        for i in 0..particles.len() {
+            check_positive(&format!("grain[{i}].radius"), particles.radius[i], "m")?;
+            check(&format!("grain[{i}].material"), particles.material[i] as f64,
+                  (particles.material[i] as usize) < materials.len(), &format!("0 ≤ index < {}", materials.len()))?;
+            let ok = particles.x[i].is_finite() && particles.v[i].is_finite() && particles.omega[i].is_finite();
+            if !ok {
+                return Err(Error::InvalidParameter { name: format!("grain[{i}].state"), value: format!("x = {}, v = {}, ω = {}", particles.x[i], particles.v[i], particles.omega[i]), valid: "finite position and velocities".into() });
+            }
+        }
+        let mean_d = if particles.is_empty() { 0.0 } else { 2.0 * particles.radius.iter().sum::<Real>() / particles.len() as Real };
+        let skin = config.skin.unwrap_or(0.1 * mean_d);
+        if config.skin.is_some() || !particles.is_empty() {
+            check_positive("skin", skin, "m")?;
+        }
+        let n_walls = walls.len();
+        let mut world = World {
+            tangential: false,
+            pair_params: Vec::new(),
+            wall_params: Vec::new(),
+            grid: Grid::default(),
+            skin: if skin > 0.0 { skin } else { 1e-3 },
+            s: State {
+                x_ref: particles.x.clone(),
+                wall_ref: walls.iter().map(|w| w.point).collect(),
+                particles,
+                walls,
+                pairs: PairList::default(),
+                wall_pairs: PairList::default(),
+                needs_rebuild: true,
+                time: 0.0,
+                step: 0,
+                stats: StepStats::default(),
+            },
+            checkpoint: None,
+            timers: StageTimes::default(),
+            materials,
+            config,
+        };
+        debug_assert_eq!(world.s.wall_ref.len(), n_walls);
+        world.remix();
+        if world.config.guard.check_time_step && !world.s.particles.is_empty() {
+            let c = world.critical_step();
+            let (limit, criterion) = c.limit();
+            if world.config.dt >= limit {
+                return Err(Error::TimeStepTooLarge { dt: world.config.dt, critical: limit, criterion });
+            }
+        }
+        world.check_container()?;
+        world.rebuild();
+        world.check_initial_overlaps()?;
+        world.compute_forces()?;
+        world.take_checkpoint();
+        Ok(world)
+    }
+
+    // ----- accessors -----
+
+    /// Settings.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+    /// Materials.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+    /// The grains.
+    pub fn particles(&self) -> &Particles {
+        &self.s.particles
+    }
+    /// The walls.
+    pub fn walls(&self) -> &[Wall] {
+        &self.s.walls
+    }
+    /// Grain–grain contact candidates with their history (and recorded forces).
+    pub fn pairs(&self) -> &PairList {
+        &self.s.pairs
+    }
+    /// Grain–wall contact candidates.
+    pub fn wall_pairs(&self) -> &PairList {
+        &self.s.wall_pairs
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> Real {
+        self.s.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.s.step
+    }
+    /// Counters of the last step.
+    pub fn stats(&self) -> &StepStats {
+        &self.s.stats
+    }
+    /// Accumulated stage times (s).
+    pub fn timers(&self) -> &StageTimes {
+        &self.timers
+    }
+    /// Mutable stage times, for callers that time analysis inside their step loop.
+    pub fn timers_mut(&mut self) -> &mut StageTimes {
+        &mut self.timers
+    }
+    /// The Verlet skin (m).
+    pub fn skin(&self) -> Real {
+        self.skin
+    }
+    /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
+    pub fn tangential_active(&self) -> bool {
+        self.tangential
+    }
+    /// Mixed parameters of a grain–grain pair of materials `a`, `b`.
+    pub fn pair_params(&self, a: u32, b: u32) -> &PairParams {
+        &self.pair_params[a as usize * self.materials.len() + b as usize]
+    }
+    /// Mixed parameters of wall `w` with grain material `m`.
+    pub fn wall_params(&self, w: usize, m: u32) -> &PairParams {
+        &self.wall_params[w * self.materials.len() + m as usize]
+    }
+    /// Heap bytes of the world's live state (grains, lists, grid; not the rollback checkpoint).
+    pub fn heap_bytes(&self) -> usize {
+        self.s.particles.heap_bytes()
+            + self.s.pairs.heap_bytes()
+            + self.s.wall_pairs.heap_bytes()
+            + self.grid.heap_bytes()
+            + self.s.x_ref.capacity() * std::mem::size_of::<Vec3>()
+    }
+    /// Heap bytes of the rollback checkpoint.
+    pub fn checkpoint_bytes(&self) -> usize {
+        self.checkpoint.as_ref().map_or(0, |c| {
+            c.particles.heap_bytes() + c.pairs.heap_bytes() + c.wall_pairs.heap_bytes()
+                + c.x_ref.capacity() * std::mem::size_of::<Vec3>()
+        })
+    }
+
+    /// The critical time step of this world (see [`CriticalStep`]).
+    pub fn critical_step(&self) -> CriticalStep {
+        let p = &self.s.particles;
+        let nm = self.materials.len();
+        // Smallest grain of each material, and the fastest relative speed expected.
+        let mut r_min = vec![f64::INFINITY; nm];
+        let mut v_max: Real = 0.0;
+        for i in 0..p.len() {
+            let m = p.material[i] as usize;
+            r_min[m] = r_min[m].min(p.radius[i]);
+            v_max = v_max.max(p.v[i].length() + p.omega[i].length() * p.radius[i]);
+        }
+        let v = self.config.expected_max_speed.max(2.0 * v_max);
+        let mut rayleigh = f64::INFINITY;
+        let mut hertz = f64::INFINITY;
+        let mut contact_time = f64::INFINITY;
+        let mut consider = |pp: &PairParams, r_star: Real, m_star: Real| {
+            // Peak overlap of a head-on impact at speed v, the stiffness there, and 2/ω.
+            let d = pow(15.0 * m_star * v * v / (16.0 * pp.e_star * r_star.sqrt()), 0.4);
+            let s_n = 2.0 * pp.e_star * (r_star * d).sqrt();
+            let lim = 2.0 / (s_n / m_star).sqrt();
+            if lim < hertz {
+                hertz = lim;
+                contact_time = 2.868 * pow(m_star * m_star / (r_star * pp.e_star * pp.e_star * v), 0.2);
+            }
+        };
+        for a in 0..nm {
+            if !r_min[a].is_finite() {
+                continue;
+            }
+            let ma = &self.materials[a];
+            rayleigh = rayleigh.min(ma.rayleigh_time_step(r_min[a]));
+            let mass_a = ma.density * 4.0 / 3.0 * std::f64::consts::PI * r_min[a].powi(3);
+            for b in 0..nm {
+                if !r_min[b].is_finite() {
+                    continue;
+                }
+                let mass_b = self.materials[b].density * 4.0 / 3.0 * std::f64::consts::PI * r_min[b].powi(3);
+                let r_star = r_min[a] * r_min[b] / (r_min[a] + r_min[b]);
+                consider(&self.pair_params[a * nm + b], r_star, mass_a * mass_b / (mass_a + mass_b));
+            }
+            for w in 0..self.s.walls.len() {
+                consider(&self.wall_params[w * nm + a], r_min[a], mass_a);
+            }
+        }
+        CriticalStep { rayleigh, hertz, contact_time }
+    }
+
+    // ----- live changes (the app's panel, scene controllers) -----
+
+    /// Replaces material `k` (all its grains change at the next step).
+    pub fn set_material(&mut self, k: usize, m: Material) -> Result<()> {
+        check("material", k as f64, k < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
+        m.validate("")?;
+        self.materials[k] = m;
+        self.remix();
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the grain–grain friction μ_g of every material.
+    pub fn set_grain_friction(&mut self, mu: Real) -> Result<()> {
+        check("friction", mu, mu >= 0.0, "μ ≥ 0")?;
+        for m in &mut self.materials {
+            m.friction = mu;
+        }
+        self.remix();
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the friction μ_w of every wall.
+    pub fn set_wall_friction(&mut self, mu: Real) -> Result<()> {
+        check("wall_friction", mu, mu >= 0.0, "μ_w ≥ 0")?;
+        for w in &mut self.s.walls {
+            w.friction = mu;
+        }
+        self.remix();
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the velocity of wall `w` (m/s); it moves from the next step on.
+    pub fn set_wall_velocity(&mut self, w: usize, v: Vec3) -> Result<()> {
+        check("wall", w as f64, w < self.s.walls.len(), &format!("0 ≤ index < {}", self.s.walls.len()))?;
+        check("wall velocity", v.length(), v.is_finite(), "finite (m/s)")?;
+        self.s.walls[w].velocity = v;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Moves wall `w` to pass through `point` (m) at once.
+    pub fn set_wall_point(&mut self, w: usize, point: Vec3) -> Result<()> {
+        check("wall", w as f64, w < self.s.walls.len(), &format!("0 ≤ index < {}", self.s.walls.len()))?;
+        check("wall point", point.length(), point.is_finite(), "finite (m)")?;
+        self.s.walls[w].point = point;
+        self.s.needs_rebuild = true;
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the time step (s), checked against the critical step.
+    pub fn set_dt(&mut self, dt: Real) -> Result<()> {
+        check_positive("dt", dt, "s")?;
+        if self.config.guard.check_time_step && !self.s.particles.is_empty() {
+            let (limit, criterion) = self.critical_step().limit();
+            if dt >= limit {
+                return Err(Error::TimeStepTooLarge { dt, critical: limit, criterion });
+            }
+        }
+        self.config.dt = dt;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets gravity (m/s²).
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.config.gravity = g;
+        self.take_checkpoint();
+    }
+
+    /// Switches per-contact force recording on or off (takes effect now).
+    pub fn set_record_forces(&mut self, on: bool) {
+        self.config.record_forces = on;
+        self.s.pairs.ensure_recording(on);
+        self.s.wall_pairs.ensure_recording(on);
+        if on {
+            // Fill the records for the current state without advancing any history.
+            let saved = (self.s.pairs.hist.clone(), self.s.wall_pairs.hist.clone(), self.s.particles.force.clone(),
+                         self.s.particles.torque.clone(), self.s.stats);
+            let _ = self.forces_pass(0.0);
+            self.s.pairs.hist = saved.0;
+            self.s.wall_pairs.hist = saved.1;
+            self.s.particles.force = saved.2;
+            self.s.particles.torque = saved.3;
+            self.s.stats = saved.4;
+        }
+    }
+
+    /// Switches stage timing on or off.
+    pub fn set_timing(&mut self, on: bool) {
+        self.config.timing = on;
+    }
+
+    /// Adds a grain (pouring). Checked like the grains at set-up: no overlap beyond the allowed
+    /// fraction, inside every wall.
+    pub fn add_grain(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, material: u32) -> Result<usize> {
+        let n = self.s.particles.len();
+        check_positive(&format!("grain[{n}].radius"), radius, "m")?;
+        check(&format!("grain[{n}].material"), material as f64, (material as usize) < self.materials.len(),
+              &format!("0 ≤ index < {}", self.materials.len()))?;
+        for (w, wall) in self.s.walls.iter().enumerate() {
+            let d = wall.distance(x);
+            if d < (1.0 - self.config.guard.max_initial_overlap) * radius {
+                return Err(Error::OutsideContainer { grain: n, wall: w, distance: d });
+            }
+        }
+        let p = &self.s.particles;
+        for j in 0..n {
+            let cut = radius + p.radius[j];
+            let d2 = (p.x[j] - x).length_squared();
+            if d2 < cut * cut {
+                let ratio = (cut - d2.sqrt()) / radius.min(p.radius[j]);
+                if ratio > self.config.guard.max_initial_overlap {
+                    return Err(Error::InitialOverlap { what: format!("grains {j} and {n}"), ratio, limit: self.config.guard.max_initial_overlap });
+                }
+            }
+        }
+        let density = self.materials[material as usize].density;
+        self.s.particles.push(x, v, omega, radius, density, material);
+        self.s.x_ref.push(x);
+        self.s.needs_rebuild = true;
+        self.remix();
+        self.take_checkpoint();
+        Ok(n)
+    }
+
+    // ----- stepping -----
+
+    /// Advances one time step. On a guard failure the world is rolled back to the state after the
+    /// last good step and [`Error::Unstable`] is returned.
+    pub fn step(&mut self) -> Result<()> {
+        if self.config.checkpoint_interval > 0 {
+            let due = match &self.checkpoint {
+                Some(c) => self.s.step - c.step >= self.config.checkpoint_interval,
+                None => true,
+            };
+            if due {
+                self.take_checkpoint();
+            }
+        }
+        let failing = self.s.step + 1;
+        match self.advance() {
+            Ok(()) => Ok(()),
+            Err(reason) => {
+                self.rollback_to(failing - 1);
+                Err(Error::Unstable { step: failing, reason })
+            }
+        }
+    }
+
+    /// Advances `n` steps, stopping at the first error.
+    pub fn run(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn take_checkpoint(&mut self) {
+        if self.config.checkpoint_interval > 0 {
+            match &mut self.checkpoint {
+                Some(c) => (**c).clone_from(&self.s),
+                None => self.checkpoint = Some(Box::new(self.s.clone())),
+            }
+        }
+    }
+
+    /// Restores the checkpoint and replays (deterministically) up to `target` steps.
+    fn rollback_to(&mut self, target: u64) {
+        if let Some(c) = &self.checkpoint {
+            self.s.clone_from(c);
+            while self.s.step < target {
+                if self.advance().is_err() {
+                    break; // cannot happen: these steps succeeded before
+                }
+            }
+        }
+    }
+
+    /// One velocity-Verlet step without rollback. Err carries the guard's reason.
+    fn advance(&mut self) -> std::result::Result<(), String> {
+        let dt = self.config.dt;
+        let g = self.config.gravity;
+        let mut sw = Stopwatch::start(self.config.timing);
+
+        // 1. Half-kick and drift, tracking the largest displacement since the last rebuild.
+        let p = &mut self.s.particles;
+        let half = 0.5 * dt;
+        let mut max_disp2: Real = 0.0;
+        let mut max_step2: Real = 0.0;
+        for i in 0..p.x.len() {
+            let v = p.v[i] + half * (p.force[i] * p.inv_mass[i] + g);
+            p.v[i] = v;
+            let dx = dt * v;
+            max_step2 = max_step2.max(dx.length_squared());
+            p.x[i] += dx;
+            max_disp2 = max_disp2.max((p.x[i] - self.s.x_ref[i]).length_squared());
+        }
+        if self.tangential {
+            for i in 0..p.x.len() {
+                p.omega[i] += half * p.torque[i] * p.inv_inertia[i];
+            }
+        }
+        let mut wall_disp: Real = 0.0;
+        for (w, wall) in self.s.walls.iter_mut().enumerate() {
+            if wall.velocity != Vec3::ZERO {
+                wall.point += dt * wall.velocity;
+            }
+            wall_disp = wall_disp.max((wall.point - self.s.wall_ref[w]).dot(wall.normal).abs());
+        }
+        let step_travel = max_step2.sqrt() / self.skin;
+        if step_travel > self.s.stats.max_step_travel_per_skin {
+            self.s.stats.max_step_travel_per_skin = step_travel;
+        }
+        self.timers.integration += sw.lap();
+
+        // 2. Neighbours, only when the skin is used up.
+        if self.s.needs_rebuild || max_disp2.sqrt() + wall_disp > 0.5 * self.skin {
+            self.rebuild();
+            self.timers.neighbours += sw.lap();
+        }
+
+        // 3–4. Forces, then the guard.
+        self.forces_pass(dt)?;
+
+        // 5. Second half-kick.
+        let mut sw = Stopwatch::start(self.config.timing);
+        let p = &mut self.s.particles;
+        let mut finite = true;
+        for i in 0..p.x.len() {
+            let v = p.v[i] + half * (p.force[i] * p.inv_mass[i] + g);
+            finite &= v.is_finite();
+            p.v[i] = v;
+        }
+        if self.tangential {
+            for i in 0..p.x.len() {
+                let w = p.omega[i] + half * p.torque[i] * p.inv_inertia[i];
+                finite &= w.is_finite();
+                p.omega[i] = w;
+            }
+        }
+        self.s.time += dt;
+        self.s.step += 1;
+        self.timers.integration += sw.lap();
+        if !finite {
+            let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
+            return Err(format!("grain {i} reached a non-finite velocity"));
+        }
+        Ok(())
+    }
+
+    /// Evaluates every contact (advancing histories by `dt`) and applies the overlap guard.
+    fn forces_pass(&mut self, dt: Real) -> std::result::Result<(), String> {
+        let mut sw = Stopwatch::start(self.config.timing);
+        let model = self.config.model;
+        let record = self.config.record_forces;
+        let tangential = self.tangential;
+        let nm = self.materials.len();
+        let s = &mut self.s;
+        let p = &mut s.particles;
+        for f in p.force.iter_mut() {
+            *f = Vec3::ZERO;
+        }
+        for t in p.torque.iter_mut() {
+            *t = Vec3::ZERO;
+        }
+        let mut worst = (0.0, 0usize, 0usize, false);
+        let mut contacts = 0usize;
+        let mut sliding = 0usize;
+
+        let pairs = &mut s.pairs;
+        for k in 0..pairs.a.len() {
+            let i = pairs.a[k] as usize;
+            let j = pairs.b[k] as usize;
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let d = p.x[i] - p.x[j];
+            let dist2 = d.length_squared();
+            let rs = ri + rj;
+            if dist2 >= rs * rs {
+                pairs.hist[k] = Vec3::ZERO;
+                if record {
+                    pairs.force[k] = Vec3::ZERO;
+                    pairs.normal[k] = 0.0;
+                }
+                continue;
+            }
+            let dist = dist2.sqrt();
+            let n = d / dist;
+            let delta = rs - dist;
+            let ratio = delta / ri.min(rj);
+            if ratio > worst.0 {
+                worst = (ratio, i, j, false);
+            }
+            // Distances from the centres to the plane of the contact circle.
+            let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
+            let dj = dist - di;
+            let u = p.v[i] - p.v[j] - di * p.omega[i].cross(n) - dj * p.omega[j].cross(n);
+            let pp = &self.pair_params[p.material[i] as usize * nm + p.material[j] as usize];
+            let c: ContactForce = contact_force(
+                pp, &model, n, delta, ri * rj / rs, 1.0 / (p.inv_mass[i] + p.inv_mass[j]), u, dt,
+                &mut pairs.hist[k], tangential && pp.friction > 0.0,
+            );
+            p.force[i] += c.force;
+            p.force[j] -= c.force;
+            if tangential {
+                let nxt = n.cross(c.tangential);
+                p.torque[i] -= di * nxt;
+                p.torque[j] -= dj * nxt;
+            }
+            contacts += 1;
+            sliding += c.sliding as usize;
+            if record {
+                pairs.force[k] = c.force;
+                pairs.normal[k] = c.normal;
+            }
+        }
+        self.timers.contacts += sw.lap();
+
+        for wall in s.walls.iter_mut() {
+            wall.force = Vec3::ZERO;
+            wall.normal_force_sum = 0.0;
+            wall.tangential_force_sum = 0.0;
+        }
+        let wp = &mut s.wall_pairs;
+        let mut wall_contacts = 0usize;
+        for k in 0..wp.a.len() {
+            let w = wp.a[k] as usize;
+            let i = wp.b[k] as usize;
+            let wall = &mut s.walls[w];
+            let ri = p.radius[i];
+            let dist = wall.distance(p.x[i]);
+            let delta = ri - dist;
+            if delta <= 0.0 {
+                wp.hist[k] = Vec3::ZERO;
+                if record {
+                    wp.force[k] = Vec3::ZERO;
+                    wp.normal[k] = 0.0;
+                }
+                continue;
+            }
+            let ratio = delta / ri;
+            if ratio > worst.0 {
+                worst = (ratio, i, w, true);
+            }
+            let n = wall.normal;
+            let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(n);
+            let pp = &self.wall_params[w * nm + p.material[i] as usize];
+            let c = contact_force(
+                pp, &model, n, delta, ri, 1.0 / p.inv_mass[i], u, dt, &mut wp.hist[k],
+                tangential && pp.friction > 0.0,
+            );
+            p.force[i] += c.force;
+            if tangential {
+                p.torque[i] -= dist * n.cross(c.tangential);
+            }
+            wall.force -= c.force;
+            wall.normal_force_sum += c.normal;
+            wall.tangential_force_sum += c.tangential.length();
+            wall_contacts += 1;
+            sliding += c.sliding as usize;
+            if record {
+                wp.force[k] = c.force;
+                wp.normal[k] = c.normal;
+            }
+        }
+        s.stats.contacts = contacts;
+        s.stats.wall_contacts = wall_contacts;
+        s.stats.sliding = sliding;
+        s.stats.max_overlap_ratio = worst.0;
+        self.timers.walls += sw.lap();
+
+        if worst.0 > self.config.guard.max_overlap_ratio {
+            let what = if worst.3 {
+                format!("grain {} overlaps wall {} by {:.4} of its radius", worst.1, worst.2, worst.0)
+            } else {
+                format!("grains {} and {} overlap by {:.4} of the smaller radius", worst.1, worst.2, worst.0)
+            };
+            return Err(format!("{what} (guard limit {})", self.config.guard.max_overlap_ratio));
+        }
+        Ok(())
+    }
+
+    /// Computes the forces of the current state without advancing histories (used at set-up and
+    /// after an instantaneous change); errors if the state trips the overlap guard.
+    fn compute_forces(&mut self) -> Result<()> {
+        if self.s.needs_rebuild {
+            self.rebuild();
+        }
+        let step = self.s.step;
+        self.forces_pass(0.0).map_err(|reason| Error::Unstable { step, reason })
+    }
+
+    fn rebuild(&mut self) {
+        let record = self.config.record_forces;
+        let s = &mut self.s;
+        self.grid.build_pairs(&s.particles.x, &s.particles.radius, self.skin, &mut s.pairs, record);
+        build_wall_pairs(&s.particles.x, &s.particles.radius, &s.walls, self.skin, &mut s.wall_pairs, record);
+        s.x_ref.clear();
+        s.x_ref.extend_from_slice(&s.particles.x);
+        s.wall_ref.clear();
+        s.wall_ref.extend(s.walls.iter().map(|w| w.point));
+        s.needs_rebuild = false;
+        s.stats.rebuilds += 1;
+    }
+
+    /// Re-mixes the pair tables after a material or friction change.
+    fn remix(&mut self) {
+        let nm = self.materials.len();
+        let model = self.config.model;
+        self.pair_params.clear();
+        for a in 0..nm {
+            for b in 0..nm {
+                let (ma, mb) = (&self.materials[a], &self.materials[b]);
+                self.pair_params.push(PairParams::mix(ma, Some(mb), ma.friction.min(mb.friction), &model));
+            }
+        }
+        self.wall_params.clear();
+        for wall in &self.s.walls {
+            for a in 0..nm {
+                let wm = wall.material.map(|k| &self.materials[k as usize]);
+                self.wall_params.push(PairParams::mix(&self.materials[a], wm, wall.friction, &model));
+            }
+        }
+        let used: Vec<bool> = (0..nm).map(|m| self.s.particles.material.contains(&(m as u32))).collect();
+        self.tangential = (0..nm).any(|m| used[m] && self.materials[m].friction > 0.0)
+            || self.s.walls.iter().any(|w| w.friction > 0.0);
+    }
+
+    fn check_container(&self) -> Result<()> {
+        let p = &self.s.particles;
+        for (w, wall) in self.s.walls.iter().enumerate() {
+            for i in 0..p.len() {
+                let d = wall.distance(p.x[i]);
+                if d < 0.0 {
+                    return Err(Error::OutsideContainer { grain: i, wall: w, distance: d });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn check_initial_overlaps(&self) -> Result<()> {
+        let p = &self.s.particles;
+        let limit = self.config.guard.max_initial_overlap;
+        for k in 0..self.s.pairs.len() {
+            let (i, j) = (self.s.pairs.a[k] as usize, self.s.pairs.b[k] as usize);
+            let delta = p.radius[i] + p.radius[j] - (p.x[i] - p.x[j]).length();
+            let ratio = delta / p.radius[i].min(p.radius[j]);
+            if ratio > limit {
+                return Err(Error::InitialOverlap { what: format!("grains {i} and {j}"), ratio, limit });
+            }
+        }
+        for k in 0..self.s.wall_pairs.len() {
+            let (w, i) = (self.s.wall_pairs.a[k] as usize, self.s.wall_pairs.b[k] as usize);
+            let ratio = (p.radius[i] - self.s.walls[w].distance(p.x[i])) / p.radius[i];
+            if ratio > limit {
+                return Err(Error::InitialOverlap { what: format!("grain {i} and wall {w}"), ratio, limit });
+            }
+        }
+        Ok(())
+    }
+
+    /// Elastic energy stored in all Hertz contacts, Σ (2/5) k_n δ^{5/2} (J).
+    pub fn elastic_energy(&self) -> Real {
+        let p = &self.s.particles;
+        let mut e = 0.0;
+        for k in 0..self.s.pairs.len() {
+            let (i, j) = (self.s.pairs.a[k] as usize, self.s.pairs.b[k] as usize);
+            let rs = p.radius[i] + p.radius[j];
+            let delta = rs - (p.x[i] - p.x[j]).length();
+            if delta > 0.0 {
+                e += hertz_energy(self.pair_params(p.material[i], p.material[j]), p.radius[i] * p.radius[j] / rs, delta);
+            }
+        }
+        for k in 0..self.s.wall_pairs.len() {
+            let (w, i) = (self.s.wall_pairs.a[k] as usize, self.s.wall_pairs.b[k] as usize);
+            let delta = p.radius[i] - self.s.walls[w].distance(p.x[i]);
+            if delta > 0.0 {
+                e += hertz_energy(self.wall_params(w, p.material[i]), p.radius[i], delta);
+            }
+        }
+        e
+    }
+
+    /// Gravitational potential energy Σ −m g·x (J).
+    pub fn potential_energy(&self) -> Real {
+        let p = &self.s.particles;
+        (0..p.len()).map(|i| -self.config.gravity.dot(p.x[i]) / p.inv_mass[i]).sum()
+    }
+
+    /// A hash of positions, velocities and spins (bit patterns), for golden-hash tests.
+    pub fn state_hash(&self) -> u64 {
+        let p = &self.s.particles;
+        crate::math::hash_reals(p.x.iter().chain(&p.v).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]))
+    }
+}
+
+/// Names a material in an error when the world has several.
+fn rename(e: Error, n: usize, k: usize) -> Error {
+    match e {
+        Error::InvalidParameter { name, value, valid } if n > 1 => {
+            Error::InvalidParameter { name: format!("material[{k}].{name}"), value, valid }
+        }
+        e => e,
+    }
+}

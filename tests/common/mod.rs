@@ -1,0 +1,38 @@
+//! Shared set-ups of the integration tests.
+#![allow(dead_code)]
+
+use grainlab::rng::Rng;
+use grainlab::sim::{Material, Wall, WorldBuilder, WorldConfig};
+use grainlab::{Real, Vec3};
+
+/// A closed box [0, l]³ (six walls) holding a jittered cubic lattice of `n_side`³ grains of
+/// radius `r`, lattice spacing `spacing`, with random velocities of scale `v` and spins `w`.
+pub fn gas_box(n_side: usize, r: Real, spacing: Real, v: Real, w: Real, material: Material, config: WorldConfig, seed: u64) -> WorldBuilder {
+    let l = spacing * n_side as Real;
+    let mut b = WorldBuilder::new(config);
+    let m = b.material(material.clone());
+    let mut rng = Rng::new(seed);
+    for iz in 0..n_side {
+        for iy in 0..n_side {
+            for ix in 0..n_side {
+                let x = Vec3::new(ix as Real + 0.5, iy as Real + 0.5, iz as Real + 0.5) * spacing;
+                let vel = Vec3::new(rng.range(-v, v), rng.range(-v, v), rng.range(-v, v));
+                let om = Vec3::new(rng.range(-w, w), rng.range(-w, w), rng.range(-w, w));
+                b.grain_moving(x, vel, om, r, m);
+            }
+        }
+    }
+    let mu = material.friction;
+    b.wall(Wall::new("floor", Vec3::ZERO, Vec3::Y, mu));
+    b.wall(Wall::new("top", Vec3::new(0.0, l, 0.0), -Vec3::Y, mu));
+    b.wall(Wall::new("x0", Vec3::ZERO, Vec3::X, mu));
+    b.wall(Wall::new("x1", Vec3::new(l, 0.0, 0.0), -Vec3::X, mu));
+    b.wall(Wall::new("z0", Vec3::ZERO, Vec3::Z, mu));
+    b.wall(Wall::new("z1", Vec3::new(0.0, 0.0, l), -Vec3::Z, mu));
+    b
+}
+
+/// Total mechanical energy: kinetic + Hertz elastic + gravitational (J).
+pub fn total_energy(w: &grainlab::sim::World) -> Real {
+    w.particles().kinetic_energy() + w.elastic_energy() + w.potential_energy()
+}

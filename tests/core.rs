@@ -1,0 +1,185 @@
+//! The core's contracts: determinism, neighbour-list independence, the history store, guards and
+//! parameter checks.
+
+mod common;
+use common::gas_box;
+use grainlab::Vec3;
+use grainlab::error::Error;
+use grainlab::scene::SceneParams;
+use grainlab::scene::impact::ImpactParams;
+use grainlab::sim::{Guard, Material, Particles, Wall, World, WorldBuilder, WorldConfig};
+
+fn frictional() -> Material {
+    Material { restitution: 0.5, friction: 0.5, ..Default::default() }
+}
+
+fn settle_box(skin: Option<f64>, seed: u64) -> World {
+    let config = WorldConfig { dt: 4e-6, skin, ..Default::default() };
+    gas_box(8, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, seed).build().unwrap()
+}
+
+#[test]
+fn same_scene_and_seed_give_bit_identical_trajectories() {
+    let mut a = settle_box(None, 3);
+    let mut b = settle_box(None, 3);
+    a.run(3000).unwrap();
+    b.run(3000).unwrap();
+    assert_eq!(a.state_hash(), b.state_hash());
+    let mut c = settle_box(None, 4);
+    c.run(3000).unwrap();
+    assert_ne!(a.state_hash(), c.state_hash(), "a different seed gives a different trajectory");
+}
+
+/// Only touching pairs add forces and the lists are sorted, so the trajectory does not depend on
+/// how often the Verlet list is rebuilt: skins of 0.02 d and 0.4 d give the same bits.
+#[test]
+fn trajectory_is_independent_of_the_verlet_skin() {
+    let mut thin = settle_box(Some(4e-5), 5);
+    let mut thick = settle_box(Some(8e-4), 5);
+    thin.run(4000).unwrap();
+    thick.run(4000).unwrap();
+    assert!(thin.stats().rebuilds > 3 * thick.stats().rebuilds, "{} vs {} rebuilds", thin.stats().rebuilds, thick.stats().rebuilds);
+    assert!(thin.stats().contacts > 100);
+    assert_eq!(thin.state_hash(), thick.state_hash());
+}
+
+/// Each pair's spring is integrated once per step: two grains sliding past each other at a
+/// constant relative tangential velocity u (below the Coulomb cap) store δ_t = u·t, not 2u·t.
+#[test]
+fn tangential_spring_is_integrated_once_per_pair() {
+    let m = Material { friction: 10.0, restitution: 1.0, ..Default::default() };
+    let config = WorldConfig { dt: 1e-7, gravity: Vec3::ZERO, checkpoint_interval: 0, ..Default::default() };
+    let mut b = WorldBuilder::new(config);
+    let k = b.material(m);
+    let u = 1e-3;
+    b.grain_moving(Vec3::new(0.0, 0.0, 0.0), Vec3::new(-0.5 * u, 0.0, 0.0), Vec3::ZERO, 1e-3, k);
+    b.grain_moving(Vec3::new(0.0, 1.99e-3, 0.0), Vec3::new(0.5 * u, 0.0, 0.0), Vec3::ZERO, 1e-3, k);
+    let mut w = b.build().unwrap();
+    let steps = 10;
+    w.run(steps).unwrap();
+    let h = w.pairs().hist[0];
+    // Pair (0, 1): u_t of grain 0 relative to grain 1 is −u along x.
+    let expect = -u * steps as f64 * 1e-7;
+    assert!(((h.x - expect) / expect).abs() < 1e-3, "δ_t = {:.6e}, expected {expect:.6e}", h.x);
+}
+
+#[test]
+fn contact_history_is_dropped_when_a_contact_opens() {
+    let m = Material { friction: 0.5, restitution: 0.9, ..Default::default() };
+    let config = WorldConfig { dt: 1e-6, gravity: Vec3::ZERO, skin: Some(1e-3), checkpoint_interval: 0, ..Default::default() };
+    let mut b = WorldBuilder::new(config);
+    let k = b.material(m);
+    b.grain_moving(Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.05, 0.1, 0.0), Vec3::ZERO, 1e-3, k);
+    b.grain_moving(Vec3::new(0.0, 2.0e-3, 0.0), Vec3::new(-0.05, -0.1, 0.0), Vec3::ZERO, 1e-3, k);
+    let mut w = b.build().unwrap();
+    let mut touched = false;
+    for _ in 0..20_000 {
+        w.step().unwrap();
+        touched |= w.pairs().hist.first().is_some_and(|h| h.length() > 0.0);
+    }
+    assert!(touched, "the collision loaded the spring");
+    let d = (w.particles().x[0] - w.particles().x[1]).length();
+    assert!(d > 2e-3, "the grains separated");
+    assert!(w.pairs().hist.iter().all(|h| *h == Vec3::ZERO), "history kept after the contact opened");
+}
+
+#[test]
+fn time_step_above_the_critical_step_is_refused_with_the_criterion() {
+    let config = WorldConfig { dt: 1e-3, ..Default::default() };
+    let err = gas_box(3, 1e-3, 2.1e-3, 0.1, 0.0, frictional(), config, 1).build().unwrap_err();
+    match &err {
+        Error::TimeStepTooLarge { dt, critical, criterion } => {
+            assert_eq!(*dt, 1e-3);
+            // Rayleigh step of r = 1 mm, E = 1e7 Pa, ν = 0.3, ρ = 2500 kg/m³.
+            let g: f64 = 1e7 / 2.6;
+            let rayleigh = std::f64::consts::PI * 1e-3 * (2500.0 / g).sqrt() / (0.1631 * 0.3 + 0.8766);
+            assert!((critical / rayleigh - 1.0).abs() < 1e-12, "{critical} vs {rayleigh}");
+            assert_eq!(*criterion, "Rayleigh");
+        }
+        e => panic!("unexpected {e}"),
+    }
+    let msg = err.to_string();
+    assert!(msg.contains("`dt`") && msg.contains("Rayleigh") && msg.contains("exceeded"), "{msg}");
+}
+
+#[test]
+fn bad_parameters_name_the_parameter_value_and_range() {
+    let cases: [(&str, &str, &str); 7] = [
+        ("radius", "-1", "radius"),
+        ("poisson_ratio", "0.5", "poisson_ratio"),
+        ("restitution", "0", "restitution"),
+        ("friction", "-0.1", "friction"),
+        ("youngs_modulus", "0", "youngs_modulus"),
+        ("density", "nan", "density"),
+        ("angle_deg", "95", "angle_deg"),
+    ];
+    for (key, value, name) in cases {
+        let mut p = ImpactParams::default();
+        let r = p.set(key, value).and_then(|_| p.build().map(|_| ()));
+        let msg = r.expect_err(&format!("{key}={value} must be refused")).to_string();
+        assert!(msg.contains(name) && msg.contains(value.trim_start_matches('-')) && msg.contains("valid"), "{key}: {msg}");
+    }
+    let mut p = ImpactParams::default();
+    let msg = p.set("speeed", "1").unwrap_err().to_string();
+    assert!(msg.contains("speeed") && msg.contains("speed") && msg.contains("angle_deg"), "{msg}");
+}
+
+#[test]
+fn grains_outside_the_container_or_overlapping_are_refused() {
+    let mut b = WorldBuilder::new(WorldConfig::default());
+    let k = b.material(frictional());
+    b.grain(Vec3::new(0.005, -0.0005, 0.005), 1e-3, k);
+    b.wall(Wall::new("floor", Vec3::ZERO, Vec3::Y, 0.5));
+    assert!(matches!(b.build(), Err(Error::OutsideContainer { grain: 0, wall: 0, .. })));
+
+    let mut b = WorldBuilder::new(WorldConfig::default());
+    let k = b.material(frictional());
+    b.grain(Vec3::new(0.0, 0.0, 0.0), 1e-3, k);
+    b.grain(Vec3::new(1.8e-3, 0.0, 0.0), 1e-3, k);
+    let err = b.build().unwrap_err();
+    assert!(matches!(err, Error::InitialOverlap { .. }), "{err}");
+    assert!(err.to_string().contains("grains 0 and 1"), "{err}");
+}
+
+/// A run driven past its stability limit stops with the guard's error before any value turns
+/// non-finite, and keeps the state of the last good step.
+#[test]
+fn unstable_run_stops_and_keeps_the_last_good_state() {
+    let mut config = WorldConfig { dt: 1.5e-4, guard: Guard { check_time_step: false, ..Default::default() }, checkpoint_interval: 64, ..Default::default() };
+    config.gravity = Vec3::ZERO;
+    let make = || gas_box(5, 1e-3, 2.02e-3, 2.0, 0.0, frictional(), config.clone(), 9).build().unwrap();
+    let mut w = make();
+    let mut failed_at = None;
+    for _ in 0..100_000 {
+        if let Err(e) = w.step() {
+            let Error::Unstable { step, reason } = &e else { panic!("{e}") };
+            assert!(reason.contains("overlap") || reason.contains("non-finite"), "{reason}");
+            failed_at = Some(*step);
+            break;
+        }
+    }
+    let step = failed_at.expect("the guard fired");
+    assert_eq!(w.steps(), step - 1);
+    let p = w.particles();
+    assert!(p.x.iter().chain(&p.v).chain(&p.omega).all(|v| v.is_finite()));
+    let mut replay = make();
+    replay.run(step - 1).unwrap();
+    assert_eq!(replay.state_hash(), w.state_hash(), "kept state is the state after step {}", step - 1);
+    assert!(w.step().is_err(), "the failing step fails again");
+}
+
+#[test]
+fn frictionless_world_skips_rotation() {
+    let m = Material { friction: 0.0, ..Default::default() };
+    let config = WorldConfig { dt: 4e-6, ..Default::default() };
+    let mut b = gas_box(4, 1e-3, 2.1e-3, 0.2, 30.0, m, config, 2);
+    for w in &mut b.walls {
+        w.friction = 0.0;
+    }
+    let mut w = b.build().unwrap();
+    assert!(!w.tangential_active());
+    let spins: Vec<Vec3> = w.particles().omega.clone();
+    w.run(2000).unwrap();
+    assert_eq!(w.particles().omega, spins, "no torque without friction");
+    let _ = Particles::default();
+}
