@@ -157,7 +157,11 @@ fn validate_cmd(json_out: bool, only: &[String]) -> i32 {
             println!("{:<22} {:<52} {:>13} {:>13} {:>10.2e} {:>9.1e}  {}", c.case, c.quantity, m, r, c.error, c.tolerance,
                      match (c.kind, c.passed()) { (ErrorKind::Report, _) => if c.error <= c.tolerance { "report: within" } else { "report: UNMET" }, (_, true) => "ok", _ => "FAIL" });
         }
-        println!("{} checks, {} passed, {} failed", checks.len(), checks.len() - checks.iter().filter(|c| !c.passed()).count(), failures);
+        let reported = checks.iter().filter(|c| c.kind == ErrorKind::Report).count();
+        let unmet = checks.iter().filter(|c| c.kind == ErrorKind::Report && !(c.error <= c.tolerance)).count();
+        println!("{reported} reported, not asserted ({unmet} outside the tolerance a check would use: see the quantity's text)");
+        let failed_checks = checks.iter().filter(|c| !c.passed()).count();
+        println!("validate: {} passed, {} failed", checks.len() - reported - failed_checks, failures);
     }
     if failures == 0 { 0 } else { 1 }
 }
