@@ -27,6 +27,7 @@
 //! - [`validate`]: the analytic validation cases (Chung & Ooi 2011 and others).
 //! - [`math`], [`error`], [`rng`]: scalar types, errors, a seeded generator.
 
+pub mod analysis;
 pub mod error;
 pub mod math;
 pub mod rng;

@@ -3,6 +3,11 @@
 use crate::error::{Error, Result};
 use crate::scene::SceneParams;
 use crate::scene::impact::ImpactParams;
+use crate::scene::silo::SiloParams;
+
+mod bench;
+pub mod plot;
+mod silo;
 use crate::scene::params::split_assignment;
 use crate::validate::{self, Check, ErrorKind};
 use clap::{Parser, Subcommand};
@@ -32,6 +37,24 @@ pub enum Command {
         /// Output folder for summary.json (and profiles).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Write the settled packing (`x y z r`) to this file.
+        #[arg(long)]
+        save_packing: Option<PathBuf>,
+    },
+    /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
+    Bench {
+        /// Packing file (`x y z r` per line).
+        #[arg(long)]
+        packing: PathBuf,
+        /// Steps to time.
+        #[arg(long, default_value_t = 1000)]
+        steps: u64,
+        /// Worker threads (1 without the `parallel` feature).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Silo parameter overrides, `key=value` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Run the analytic validation cases; exits non-zero if any is out of tolerance.
     Validate {
@@ -47,7 +70,8 @@ pub enum Command {
 /// Runs the command line; returns the process exit code.
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
-        Command::Run { scene, set, out } => run(&scene, &set, &out),
+        Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
+        Command::Bench { packing, steps, threads, set } => bench::bench(&packing, steps, threads, &set),
         Command::Validate { json, only } => return validate_cmd(json, &only),
     };
     match r {
@@ -87,7 +111,7 @@ fn scene_pairs(scene: &str, set: &[String]) -> Result<(String, Vec<(String, Stri
     Ok((name, pairs))
 }
 
-fn run(scene: &str, set: &[String], out: &Path) -> Result<()> {
+fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>) -> Result<()> {
     let (name, pairs) = scene_pairs(scene, set)?;
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     std::fs::create_dir_all(out).map_err(io)?;
@@ -116,7 +140,12 @@ fn run(scene: &str, set: &[String], out: &Path) -> Result<()> {
             println!("{}", serde_json::to_string(&summary).unwrap());
             Ok(())
         }
-        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact"))),
+        "silo" | "silo-loaded" => {
+            let mut p = if name == "silo" { SiloParams::default() } else { SiloParams::loaded() };
+            p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+            silo::run_silo(&name, p, out, save_packing)
+        }
+        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact, silo, silo-loaded"))),
     }
 }
 

@@ -3,6 +3,8 @@
 //! and default; an unknown key or a bad value is an error that names the valid keys or range.
 
 pub mod impact;
+pub mod packing;
+pub mod silo;
 pub mod params;
 
 pub use params::{KeySpec, SceneParams};

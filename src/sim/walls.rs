@@ -8,6 +8,17 @@
 
 use crate::math::{Real, Vec3};
 
+/// Force control of a wall (a piston): each step the wall moves along its normal at
+/// v = v_max · clamp((F_target − F)/F_target, −1, 1), where F is the force the grains pressed on it
+/// in the last step, so it approaches at v_max and settles where the grains carry F_target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Servo {
+    /// Target force (N) the grains exert on the wall, along −normal.
+    pub target_force: Real,
+    /// Largest speed of the wall (m/s).
+    pub max_speed: Real,
+}
+
 /// One plane wall.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wall {
@@ -21,6 +32,8 @@ pub struct Wall {
     pub friction: Real,
     /// Index of the wall's material; `None` (default) is a rigid wall.
     pub material: Option<u32>,
+    /// Force control (a piston); `None` (default) keeps the prescribed `velocity`.
+    pub servo: Option<Servo>,
     /// A short name for reports ("floor", "x0", …).
     pub name: &'static str,
     /// Force exerted by the grains on the wall during the last step (N).
@@ -40,11 +53,17 @@ impl Wall {
             velocity: Vec3::ZERO,
             friction,
             material: None,
+            servo: None,
             name,
             force: Vec3::ZERO,
             normal_force_sum: 0.0,
             tangential_force_sum: 0.0,
         }
+    }
+
+    /// The force the grains press on the wall along −normal (N).
+    pub fn push(&self) -> Real {
+        -self.force.dot(self.normal)
     }
 
     /// Signed distance of `x` from the plane (m), positive on the grains' side.

@@ -455,6 +455,33 @@ impl World {
         Ok(())
     }
 
+    /// Adds a wall (a lid, an intruder's face) and returns its index. Grains must lie on its side.
+    pub fn add_wall(&mut self, wall: Wall) -> Result<usize> {
+        let w = self.s.walls.len();
+        check(&format!("wall[{w}].friction"), wall.friction, wall.friction >= 0.0, "μ_w ≥ 0")?;
+        check(&format!("wall[{w}].normal"), wall.normal.length(), (wall.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
+        if let Some(m) = wall.material {
+            check(&format!("wall[{w}].material"), m as f64, (m as usize) < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
+        }
+        if let Some(s) = wall.servo {
+            check_positive(&format!("wall[{w}].servo.target_force"), s.target_force, "N")?;
+            check_positive(&format!("wall[{w}].servo.max_speed"), s.max_speed, "m/s")?;
+        }
+        for i in 0..self.s.particles.len() {
+            let d = wall.distance(self.s.particles.x[i]);
+            if d < 0.0 {
+                return Err(Error::OutsideContainer { grain: i, wall: w, distance: d });
+            }
+        }
+        self.s.wall_ref.push(wall.point);
+        self.s.walls.push(wall);
+        self.s.needs_rebuild = true;
+        self.remix();
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(w)
+    }
+
     /// Sets the time step (s), checked against the critical step.
     pub fn set_dt(&mut self, dt: Real) -> Result<()> {
         check_positive("dt", dt, "s")?;
@@ -610,6 +637,10 @@ impl World {
         }
         let mut wall_disp: Real = 0.0;
         for (w, wall) in self.s.walls.iter_mut().enumerate() {
+            if let Some(servo) = wall.servo {
+                let err = ((servo.target_force - wall.push()) / servo.target_force).clamp(-1.0, 1.0);
+                wall.velocity = servo.max_speed * err * wall.normal;
+            }
             if wall.velocity != Vec3::ZERO {
                 wall.point += dt * wall.velocity;
             }

@@ -1,0 +1,139 @@
+//! Janssen's theory of the stress in a silo (Janssen 1895; Sperl 2006's translation), for a
+//! rectangular L × W box and an added top load Q0:
+//!
+//! σ_yy(z) = σ0 (1 − e^{−z/y0}) + Q0 e^{−z/y0},  σ0 = φ ρ g y0,
+//! y0 = (1/(2 μ_w K)) (L − 2r)(W − 2r)/(L + W − 4r),
+//!
+//! with z = H − y the depth below the free surface H, K = σ_rr/σ_yy, and (L − 2r)(W − 2r) and
+//! 2(L + W − 4r) the area and perimeter of the region the grain centres can reach. The formula is
+//! monotone in z, so it cannot show the overshoot of the base stress that Ovarlez, Fond & Clément
+//! (2003) measured with Q0 ≈ σ0.
+
+use super::stress::Profile;
+use crate::math::{Real, exp};
+use crate::sim::world::STANDARD_GRAVITY;
+
+/// Janssen's saturation length and stress.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Janssen {
+    /// Saturation length y0 (m).
+    pub y0: Real,
+    /// Saturation stress σ0 = φ ρ g y0 (Pa).
+    pub sigma0: Real,
+}
+
+impl Janssen {
+    /// Theory for packing fraction `phi`, grain density `rho` (kg/m³), wall friction `mu_w`,
+    /// stress ratio `k`, box `length` × `width` (m) and grain radius `r` (m).
+    pub fn theory(phi: Real, rho: Real, mu_w: Real, k: Real, length: Real, width: Real, r: Real) -> Janssen {
+        let y0 = (length - 2.0 * r) * (width - 2.0 * r) / ((length + width - 4.0 * r) * 2.0 * mu_w * k);
+        Janssen { y0, sigma0: phi * rho * STANDARD_GRAVITY * y0 }
+    }
+
+    /// σ_yy at depth `z` (m) with top load `q0` (Pa).
+    pub fn sigma_yy(&self, z: Real, q0: Real) -> Real {
+        curve(self.sigma0, self.y0, q0, z)
+    }
+}
+
+/// σ0 (1 − e^{−z/y0}) + Q0 e^{−z/y0}.
+pub fn curve(sigma0: Real, y0: Real, q0: Real, z: Real) -> Real {
+    let e = exp(-z.max(0.0) / y0);
+    sigma0 * (1.0 - e) + q0 * e
+}
+
+/// A least-squares fit of σ0 and y0 to a measured σ_yy(z), with the top load Q0 fixed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Fit {
+    /// Fitted σ0 (Pa).
+    pub sigma0: Real,
+    /// Fitted y0 (m).
+    pub y0: Real,
+    /// One-standard-deviation uncertainty of σ0 (Pa), from s² (JᵀJ)⁻¹.
+    pub sigma0_err: Real,
+    /// One-standard-deviation uncertainty of y0 (m).
+    pub y0_err: Real,
+    /// Root-mean-square residual (Pa).
+    pub rms: Real,
+    /// Points used.
+    pub points: usize,
+}
+
+/// Fits σ0, y0 to points (z, σ_yy) with Q0 fixed: for each y0 the best σ0 is linear; y0 is found
+/// by a scan of log y0 and a golden-section refinement.
+pub fn fit(points: &[(Real, Real)], q0: Real) -> Option<Fit> {
+    if points.len() < 3 {
+        return None;
+    }
+    let best_sigma0 = |y0: Real| -> (Real, Real) {
+        let (mut num, mut den) = (0.0, 0.0);
+        for &(z, s) in points {
+            let e = exp(-z / y0);
+            num += (s - q0 * e) * (1.0 - e);
+            den += (1.0 - e) * (1.0 - e);
+        }
+        let s0 = if den > 0.0 { num / den } else { 0.0 };
+        let rss: Real = points.iter().map(|&(z, s)| (s - curve(s0, y0, q0, z)).powi(2)).sum();
+        (s0, rss)
+    };
+    let zmax = points.iter().map(|p| p.0).fold(0.0, Real::max);
+    let (lo, hi) = (1e-3 * zmax.max(1e-9), 1e3 * zmax.max(1e-9));
+    let mut best = (lo, Real::INFINITY);
+    let n_scan = 400;
+    for k in 0..=n_scan {
+        let y0 = lo * (hi / lo).powf(k as Real / n_scan as Real);
+        let rss = best_sigma0(y0).1;
+        if rss < best.1 {
+            best = (y0, rss);
+        }
+    }
+    let ratio = (hi / lo).powf(1.0 / n_scan as Real);
+    let (mut a, mut b) = ((best.0 / ratio).ln(), (best.0 * ratio).ln());
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..100 {
+        let c = b - g * (b - a);
+        let d = a + g * (b - a);
+        if best_sigma0(c.exp()).1 < best_sigma0(d.exp()).1 { b = d } else { a = c }
+    }
+    let y0 = (0.5 * (a + b)).exp();
+    let (sigma0, rss) = best_sigma0(y0);
+    // Covariance s² (JᵀJ)⁻¹ of (σ0, y0).
+    let (mut j11, mut j12, mut j22) = (0.0, 0.0, 0.0);
+    for &(z, _) in points {
+        let e = exp(-z / y0);
+        let ds = 1.0 - e;
+        let dy = -(sigma0 - q0) * e * z / (y0 * y0);
+        j11 += ds * ds;
+        j12 += ds * dy;
+        j22 += dy * dy;
+    }
+    let n = points.len();
+    let s2 = rss / (n as Real - 2.0).max(1.0);
+    let det = j11 * j22 - j12 * j12;
+    let (v11, v22) = if det > 0.0 { (j22 / det * s2, j11 / det * s2) } else { (Real::NAN, Real::NAN) };
+    Some(Fit { sigma0, y0, sigma0_err: v11.sqrt(), y0_err: v22.sqrt(), rms: (rss / n as Real).sqrt(), points: n })
+}
+
+/// The (depth, σ_yy) points of a profile's slabs that lie wholly below the free surface.
+pub fn profile_points(p: &Profile) -> Vec<(Real, Real)> {
+    p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| (s.depth, s.sigma_yy())).collect()
+}
+
+/// Means of K over the saturated region: slabs deeper than `y0` and at least two slabs above the
+/// floor (the floor's own stress state is excluded). Returns (bulk σ_rr/σ_yy, wall σ_rr/σ_yy,
+/// slabs used); falls back to the lower half of the column without such slabs.
+pub fn k_saturated(p: &Profile, y0: Real) -> (Real, Real, usize) {
+    let below: Vec<_> = p.slabs.iter().enumerate().filter(|(k, s)| s.y_hi <= p.surface && *k >= 2).map(|(_, s)| s).collect();
+    let mut sel: Vec<_> = below.iter().filter(|s| s.depth >= y0).collect();
+    if sel.is_empty() {
+        let h = 0.5 * (p.surface - p.floor);
+        sel = below.iter().filter(|s| s.depth >= h).collect();
+    }
+    if sel.is_empty() {
+        return (Real::NAN, Real::NAN, 0);
+    }
+    let n = sel.len() as Real;
+    let kb = sel.iter().map(|s| s.k_local()).sum::<Real>() / n;
+    let kw = sel.iter().map(|s| s.wall_sigma_rr / s.sigma_yy()).sum::<Real>() / n;
+    (kb, kw, sel.len())
+}

@@ -1,0 +1,5 @@
+//! Read-only views of a world: the stress tensor from contacts, its principal stresses, slab
+//! profiles against depth, wall stresses, and Janssen's theory and fit.
+
+pub mod janssen;
+pub mod stress;

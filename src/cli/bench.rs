@@ -1,0 +1,57 @@
+//! `grainlab bench`: throughput of the step on a settled packing.
+
+use crate::error::{Error, Result};
+use crate::scene::SceneParams;
+use crate::scene::packing::parse_packing;
+use crate::scene::params::split_assignment;
+use crate::scene::silo::SiloParams;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::path::Path;
+
+/// Steps the packing `steps` times and prints one JSON line.
+pub fn bench(packing: &Path, steps: u64, threads: usize, set: &[String]) -> Result<()> {
+    if threads != 1 {
+        return Err(Error::InvalidParameter { name: "threads".into(), value: threads.to_string(), valid: "1 (this build has no `parallel` feature)".into() });
+    }
+    let mut p = SiloParams::default();
+    for s in set {
+        let (k, v) = split_assignment(s)?;
+        p.set(k, v)?;
+    }
+    let text = std::fs::read_to_string(packing).map_err(|e| Error::Scene(format!("cannot read {}: {e}", packing.display())))?;
+    let grains = parse_packing(&text)?;
+    let mut world = p.world_from_packing(&grains)?;
+    world.set_timing(true);
+    let bar = ProgressBar::new(steps);
+    bar.set_style(ProgressStyle::with_template("bench {bar:30} {pos}/{len} steps {per_sec}").unwrap());
+    let start = std::time::Instant::now();
+    let chunk = 100.max(steps / 100);
+    let mut done = 0;
+    while done < steps {
+        let n = chunk.min(steps - done);
+        world.run(n)?;
+        done += n;
+        bar.set_position(done);
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let n = world.particles().len();
+    let st = world.stats();
+    let t = world.timers();
+    let line = json!({
+        "particles": n,
+        "steps": steps,
+        "threads": threads,
+        "seconds": seconds,
+        "particle_steps_per_s": n as f64 * steps as f64 / seconds,
+        "contacts_per_particle": (2 * st.contacts + st.wall_contacts) as f64 / n as f64,
+        "candidate_pairs_per_particle": world.pairs().len() as f64 / n as f64,
+        "bytes_per_particle": world.heap_bytes() as f64 / n as f64,
+        "checkpoint_bytes_per_particle": world.checkpoint_bytes() as f64 / n as f64,
+        "rebuilds": st.rebuilds,
+        "stages": { "neighbours": t.neighbours, "contacts": t.contacts, "walls": t.walls, "integration": t.integration, "analysis": t.analysis },
+    });
+    println!("{line}");
+    Ok(())
+}

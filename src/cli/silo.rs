@@ -1,0 +1,77 @@
+//! `grainlab run silo | silo-loaded`: pour, settle, mobilise, measure; summary, profile, plot.
+
+use crate::analysis::janssen::{self, Janssen};
+use crate::analysis::stress::wall_mobilization;
+use crate::error::{Error, Result};
+use crate::scene::packing::format_packing;
+use crate::scene::silo::{SIDE_WALLS, Silo, SiloParams};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::path::Path;
+
+/// Runs a silo scene and writes DIR/summary.json, DIR/profile.csv and DIR/profile.png.
+pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option<&Path>) -> Result<()> {
+    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
+    let start = std::time::Instant::now();
+    let mut silo = Silo::new(params.clone())?;
+    let bar = ProgressBar::new(1000);
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg:>10} {bar:30} {percent}% {elapsed}").unwrap());
+    let mut saved = false;
+    silo.run(500, &mut |s: &Silo| {
+        bar.set_position((1000.0 * s.progress()) as u64);
+        bar.set_message(format!("{} {}", s.phase().name(), s.world.particles().len()));
+        if !saved && s.mobilization_before.is_some() {
+            if let Some(path) = save_packing {
+                let p = s.world.particles();
+                let text = format_packing((0..p.len()).map(|i| (p.x[i], p.radius[i])),
+                    &format!("grainlab packing: {} grains, settled pour of scene `{name}` (seed {})", p.len(), s.params.seed));
+                let _ = std::fs::write(path, text);
+            }
+            saved = true;
+        }
+    })?;
+    bar.finish_and_clear();
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let profile = silo.profile()?;
+    let points = janssen::profile_points(&profile);
+    let q0 = profile.top_pressure;
+    let fit = janssen::fit(&points, q0).ok_or_else(|| Error::Scene("too few slabs below the surface to fit".into()))?;
+    let (k_bulk, k_wall, k_slabs) = janssen::k_saturated(&profile, fit.y0);
+    let after = wall_mobilization(&silo.world, &SIDE_WALLS);
+    let before = silo.mobilization_before.unwrap_or_default();
+    let phi = profile.packing_fraction;
+    let (rho, mu_w) = (params.material.density, params.wall_friction);
+    let theory = Janssen::theory(phi, rho, mu_w, k_bulk, params.length, params.width, params.radius);
+    let theory_mob = Janssen::theory(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width, params.radius);
+    let summary = json!({
+        "scene": name,
+        "particles": silo.world.particles().len(),
+        "steps": silo.world.steps(),
+        "sim_time": silo.world.time(),
+        "wall_seconds": wall_seconds,
+        "packing_fraction": phi,
+        "fill_height": profile.surface - profile.floor,
+        "settled": silo.settled,
+        "top_pressure": q0,
+        "wall_mobilization": { "before": before.vertical, "after": after.vertical, "magnitude_before": before.magnitude, "magnitude_after": after.magnitude },
+        "janssen": {
+            "K_measured": k_bulk, "K_wall": k_wall, "K_slabs": k_slabs,
+            "y0_fit": fit.y0, "y0_fit_err": fit.y0_err, "sigma0_fit": fit.sigma0, "sigma0_fit_err": fit.sigma0_err, "fit_rms": fit.rms,
+            "y0_theory": theory.y0, "sigma0_theory": theory.sigma0,
+            "y0_theory_mobilized": theory_mob.y0, "sigma0_theory_mobilized": theory_mob.sigma0,
+            "K_from_y0_fit": theory.y0 * k_bulk / fit.y0,
+            "K_from_y0_fit_mobilized": theory_mob.y0 * k_bulk / fit.y0,
+        },
+    });
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
+    let mut csv = String::from("depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit\n");
+    for s in &profile.slabs {
+        csv.push_str(&format!("{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.2},{:.5},{:.5},{:.6e},{:.6e}\n",
+            s.depth, s.sigma_yy(), s.sigma_xx(), s.sigma_zz(), s.sigma_rr(), s.wall_sigma_rr, s.k_local(), s.grains,
+            s.packing_fraction, s.wall_mobilized, theory.sigma_yy(s.depth, q0), janssen::curve(fit.sigma0, fit.y0, q0, s.depth)));
+    }
+    std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
+    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &theory_mob, &fit, q0)?;
+    println!("{}", serde_json::to_string(&summary).unwrap());
+    Ok(())
+}
