@@ -406,3 +406,75 @@ impl ProfileAccumulator {
         Some(Profile { slabs, floor, surface, packing_fraction: phi, top_pressure: self.lid_pressure * s })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Material, WorldBuilder, WorldConfig};
+
+    #[test]
+    fn principal_stresses_of_a_rotated_diagonal_tensor() {
+        let rot = glam::DMat3::from_quat(glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 0.7));
+        let d = glam::DMat3::from_diagonal(Vec3::new(2.0, 5.0, -1.0));
+        let m = rot * d * rot.transpose();
+        let (vals, dirs) = principal(&m);
+        for (v, e) in vals.iter().zip([5.0, 2.0, -1.0]) {
+            assert!((v - e).abs() < 1e-12, "{vals:?}");
+        }
+        for (dir, col) in dirs.iter().zip([1, 0, 2]) {
+            let c = rot.col(col);
+            assert!((dir.dot(c).abs() - 1.0).abs() < 1e-12, "direction {dir} vs {c}");
+        }
+    }
+
+    #[test]
+    fn segment_fraction_and_sphere_slab_volume() {
+        let f = segment_fraction_in_box(Vec3::new(0.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::splat(-1.0), Vec3::new(1.0, 0.5, 1.0));
+        assert!((f - 0.75).abs() < 1e-15);
+        let r = 1e-3;
+        let full = sphere_slab_volume(0.0, r, -1.0, 1.0);
+        assert!((full / (4.0 / 3.0 * std::f64::consts::PI * r.powi(3)) - 1.0).abs() < 1e-12);
+        let half = sphere_slab_volume(0.0, r, 0.0, 1.0);
+        assert!((half / full - 0.5).abs() < 1e-12);
+    }
+
+    /// An isotropically compressed FCC packing: equal diagonal stresses within 1 % and off-diagonal
+    /// terms below 1e-3 of them, and the value 2 N F l / V of the lattice sum (12 contacts of force
+    /// F and branch length l per grain, ⟨n⊗n⟩ = I/3, N/V = 4/a³).
+    #[test]
+    fn isotropic_fcc_compression_gives_isotropic_stress() {
+        let r = 1e-3;
+        let delta = 1e-5;
+        let l = 2.0 * r - delta;
+        let a = l * 2f64.sqrt();
+        let config = WorldConfig { gravity: Vec3::ZERO, record_forces: true, checkpoint_interval: 0, dt: 1e-6,
+                                   guard: crate::sim::Guard { max_initial_overlap: 0.02, ..Default::default() }, ..Default::default() };
+        let mut b = WorldBuilder::new(config);
+        let m = b.material(Material::default());
+        let n = 8;
+        let basis = [Vec3::ZERO, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.0, 0.5), Vec3::new(0.0, 0.5, 0.5)];
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    for o in basis {
+                        b.grain((Vec3::new(i as f64, j as f64, k as f64) + o) * a, r, m);
+                    }
+                }
+            }
+        }
+        let w = b.build().unwrap();
+        // Interior region, two cells in from every face.
+        let (lo, hi) = (Vec3::splat(2.0 * a), Vec3::splat((n as f64 - 2.0) * a));
+        let s = box_stress(&w, lo, hi, false);
+        let p = w.pair_params(0, 0);
+        let f = p.kn_factor * (0.5 * r * delta).sqrt() * delta;
+        let expect = 2.0 * 4.0 / a.powi(3) * f * l;
+        let diag = [at(&s, 0, 0), at(&s, 1, 1), at(&s, 2, 2)];
+        for d in diag {
+            assert!((d / expect - 1.0).abs() < 0.01, "diagonal {diag:?} vs {expect}");
+        }
+        for (i, j) in [(0, 1), (0, 2), (1, 2), (1, 0), (2, 0), (2, 1)] {
+            assert!(at(&s, i, j).abs() < 1e-3 * expect, "off-diagonal ({i},{j}) = {}", at(&s, i, j));
+        }
+    }
+}

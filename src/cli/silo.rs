@@ -43,6 +43,7 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
     let (rho, mu_w) = (params.material.density, params.wall_friction);
     let theory = Janssen::theory(phi, rho, mu_w, k_bulk, params.length, params.width, params.radius);
     let theory_mob = Janssen::theory(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width, params.radius);
+    let fb = silo.force_balance();
     let summary = json!({
         "scene": name,
         "particles": silo.world.particles().len(),
@@ -53,6 +54,7 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
         "fill_height": profile.surface - profile.floor,
         "settled": silo.settled,
         "top_pressure": q0,
+        "force_balance": { "floor": fb.floor, "wall_friction": fb.wall_friction, "lid": fb.lid, "weight": fb.weight, "residual": fb.residual() },
         "wall_mobilization": { "before": before.vertical, "after": after.vertical, "magnitude_before": before.magnitude, "magnitude_after": after.magnitude },
         "janssen": {
             "K_measured": k_bulk, "K_wall": k_wall, "K_slabs": k_slabs,

@@ -5,11 +5,14 @@
 //! Preparation decides the stress state (see the anchors' LIGGGHTS/LAMMPS runs): a collapsed tall
 //! lattice jams with σ_yy peaking at mid-depth, and after any pour the side-wall friction is barely
 //! mobilised. So the fill rains grains in from above the current free surface at a controlled
-//! rate (seeded), and before measuring the floor is lowered by `mobilize` at a quasi-static speed,
-//! as in experiments with a floor piston (Vanel & Clément 1999; Ovarlez et al. 2003): the grains
-//! slide down past the side walls, which mobilises the wall friction upwards — Janssen's premise.
-//! Lowering the floor (rather than sliding the side walls up) keeps the side walls fixed, so the
-//! slab geometry and the wall stress bins do not move.
+//! rate (seeded), and before measuring the wall friction is mobilised, as experiments do: by
+//! default the four side walls slide up by `mobilize` at a quasi-static speed, so that every
+//! grain–wall contact slides at once and the friction on the grains points up along the whole
+//! height — Janssen's premise of walls at incipient failure. The alternative
+//! (`mobilize_by = floor`), lowering the floor like the piston of Vanel & Clément (1999) and Ovarlez
+//! et al. (2003), only reaches the grains within about y0 of the floor: in the 10,000-grain column
+//! (≈ 9 y0 tall) the walls hold the column above, the top 20 mm kept a slightly negative
+//! mobilisation (−0.02 … −0.11) and σ_yy peaked at mid-depth (420 Pa at 55 mm, 250–270 Pa below).
 
 use super::params::{KeySpec, SceneParams, parse_count, parse_real};
 use crate::error::{Error, Result, check, check_positive};
@@ -40,10 +43,12 @@ pub struct SiloParams {
     pub dt: Real,
     /// Verlet skin (m). Default: 0.1 d = `2e-4`.
     pub skin: Real,
-    /// Floor lowering that mobilises the wall friction (m). Default: 0.1 d = `2e-4`.
+    /// Motion (side walls up, or floor down) that mobilises the wall friction (m). Default: 0.1 d = `2e-4`.
     pub mobilize: Real,
-    /// Speed of the floor lowering (m/s); quasi-static (inertial number ~ 3e-3). Default: `0.005`.
+    /// Speed of the mobilising motion (m/s); quasi-static (inertial number ~ 3e-3). Default: `0.005`.
     pub mobilize_speed: Real,
+    /// What moves to mobilise the wall friction. Default: [`Mobilize::Walls`].
+    pub mobilize_by: Mobilize,
     /// Speed at which grains are rained in (m/s, downwards). Default: `0.5`.
     pub pour_speed: Real,
     /// Height above the estimated free surface where grains are released (m). Default: 5 d = `0.01`.
@@ -77,6 +82,7 @@ impl Default for SiloParams {
             skin: 2e-4,
             mobilize: 2e-4,
             mobilize_speed: 0.005,
+            mobilize_by: Mobilize::Walls,
             pour_speed: 0.5,
             drop_height: 0.01,
             batch_fraction: 0.3,
@@ -104,8 +110,9 @@ const KEYS: &[KeySpec] = &[
     KeySpec { name: "seed", unit: "", doc: "seed of the pour (default 1)" },
     KeySpec { name: "dt", unit: "s", doc: "time step (default 4e-6)" },
     KeySpec { name: "skin", unit: "m", doc: "Verlet skin (default 2e-4)" },
-    KeySpec { name: "mobilize", unit: "m", doc: "floor lowering to mobilise wall friction (default 2e-4)" },
-    KeySpec { name: "mobilize_speed", unit: "m/s", doc: "floor lowering speed (default 0.005)" },
+    KeySpec { name: "mobilize", unit: "m", doc: "motion that mobilises the wall friction (default 2e-4)" },
+    KeySpec { name: "mobilize_speed", unit: "m/s", doc: "speed of the mobilising motion (default 0.005)" },
+    KeySpec { name: "mobilize_by", unit: "text", doc: "walls (slide up, default) or floor (lower)" },
     KeySpec { name: "pour_speed", unit: "m/s", doc: "release speed of the rain (default 0.5)" },
     KeySpec { name: "drop_height", unit: "m", doc: "release height above the free surface (default 0.01)" },
     KeySpec { name: "batch_fraction", unit: "", doc: "fraction of a layer per batch (default 0.3)" },
@@ -139,6 +146,12 @@ impl SceneParams for SiloParams {
             "skin" => self.skin = parse_real(key, value)?,
             "mobilize" => self.mobilize = parse_real(key, value)?,
             "mobilize_speed" => self.mobilize_speed = parse_real(key, value)?,
+            "mobilize_by" => {
+                self.mobilize_by = match super::params::parse_choice(key, value, &["walls", "floor"])? {
+                    "walls" => Mobilize::Walls,
+                    _ => Mobilize::Floor,
+                }
+            }
             "pour_speed" => self.pour_speed = parse_real(key, value)?,
             "drop_height" => self.drop_height = parse_real(key, value)?,
             "batch_fraction" => self.batch_fraction = parse_real(key, value)?,
@@ -151,6 +164,15 @@ impl SceneParams for SiloParams {
         }
         Ok(())
     }
+}
+
+/// How the wall friction is mobilised before measuring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mobilize {
+    /// The four side walls slide up by `mobilize` (every wall contact slides at once).
+    Walls,
+    /// The floor is lowered by `mobilize` (reaches about y0 above the floor).
+    Floor,
 }
 
 /// Index of the floor among the box walls.
@@ -293,6 +315,7 @@ pub struct Silo {
     next_sample: u64,
     /// Accumulated profile samples.
     pub accumulator: crate::analysis::stress::ProfileAccumulator,
+    balance: ForceBalance,
 }
 
 impl Silo {
@@ -324,6 +347,7 @@ impl Silo {
             samples_taken: 0,
             next_sample: 0,
             accumulator,
+            balance: ForceBalance::default(),
         }
     }
 
@@ -416,9 +440,14 @@ impl Silo {
                 Phase::Mobilizing => {
                     self.world.step()?;
                     done += 1;
-                    let lowered = -self.world.walls()[FLOOR].point.y;
-                    if lowered >= self.params.mobilize {
-                        self.world.set_wall_velocity(FLOOR, Vec3::ZERO)?;
+                    let moved = match self.params.mobilize_by {
+                        Mobilize::Floor => -self.world.walls()[FLOOR].point.y,
+                        Mobilize::Walls => self.world.walls()[SIDE_WALLS[0]].point.y,
+                    };
+                    if moved >= self.params.mobilize {
+                        for w in self.mobilizing_walls() {
+                            self.world.set_wall_velocity(w, Vec3::ZERO)?;
+                        }
                         self.enter(Phase::Relaxing);
                     }
                 }
@@ -426,6 +455,11 @@ impl Silo {
                     if self.world.steps() >= self.next_sample {
                         let mut sw = crate::sim::timers::Stopwatch::start(self.world.config().timing);
                         self.accumulator.add(&self.world, self.params.length, self.params.width);
+                        let b = ForceBalance::of(self);
+                        self.balance.floor += b.floor;
+                        self.balance.wall_friction += b.wall_friction;
+                        self.balance.lid += b.lid;
+                        self.balance.weight += b.weight;
                         self.world.timers_mut().analysis += sw.lap();
                         self.samples_taken += 1;
                         self.next_sample = self.world.steps() + self.params.sample_interval;
@@ -448,9 +482,22 @@ impl Silo {
         self.phase_start = self.world.time();
     }
 
+    fn mobilizing_walls(&self) -> Vec<usize> {
+        match self.params.mobilize_by {
+            Mobilize::Floor => vec![FLOOR],
+            Mobilize::Walls => SIDE_WALLS.to_vec(),
+        }
+    }
+
     fn start_mobilizing(&mut self) -> Result<()> {
         if self.params.mobilize > 0.0 {
-            self.world.set_wall_velocity(FLOOR, Vec3::new(0.0, -self.params.mobilize_speed, 0.0))?;
+            let v = match self.params.mobilize_by {
+                Mobilize::Floor => -self.params.mobilize_speed,
+                Mobilize::Walls => self.params.mobilize_speed,
+            };
+            for w in self.mobilizing_walls() {
+                self.world.set_wall_velocity(w, Vec3::new(0.0, v, 0.0))?;
+            }
             self.enter(Phase::Mobilizing);
         } else {
             self.enter(Phase::Relaxing);
@@ -519,8 +566,50 @@ impl Silo {
         Ok(())
     }
 
+    /// The force balance averaged over the measurement samples (the last step's before any).
+    pub fn force_balance(&self) -> ForceBalance {
+        if self.samples_taken == 0 {
+            return ForceBalance::of(self);
+        }
+        let n = self.samples_taken as Real;
+        let b = self.balance;
+        ForceBalance { floor: b.floor / n, wall_friction: b.wall_friction / n, lid: b.lid / n, weight: b.weight / n }
+    }
+
     /// The measured profile (average of the samples taken).
     pub fn profile(&self) -> Result<crate::analysis::stress::Profile> {
         self.accumulator.profile().ok_or_else(|| Error::Scene("no stress samples taken yet".into()))
+    }
+}
+
+/// The vertical force balance of a settled silo (N): floor + side-wall friction against the
+/// grains' weight + the lid's load.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceBalance {
+    /// Upward force of the floor on the grains.
+    pub floor: Real,
+    /// Upward friction of the side walls on the grains.
+    pub wall_friction: Real,
+    /// Downward force of the lid on the grains.
+    pub lid: Real,
+    /// Weight of the grains.
+    pub weight: Real,
+}
+
+impl ForceBalance {
+    /// Of the silo's last step (see [`Silo::force_balance`] for the average over the samples).
+    pub fn of(silo: &Silo) -> ForceBalance {
+        let w = &silo.world;
+        let p = w.particles();
+        let weight: Real = (0..p.len()).map(|i| p.mass(i)).sum::<Real>() * -w.config().gravity.y;
+        let floor = w.walls()[FLOOR].push();
+        let wall_friction: Real = SIDE_WALLS.iter().map(|&k| -w.walls()[k].force.y).sum();
+        let lid = silo.lid().map_or(0.0, |l| w.walls()[l].push());
+        ForceBalance { floor, wall_friction, lid, weight }
+    }
+
+    /// (floor + wall friction) / (weight + lid) − 1.
+    pub fn residual(&self) -> Real {
+        (self.floor + self.wall_friction) / (self.weight + self.lid) - 1.0
     }
 }

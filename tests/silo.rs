@@ -1,0 +1,179 @@
+//! The Janssen silo: stress from contacts, force balance, Janssen's theory against the
+//! measurement, top load. Each silo run here is 2,000 grains (≈ 15 s) except the default
+//! 10,000-grain check.
+
+use grainlab::analysis::janssen::{self, Fit, Janssen};
+use grainlab::analysis::stress::{Profile, WallMobilization, wall_mobilization};
+use grainlab::scene::SceneParams;
+use grainlab::scene::silo::{ForceBalance, Phase, SIDE_WALLS, Silo, SiloParams};
+#[allow(unused_imports)]
+use grainlab::scene::silo::Mobilize;
+use std::sync::OnceLock;
+
+struct Outcome {
+    params: SiloParams,
+    profile: Profile,
+    fit: Fit,
+    k: f64,
+    before: WallMobilization,
+    after: WallMobilization,
+    balance: ForceBalance,
+}
+
+impl Outcome {
+    fn theory(&self, mobilized: bool) -> Janssen {
+        let p = &self.params;
+        let mu = p.wall_friction * if mobilized { self.after.vertical } else { 1.0 };
+        Janssen::theory(self.profile.packing_fraction, p.material.density, mu, self.k, p.length, p.width, p.radius)
+    }
+    /// Mean σ_yy of the deepest slabs below the surface, excluding the two at the floor.
+    fn deep_stress(&self) -> f64 {
+        let s: Vec<_> = self.profile.slabs.iter().skip(2).filter(|s| s.y_hi <= self.profile.surface).collect();
+        let n = (s.len() / 3).max(1);
+        s.iter().take(n).map(|s| s.sigma_yy()).sum::<f64>() / n as f64
+    }
+}
+
+fn run(pairs: &[(&str, &str)], loaded: bool) -> Outcome {
+    let mut params = if loaded { SiloParams::loaded() } else { SiloParams::default() };
+    params.set("count", "2000").unwrap();
+    params.set_all(pairs.iter().copied()).unwrap();
+    run_params(params)
+}
+
+fn run_params(params: SiloParams) -> Outcome {
+    let mut silo = Silo::new(params.clone()).unwrap();
+    silo.run(1000, &mut |_| {}).unwrap();
+    let profile = silo.profile().unwrap();
+    let fit = janssen::fit(&janssen::profile_points(&profile), profile.top_pressure).unwrap();
+    let (k, _, _) = janssen::k_saturated(&profile, fit.y0);
+    let o = Outcome {
+        params,
+        fit,
+        k,
+        before: silo.mobilization_before.unwrap(),
+        after: wall_mobilization(&silo.world, &SIDE_WALLS),
+        balance: silo.force_balance(),
+        profile,
+    };
+    let (t, tm) = (o.theory(false), o.theory(true));
+    eprintln!(
+        "silo {} grains μ_w = {} Q0 = {:.1} Pa: φ = {:.4}, H = {:.2} mm, K = {:.3}, mobilised {:.3} → {:.3}, \
+         y0 fit {:.2} ± {:.2} mm, theory {:.2} (μ_w) / {:.2} mm (mobilised), σ0 fit {:.1} ± {:.1} Pa, theory {:.1} / {:.1} Pa, \
+         force balance {:+.2e}",
+        o.params.count, o.params.wall_friction, o.profile.top_pressure, o.profile.packing_fraction,
+        (o.profile.surface - o.profile.floor) * 1e3, o.k, o.before.vertical, o.after.vertical, o.fit.y0 * 1e3,
+        o.fit.y0_err * 1e3, t.y0 * 1e3, tm.y0 * 1e3, o.fit.sigma0, o.fit.sigma0_err, t.sigma0, tm.sigma0, o.balance.residual()
+    );
+    for s in &o.profile.slabs {
+        eprintln!("  depth {:7.2} mm σ_yy {:8.2} σ_rr {:8.2} K {:.3} wall σ_rr {:8.2} mobilised {:.3} φ {:.3}",
+            s.depth * 1e3, s.sigma_yy(), s.sigma_rr(), s.k_local(), s.wall_sigma_rr, s.wall_mobilized, s.packing_fraction);
+    }
+    o
+}
+
+fn default_2k() -> &'static Outcome {
+    static O: OnceLock<Outcome> = OnceLock::new();
+    O.get_or_init(|| run(&[], false))
+}
+
+#[test]
+fn pour_is_reproducible_from_its_seed() {
+    let pour = |seed: &str| {
+        let mut p = SiloParams::default();
+        p.set_all([("count", "300"), ("seed", seed)]).unwrap();
+        let mut s = Silo::new(p).unwrap();
+        while s.phase() == Phase::Pouring {
+            s.advance(500).unwrap();
+        }
+        s.world.state_hash()
+    };
+    assert_eq!(pour("5"), pour("5"));
+    assert_ne!(pour("5"), pour("6"));
+}
+
+#[test]
+fn settled_silo_floor_and_wall_friction_carry_the_weight() {
+    let b = default_2k().balance;
+    assert!(b.residual().abs() < 0.005, "floor {:.5} N + wall friction {:.5} N vs weight {:.5} N: {:+.3e}", b.floor, b.wall_friction, b.weight, b.residual());
+    assert!(b.wall_friction > 0.1 * b.weight, "the walls carry part of the weight");
+}
+
+#[test]
+fn stress_ratio_k_lies_between_rankine_and_one() {
+    let k = default_2k().k;
+    assert!((0.3..=1.0).contains(&k), "K = {k}");
+}
+
+#[test]
+fn mobilisation_raises_wall_friction_towards_the_cone() {
+    let o = default_2k();
+    assert!(o.after.vertical > 2.0 * o.before.vertical, "{:?} → {:?}", o.before, o.after);
+}
+
+#[test]
+fn fitted_y0_matches_janssen_with_the_mobilised_friction() {
+    let o = default_2k();
+    let t = o.theory(true);
+    let err = (o.fit.y0 / t.y0 - 1.0).abs();
+    assert!(err < 0.15, "y0 fit {:.3e} ± {:.1e} m vs theory {:.3e} m: {:.1} %", o.fit.y0, o.fit.y0_err, t.y0, 100.0 * err);
+}
+
+#[test]
+fn frictionless_walls_give_a_hydrostatic_profile() {
+    let o = run(&[("wall_friction", "0")], false);
+    let p = &o.profile;
+    let rho_g = o.params.material.density * 9.81;
+    let mut worst: f64 = 0.0;
+    for s in p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.depth > 2.0 * o.params.slab) {
+        let hydro = p.packing_fraction * rho_g * s.depth;
+        worst = worst.max((s.sigma_yy() / hydro - 1.0).abs());
+    }
+    assert!(worst < 0.05, "largest departure from φρg·depth: {:.1} %", 100.0 * worst);
+}
+
+#[test]
+fn raising_wall_friction_lowers_the_saturation_stress() {
+    let low = run(&[("wall_friction", "0.2")], false);
+    let high = run(&[("wall_friction", "0.8")], false);
+    assert!(high.deep_stress() < 0.9 * low.deep_stress(), "μ_w 0.8: {:.1} Pa, μ_w 0.2: {:.1} Pa", high.deep_stress(), low.deep_stress());
+}
+
+#[test]
+fn top_load_decays_towards_the_saturation_stress() {
+    let o = run(&[], true);
+    let p = &o.profile;
+    let q0 = p.top_pressure;
+    assert!((q0 / o.params.top_pressure - 1.0).abs() < 0.03, "lid pressure {q0:.1} Pa vs target {:.1}", o.params.top_pressure);
+    let t = o.theory(true);
+    let under: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).collect();
+    let rms = (under.iter().map(|s| (s.sigma_yy() - t.sigma_yy(s.depth, q0)).powi(2)).sum::<f64>() / under.len() as f64).sqrt();
+    let peak = under.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
+    let base = under.first().unwrap().sigma_yy();
+    eprintln!("loaded: Q0 {q0:.1} Pa, theory σ0 {:.1} Pa, rms departure {:.1} Pa ({:.1} % of Q0), peak {peak:.1} Pa, base {base:.1} Pa, overshoot of the base over σ0: {:+.1} %",
+        t.sigma0, rms, 100.0 * rms / q0, 100.0 * (base / t.sigma0 - 1.0));
+    // The shallowest slab carries the lid's pressure; the theory's curve goes from Q0 to σ0.
+    let top = under.last().unwrap().sigma_yy();
+    assert!((top / q0 - 1.0).abs() < 0.25, "top slab {top:.1} Pa vs Q0 {q0:.1} Pa");
+    assert!(rms < 0.25 * q0, "profile departs from Janssen's curve by {rms:.1} Pa rms");
+}
+
+/// The default scene (10,000 grains): σ_yy rises monotonically and saturates — no mid-depth peak.
+#[test]
+fn default_silo_saturates_without_a_mid_depth_peak() {
+    let o = run_params(SiloParams::default());
+    let p = &o.profile;
+    let under: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).collect();
+    let peak = under.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
+    let deep = o.deep_stress();
+    assert!(deep > 0.93 * peak, "deep stress {deep:.1} Pa below the peak {peak:.1} Pa: a mid-depth peak");
+    // Saturation: over the deepest third the stress changes by less than 10 %.
+    let n = under.len() / 3;
+    let (a, b) = (under[2].sigma_yy(), under[2 + n].sigma_yy());
+    assert!((a / b - 1.0).abs() < 0.1, "σ_yy {a:.1} Pa vs {b:.1} Pa across the deepest third: not saturated");
+    // Monotone within noise: no slab falls 7 % below a shallower one.
+    for w in under.windows(2).rev() {
+        let (deeper, shallower) = (w[0].sigma_yy(), w[1].sigma_yy());
+        assert!(deeper > 0.93 * shallower, "σ_yy falls with depth: {deeper:.1} Pa below {shallower:.1} Pa");
+    }
+}
