@@ -183,3 +183,20 @@ fn frictionless_world_skips_rotation() {
     assert_eq!(w.particles().omega, spins, "no torque without friction");
     let _ = Particles::default();
 }
+
+/// The parallel pair pass sums each grain's pairs in the serial order: same bits for 1, 2 and 3
+/// threads, with grains poured in mid-run and forces recorded.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let config = WorldConfig { dt: 4e-6, threads, record_forces: true, ..Default::default() };
+        let mut w = gas_box(8, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 21).build().unwrap();
+        w.run(1500).unwrap();
+        w.add_grain(Vec3::new(8.4e-3, 15.0e-3, 8.4e-3), Vec3::new(0.0, -0.5, 0.0), Vec3::ZERO, 1e-3, 0).ok();
+        w.run(1500).unwrap();
+        (w.state_hash(), w.pairs().force.iter().map(|f| f.x).sum::<f64>())
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+}

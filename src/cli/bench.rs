@@ -11,10 +11,8 @@ use std::path::Path;
 
 /// Steps the packing `steps` times and prints one JSON line.
 pub fn bench(packing: &Path, steps: u64, threads: usize, set: &[String]) -> Result<()> {
-    if threads != 1 {
-        return Err(Error::InvalidParameter { name: "threads".into(), value: threads.to_string(), valid: "1 (this build has no `parallel` feature)".into() });
-    }
     let mut p = SiloParams::default();
+    p.threads = threads;
     for s in set {
         let (k, v) = split_assignment(s)?;
         p.set(k, v)?;

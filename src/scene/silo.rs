@@ -65,6 +65,8 @@ pub struct SiloParams {
     pub samples: u64,
     /// Steps between measurement samples. Default: `250`.
     pub sample_interval: u64,
+    /// Worker threads of the step (needs the `parallel` feature; same results). Default: `1`.
+    pub threads: usize,
 }
 
 impl Default for SiloParams {
@@ -91,6 +93,7 @@ impl Default for SiloParams {
             slab: 4e-3,
             samples: 10,
             sample_interval: 250,
+            threads: 1,
         }
     }
 }
@@ -121,6 +124,7 @@ const KEYS: &[KeySpec] = &[
     KeySpec { name: "slab", unit: "m", doc: "slab thickness of the profile (default 4e-3)" },
     KeySpec { name: "samples", unit: "", doc: "stress samples averaged (default 10)" },
     KeySpec { name: "sample_interval", unit: "", doc: "steps between samples (default 250)" },
+    KeySpec { name: "threads", unit: "", doc: "worker threads, same results (default 1)" },
 ];
 
 impl SceneParams for SiloParams {
@@ -160,6 +164,7 @@ impl SceneParams for SiloParams {
             "slab" => self.slab = parse_real(key, value)?,
             "samples" => self.samples = parse_count(key, value)?,
             "sample_interval" => self.sample_interval = parse_count(key, value)?,
+            "threads" => self.threads = parse_count(key, value)? as usize,
             _ => return Err(Self::unknown(key)),
         }
         Ok(())
@@ -232,6 +237,7 @@ impl SiloParams {
             dt: self.dt,
             skin: Some(self.skin),
             expected_max_speed: (self.pour_speed.powi(2) + 2.0 * 9.81 * self.drop_height).sqrt().max(1.0),
+            threads: self.threads,
             ..Default::default()
         }
     }

@@ -62,6 +62,9 @@ pub struct WorldConfig {
     pub record_forces: bool,
     /// Whether stage timers run (native only). Default: `false`.
     pub timing: bool,
+    /// Worker threads of the pair pass (> 1 needs the `parallel` feature; results are the same
+    /// bits for every count). Default: `1`.
+    pub threads: usize,
 }
 
 impl Default for WorldConfig {
@@ -76,6 +79,7 @@ impl Default for WorldConfig {
             checkpoint_interval: 256,
             record_forces: false,
             timing: false,
+            threads: 1,
         }
     }
 }
@@ -144,6 +148,7 @@ pub struct World {
     s: State,
     checkpoint: Option<Box<State>>,
     timers: StageTimes,
+    par: Parallel,
 }
 
 /// Builds a world; every parameter is checked in [`WorldBuilder::build`].
@@ -255,6 +260,7 @@ impl World {
             },
             checkpoint: None,
             timers: StageTimes::default(),
+            par: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter { name: "threads".into(), value: config.threads.to_string(), valid })?,
             materials,
             config,
         };
@@ -344,6 +350,7 @@ impl World {
             + self.s.wall_pairs.heap_bytes()
             + self.grid.heap_bytes()
             + self.s.x_ref.capacity() * std::mem::size_of::<Vec3>()
+            + self.par.heap_bytes()
     }
     /// Heap bytes of the rollback checkpoint.
     pub fn checkpoint_bytes(&self) -> usize {
@@ -603,6 +610,7 @@ impl World {
     fn rollback_to(&mut self, target: u64) {
         if let Some(c) = &self.checkpoint {
             self.s.clone_from(c);
+            self.par.rebuild(self.s.particles.len(), &self.s.pairs);
             while self.s.step < target {
                 if self.advance().is_err() {
                     break; // cannot happen: these steps succeeded before
@@ -696,60 +704,67 @@ impl World {
         let nm = self.materials.len();
         let s = &mut self.s;
         let p = &mut s.particles;
-        for f in p.force.iter_mut() {
-            *f = Vec3::ZERO;
+        if self.par.active() && (self.par.adj_start.len() != p.len() + 1 || self.par.out.len() != s.pairs.len()) {
+            self.par.rebuild(p.len(), &s.pairs);
         }
-        for t in p.torque.iter_mut() {
-            *t = Vec3::ZERO;
+        if !self.par.active() {
+            for f in p.force.iter_mut() {
+                *f = Vec3::ZERO;
+            }
+            for t in p.torque.iter_mut() {
+                *t = Vec3::ZERO;
+            }
         }
         let mut worst = (0.0, 0usize, 0usize, false);
         let mut contacts = 0usize;
         let mut sliding = 0usize;
 
         let pairs = &mut s.pairs;
-        for k in 0..pairs.a.len() {
-            let i = pairs.a[k] as usize;
-            let j = pairs.b[k] as usize;
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let d = p.x[i] - p.x[j];
-            let dist2 = d.length_squared();
-            let rs = ri + rj;
-            if dist2 >= rs * rs {
-                pairs.hist[k] = Vec3::ZERO;
-                if record {
-                    pairs.force[k] = Vec3::ZERO;
-                    pairs.normal[k] = 0.0;
-                }
-                continue;
+        let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
+        let law = Law { params: &self.pair_params, nm, model: &model, dt, tangential };
+        if self.par.active() {
+            let stats = self.par.pair_pass(&kin, &law, pairs);
+            contacts = stats.contacts;
+            sliding = stats.sliding;
+            if stats.worst.0 > worst.0 {
+                worst = (stats.worst.0, stats.worst.1, stats.worst.2, false);
             }
-            let dist = dist2.sqrt();
-            let n = d / dist;
-            let delta = rs - dist;
-            let ratio = delta / ri.min(rj);
-            if ratio > worst.0 {
-                worst = (ratio, i, j, false);
-            }
-            // Distances from the centres to the plane of the contact circle.
-            let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
-            let dj = dist - di;
-            let u = p.v[i] - p.v[j] - di * p.omega[i].cross(n) - dj * p.omega[j].cross(n);
-            let pp = &self.pair_params[p.material[i] as usize * nm + p.material[j] as usize];
-            let c: ContactForce = contact_force(
-                pp, &model, n, delta, ri * rj / rs, 1.0 / (p.inv_mass[i] + p.inv_mass[j]), u, dt,
-                &mut pairs.hist[k], tangential && pp.friction > 0.0,
-            );
-            p.force[i] += c.force;
-            p.force[j] -= c.force;
-            if tangential {
-                let nxt = n.cross(c.tangential);
-                p.torque[i] -= di * nxt;
-                p.torque[j] -= dj * nxt;
-            }
-            contacts += 1;
-            sliding += c.sliding as usize;
+            self.par.gather(&mut p.force, &mut p.torque, tangential);
             if record {
-                pairs.force[k] = c.force;
-                pairs.normal[k] = c.normal;
+                for k in 0..pairs.a.len() {
+                    let o = &self.par.out[k];
+                    pairs.force[k] = if o.touching { o.force } else { Vec3::ZERO };
+                    pairs.normal[k] = if o.touching { o.normal } else { 0.0 };
+                }
+            }
+        } else {
+            for k in 0..pairs.a.len() {
+                let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+                match eval_pair(&kin, &law, i, j, &mut pairs.hist[k]) {
+                    Some(o) => {
+                        if o.ratio > worst.0 {
+                            worst = (o.ratio, i, j, false);
+                        }
+                        p.force[i] += o.force;
+                        p.force[j] -= o.force;
+                        if tangential {
+                            p.torque[i] -= o.ti;
+                            p.torque[j] -= o.tj;
+                        }
+                        contacts += 1;
+                        sliding += o.sliding as usize;
+                        if record {
+                            pairs.force[k] = o.force;
+                            pairs.normal[k] = o.normal;
+                        }
+                    }
+                    None => {
+                        if record {
+                            pairs.force[k] = Vec3::ZERO;
+                            pairs.normal[k] = 0.0;
+                        }
+                    }
+                }
             }
         }
         self.timers.contacts += sw.lap();
@@ -839,6 +854,7 @@ impl World {
         s.wall_ref.extend(s.walls.iter().map(|w| w.point));
         s.needs_rebuild = false;
         s.stats.rebuilds += 1;
+        self.par.rebuild(s.particles.len(), &s.pairs);
     }
 
     /// Re-mixes the pair tables after a material or friction change.
@@ -930,6 +946,233 @@ impl World {
     pub fn state_hash(&self) -> u64 {
         let p = &self.s.particles;
         crate::math::hash_reals(p.x.iter().chain(&p.v).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]))
+    }
+}
+
+/// Read-only grain data of a force pass.
+pub(crate) struct Kin<'a> {
+    x: &'a [Vec3],
+    v: &'a [Vec3],
+    omega: &'a [Vec3],
+    radius: &'a [Real],
+    inv_mass: &'a [Real],
+    material: &'a [u32],
+}
+
+/// The contact law's inputs shared by all pairs of a pass.
+pub(crate) struct Law<'a> {
+    params: &'a [PairParams],
+    nm: usize,
+    model: &'a ContactModel,
+    dt: Real,
+    tangential: bool,
+}
+
+/// One grain pair's contribution: force on i (j gets −force) and the torques −d n × f_t.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PairOut {
+    force: Vec3,
+    ti: Vec3,
+    tj: Vec3,
+    normal: Real,
+    ratio: Real,
+    sliding: bool,
+    touching: bool,
+}
+
+/// Evaluates grain pair (i, j), advancing its history; `None` (and the history dropped) when the
+/// grains do not touch.
+#[inline(always)]
+fn eval_pair(k: &Kin, law: &Law, i: usize, j: usize, hist: &mut Vec3) -> Option<PairOut> {
+    let (ri, rj) = (k.radius[i], k.radius[j]);
+    let d = k.x[i] - k.x[j];
+    let dist2 = d.length_squared();
+    let rs = ri + rj;
+    if dist2 >= rs * rs {
+        *hist = Vec3::ZERO;
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let n = d / dist;
+    let delta = rs - dist;
+    // Distances from the centres to the plane of the contact circle.
+    let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
+    let dj = dist - di;
+    let u = k.v[i] - k.v[j] - di * k.omega[i].cross(n) - dj * k.omega[j].cross(n);
+    let pp = &law.params[k.material[i] as usize * law.nm + k.material[j] as usize];
+    let c: ContactForce = contact_force(
+        pp, law.model, n, delta, ri * rj / rs, 1.0 / (k.inv_mass[i] + k.inv_mass[j]), u, law.dt, hist,
+        law.tangential && pp.friction > 0.0,
+    );
+    let (ti, tj) = if law.tangential {
+        let nxt = n.cross(c.tangential);
+        (di * nxt, dj * nxt)
+    } else {
+        (Vec3::ZERO, Vec3::ZERO)
+    };
+    Some(PairOut { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding, touching: true })
+}
+
+/// Counters of a pair pass.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PassStats {
+    contacts: usize,
+    sliding: usize,
+    worst: (Real, usize, usize),
+}
+
+/// Buffers and threads of the parallel pair pass (feature `parallel`, native only). Pairs are
+/// evaluated in parallel into per-pair results; each grain then sums its pairs' results in
+/// increasing pair order, which is exactly the order of the serial pass, so the results are
+/// bit-identical whatever the thread count.
+#[derive(Clone, Default)]
+pub(crate) struct Parallel {
+    threads: usize,
+    #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    out: Vec<PairOut>,
+    /// Per grain, the range of its entries in `adj`.
+    adj_start: Vec<u32>,
+    /// Pair index × 2, + 1 when the grain is the pair's second member.
+    adj: Vec<u32>,
+}
+
+impl std::fmt::Debug for Parallel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Parallel {{ threads: {} }}", self.threads)
+    }
+}
+
+impl Parallel {
+    #[allow(unused_variables)]
+    fn new(threads: usize) -> std::result::Result<Parallel, String> {
+        if threads <= 1 {
+            return Ok(Parallel { threads: 1, ..Default::default() });
+        }
+        #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+        {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+            Ok(Parallel { threads, pool: Some(std::sync::Arc::new(pool)), ..Default::default() })
+        }
+        #[cfg(not(all(feature = "parallel", not(target_arch = "wasm32"))))]
+        {
+            Err("this build has no `parallel` feature (or targets wasm32): valid range is threads = 1".into())
+        }
+    }
+
+    #[inline]
+    fn active(&self) -> bool {
+        self.threads > 1
+    }
+
+    /// Rebuilds the grain → pairs adjacency after a neighbour-list rebuild.
+    fn rebuild(&mut self, n: usize, pairs: &PairList) {
+        if !self.active() {
+            return;
+        }
+        self.adj_start.clear();
+        self.adj_start.resize(n + 1, 0);
+        for k in 0..pairs.len() {
+            self.adj_start[pairs.a[k] as usize + 1] += 1;
+            self.adj_start[pairs.b[k] as usize + 1] += 1;
+        }
+        for q in 0..n {
+            self.adj_start[q + 1] += self.adj_start[q];
+        }
+        self.adj.clear();
+        self.adj.resize(2 * pairs.len(), 0);
+        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
+        for k in 0..pairs.len() {
+            let (a, b) = (pairs.a[k] as usize, pairs.b[k] as usize);
+            self.adj[fill[a] as usize] = 2 * k as u32;
+            fill[a] += 1;
+            self.adj[fill[b] as usize] = 2 * k as u32 + 1;
+            fill[b] += 1;
+        }
+        self.out.clear();
+        self.out.resize(pairs.len(), PairOut::default());
+    }
+
+    #[allow(unused_variables)]
+    fn pair_pass(&mut self, kin: &Kin, law: &Law, pairs: &mut PairList) -> PassStats {
+        #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+        {
+            use rayon::prelude::*;
+            let chunk = (pairs.len() / (8 * self.threads)).max(256);
+            let (a, b) = (&pairs.a, &pairs.b);
+            let pool = self.pool.as_ref().expect("pool");
+            let stats: Vec<PassStats> = pool.install(|| {
+                pairs.hist.par_chunks_mut(chunk).zip(self.out.par_chunks_mut(chunk)).enumerate().map(|(c, (h, o))| {
+                    let mut st = PassStats::default();
+                    for m in 0..h.len() {
+                        let k = c * chunk + m;
+                        let (i, j) = (a[k] as usize, b[k] as usize);
+                        match eval_pair(kin, law, i, j, &mut h[m]) {
+                            Some(out) => {
+                                if out.ratio > st.worst.0 {
+                                    st.worst = (out.ratio, i, j);
+                                }
+                                st.contacts += 1;
+                                st.sliding += out.sliding as usize;
+                                o[m] = out;
+                            }
+                            None => o[m].touching = false,
+                        }
+                    }
+                    st
+                }).collect()
+            });
+            let mut total = PassStats::default();
+            for st in stats {
+                total.contacts += st.contacts;
+                total.sliding += st.sliding;
+                if st.worst.0 > total.worst.0 {
+                    total.worst = st.worst;
+                }
+            }
+            total
+        }
+        #[cfg(not(all(feature = "parallel", not(target_arch = "wasm32"))))]
+        {
+            unreachable!("the parallel pass is only active with the `parallel` feature")
+        }
+    }
+
+    #[allow(unused_variables)]
+    fn gather(&self, force: &mut [Vec3], torque: &mut [Vec3], tangential: bool) {
+        #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+        {
+            use rayon::prelude::*;
+            let (out, adj, start) = (&self.out, &self.adj, &self.adj_start);
+            self.pool.as_ref().expect("pool").install(|| {
+                force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(q, (f, t))| {
+                    let (mut fq, mut tq) = (Vec3::ZERO, Vec3::ZERO);
+                    for &e in &adj[start[q] as usize..start[q + 1] as usize] {
+                        let o = &out[(e >> 1) as usize];
+                        if !o.touching {
+                            continue;
+                        }
+                        if e & 1 == 0 {
+                            fq += o.force;
+                            if tangential {
+                                tq -= o.ti;
+                            }
+                        } else {
+                            fq -= o.force;
+                            if tangential {
+                                tq -= o.tj;
+                            }
+                        }
+                    }
+                    *f = fq;
+                    *t = tq;
+                });
+            });
+        }
+    }
+
+    fn heap_bytes(&self) -> usize {
+        self.out.capacity() * std::mem::size_of::<PairOut>() + (self.adj.capacity() + self.adj_start.capacity()) * 4
     }
 }
 
