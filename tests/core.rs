@@ -86,7 +86,13 @@ fn contact_history_is_dropped_when_a_contact_opens() {
 #[test]
 fn time_step_above_the_critical_step_is_refused_with_the_criterion() {
     let config = WorldConfig { dt: 1e-3, ..Default::default() };
-    let err = gas_box(3, 1e-3, 2.1e-3, 0.1, 0.0, frictional(), config, 1).build().unwrap_err();
+    // With friction the faster tangential mode binds, below the Rayleigh step.
+    let err = gas_box(3, 1e-3, 2.1e-3, 0.1, 0.0, frictional(), config.clone(), 1).build().unwrap_err();
+    assert!(err.to_string().contains("tangential"), "{err}");
+    // Without friction and with slow impacts expected, the Rayleigh step binds.
+    let frictionless = Material { friction: 0.0, ..frictional() };
+    let slow = WorldConfig { expected_max_speed: 0.01, ..config };
+    let err = gas_box(3, 1e-3, 2.1e-3, 0.001, 0.0, frictionless, slow, 1).build().unwrap_err();
     match &err {
         Error::TimeStepTooLarge { dt, critical, criterion } => {
             assert_eq!(*dt, 1e-3);

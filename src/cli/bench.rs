@@ -10,7 +10,10 @@ use serde_json::json;
 use std::path::Path;
 
 /// Steps the packing `steps` times and prints one JSON line.
-pub fn bench(packing: &Path, steps: u64, threads: usize, set: &[String]) -> Result<()> {
+pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &[String]) -> Result<()> {
+    let tiles = replicate.split_once('x').and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))
+        .filter(|(a, b)| *a >= 1 && *b >= 1)
+        .ok_or_else(|| Error::InvalidParameter { name: "replicate".into(), value: replicate.into(), valid: "NXxNZ with NX, NZ ≥ 1, e.g. 4x4".into() })?;
     let mut p = SiloParams::default();
     p.threads = threads;
     for s in set {
@@ -18,7 +21,16 @@ pub fn bench(packing: &Path, steps: u64, threads: usize, set: &[String]) -> Resu
         p.set(k, v)?;
     }
     let text = std::fs::read_to_string(packing).map_err(|e| Error::Scene(format!("cannot read {}: {e}", packing.display())))?;
-    let grains = parse_packing(&text)?;
+    let base = parse_packing(&text)?;
+    let mut grains = Vec::with_capacity(base.len() * tiles.0 * tiles.1);
+    for tx in 0..tiles.0 {
+        for tz in 0..tiles.1 {
+            let shift = crate::math::Vec3::new(tx as f64 * p.length, 0.0, tz as f64 * p.width);
+            grains.extend(base.iter().map(|(x, r)| (*x + shift, *r)));
+        }
+    }
+    p.length *= tiles.0 as f64;
+    p.width *= tiles.1 as f64;
     let mut world = p.world_from_packing(&grains)?;
     world.set_timing(true);
     let bar = ProgressBar::new(steps);
@@ -39,6 +51,7 @@ pub fn bench(packing: &Path, steps: u64, threads: usize, set: &[String]) -> Resu
     let t = world.timers();
     let line = json!({
         "particles": n,
+        "replicate": replicate,
         "steps": steps,
         "threads": threads,
         "seconds": seconds,

@@ -52,6 +52,9 @@ pub enum Command {
         /// Worker threads (1 without the `parallel` feature).
         #[arg(long, default_value_t = 1)]
         threads: usize,
+        /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
+        #[arg(long, default_value = "1x1")]
+        replicate: String,
         /// Silo parameter overrides, `key=value` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -71,7 +74,7 @@ pub enum Command {
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
-        Command::Bench { packing, steps, threads, set } => bench::bench(&packing, steps, threads, &set),
+        Command::Bench { packing, steps, threads, replicate, set } => bench::bench(&packing, steps, threads, &replicate, &set),
         Command::Validate { json, only } => return validate_cmd(json, &only),
     };
     match r {

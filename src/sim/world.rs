@@ -32,11 +32,14 @@ pub struct Guard {
     /// Whether `dt` is checked against the critical step at set-up. Default: `true`. Switched off
     /// only by stability tests that drive the integrator past its limit on purpose.
     pub check_time_step: bool,
+    /// A run stops when a grain travels more than this fraction of its radius in one step, since
+    /// it could then pass through a contact unseen (tunnelling). Default: `0.5`.
+    pub max_travel_ratio: Real,
 }
 
 impl Default for Guard {
     fn default() -> Self {
-        Guard { max_overlap_ratio: 0.25, max_initial_overlap: 0.05, check_time_step: true }
+        Guard { max_overlap_ratio: 0.25, max_initial_overlap: 0.05, check_time_step: true, max_travel_ratio: 0.5 }
     }
 }
 
@@ -62,6 +65,9 @@ pub struct WorldConfig {
     pub record_forces: bool,
     /// Whether stage timers run (native only). Default: `false`.
     pub timing: bool,
+    /// What a scene does not need, decided once (each switch can be turned off to show that the
+    /// results do not change).
+    pub skips: Skips,
     /// Worker threads of the pair pass (> 1 needs the `parallel` feature; results are the same
     /// bits for every count). Default: `1`.
     pub threads: usize,
@@ -80,7 +86,25 @@ impl Default for WorldConfig {
             record_forces: false,
             timing: false,
             threads: 1,
+            skips: Skips::default(),
         }
+    }
+}
+
+/// Stages skipped when a scene does not need them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Skips {
+    /// No tangential history, torques or rotation when every friction coefficient is zero.
+    /// Default: `true`.
+    pub frictionless_tangential: bool,
+    /// Neighbour lists rebuilt only when something moved half the skin (`false`: every step).
+    /// Default: `true`.
+    pub rebuild_on_skin: bool,
+}
+
+impl Default for Skips {
+    fn default() -> Self {
+        Skips { frictionless_tangential: true, rebuild_on_skin: true }
     }
 }
 
@@ -106,9 +130,12 @@ pub struct StepStats {
 pub struct CriticalStep {
     /// Rayleigh-wave step min π R √(ρ/G)/(0.1631ν + 0.8766) over the grains (s).
     pub rayleigh: Real,
-    /// Velocity-Verlet stability limit of the stiffest Hertz contact at the expected impact speed,
-    /// 2/ω with ω² = S_n(δ_max)/m* (s) (≈ 0.5 t_c).
+    /// Velocity-Verlet stability limit of the stiffest Hertz contact's normal mode at the expected
+    /// impact speed: 2(√(1+ζ²) − ζ)/ω with ω² = S_n(δ_max)/m* and the dashpot's damping ratio ζ (s).
     pub hertz: Real,
+    /// The same for the tangential mode (when friction acts): ω_t² = 3.5 k_t(δ_max)/m*, since a
+    /// sphere's contact point answers a tangential force with 1/m + R²/I = 3.5/m (s).
+    pub tangential: Real,
     /// Hertz contact duration t_c = 2.868 (m*²/(R* E*² v))^{1/5} of that contact (s).
     pub contact_time: Real,
 }
@@ -116,7 +143,14 @@ pub struct CriticalStep {
 impl CriticalStep {
     /// The binding limit (s) and its name.
     pub fn limit(&self) -> (Real, &'static str) {
-        if self.rayleigh <= self.hertz { (self.rayleigh, "Rayleigh") } else { (self.hertz, "Hertz contact") }
+        let mut best = (self.rayleigh, "Rayleigh");
+        if self.hertz < best.0 {
+            best = (self.hertz, "Hertz normal-contact");
+        }
+        if self.tangential < best.0 {
+            best = (self.tangential, "Hertz–Mindlin tangential-contact");
+        }
+        best
     }
 }
 
@@ -376,14 +410,38 @@ impl World {
         let mut rayleigh = f64::INFINITY;
         let mut hertz = f64::INFINITY;
         let mut contact_time = f64::INFINITY;
+        let mut tangential = f64::INFINITY;
+        let model = self.config.model;
+        let friction = self.tangential;
         let mut consider = |pp: &PairParams, r_star: Real, m_star: Real| {
-            // Peak overlap of a head-on impact at speed v, the stiffness there, and 2/ω.
+            // Peak overlap of a head-on impact at speed v, the stiffnesses and dashpots there, and
+            // the stability limit 2(√(1+ζ²) − ζ)/ω of velocity Verlet for a damped oscillator.
             let d = pow(15.0 * m_star * v * v / (16.0 * pp.e_star * r_star.sqrt()), 0.4);
-            let s_n = 2.0 * pp.e_star * (r_star * d).sqrt();
-            let lim = 2.0 / (s_n / m_star).sqrt();
+            let a = (r_star * d).sqrt();
+            let s_n = 2.0 * pp.e_star * a;
+            let (g_n, g_t) = match model.damping {
+                super::material::Damping::Restitution => {
+                    let g = pp.gn_factor * (a * m_star).sqrt();
+                    (g, g * pp.gt_factor)
+                }
+                super::material::Damping::Constant { .. } => (pp.gn_factor, pp.gt_factor),
+            };
+            let limit = |k: Real, m: Real, g: Real| {
+                let w = (k / m).sqrt();
+                let z = g / (2.0 * (k * m).sqrt());
+                2.0 * ((1.0 + z * z).sqrt() - z) / w
+            };
+            let lim = limit(s_n, m_star, g_n);
             if lim < hertz {
                 hertz = lim;
                 contact_time = 2.868 * pow(m_star * m_star / (r_star * pp.e_star * pp.e_star * v), 0.2);
+            }
+            if friction && pp.friction > 0.0 {
+                let k_t = match model.tangential_stiffness {
+                    super::material::TangentialStiffness::Mindlin => 8.0 * pp.g_star * a,
+                    super::material::TangentialStiffness::Constant(k) => k,
+                };
+                tangential = tangential.min(limit(k_t, m_star / 3.5, g_t));
             }
         };
         for a in 0..nm {
@@ -405,7 +463,7 @@ impl World {
                 consider(&self.wall_params[w * nm + a], r_min[a], mass_a);
             }
         }
-        CriticalStep { rayleigh, hertz, contact_time }
+        CriticalStep { rayleigh, hertz, tangential, contact_time }
     }
 
     // ----- live changes (the app's panel, scene controllers) -----
@@ -630,13 +688,26 @@ impl World {
         let half = 0.5 * dt;
         let mut max_disp2: Real = 0.0;
         let mut max_step2: Real = 0.0;
+        let mut max_travel2: Real = 0.0;
         for i in 0..p.x.len() {
             let v = p.v[i] + half * (p.force[i] * p.inv_mass[i] + g);
             p.v[i] = v;
             let dx = dt * v;
-            max_step2 = max_step2.max(dx.length_squared());
+            let l2 = dx.length_squared();
+            max_step2 = max_step2.max(l2);
+            max_travel2 = max_travel2.max(l2 / (p.radius[i] * p.radius[i]));
             p.x[i] += dx;
             max_disp2 = max_disp2.max((p.x[i] - self.s.x_ref[i]).length_squared());
+        }
+        let travel_limit = self.config.guard.max_travel_ratio;
+        if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
+            let i = (0..p.x.len()).max_by(|&a, &b| {
+                let ra = (dt * p.v[a]).length() / p.radius[a];
+                let rb = (dt * p.v[b]).length() / p.radius[b];
+                ra.total_cmp(&rb)
+            }).unwrap_or(0);
+            return Err(format!("grain {i} travelled {:.3} of its radius in one step (guard limit {travel_limit}): \
+                                contacts could be missed", (dt * p.v[i]).length() / p.radius[i]));
         }
         if self.tangential {
             for i in 0..p.x.len() {
@@ -661,7 +732,7 @@ impl World {
         self.timers.integration += sw.lap();
 
         // 2. Neighbours, only when the skin is used up.
-        if self.s.needs_rebuild || max_disp2.sqrt() + wall_disp > 0.5 * self.skin {
+        if self.s.needs_rebuild || max_disp2.sqrt() + wall_disp > 0.5 * self.skin || !self.config.skips.rebuild_on_skin {
             self.rebuild();
             self.timers.neighbours += sw.lap();
         }
@@ -721,7 +792,7 @@ impl World {
 
         let pairs = &mut s.pairs;
         let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
-        let law = Law { params: &self.pair_params, nm, model: &model, dt, tangential };
+        let law = Law { params: &self.pair_params, nm, model: &model, dt, tangential, skip_frictionless: self.config.skips.frictionless_tangential };
         if self.par.active() {
             let stats = self.par.pair_pass(&kin, &law, pairs);
             contacts = stats.contacts;
@@ -800,7 +871,7 @@ impl World {
             let pp = &self.wall_params[w * nm + p.material[i] as usize];
             let c = contact_force(
                 pp, &model, n, delta, ri, 1.0 / p.inv_mass[i], u, dt, &mut wp.hist[k],
-                tangential && pp.friction > 0.0,
+                tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential),
             );
             p.force[i] += c.force;
             if tangential {
@@ -877,7 +948,8 @@ impl World {
         }
         let used: Vec<bool> = (0..nm).map(|m| self.s.particles.material.contains(&(m as u32))).collect();
         self.tangential = (0..nm).any(|m| used[m] && self.materials[m].friction > 0.0)
-            || self.s.walls.iter().any(|w| w.friction > 0.0);
+            || self.s.walls.iter().any(|w| w.friction > 0.0)
+            || !self.config.skips.frictionless_tangential;
     }
 
     fn check_container(&self) -> Result<()> {
@@ -966,6 +1038,7 @@ pub(crate) struct Law<'a> {
     model: &'a ContactModel,
     dt: Real,
     tangential: bool,
+    skip_frictionless: bool,
 }
 
 /// One grain pair's contribution: force on i (j gets −force) and the torques −d n × f_t.
@@ -1002,7 +1075,7 @@ fn eval_pair(k: &Kin, law: &Law, i: usize, j: usize, hist: &mut Vec3) -> Option<
     let pp = &law.params[k.material[i] as usize * law.nm + k.material[j] as usize];
     let c: ContactForce = contact_force(
         pp, law.model, n, delta, ri * rj / rs, 1.0 / (k.inv_mass[i] + k.inv_mass[j]), u, law.dt, hist,
-        law.tangential && pp.friction > 0.0,
+        law.tangential && (pp.friction > 0.0 || !law.skip_frictionless),
     );
     let (ti, tj) = if law.tangential {
         let nxt = n.cross(c.tangential);
