@@ -6,6 +6,7 @@ use crate::scene::impact::ImpactParams;
 use crate::scene::silo::SiloParams;
 
 mod bench;
+mod tradeoff;
 pub mod plot;
 mod silo;
 use crate::scene::params::split_assignment;
@@ -59,6 +60,18 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Run time against error: sweep dt (fraction of the critical step) and E; CSV, PNG, Pareto front.
+    Tradeoff {
+        /// Output folder.
+        #[arg(long, default_value = "out/tradeoff")]
+        out: PathBuf,
+        /// Two points per knob (for the test suite).
+        #[arg(long)]
+        quick: bool,
+        /// Grains of the small silo of each point.
+        #[arg(long, default_value_t = 500)]
+        silo_count: u64,
+    },
     /// Run the analytic validation cases; exits non-zero if any is out of tolerance.
     Validate {
         /// Print one JSON object instead of a table.
@@ -74,6 +87,7 @@ pub enum Command {
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
+        Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
         Command::Bench { packing, steps, threads, replicate, set } => bench::bench(&packing, steps, threads, &replicate, &set),
         Command::Validate { json, only } => return validate_cmd(json, &only),
     };

@@ -6,13 +6,19 @@
 //! lattice jams with σ_yy peaking at mid-depth, and after any pour the side-wall friction is barely
 //! mobilised. So the fill rains grains in from above the current free surface at a controlled
 //! rate (seeded), and before measuring the wall friction is mobilised, as experiments do: by
-//! default the four side walls slide up by `mobilize` at a quasi-static speed, so that every
-//! grain–wall contact slides at once and the friction on the grains points up along the whole
-//! height — Janssen's premise of walls at incipient failure. The alternative
-//! (`mobilize_by = floor`), lowering the floor like the piston of Vanel & Clément (1999) and Ovarlez
-//! et al. (2003), only reaches the grains within about y0 of the floor: in the 10,000-grain column
-//! (≈ 9 y0 tall) the walls hold the column above, the top 20 mm kept a slightly negative
-//! mobilisation (−0.02 … −0.11) and σ_yy peaked at mid-depth (420 Pa at 55 mm, 250–270 Pa below).
+//! default the four side walls slide up by `mobilize` = one grain diameter at a quasi-static
+//! speed, so that every grain–wall contact slides and the friction on the grains points up along
+//! the whole height — Janssen's premise of walls at incipient failure.
+//!
+//! Measured on the 10,000-grain default column (≈ 9 y0 tall), which is why the defaults are so:
+//! - lowering the floor by 0.1 d (`mobilize_by = floor`, the piston of Vanel & Clément 1999 and
+//!   Ovarlez et al. 2003) only reaches the grains within about y0 of the floor; the walls hold the
+//!   column above, the top 20 mm kept a mobilisation of −0.02 … −0.11 and σ_yy peaked at mid-depth
+//!   (420 Pa at 55 mm against 250–270 Pa below);
+//! - sliding the walls up by only 0.1 d lifts the light top grains with the walls, which fall back
+//!   when they stop: the same unmobilised top and mid-depth peak (412 Pa at 54 mm);
+//! - sliding them by 1 d mobilises the whole height (≈ 0.5 in every slab) and σ_yy rises
+//!   monotonically to saturation.
 
 use super::params::{KeySpec, SceneParams, parse_count, parse_real};
 use crate::error::{Error, Result, check, check_positive};
@@ -43,7 +49,7 @@ pub struct SiloParams {
     pub dt: Real,
     /// Verlet skin (m). Default: 0.1 d = `2e-4`.
     pub skin: Real,
-    /// Motion (side walls up, or floor down) that mobilises the wall friction (m). Default: 0.1 d = `2e-4`.
+    /// Motion (side walls up, or floor down) that mobilises the wall friction (m). Default: 1 d = `2e-3`.
     pub mobilize: Real,
     /// Speed of the mobilising motion (m/s); quasi-static (inertial number ~ 3e-3). Default: `0.005`.
     pub mobilize_speed: Real,
@@ -82,7 +88,7 @@ impl Default for SiloParams {
             seed: 1,
             dt: 4e-6,
             skin: 2e-4,
-            mobilize: 2e-4,
+            mobilize: 2e-3,
             mobilize_speed: 0.005,
             mobilize_by: Mobilize::Walls,
             pour_speed: 0.5,
@@ -113,7 +119,7 @@ const KEYS: &[KeySpec] = &[
     KeySpec { name: "seed", unit: "", doc: "seed of the pour (default 1)" },
     KeySpec { name: "dt", unit: "s", doc: "time step (default 4e-6)" },
     KeySpec { name: "skin", unit: "m", doc: "Verlet skin (default 2e-4)" },
-    KeySpec { name: "mobilize", unit: "m", doc: "motion that mobilises the wall friction (default 2e-4)" },
+    KeySpec { name: "mobilize", unit: "m", doc: "motion that mobilises the wall friction (default 2e-3)" },
     KeySpec { name: "mobilize_speed", unit: "m/s", doc: "speed of the mobilising motion (default 0.005)" },
     KeySpec { name: "mobilize_by", unit: "text", doc: "walls (slide up, default) or floor (lower)" },
     KeySpec { name: "pour_speed", unit: "m/s", doc: "release speed of the rain (default 0.5)" },
