@@ -40,9 +40,10 @@ impl Reference {
                     self.springs.remove(&(i, j));
                     continue;
                 }
-                let nrm = d / dist;
+                let inv = 1.0 / dist;
+                let nrm = d * inv;
                 let (ri, rj) = (self.r[i], self.r[j]);
-                let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
+                let di = 0.5 * (dist + (ri * ri - rj * rj) * inv);
                 let dj = dist - di;
                 let u = self.v[i] - self.v[j] - di * self.w[i].cross(nrm) - dj * self.w[j].cross(nrm);
                 let m_star = 1.0 / (1.0 / self.m[i] + 1.0 / self.m[j]);

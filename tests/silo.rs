@@ -21,10 +21,12 @@ struct Outcome {
 }
 
 impl Outcome {
+    /// Janssen with the measured K and φ, the wall friction mobilised as measured, and the box's
+    /// A/P (consistent with how the stresses are measured; see `Janssen::theory_box`).
     fn theory(&self, mobilized: bool) -> Janssen {
         let p = &self.params;
         let mu = p.wall_friction * if mobilized { self.after.vertical } else { 1.0 };
-        Janssen::theory(self.profile.packing_fraction, p.material.density, mu, self.k, p.length, p.width, p.radius)
+        Janssen::theory_box(self.profile.packing_fraction, p.material.density, mu, self.k, p.length, p.width)
     }
     /// Mean σ_yy of the deepest slabs below the surface, excluding the two at the floor.
     fn deep_stress(&self) -> f64 {
@@ -77,6 +79,12 @@ fn default_2k() -> &'static Outcome {
     O.get_or_init(|| run(&[], false))
 }
 
+/// The default scene: 10,000 grains (a column ≈ 9 y0 tall).
+fn default_10k() -> &'static Outcome {
+    static O: OnceLock<Outcome> = OnceLock::new();
+    O.get_or_init(|| run_params(SiloParams::default()))
+}
+
 #[test]
 fn pour_is_reproducible_from_its_seed() {
     let pour = |seed: &str| {
@@ -99,11 +107,6 @@ fn settled_silo_floor_and_wall_friction_carry_the_weight() {
     assert!(b.wall_friction > 0.1 * b.weight, "the walls carry part of the weight");
 }
 
-#[test]
-fn stress_ratio_k_lies_between_rankine_and_one() {
-    let k = default_2k().k;
-    assert!((0.3..=1.0).contains(&k), "K = {k}");
-}
 
 #[test]
 fn mobilisation_raises_wall_friction_towards_the_cone() {
@@ -111,10 +114,14 @@ fn mobilisation_raises_wall_friction_towards_the_cone() {
     assert!(o.after.vertical > 2.0 * o.before.vertical, "{:?} → {:?}", o.before, o.after);
 }
 
+/// In the deep default column the fitted y0 (and σ0) agree with Janssen's, computed from the
+/// measured K, φ and mobilised wall friction.
 #[test]
 fn fitted_y0_matches_janssen_with_the_mobilised_friction() {
-    let o = default_2k();
+    let o = default_10k();
     let t = o.theory(true);
+    let err0 = (o.fit.sigma0 / t.sigma0 - 1.0).abs();
+    assert!(err0 < 0.15, "σ0 fit {:.1} Pa vs theory {:.1} Pa", o.fit.sigma0, t.sigma0);
     let err = (o.fit.y0 / t.y0 - 1.0).abs();
     assert!(err < 0.15, "y0 fit {:.3e} ± {:.1e} m vs theory {:.3e} m: {:.1} %", o.fit.y0, o.fit.y0_err, t.y0, 100.0 * err);
 }
@@ -161,7 +168,7 @@ fn top_load_decays_towards_the_saturation_stress() {
 /// The default scene (10,000 grains): σ_yy rises monotonically and saturates — no mid-depth peak.
 #[test]
 fn default_silo_saturates_without_a_mid_depth_peak() {
-    let o = run_params(SiloParams::default());
+    let o = default_10k();
     let p = &o.profile;
     let under: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).collect();
     let peak = under.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);

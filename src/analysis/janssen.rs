@@ -23,8 +23,19 @@ pub struct Janssen {
 }
 
 impl Janssen {
-    /// Theory for packing fraction `phi`, grain density `rho` (kg/m³), wall friction `mu_w`,
-    /// stress ratio `k`, box `length` × `width` (m) and grain radius `r` (m).
+    /// The box form y0 = A/(P μ_w K) with the full cross-section A = L W and perimeter
+    /// P = 2(L + W): consistent with how grainlab measures σ_yy (force over L W), φ (grain volume
+    /// over L W h) and the wall stress (force over P h), so that in the saturated region the wall
+    /// friction μ_w K σ P carries exactly the weight φ ρ g A. The course's form [`Janssen::theory`]
+    /// uses the area and perimeter reachable by grain centres, 10 % smaller in A/P for r = 1 mm in a
+    /// 20 mm box.
+    pub fn theory_box(phi: Real, rho: Real, mu_w: Real, k: Real, length: Real, width: Real) -> Janssen {
+        let y0 = length * width / (2.0 * (length + width) * mu_w * k);
+        Janssen { y0, sigma0: phi * rho * STANDARD_GRAVITY * y0 }
+    }
+
+    /// The course's theory for packing fraction `phi`, grain density `rho` (kg/m³), wall friction
+    /// `mu_w`, stress ratio `k`, box `length` × `width` (m) and grain radius `r` (m).
     pub fn theory(phi: Real, rho: Real, mu_w: Real, k: Real, length: Real, width: Real, r: Real) -> Janssen {
         let y0 = (length - 2.0 * r) * (width - 2.0 * r) / ((length + width - 4.0 * r) * 2.0 * mu_w * k);
         Janssen { y0, sigma0: phi * rho * STANDARD_GRAVITY * y0 }

@@ -31,7 +31,7 @@ pub fn profile_png(path: &Path, p: &Profile, theory: &Janssen, mobilized: &Janss
     let s_max = p.slabs.iter().map(|s| s.sigma_yy().max(s.sigma_rr())).fold(0.0, Real::max)
         .max(theory.sigma0).max(fit.sigma0).max(q0) * 1.1;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Janssen silo: y0 fit {:.1} ± {:.1} mm, theory {:.1} mm (μ_w), {:.1} mm (mobilised)",
+        .caption(format!("Janssen silo: y0 fit {:.1} ± {:.1} mm; theory {:.1} mm (μ_w), {:.1} mm (mobilised μ_w, box A/P)",
             fit.y0 * 1e3, fit.y0_err * 1e3, theory.y0 * 1e3, mobilized.y0 * 1e3), ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
@@ -48,9 +48,9 @@ pub fn profile_png(path: &Path, p: &Profile, theory: &Janssen, mobilized: &Janss
     let zs: Vec<Real> = (0..=200).map(|k| depth_max * 1e-3 * k as Real / 200.0).collect();
     let line = |f: &dyn Fn(Real) -> Real| zs.iter().map(|z| (f(*z), z * 1e3)).collect::<Vec<_>>();
     chart.draw_series(LineSeries::new(line(&|z| theory.sigma_yy(z, q0)), BLACK.stroke_width(2)))
-        .map_err(err)?.label("Janssen, measured K, μ_w").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        .map_err(err)?.label("Janssen, measured K, μ_w (course formula)").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     chart.draw_series(LineSeries::new(line(&|z| mobilized.sigma_yy(z, q0)), GREEN.stroke_width(2)))
-        .map_err(err)?.label("Janssen, measured K, mobilised μ_w").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2)));
+        .map_err(err)?.label("Janssen, measured K, mobilised μ_w (A = LW, P = 2(L+W))").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2)));
     chart.draw_series(LineSeries::new(line(&|z| janssen::curve(fit.sigma0, fit.y0, q0, z)), BLUE.stroke_width(1)))
         .map_err(err)?.label("fit σ0 (1 − e^(−z/y0)) + Q0 e^(−z/y0)").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(1)));
     chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 15))

@@ -43,6 +43,7 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
     let (rho, mu_w) = (params.material.density, params.wall_friction);
     let theory = Janssen::theory(phi, rho, mu_w, k_bulk, params.length, params.width, params.radius);
     let theory_mob = Janssen::theory(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width, params.radius);
+    let box_mob = Janssen::theory_box(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width);
     let fb = silo.force_balance();
     let summary = json!({
         "scene": name,
@@ -61,6 +62,7 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
             "y0_fit": fit.y0, "y0_fit_err": fit.y0_err, "sigma0_fit": fit.sigma0, "sigma0_fit_err": fit.sigma0_err, "fit_rms": fit.rms,
             "y0_theory": theory.y0, "sigma0_theory": theory.sigma0,
             "y0_theory_mobilized": theory_mob.y0, "sigma0_theory_mobilized": theory_mob.sigma0,
+            "y0_theory_mobilized_box": box_mob.y0, "sigma0_theory_mobilized_box": box_mob.sigma0,
             "K_from_y0_fit": theory.y0 * k_bulk / fit.y0,
             "K_from_y0_fit_mobilized": theory_mob.y0 * k_bulk / fit.y0,
         },
@@ -73,7 +75,7 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
             s.packing_fraction, s.wall_mobilized, theory.sigma_yy(s.depth, q0), janssen::curve(fit.sigma0, fit.y0, q0, s.depth)));
     }
     std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
-    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &theory_mob, &fit, q0)?;
+    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, &fit, q0)?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())
 }

@@ -1066,10 +1066,11 @@ fn eval_pair(k: &Kin, law: &Law, i: usize, j: usize, hist: &mut Vec3) -> Option<
         return None;
     }
     let dist = dist2.sqrt();
-    let n = d / dist;
+    let inv = 1.0 / dist;
+    let n = d * inv;
     let delta = rs - dist;
     // Distances from the centres to the plane of the contact circle.
-    let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
+    let di = 0.5 * (dist + (ri * ri - rj * rj) * inv);
     let dj = dist - di;
     let u = k.v[i] - k.v[j] - di * k.omega[i].cross(n) - dj * k.omega[j].cross(n);
     let pp = &law.params[k.material[i] as usize * law.nm + k.material[j] as usize];
