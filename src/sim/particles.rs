@@ -81,6 +81,8 @@ impl Particles {
     pub fn heap_bytes(&self) -> usize {
         let v3 = std::mem::size_of::<Vec3>();
         let r = std::mem::size_of::<Real>();
-        self.x.capacity() * v3 * 5 + self.radius.capacity() * r * 3 + self.material.capacity() * 4
+        (self.x.capacity() + self.v.capacity() + self.omega.capacity() + self.force.capacity() + self.torque.capacity()) * v3
+            + (self.radius.capacity() + self.inv_mass.capacity() + self.inv_inertia.capacity()) * r
+            + self.material.capacity() * 4
     }
 }

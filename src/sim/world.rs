@@ -274,6 +274,14 @@ impl World {
             check_positive("skin", skin, "m")?;
         }
         let n_walls = walls.len();
+        let mut particles = particles;
+        for v in [&mut particles.x, &mut particles.v, &mut particles.omega, &mut particles.force, &mut particles.torque] {
+            v.shrink_to_fit();
+        }
+        for v in [&mut particles.radius, &mut particles.inv_mass, &mut particles.inv_inertia] {
+            v.shrink_to_fit();
+        }
+        particles.material.shrink_to_fit();
         let mut world = World {
             tangential: false,
             pair_params: Vec::new(),
@@ -809,33 +817,45 @@ impl World {
                 }
             }
         } else {
-            for k in 0..pairs.a.len() {
-                let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
-                match eval_pair(&kin, &law, i, j, &mut pairs.hist[k]) {
-                    Some(o) => {
-                        if o.ratio > worst.0 {
-                            worst = (o.ratio, i, j, false);
+            // Pairs come sorted by i: load grain i once and keep its force and torque in
+            // registers while its pairs are summed (in the same order as grain by grain).
+            let np = pairs.a.len();
+            let mut k = 0;
+            while k < np {
+                let i = pairs.a[k] as usize;
+                let gi = kin.grain(i);
+                let (mut fi, mut ti) = (p.force[i], p.torque[i]);
+                while k < np && pairs.a[k] as usize == i {
+                    let j = pairs.b[k] as usize;
+                    match eval_pair(&kin, &law, &gi, j, &mut pairs.hist[k]) {
+                        Some(o) => {
+                            if o.ratio > worst.0 {
+                                worst = (o.ratio, i, j, false);
+                            }
+                            fi += o.force;
+                            p.force[j] -= o.force;
+                            if tangential {
+                                ti -= o.ti;
+                                p.torque[j] -= o.tj;
+                            }
+                            contacts += 1;
+                            sliding += o.sliding as usize;
+                            if record {
+                                pairs.force[k] = o.force;
+                                pairs.normal[k] = o.normal;
+                            }
                         }
-                        p.force[i] += o.force;
-                        p.force[j] -= o.force;
-                        if tangential {
-                            p.torque[i] -= o.ti;
-                            p.torque[j] -= o.tj;
-                        }
-                        contacts += 1;
-                        sliding += o.sliding as usize;
-                        if record {
-                            pairs.force[k] = o.force;
-                            pairs.normal[k] = o.normal;
+                        None => {
+                            if record {
+                                pairs.force[k] = Vec3::ZERO;
+                                pairs.normal[k] = 0.0;
+                            }
                         }
                     }
-                    None => {
-                        if record {
-                            pairs.force[k] = Vec3::ZERO;
-                            pairs.normal[k] = 0.0;
-                        }
-                    }
+                    k += 1;
                 }
+                p.force[i] = fi;
+                p.torque[i] = ti;
             }
         }
         self.timers.contacts += sw.lap();
@@ -1053,18 +1073,43 @@ pub(crate) struct PairOut {
     touching: bool,
 }
 
+/// The first grain of a pair, loaded once for all its pairs (the list is sorted by i).
+#[derive(Clone, Copy)]
+pub(crate) struct Grain {
+    x: Vec3,
+    v: Vec3,
+    omega: Vec3,
+    r: Real,
+    inv_mass: Real,
+    material: usize,
+}
+
+impl Kin<'_> {
+    #[inline(always)]
+    fn grain(&self, i: usize) -> Grain {
+        Grain { x: self.x[i], v: self.v[i], omega: self.omega[i], r: self.radius[i], inv_mass: self.inv_mass[i], material: self.material[i] as usize }
+    }
+}
+
 /// Evaluates grain pair (i, j), advancing its history; `None` (and the history dropped) when the
 /// grains do not touch.
 #[inline(always)]
-fn eval_pair(k: &Kin, law: &Law, i: usize, j: usize, hist: &mut Vec3) -> Option<PairOut> {
-    let (ri, rj) = (k.radius[i], k.radius[j]);
-    let d = k.x[i] - k.x[j];
+fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Option<PairOut> {
+    debug_assert!(j < k.x.len());
+    // SAFETY: pair lists hold grain ids below the grain count (built from 0..n by the grid, and
+    // rebuilt whenever grains are added), and every field slice has that length.
+    let (xj, rj) = unsafe { (*k.x.get_unchecked(j), *k.radius.get_unchecked(j)) };
+    let ri = gi.r;
+    let d = gi.x - xj;
     let dist2 = d.length_squared();
     let rs = ri + rj;
     if dist2 >= rs * rs {
         *hist = Vec3::ZERO;
         return None;
     }
+    let (vj, wj, imj, mj) = unsafe {
+        (*k.v.get_unchecked(j), *k.omega.get_unchecked(j), *k.inv_mass.get_unchecked(j), *k.material.get_unchecked(j) as usize)
+    };
     let dist = dist2.sqrt();
     let inv = 1.0 / dist;
     let n = d * inv;
@@ -1072,10 +1117,10 @@ fn eval_pair(k: &Kin, law: &Law, i: usize, j: usize, hist: &mut Vec3) -> Option<
     // Distances from the centres to the plane of the contact circle.
     let di = 0.5 * (dist + (ri * ri - rj * rj) * inv);
     let dj = dist - di;
-    let u = k.v[i] - k.v[j] - di * k.omega[i].cross(n) - dj * k.omega[j].cross(n);
-    let pp = &law.params[k.material[i] as usize * law.nm + k.material[j] as usize];
+    let u = gi.v - vj - di * gi.omega.cross(n) - dj * wj.cross(n);
+    let pp = if law.nm == 1 { &law.params[0] } else { &law.params[gi.material * law.nm + mj] };
     let c: ContactForce = contact_force(
-        pp, law.model, n, delta, ri * rj / rs, 1.0 / (k.inv_mass[i] + k.inv_mass[j]), u, law.dt, hist,
+        pp, law.model, n, delta, ri * rj / rs, 1.0 / (gi.inv_mass + imj), u, law.dt, hist,
         law.tangential && (pp.friction > 0.0 || !law.skip_frictionless),
     );
     let (ti, tj) = if law.tangential {
@@ -1181,7 +1226,7 @@ impl Parallel {
                     for m in 0..h.len() {
                         let k = c * chunk + m;
                         let (i, j) = (a[k] as usize, b[k] as usize);
-                        match eval_pair(kin, law, i, j, &mut h[m]) {
+                        match eval_pair(kin, law, &kin.grain(i), j, &mut h[m]) {
                             Some(out) => {
                                 if out.ratio > st.worst.0 {
                                     st.worst = (out.ratio, i, j);
