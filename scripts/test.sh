@@ -18,6 +18,19 @@ cargo test --release --all-targets
 step "core for wasm32-unknown-unknown"
 cargo build --target wasm32-unknown-unknown --no-default-features
 
+step "the core's browser suite (wasm32 in headless Chromium, via wasm-bindgen-test-runner)"
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver
+fi
+# wasm-bindgen-cli must be the version of wasm-bindgen in Cargo.lock (no --locked: see toolchain notes).
+wb_version=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')
+if ! wasm-bindgen --version 2>/dev/null | grep -qF "$wb_version"; then
+  cargo install wasm-bindgen-cli --version "$wb_version"
+fi
+CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER="$(command -v chromedriver)" \
+  WASM_BINDGEN_TEST_ONLY_WEB=1 cargo test --release --target wasm32-unknown-unknown --no-default-features --test web
+
 step "bench and tradeoff (they must run; timings are reported, never asserted)"
 cargo run --release --quiet -- bench --packing tests/data/packing-500.txt --steps 200 --threads 2
 cargo run --release --quiet -- tradeoff --quick --out target/tradeoff-quick > /dev/null

@@ -206,3 +206,14 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
 }
+
+/// The golden hash of `scene::silo::golden_hash(3000)`, the same natively, with threads, and in
+/// the browser (tests/web.rs): positions, velocities and spins bit for bit. A change of the
+/// physics changes it on purpose; then update both tests.
+pub const GOLDEN_3000: u64 = 0xdf93_6956_0cb3_4b8d;
+
+#[test]
+fn golden_scene_hash_is_stable() {
+    let h = grainlab::scene::silo::golden_hash(3000).unwrap();
+    assert_eq!(h, GOLDEN_3000, "golden hash changed: {h:#018x}");
+}

@@ -166,21 +166,29 @@ fn top_load_decays_towards_the_saturation_stress() {
 }
 
 /// The default scene (10,000 grains): σ_yy rises monotonically and saturates — no mid-depth peak.
+/// Slab values scatter by ±5–8 %, so the profile is smoothed over three slabs (12 mm). Measured:
+/// two pours of this scene (before and after a last-bit change of the arithmetic) gave a deep/peak
+/// ratio of 0.97 and 0.92 and a largest fall with depth of 3.5 % and 10 %; the protocols this scene
+/// avoids (floor lowered, or walls slid by only 0.1 d) gave 0.61 and a fall of 40 %
+/// (410 → 250 Pa). The thresholds 0.85 and 15 % separate the two.
 #[test]
 fn default_silo_saturates_without_a_mid_depth_peak() {
     let o = default_10k();
     let p = &o.profile;
     let under: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).collect();
-    let peak = under.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
-    let deep = o.deep_stress();
-    assert!(deep > 0.93 * peak, "deep stress {deep:.1} Pa below the peak {peak:.1} Pa: a mid-depth peak");
-    // Saturation: over the deepest third the stress changes by less than 10 %.
-    let n = under.len() / 3;
-    let (a, b) = (under[2].sigma_yy(), under[2 + n].sigma_yy());
+    let smooth: Vec<f64> = (1..under.len() - 1).map(|k| (under[k - 1].sigma_yy() + under[k].sigma_yy() + under[k + 1].sigma_yy()) / 3.0).collect();
+    let peak = smooth.iter().copied().fold(0.0, f64::max);
+    let n = smooth.len() / 3;
+    let deep = smooth[1..1 + n].iter().sum::<f64>() / n as f64;
+    eprintln!("smoothed: peak {peak:.1} Pa, deepest third {deep:.1} Pa ({:.3})", deep / peak);
+    assert!(deep > 0.85 * peak, "deep stress {deep:.1} Pa below the peak {peak:.1} Pa: a mid-depth peak");
+    // Saturation: across the deepest third the smoothed stress changes by less than 10 %.
+    let (a, b) = (smooth[1], smooth[1 + n]);
     assert!((a / b - 1.0).abs() < 0.1, "σ_yy {a:.1} Pa vs {b:.1} Pa across the deepest third: not saturated");
-    // Monotone within noise: no slab falls 7 % below a shallower one.
-    for w in under.windows(2).rev() {
-        let (deeper, shallower) = (w[0].sigma_yy(), w[1].sigma_yy());
-        assert!(deeper > 0.93 * shallower, "σ_yy falls with depth: {deeper:.1} Pa below {shallower:.1} Pa");
+    // Monotone within the scatter: no smoothed slab falls 15 % below a shallower one.
+    let mut shallow_max: f64 = 0.0;
+    for s in smooth.iter().rev() {
+        assert!(*s > 0.85 * shallow_max, "σ_yy falls with depth: {s:.1} Pa below {shallow_max:.1} Pa");
+        shallow_max = shallow_max.max(*s);
     }
 }

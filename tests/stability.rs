@@ -1,6 +1,7 @@
 //! Stability under stress: time steps past the critical step, violent impacts, dense compression,
 //! tunnelling, and randomised scenes. Each has a stated expected outcome; none may produce a NaN
 //! or a panic.
+#![cfg(not(target_arch = "wasm32"))]
 
 mod common;
 use common::gas_box;

@@ -92,21 +92,21 @@ pub fn fit(points: &[(Real, Real)], q0: Real) -> Option<Fit> {
     let mut best = (lo, Real::INFINITY);
     let n_scan = 400;
     for k in 0..=n_scan {
-        let y0 = lo * (hi / lo).powf(k as Real / n_scan as Real);
+        let y0 = lo * crate::math::pow(hi / lo, k as Real / n_scan as Real);
         let rss = best_sigma0(y0).1;
         if rss < best.1 {
             best = (y0, rss);
         }
     }
-    let ratio = (hi / lo).powf(1.0 / n_scan as Real);
-    let (mut a, mut b) = ((best.0 / ratio).ln(), (best.0 * ratio).ln());
+    let ratio = crate::math::pow(hi / lo, 1.0 / n_scan as Real);
+    let (mut a, mut b) = (crate::math::ln(best.0 / ratio), crate::math::ln(best.0 * ratio));
     let g = 0.5 * (5f64.sqrt() - 1.0);
     for _ in 0..100 {
         let c = b - g * (b - a);
         let d = a + g * (b - a);
-        if best_sigma0(c.exp()).1 < best_sigma0(d.exp()).1 { b = d } else { a = c }
+        if best_sigma0(exp(c)).1 < best_sigma0(exp(d)).1 { b = d } else { a = c }
     }
-    let y0 = (0.5 * (a + b)).exp();
+    let y0 = exp(0.5 * (a + b));
     let (sigma0, rss) = best_sigma0(y0);
     // Covariance s² (JᵀJ)⁻¹ of (σ0, y0).
     let (mut j11, mut j12, mut j22) = (0.0, 0.0, 0.0);

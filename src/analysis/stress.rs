@@ -364,7 +364,7 @@ impl ProfileAccumulator {
             slab.grains += grains;
         }
         for i in 0..p.len() {
-            vol += 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+            vol += 4.0 / 3.0 * std::f64::consts::PI * p.radius[i] * p.radius[i] * p.radius[i];
         }
         self.floor += floor;
         self.grain_volume += vol;

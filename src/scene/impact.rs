@@ -235,8 +235,8 @@ impl ImpactParams {
 
     /// Effective (E*, R*, m*) of the impact.
     pub fn effective(&self) -> (Real, Real, Real) {
-        let m = self.material.density * 4.0 / 3.0 * std::f64::consts::PI * self.radius.powi(3);
-        let c = (1.0 - self.material.poisson_ratio.powi(2)) / self.material.youngs_modulus;
+        let m = self.material.density * 4.0 / 3.0 * std::f64::consts::PI * self.radius * self.radius * self.radius;
+        let c = (1.0 - self.material.poisson_ratio * self.material.poisson_ratio) / self.material.youngs_modulus;
         match self.target {
             Target::Wall => (1.0 / c, self.radius, m),
             Target::Sphere => (0.5 / c, 0.5 * self.radius, 0.5 * m),

@@ -229,7 +229,7 @@ impl SiloParams {
 
     /// Mass of one grain (kg).
     pub fn grain_mass(&self) -> Real {
-        self.material.density * 4.0 / 3.0 * std::f64::consts::PI * self.radius.powi(3)
+        self.material.density * 4.0 / 3.0 * std::f64::consts::PI * self.radius * self.radius * self.radius
     }
 
     /// The settling threshold on the mean kinetic energy per grain (J).
@@ -242,7 +242,7 @@ impl SiloParams {
         WorldConfig {
             dt: self.dt,
             skin: Some(self.skin),
-            expected_max_speed: (self.pour_speed.powi(2) + 2.0 * 9.81 * self.drop_height).sqrt().max(1.0),
+            expected_max_speed: (self.pour_speed * self.pour_speed + 2.0 * 9.81 * self.drop_height).sqrt().max(1.0),
             threads: self.threads,
             ..Default::default()
         }
@@ -624,4 +624,14 @@ impl ForceBalance {
     pub fn residual(&self) -> Real {
         (self.floor + self.wall_friction) / (self.weight + self.lid) - 1.0
     }
+}
+
+/// The golden scene of the determinism tests (native and in the browser): 120 grains rained into
+/// a 10 mm box with friction and damping, `steps` steps; returns the state hash.
+pub fn golden_hash(steps: u64) -> Result<u64> {
+    let mut p = SiloParams::default();
+    p.set_all([("count", "120"), ("length", "0.01"), ("width", "0.01"), ("seed", "42")])?;
+    let mut s = Silo::new(p)?;
+    s.advance(steps)?;
+    Ok(s.world.state_hash())
 }

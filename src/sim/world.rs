@@ -458,12 +458,12 @@ impl World {
             }
             let ma = &self.materials[a];
             rayleigh = rayleigh.min(ma.rayleigh_time_step(r_min[a]));
-            let mass_a = ma.density * 4.0 / 3.0 * std::f64::consts::PI * r_min[a].powi(3);
+            let mass_a = ma.density * 4.0 / 3.0 * std::f64::consts::PI * (r_min[a] * r_min[a] * r_min[a]);
             for b in 0..nm {
                 if !r_min[b].is_finite() {
                     continue;
                 }
-                let mass_b = self.materials[b].density * 4.0 / 3.0 * std::f64::consts::PI * r_min[b].powi(3);
+                let mass_b = self.materials[b].density * 4.0 / 3.0 * std::f64::consts::PI * (r_min[b] * r_min[b] * r_min[b]);
                 let r_star = r_min[a] * r_min[b] / (r_min[a] + r_min[b]);
                 consider(&self.pair_params[a * nm + b], r_star, mass_a * mass_b / (mass_a + mass_b));
             }

@@ -1,0 +1,55 @@
+//! The core in the browser (wasm32, headless Chromium): impact validation cases, a short silo
+//! pour, and the golden hash, which must equal the native one (tests/core.rs) bit for bit.
+#![cfg(target_arch = "wasm32")]
+
+use wasm_bindgen_test::*;
+wasm_bindgen_test_configure!(run_in_browser);
+
+fn assert_group(name: &str) {
+    let g = grainlab::validate::groups().into_iter().find(|g| g.name == name).unwrap();
+    let checks = (g.run)().unwrap();
+    for c in &checks {
+        assert!(c.passed(), "{} / {}: {} vs {} (error {:.3e} > {:.1e})", c.case, c.quantity, c.measured, c.reference, c.error, c.tolerance);
+    }
+}
+
+#[wasm_bindgen_test]
+fn impact_t1_elastic_spheres() {
+    assert_group("t1");
+}
+
+#[wasm_bindgen_test]
+fn impact_t3_restitution() {
+    assert_group("t3");
+}
+
+#[wasm_bindgen_test]
+fn impact_t4_oblique() {
+    assert_group("t4");
+}
+
+#[wasm_bindgen_test]
+fn impact_t7_opposite_spins() {
+    assert_group("t7");
+}
+
+#[wasm_bindgen_test]
+fn short_silo_pour_settles_grains_inside_the_box() {
+    use grainlab::scene::SceneParams;
+    let mut p = grainlab::scene::silo::SiloParams::default();
+    p.set_all([("count", "150"), ("length", "0.01"), ("width", "0.01")]).unwrap();
+    let mut s = grainlab::scene::silo::Silo::new(p).unwrap();
+    s.advance(20_000).unwrap();
+    let w = &s.world;
+    assert!(w.particles().len() >= 100, "{} grains poured", w.particles().len());
+    for x in &w.particles().x {
+        assert!(x.is_finite() && x.y > 0.0 && x.x > 0.0 && x.x < 0.01 && x.z > 0.0 && x.z < 0.01, "{x}");
+    }
+}
+
+/// Same value as `GOLDEN_3000` in tests/core.rs (the native run).
+#[wasm_bindgen_test]
+fn golden_hash_matches_the_native_run() {
+    let h = grainlab::scene::silo::golden_hash(3000).unwrap();
+    assert_eq!(h, 0xdf93_6956_0cb3_4b8d, "browser hash {h:#018x} differs from the native run");
+}
