@@ -217,3 +217,31 @@ fn golden_scene_hash_is_stable() {
     let h = grainlab::scene::silo::golden_hash(3000).unwrap();
     assert_eq!(h, GOLDEN_3000, "golden hash changed: {h:#018x}");
 }
+
+/// Each skip of a stage a scene does not need leaves the results bit-identical when turned off.
+#[test]
+fn skipped_stages_change_no_bits() {
+    let frictionless = Material { friction: 0.0, ..frictional() };
+    let run = |m: Material, skips: grainlab::sim::Skips, record: bool| {
+        let config = WorldConfig { dt: 4e-6, skips, record_forces: record, ..Default::default() };
+        let mut b = gas_box(7, 1e-3, 2.1e-3, 0.3, 0.0, m.clone(), config, 8);
+        for w in &mut b.walls {
+            w.friction = m.friction;
+        }
+        let mut w = b.build().unwrap();
+        w.run(3000).unwrap();
+        (w.state_hash(), w.stats().rebuilds)
+    };
+    let on = grainlab::sim::Skips::default();
+    // No tangential stage without friction.
+    let off = grainlab::sim::Skips { frictionless_tangential: false, ..on };
+    assert_eq!(run(frictionless.clone(), on, false).0, run(frictionless.clone(), off, false).0);
+    // Rebuilds only when the skin is used up (against a rebuild every step).
+    let every = grainlab::sim::Skips { rebuild_on_skin: false, ..on };
+    let (h_skin, n_skin) = run(frictional(), on, false);
+    let (h_every, n_every) = run(frictional(), every, false);
+    assert_eq!(h_skin, h_every);
+    assert!(n_every > 10 * n_skin, "{n_every} vs {n_skin} rebuilds");
+    // No stress accumulation unless asked for.
+    assert_eq!(run(frictional(), on, false).0, run(frictional(), on, true).0);
+}

@@ -10,7 +10,7 @@ use serde_json::json;
 use std::path::Path;
 
 /// Steps the packing `steps` times and prints one JSON line.
-pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &[String]) -> Result<()> {
+pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &[String], record: bool, no_skips: bool) -> Result<()> {
     let tiles = replicate.split_once('x').and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))
         .filter(|(a, b)| *a >= 1 && *b >= 1)
         .ok_or_else(|| Error::InvalidParameter { name: "replicate".into(), value: replicate.into(), valid: "NXxNZ with NX, NZ ≥ 1, e.g. 4x4".into() })?;
@@ -31,7 +31,21 @@ pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &
     }
     p.length *= tiles.0 as f64;
     p.width *= tiles.1 as f64;
-    let mut world = p.world_from_packing(&grains)?;
+    p.check()?;
+    let mut config = p.config();
+    config.record_forces = record;
+    if no_skips {
+        config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false };
+    }
+    let mut walls = crate::sim::open_box(p.length, p.width, p.wall_friction);
+    for w in &mut walls {
+        w.material = Some(0);
+    }
+    let mut particles = crate::sim::Particles::default();
+    for (x, r) in &grains {
+        particles.push(*x, crate::math::Vec3::ZERO, crate::math::Vec3::ZERO, *r, p.material.density, 0);
+    }
+    let mut world = crate::sim::World::new(config, vec![p.material.clone()], particles, walls)?;
     world.set_timing(true);
     let bar = ProgressBar::new(steps);
     bar.set_style(ProgressStyle::with_template("bench {bar:30} {pos}/{len} steps {per_sec}").unwrap());
@@ -52,6 +66,8 @@ pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &
     let line = json!({
         "particles": n,
         "replicate": replicate,
+        "record_forces": record,
+        "skips": !no_skips,
         "steps": steps,
         "threads": threads,
         "seconds": seconds,

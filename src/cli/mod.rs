@@ -53,6 +53,12 @@ pub enum Command {
         /// Worker threads (1 without the `parallel` feature).
         #[arg(long, default_value_t = 1)]
         threads: usize,
+        /// Record per-contact forces every step (what a stress profile needs).
+        #[arg(long)]
+        record_forces: bool,
+        /// Turn off the skips (tangential stage without friction, rebuilds only on the skin).
+        #[arg(long)]
+        no_skips: bool,
         /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
         #[arg(long, default_value = "1x1")]
         replicate: String,
@@ -88,7 +94,9 @@ pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
-        Command::Bench { packing, steps, threads, replicate, set } => bench::bench(&packing, steps, threads, &replicate, &set),
+        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips } => {
+            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips)
+        }
         Command::Validate { json, only } => return validate_cmd(json, &only),
     };
     match r {
