@@ -646,7 +646,7 @@ impl World {
             }
         }
         let failing = self.s.step + 1;
-        match self.advance() {
+        match self.advance_on_pool() {
             Ok(()) => Ok(()),
             Err(reason) => {
                 self.rollback_to(failing - 1);
@@ -685,6 +685,16 @@ impl World {
         }
     }
 
+    /// The step on the worker pool when threads are on: serial stages then run on a worker too, so
+    /// that idle workers do not compete with the calling thread for the cores.
+    fn advance_on_pool(&mut self) -> std::result::Result<(), String> {
+        #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+        if let Some(pool) = self.par.pool.clone() {
+            return pool.install(|| self.advance());
+        }
+        self.advance()
+    }
+
     /// One velocity-Verlet step without rollback. Err carries the guard's reason.
     fn advance(&mut self) -> std::result::Result<(), String> {
         let dt = self.config.dt;
@@ -694,19 +704,15 @@ impl World {
         // 1. Half-kick and drift, tracking the largest displacement since the last rebuild.
         let p = &mut self.s.particles;
         let half = 0.5 * dt;
-        let mut max_disp2: Real = 0.0;
-        let mut max_step2: Real = 0.0;
-        let mut max_travel2: Real = 0.0;
-        for i in 0..p.x.len() {
-            let v = p.v[i] + half * (p.force[i] * p.inv_mass[i] + g);
-            p.v[i] = v;
-            let dx = dt * v;
-            let l2 = dx.length_squared();
-            max_step2 = max_step2.max(l2);
-            max_travel2 = max_travel2.max(l2 / (p.radius[i] * p.radius[i]));
-            p.x[i] += dx;
-            max_disp2 = max_disp2.max((p.x[i] - self.s.x_ref[i]).length_squared());
-        }
+        let tangential = self.tangential;
+        let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
+            p.x.len(),
+            (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
+            (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
+            &|(x, v, w), (f, t, im, ii, r, xr)| kick_drift(x, v, w, f, t, im, ii, r, xr, half, dt, g, tangential),
+            (0.0, 0.0, 0.0),
+            &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
+        );
         let travel_limit = self.config.guard.max_travel_ratio;
         if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
             let i = (0..p.x.len()).max_by(|&a, &b| {
@@ -716,11 +722,6 @@ impl World {
             }).unwrap_or(0);
             return Err(format!("grain {i} travelled {:.3} of its radius in one step (guard limit {travel_limit}): \
                                 contacts could be missed", (dt * p.v[i]).length() / p.radius[i]));
-        }
-        if self.tangential {
-            for i in 0..p.x.len() {
-                p.omega[i] += half * p.torque[i] * p.inv_inertia[i];
-            }
         }
         let mut wall_disp: Real = 0.0;
         for (w, wall) in self.s.walls.iter_mut().enumerate() {
@@ -751,19 +752,15 @@ impl World {
         // 5. Second half-kick.
         let mut sw = Stopwatch::start(self.config.timing);
         let p = &mut self.s.particles;
-        let mut finite = true;
-        for i in 0..p.x.len() {
-            let v = p.v[i] + half * (p.force[i] * p.inv_mass[i] + g);
-            finite &= v.is_finite();
-            p.v[i] = v;
-        }
-        if self.tangential {
-            for i in 0..p.x.len() {
-                let w = p.omega[i] + half * p.torque[i] * p.inv_inertia[i];
-                finite &= w.is_finite();
-                p.omega[i] = w;
-            }
-        }
+        let tangential = self.tangential;
+        let finite = self.par.map_grains(
+            p.x.len(),
+            (&mut p.v[..], &mut p.omega[..]),
+            (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..]),
+            &|(v, w), (f, t, im, ii)| kick(v, w, f, t, im, ii, half, g, tangential),
+            true,
+            &|a: bool, b: bool| a & b,
+        );
         self.s.time += dt;
         self.s.step += 1;
         self.timers.integration += sw.lap();
@@ -783,7 +780,7 @@ impl World {
         let nm = self.materials.len();
         let s = &mut self.s;
         let p = &mut s.particles;
-        if self.par.active() && (self.par.adj_start.len() != p.len() + 1 || self.par.out.len() != s.pairs.len()) {
+        if self.par.stale(p.len(), &s.pairs) {
             self.par.rebuild(p.len(), &s.pairs);
         }
         if !self.par.active() {
@@ -795,68 +792,27 @@ impl World {
             }
         }
         let mut worst = (0.0, 0usize, 0usize, false);
-        let mut contacts = 0usize;
-        let mut sliding = 0usize;
 
         let pairs = &mut s.pairs;
         let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
         let law = Law { params: &self.pair_params, nm, model: &model, dt, tangential, skip_frictionless: self.config.skips.frictionless_tangential };
-        if self.par.active() {
-            let stats = self.par.pair_pass(&kin, &law, pairs);
-            contacts = stats.contacts;
-            sliding = stats.sliding;
-            if stats.worst.0 > worst.0 {
-                worst = (stats.worst.0, stats.worst.1, stats.worst.2, false);
-            }
-            self.par.gather(&mut p.force, &mut p.torque, tangential);
-            if record {
-                for k in 0..pairs.a.len() {
-                    let o = &self.par.out[k];
-                    pairs.force[k] = if o.touching { o.force } else { Vec3::ZERO };
-                    pairs.normal[k] = if o.touching { o.normal } else { 0.0 };
-                }
-            }
+        let stats = if self.par.active() {
+            self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record)
         } else {
-            // Pairs come sorted by i: load grain i once and keep its force and torque in
-            // registers while its pairs are summed (in the same order as grain by grain).
             let np = pairs.a.len();
-            let mut k = 0;
-            while k < np {
-                let i = pairs.a[k] as usize;
-                let gi = kin.grain(i);
-                let (mut fi, mut ti) = (p.force[i], p.torque[i]);
-                while k < np && pairs.a[k] as usize == i {
-                    let j = pairs.b[k] as usize;
-                    match eval_pair(&kin, &law, &gi, j, &mut pairs.hist[k]) {
-                        Some(o) => {
-                            if o.ratio > worst.0 {
-                                worst = (o.ratio, i, j, false);
-                            }
-                            fi += o.force;
-                            p.force[j] -= o.force;
-                            if tangential {
-                                ti -= o.ti;
-                                p.torque[j] -= o.tj;
-                            }
-                            contacts += 1;
-                            sliding += o.sliding as usize;
-                            if record {
-                                pairs.force[k] = o.force;
-                                pairs.normal[k] = o.normal;
-                            }
-                        }
-                        None => {
-                            if record {
-                                pairs.force[k] = Vec3::ZERO;
-                                pairs.normal[k] = 0.0;
-                            }
-                        }
-                    }
-                    k += 1;
-                }
-                p.force[i] = fi;
-                p.torque[i] = ti;
-            }
+            let out = RangeOut {
+                force: &mut p.force,
+                torque: &mut p.torque,
+                hist: &mut pairs.hist,
+                rec_force: if record { &mut pairs.force[..] } else { &mut [] },
+                rec_normal: if record { &mut pairs.normal[..] } else { &mut [] },
+            };
+            block_pass(&kin, &law, &pairs.a, &pairs.b, (0, kin.x.len(), 0, np), out, &[])
+        };
+        let contacts = stats.contacts;
+        let mut sliding = stats.sliding;
+        if stats.worst.0 > worst.0 {
+            worst = (stats.worst.0, stats.worst.1, stats.worst.2, false);
         }
         self.timers.contacts += sw.lap();
 
@@ -1041,6 +997,84 @@ impl World {
     }
 }
 
+/// First half-kick and drift of a slice of grains; returns the largest squared displacement since
+/// the last rebuild, squared step, and squared step over radius².
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn kick_drift(x: &mut [Vec3], v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real], r: &[Real],
+              x_ref: &[Vec3], half: Real, dt: Real, g: Vec3, tangential: bool) -> (Real, Real, Real) {
+    let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
+    for i in 0..x.len() {
+        let vi = v[i] + half * (f[i] * im[i] + g);
+        v[i] = vi;
+        let dx = dt * vi;
+        let l2 = dx.length_squared();
+        step2 = step2.max(l2);
+        travel2 = travel2.max(l2 / (r[i] * r[i]));
+        x[i] += dx;
+        disp2 = disp2.max((x[i] - x_ref[i]).length_squared());
+    }
+    if tangential {
+        for i in 0..x.len() {
+            w[i] += half * t[i] * ii[i];
+        }
+    }
+    (disp2, step2, travel2)
+}
+
+/// Second half-kick of a slice of grains; returns whether every velocity stayed finite.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn kick(v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real], half: Real, g: Vec3, tangential: bool) -> bool {
+    let mut finite = true;
+    for i in 0..v.len() {
+        let vi = v[i] + half * (f[i] * im[i] + g);
+        finite &= vi.is_finite();
+        v[i] = vi;
+    }
+    if tangential {
+        for i in 0..v.len() {
+            let wi = w[i] + half * t[i] * ii[i];
+            finite &= wi.is_finite();
+            w[i] = wi;
+        }
+    }
+    finite
+}
+
+/// Slices that can be cut into chunks at the same positions.
+pub(crate) trait Chunks: Sized {
+    /// Splits at `mid`.
+    fn split(self, mid: usize) -> (Self, Self);
+}
+
+impl<T> Chunks for &mut [T] {
+    fn split(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+}
+
+impl<T> Chunks for &[T] {
+    fn split(self, mid: usize) -> (Self, Self) {
+        self.split_at(mid)
+    }
+}
+
+macro_rules! tuple_chunks {
+    ($($t:ident $i:tt),+) => {
+        impl<$($t: Chunks),+> Chunks for ($($t,)+) {
+            fn split(self, mid: usize) -> (Self, Self) {
+                let parts = ($(self.$i.split(mid),)+);
+                (($(parts.$i.0,)+), ($(parts.$i.1,)+))
+            }
+        }
+    };
+}
+tuple_chunks!(A 0, B 1);
+tuple_chunks!(A 0, B 1, C 2);
+tuple_chunks!(A 0, B 1, C 2, D 3);
+tuple_chunks!(A 0, B 1, C 2, D 3, E 4, F 5);
+
 /// Read-only grain data of a force pass.
 pub(crate) struct Kin<'a> {
     x: &'a [Vec3],
@@ -1070,7 +1104,6 @@ pub(crate) struct PairOut {
     normal: Real,
     ratio: Real,
     sliding: bool,
-    touching: bool,
 }
 
 /// The first grain of a pair, loaded once for all its pairs (the list is sorted by i).
@@ -1129,7 +1162,7 @@ fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Optio
     } else {
         (Vec3::ZERO, Vec3::ZERO)
     };
-    Some(PairOut { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding, touching: true })
+    Some(PairOut { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding })
 }
 
 /// Counters of a pair pass.
@@ -1140,20 +1173,102 @@ pub(crate) struct PassStats {
     worst: (Real, usize, usize),
 }
 
-/// Buffers and threads of the parallel pair pass (feature `parallel`, native only). Pairs are
-/// evaluated in parallel into per-pair results; each grain then sums its pairs' results in
-/// increasing pair order, which is exactly the order of the serial pass, so the results are
-/// bit-identical whatever the thread count.
+/// The slices a range of grains and its pairs write.
+pub(crate) struct RangeOut<'a> {
+    force: &'a mut [Vec3],
+    torque: &'a mut [Vec3],
+    hist: &'a mut [Vec3],
+    rec_force: &'a mut [Vec3],
+    rec_normal: &'a mut [Real],
+}
+
+/// A pair evaluated ahead (its second grain belongs to a later range): `None` when not touching.
+pub(crate) type Ahead = Option<PairOut>;
+
+/// The pair pass over the grains [lo, hi) and their pairs [ks, ke) (the list is sorted by i, and
+/// every pair's i lies in [lo, hi)). Grain i is loaded once and its force and torque kept in
+/// registers while its pairs are summed. Pairs whose j lies at or beyond `hi` were evaluated ahead,
+/// in pair order, into `ahead`; their result is added here, at their place in the order.
+/// `out` holds the range's slices (offset by lo and ks).
+#[inline(always)]
+fn block_pass(kin: &Kin, law: &Law, a: &[u32], b: &[u32], (lo, hi, ks, ke): (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]) -> PassStats {
+    let RangeOut { force, torque, hist, rec_force, rec_normal } = out;
+    let record = !rec_force.is_empty();
+    let tangential = law.tangential;
+    let mut st = PassStats::default();
+    let mut next_ahead = 0;
+    let mut k = ks;
+    while k < ke {
+        let i = a[k] as usize;
+        let gi = kin.grain(i);
+        let (mut fi, mut ti) = (force[i - lo], torque[i - lo]);
+        while k < ke && a[k] as usize == i {
+            let j = b[k] as usize;
+            let o = if j >= hi {
+                let o = ahead[next_ahead];
+                next_ahead += 1;
+                o
+            } else {
+                eval_pair(kin, law, &gi, j, &mut hist[k - ks])
+            };
+            match o {
+                Some(o) => {
+                    if o.ratio > st.worst.0 {
+                        st.worst = (o.ratio, i, j);
+                    }
+                    fi += o.force;
+                    if tangential {
+                        ti -= o.ti;
+                    }
+                    if j < hi {
+                        force[j - lo] -= o.force;
+                        if tangential {
+                            torque[j - lo] -= o.tj;
+                        }
+                    }
+                    st.contacts += 1;
+                    st.sliding += o.sliding as usize;
+                    if record {
+                        rec_force[k - ks] = o.force;
+                        rec_normal[k - ks] = o.normal;
+                    }
+                }
+                None => {
+                    if record {
+                        rec_force[k - ks] = Vec3::ZERO;
+                        rec_normal[k - ks] = 0.0;
+                    }
+                }
+            }
+            k += 1;
+        }
+        force[i - lo] = fi;
+        torque[i - lo] = ti;
+    }
+    st
+}
+
+/// Threads of the pair pass (feature `parallel`, native only). The grains are cut into contiguous
+/// ranges holding about equal numbers of pairs. A pair whose second grain lies in a later range
+/// (few: the pairs across a cut) is evaluated first, in parallel, by the range that owns it; then
+/// each range zeroes its grains, adds the contributions of such pairs from earlier ranges (all
+/// earlier in pair order), and runs the serial block pass. Every grain therefore sums its pairs in
+/// exactly the serial order: the results are bit-identical whatever the thread count.
 #[derive(Clone, Default)]
 pub(crate) struct Parallel {
     threads: usize,
     #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
-    out: Vec<PairOut>,
-    /// Per grain, the range of its entries in `adj`.
-    adj_start: Vec<u32>,
-    /// Pair index × 2, + 1 when the grain is the pair's second member.
-    adj: Vec<u32>,
+    /// (lo, hi, ks, ke) of each range.
+    ranges: Vec<(usize, usize, usize, usize)>,
+    /// Per range, the pairs it evaluates ahead (in pair order).
+    ahead_pairs: Vec<Vec<u32>>,
+    /// Per range, their results.
+    ahead: Vec<Vec<Ahead>>,
+    /// Per range, (grain, source range, index in that range's `ahead`), sorted by grain then pair.
+    incoming: Vec<Vec<(u32, u32, u32)>>,
+    n: usize,
+    np: usize,
 }
 
 impl std::fmt::Debug for Parallel {
@@ -1184,61 +1299,139 @@ impl Parallel {
         self.threads > 1
     }
 
-    /// Rebuilds the grain → pairs adjacency after a neighbour-list rebuild.
+    fn stale(&self, n: usize, pairs: &PairList) -> bool {
+        self.active() && (self.n != n || self.np != pairs.len())
+    }
+
+    /// Cuts the grains into ranges and lists the pairs across the cuts (after each rebuild).
     fn rebuild(&mut self, n: usize, pairs: &PairList) {
         if !self.active() {
             return;
         }
-        self.adj_start.clear();
-        self.adj_start.resize(n + 1, 0);
-        for k in 0..pairs.len() {
-            self.adj_start[pairs.a[k] as usize + 1] += 1;
-            self.adj_start[pairs.b[k] as usize + 1] += 1;
+        let np = pairs.len();
+        // Several ranges per thread, so that a late-waking worker still finds work to steal.
+        let t = (4 * self.threads).min(n.max(1));
+        self.ranges.clear();
+        let (mut lo, mut ks) = (0usize, 0usize);
+        for r in 0..t {
+            // Cut where the pair count reaches (r+1)/t of all, at a change of i.
+            let (mut hi, mut ke) = if r + 1 == t { (n, np) } else {
+                let mut ke = ((r + 1) * np / t).max(ks);
+                while ke < np && ke > 0 && pairs.a[ke] == pairs.a[ke - 1] {
+                    ke += 1;
+                }
+                (if ke < np { pairs.a[ke] as usize } else { n }, ke)
+            };
+            if hi < lo {
+                hi = lo;
+            }
+            if ke < ks {
+                ke = ks;
+            }
+            self.ranges.push((lo, hi, ks, ke));
+            lo = hi;
+            ks = ke;
         }
-        for q in 0..n {
-            self.adj_start[q + 1] += self.adj_start[q];
+        self.ahead_pairs.resize(t, Vec::new());
+        self.ahead.resize(t, Vec::new());
+        self.incoming.resize(t, Vec::new());
+        for r in 0..t {
+            self.ahead_pairs[r].clear();
+            self.incoming[r].clear();
         }
-        self.adj.clear();
-        self.adj.resize(2 * pairs.len(), 0);
-        let mut fill: Vec<u32> = self.adj_start[..n].to_vec();
-        for k in 0..pairs.len() {
-            let (a, b) = (pairs.a[k] as usize, pairs.b[k] as usize);
-            self.adj[fill[a] as usize] = 2 * k as u32;
-            fill[a] += 1;
-            self.adj[fill[b] as usize] = 2 * k as u32 + 1;
-            fill[b] += 1;
+        for (r, &(_, hi, ks, ke)) in self.ranges.iter().enumerate() {
+            for k in ks..ke {
+                if pairs.b[k] as usize >= hi {
+                    self.ahead_pairs[r].push(k as u32);
+                }
+            }
         }
-        self.out.clear();
-        self.out.resize(pairs.len(), PairOut::default());
+        for r in 0..t {
+            for (c, &k) in self.ahead_pairs[r].iter().enumerate() {
+                let q = pairs.b[k as usize] as usize;
+                let dest = self.ranges.iter().position(|&(lo, hi, _, _)| q >= lo && q < hi).unwrap_or(t - 1);
+                self.incoming[dest].push((q as u32, r as u32, c as u32));
+            }
+        }
+        // By grain; for one grain, by pair (sources in range order, each in pair order).
+        for inc in &mut self.incoming {
+            inc.sort_by_key(|&(q, r, c)| (q, r, c));
+        }
+        for r in 0..t {
+            let m = self.ahead_pairs[r].len();
+            self.ahead[r].clear();
+            self.ahead[r].resize(m, None);
+        }
+        self.n = n;
+        self.np = np;
     }
 
     #[allow(unused_variables)]
-    fn pair_pass(&mut self, kin: &Kin, law: &Law, pairs: &mut PairList) -> PassStats {
+    fn pair_pass(&mut self, kin: &Kin, law: &Law, pairs: &mut PairList, force: &mut [Vec3], torque: &mut [Vec3], record: bool) -> PassStats {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
             use rayon::prelude::*;
-            let chunk = (pairs.len() / (8 * self.threads)).max(256);
-            let (a, b) = (&pairs.a, &pairs.b);
-            let pool = self.pool.as_ref().expect("pool");
+            let pool = self.pool.clone().expect("pool");
+            let (a, b) = (&pairs.a[..], &pairs.b[..]);
+            let ranges = self.ranges.clone();
+            // Split the per-pair arrays by range.
+            let mut hist_parts: Vec<&mut [Vec3]> = Vec::with_capacity(ranges.len());
+            let mut rest = &mut pairs.hist[..];
+            for &(_, _, ks, ke) in &ranges {
+                let (h, r) = std::mem::take(&mut rest).split_at_mut(ke - ks);
+                hist_parts.push(h);
+                rest = r;
+            }
+            // Phase 1: pairs across the cuts, by their owning range.
+            let ahead_pairs = &self.ahead_pairs;
+            pool.install(|| {
+                self.ahead.par_iter_mut().zip(hist_parts.par_iter_mut()).enumerate().for_each(|(r, (out, hist))| {
+                    let ks = ranges[r].2;
+                    for (slot, &k) in out.iter_mut().zip(&ahead_pairs[r]) {
+                        let k = k as usize;
+                        *slot = eval_pair(kin, law, &kin.grain(a[k] as usize), b[k] as usize, &mut hist[k - ks]);
+                    }
+                });
+            });
+            // Phase 2: each range starts its grains with the contributions from earlier ranges,
+            // then runs the block pass.
+            let ahead = &self.ahead;
+            let incoming = &self.incoming;
+            let tangential = law.tangential;
+            let mut outs: Vec<RangeOut> = Vec::with_capacity(ranges.len());
+            let (mut f_rest, mut t_rest) = (force, torque);
+            let mut rf_rest: &mut [Vec3] = if record { &mut pairs.force[..] } else { &mut [] };
+            let mut rn_rest: &mut [Real] = if record { &mut pairs.normal[..] } else { &mut [] };
+            for (&(lo, hi, ks, ke), hist) in ranges.iter().zip(hist_parts) {
+                let (f, fr) = std::mem::take(&mut f_rest).split_at_mut(hi - lo);
+                let (t, tr) = std::mem::take(&mut t_rest).split_at_mut(hi - lo);
+                f_rest = fr;
+                t_rest = tr;
+                let (rf, rn) = if record {
+                    let (rf, rfr) = std::mem::take(&mut rf_rest).split_at_mut(ke - ks);
+                    let (rn, rnr) = std::mem::take(&mut rn_rest).split_at_mut(ke - ks);
+                    rf_rest = rfr;
+                    rn_rest = rnr;
+                    (rf, rn)
+                } else {
+                    (&mut [][..], &mut [][..])
+                };
+                outs.push(RangeOut { force: f, torque: t, hist, rec_force: rf, rec_normal: rn });
+            }
             let stats: Vec<PassStats> = pool.install(|| {
-                pairs.hist.par_chunks_mut(chunk).zip(self.out.par_chunks_mut(chunk)).enumerate().map(|(c, (h, o))| {
-                    let mut st = PassStats::default();
-                    for m in 0..h.len() {
-                        let k = c * chunk + m;
-                        let (i, j) = (a[k] as usize, b[k] as usize);
-                        match eval_pair(kin, law, &kin.grain(i), j, &mut h[m]) {
-                            Some(out) => {
-                                if out.ratio > st.worst.0 {
-                                    st.worst = (out.ratio, i, j);
-                                }
-                                st.contacts += 1;
-                                st.sliding += out.sliding as usize;
-                                o[m] = out;
+                outs.into_par_iter().enumerate().map(|(r, out)| {
+                    let (lo, _, _, _) = ranges[r];
+                    out.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
+                    out.torque.iter_mut().for_each(|t| *t = Vec3::ZERO);
+                    for &(q, src, c) in &incoming[r] {
+                        if let Some(o) = ahead[src as usize][c as usize] {
+                            out.force[q as usize - lo] -= o.force;
+                            if tangential {
+                                out.torque[q as usize - lo] -= o.tj;
                             }
-                            None => o[m].touching = false,
                         }
                     }
-                    st
+                    block_pass(kin, law, a, b, ranges[r], out, &ahead[r])
                 }).collect()
             });
             let mut total = PassStats::default();
@@ -1257,41 +1450,37 @@ impl Parallel {
         }
     }
 
+    /// Runs `f` on the grains' slices, in chunks on the pool when active and the grains many enough
+    /// to pay for the hand-over (measured: at 10,000 grains the parallel kick was slower), and combines the chunks'
+    /// results with `combine` (which must not depend on the order: max, and).
     #[allow(unused_variables)]
-    fn gather(&self, force: &mut [Vec3], torque: &mut [Vec3], tangential: bool) {
+    fn map_grains<M: Chunks + Send, R: Chunks + Send, T: Send + Sync + Copy>(&self, n: usize, m: M, r: R, f: &(dyn Fn(M, R) -> T + Sync), init: T, combine: &(dyn Fn(T, T) -> T + Sync)) -> T {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-        {
+        if self.active() && n >= 65_536 {
+            let pool = self.pool.as_ref().expect("pool");
+            let parts = 2 * self.threads;
+            let mut chunks: Vec<(M, R)> = Vec::with_capacity(parts);
+            let (mut m, mut r) = (m, r);
+            let mut left = n;
+            for c in 0..parts {
+                let len = if c + 1 == parts { left } else { n / parts };
+                let (mh, mt) = m.split(len);
+                let (rh, rt) = r.split(len);
+                chunks.push((mh, rh));
+                m = mt;
+                r = rt;
+                left -= len;
+            }
             use rayon::prelude::*;
-            let (out, adj, start) = (&self.out, &self.adj, &self.adj_start);
-            self.pool.as_ref().expect("pool").install(|| {
-                force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(q, (f, t))| {
-                    let (mut fq, mut tq) = (Vec3::ZERO, Vec3::ZERO);
-                    for &e in &adj[start[q] as usize..start[q + 1] as usize] {
-                        let o = &out[(e >> 1) as usize];
-                        if !o.touching {
-                            continue;
-                        }
-                        if e & 1 == 0 {
-                            fq += o.force;
-                            if tangential {
-                                tq -= o.ti;
-                            }
-                        } else {
-                            fq -= o.force;
-                            if tangential {
-                                tq -= o.tj;
-                            }
-                        }
-                    }
-                    *f = fq;
-                    *t = tq;
-                });
-            });
+            return pool.install(|| chunks.into_par_iter().map(|(m, r)| f(m, r)).reduce(|| init, combine));
         }
+        combine(init, f(m, r))
     }
 
     fn heap_bytes(&self) -> usize {
-        self.out.capacity() * std::mem::size_of::<PairOut>() + (self.adj.capacity() + self.adj_start.capacity()) * 4
+        self.ahead_pairs.iter().map(|v| v.capacity() * 4).sum::<usize>()
+            + self.ahead.iter().map(|v| v.capacity() * std::mem::size_of::<Ahead>()).sum::<usize>()
+            + self.incoming.iter().map(|v| v.capacity() * 12).sum::<usize>()
     }
 }
 
