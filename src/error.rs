@@ -75,20 +75,17 @@ impl fmt::Display for Error {
                  (the {criterion} critical step); it is exceeded {:.2}×",
                 dt / critical
             ),
-            Error::InitialOverlap { what, ratio, limit } => write!(
-                f,
-                "initial overlap of {what} is {ratio:.4} of the smaller radius; valid range is ≤ {limit}"
-            ),
+            Error::InitialOverlap { what, ratio, limit } => {
+                write!(f, "initial overlap of {what} is {ratio:.4} of the smaller radius; valid range is ≤ {limit}")
+            }
             Error::OutsideContainer { grain, wall, distance } => write!(
                 f,
                 "grain {grain} lies outside the container: its centre is {distance:.4e} m from wall {wall} \
                  (valid range: ≥ 0, inside)"
             ),
-            Error::Unstable { step, reason } => write!(
-                f,
-                "run went unstable at step {step}: {reason}; the world keeps the state after step {}",
-                step.saturating_sub(1)
-            ),
+            Error::Unstable { step, reason } => {
+                write!(f, "run went unstable at step {step}: {reason}; the world keeps the state after step {}", step.saturating_sub(1))
+            }
             Error::Scene(msg) => write!(f, "{msg}"),
         }
     }

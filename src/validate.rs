@@ -56,10 +56,26 @@ impl Check {
     }
 
     fn relative(case: &str, quantity: &str, measured: Real, reference: Real, tolerance: Real) -> Check {
-        Check { case: case.into(), quantity: quantity.into(), measured, reference, error: rel_err(measured, reference), tolerance, kind: ErrorKind::Relative }
+        Check {
+            case: case.into(),
+            quantity: quantity.into(),
+            measured,
+            reference,
+            error: rel_err(measured, reference),
+            tolerance,
+            kind: ErrorKind::Relative,
+        }
     }
     fn absolute(case: &str, quantity: &str, measured: Real, reference: Real, tolerance: Real) -> Check {
-        Check { case: case.into(), quantity: quantity.into(), measured, reference, error: (measured - reference).abs(), tolerance, kind: ErrorKind::Absolute }
+        Check {
+            case: case.into(),
+            quantity: quantity.into(),
+            measured,
+            reference,
+            error: (measured - reference).abs(),
+            tolerance,
+            kind: ErrorKind::Absolute,
+        }
     }
     fn curve(case: &str, quantity: &str, measured: &[Real], reference: &[Real], tolerance: Real) -> Check {
         let num: Real = measured.iter().zip(reference).map(|(m, r)| (m - r).abs()).sum();
@@ -68,7 +84,15 @@ impl Check {
         Check { case: case.into(), quantity: quantity.into(), measured: l1, reference: 0.0, error: l1, tolerance, kind: ErrorKind::CurveL1 }
     }
     fn condition(case: &str, quantity: &str, measured: Real, holds: bool) -> Check {
-        Check { case: case.into(), quantity: quantity.into(), measured, reference: 0.0, error: if holds { 0.0 } else { 1.0 }, tolerance: 0.0, kind: ErrorKind::Condition }
+        Check {
+            case: case.into(),
+            quantity: quantity.into(),
+            measured,
+            reference: 0.0,
+            error: if holds { 0.0 } else { 1.0 },
+            tolerance: 0.0,
+            kind: ErrorKind::Condition,
+        }
     }
 }
 
@@ -124,8 +148,8 @@ pub fn parse_curves(text: &str) -> Vec<(String, Curve)> {
             blocks.push((name.trim().to_string(), Vec::new()));
             continue;
         }
-        let nums: Vec<Real> = line.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty())
-            .filter_map(|s| s.parse().ok()).collect();
+        let nums: Vec<Real> =
+            line.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty()).filter_map(|s| s.parse().ok()).collect();
         if nums.len() >= 2 {
             if blocks.is_empty() {
                 blocks.push((String::new(), Vec::new()));
@@ -157,7 +181,13 @@ fn interp(trace: &[(Real, Real)], x: Real) -> Real {
             return if x1 > x0 { y0 + (y1 - y0) * (x - x0) / (x1 - x0) } else { y0 };
         }
     }
-    if trace.is_empty() { 0.0 } else if x <= trace[0].0 { trace[0].1 } else { trace[trace.len() - 1].1 }
+    if trace.is_empty() {
+        0.0
+    } else if x <= trace[0].0 {
+        trace[0].1
+    } else {
+        trace[trace.len() - 1].1
+    }
 }
 
 // ----- materials of the tests (Chung & Ooi 2011, table 1; literature notes §1.2) -----
@@ -165,14 +195,30 @@ fn interp(trace: &[(Real, Real)], x: Real) -> Real {
 fn mat(e: Real, nu: Real, rho: Real, rest: Real, mu: Real) -> Material {
     Material { youngs_modulus: e, poisson_ratio: nu, density: rho, restitution: rest, friction: mu, shear_strength: None }
 }
-fn glass() -> Material { mat(4.8e10, 0.20, 2800.0, 1.0, 0.0) }
-fn limestone() -> Material { mat(2.0e10, 0.25, 2500.0, 1.0, 0.0) }
-fn al_alloy(nu: Real) -> Material { mat(7.0e10, nu, 2699.0, 1.0, 0.0) }
-fn mg_alloy() -> Material { mat(4.0e10, 0.35, 1800.0, 1.0, 0.0) }
-fn alumina() -> Material { mat(3.8e11, 0.23, 4000.0, 1.0, 0.0) }
-fn cast_iron() -> Material { mat(1.0e11, 0.25, 7000.0, 1.0, 0.0) }
-fn steel() -> Material { mat(2.08e11, 0.30, 7850.0, 1.0, 0.3) }
-fn polyethylene() -> Material { mat(1.0e9, 0.40, 1400.0, 1.0, 0.3) }
+fn glass() -> Material {
+    mat(4.8e10, 0.20, 2800.0, 1.0, 0.0)
+}
+fn limestone() -> Material {
+    mat(2.0e10, 0.25, 2500.0, 1.0, 0.0)
+}
+fn al_alloy(nu: Real) -> Material {
+    mat(7.0e10, nu, 2699.0, 1.0, 0.0)
+}
+fn mg_alloy() -> Material {
+    mat(4.0e10, 0.35, 1800.0, 1.0, 0.0)
+}
+fn alumina() -> Material {
+    mat(3.8e11, 0.23, 4000.0, 1.0, 0.0)
+}
+fn cast_iron() -> Material {
+    mat(1.0e11, 0.25, 7000.0, 1.0, 0.0)
+}
+fn steel() -> Material {
+    mat(2.08e11, 0.30, 7850.0, 1.0, 0.3)
+}
+fn polyethylene() -> Material {
+    mat(1.0e9, 0.40, 1400.0, 1.0, 0.3)
+}
 
 fn impact(target: Target, radius: Real, material: Material, speed: Real) -> ImpactParams {
     ImpactParams { target, radius, material, speed, ..Default::default() }
@@ -263,20 +309,40 @@ fn t4() -> Result<Vec<Check>> {
     // Micro-slip (θ = 10°–30°): tangential compliance turns the rebound angle negative.
     for angle in [10.0, 15.0, 20.0, 25.0, 30.0] {
         let r = t4_params(angle).run()?;
-        out.push(Check::condition(&format!("T4 θ = {angle}°"), "rebound angle θ' < 0 (deg)", r.rebound_angle_deg, r.rebound_angle_deg < 0.0));
+        out.push(Check::condition(
+            &format!("T4 θ = {angle}°"),
+            "rebound angle θ' < 0 (deg)",
+            r.rebound_angle_deg,
+            r.rebound_angle_deg < 0.0,
+        ));
     }
     // Against the paper's curves.
     let (c_et, c_w, c_a) = (curve(T4_ET, ""), curve(T4_W, ""), curve(T4_ANGLE, ""));
     let run_at = |c: &Curve| -> Result<Vec<ImpactResult>> { c.iter().map(|(a, _)| t4_params(*a).run()).collect() };
     let r_et = run_at(&c_et)?;
-    out.push(Check::curve("T4 curves", "L1 error of e_t(θ)", &r_et.iter().map(|r| r.tangential_restitution).collect::<Vec<_>>(),
-                          &c_et.iter().map(|c| c.1).collect::<Vec<_>>(), 0.05));
+    out.push(Check::curve(
+        "T4 curves",
+        "L1 error of e_t(θ)",
+        &r_et.iter().map(|r| r.tangential_restitution).collect::<Vec<_>>(),
+        &c_et.iter().map(|c| c.1).collect::<Vec<_>>(),
+        0.05,
+    ));
     let r_w = run_at(&c_w)?;
-    out.push(Check::curve("T4 curves", "L1 error of ω'(θ)", &r_w.iter().map(|r| r.rebound_spin).collect::<Vec<_>>(),
-                          &c_w.iter().map(|c| c.1).collect::<Vec<_>>(), 0.05));
+    out.push(Check::curve(
+        "T4 curves",
+        "L1 error of ω'(θ)",
+        &r_w.iter().map(|r| r.rebound_spin).collect::<Vec<_>>(),
+        &c_w.iter().map(|c| c.1).collect::<Vec<_>>(),
+        0.05,
+    ));
     let r_a = run_at(&c_a)?;
-    out.push(Check::curve("T4 curves", "L1 error of θ'(θ)", &r_a.iter().map(|r| r.rebound_angle_deg).collect::<Vec<_>>(),
-                          &c_a.iter().map(|c| c.1).collect::<Vec<_>>(), 0.05));
+    out.push(Check::curve(
+        "T4 curves",
+        "L1 error of θ'(θ)",
+        &r_a.iter().map(|r| r.rebound_angle_deg).collect::<Vec<_>>(),
+        &c_a.iter().map(|c| c.1).collect::<Vec<_>>(),
+        0.05,
+    ));
     Ok(out)
 }
 
@@ -372,8 +438,8 @@ fn spin_curves(case: &str, c: &Curve, run: &dyn Fn(Real, &dyn Fn(&mut ImpactPara
         out.push(Check::relative(case, &format!("β at χ = {chi:.3}, default law, vs χ − 1"), beta(&d), chi - 1.0, 0.02).report());
     }
     for (history, label) in [(TangentialHistory::Displacement, "displacement history"), (TangentialHistory::Force, "force history")] {
-        let measured = c.iter().map(|(chi, _)| run(*chi, &|p| p.model.tangential_history = history).map(|r| beta(&r)))
-            .collect::<Result<Vec<_>>>()?;
+        let measured =
+            c.iter().map(|(chi, _)| run(*chi, &|p| p.model.tangential_history = history).map(|r| beta(&r))).collect::<Result<Vec<_>>>()?;
         out.push(Check::curve(case, &format!("L1 error of β(χ), {label}"), &measured, &reference, 0.05).report());
     }
     Ok(out)

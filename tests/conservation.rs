@@ -40,10 +40,12 @@ fn momentum_is_conserved_without_walls_or_gravity() {
     let p0 = w.particles().momentum();
     let l0 = w.particles().angular_momentum();
     let scale_p: f64 = (0..w.particles().len()).map(|i| w.particles().v[i].length() * w.particles().mass(i)).sum();
-    let scale_l: f64 = (0..w.particles().len()).map(|i| {
-        let p = w.particles();
-        p.x[i].cross(p.v[i]).length() * p.mass(i) + p.omega[i].length() / p.inv_inertia[i]
-    }).sum();
+    let scale_l: f64 = (0..w.particles().len())
+        .map(|i| {
+            let p = w.particles();
+            p.x[i].cross(p.v[i]).length() * p.mass(i) + p.omega[i].length() / p.inv_inertia[i]
+        })
+        .sum();
     let mut touched = 0;
     for _ in 0..5_000 {
         w.step().unwrap();

@@ -151,7 +151,12 @@ fn grains_outside_the_container_or_overlapping_are_refused() {
 /// non-finite, and keeps the state of the last good step.
 #[test]
 fn unstable_run_stops_and_keeps_the_last_good_state() {
-    let mut config = WorldConfig { dt: 1.5e-4, guard: Guard { check_time_step: false, ..Default::default() }, checkpoint_interval: 64, ..Default::default() };
+    let mut config = WorldConfig {
+        dt: 1.5e-4,
+        guard: Guard { check_time_step: false, ..Default::default() },
+        checkpoint_interval: 64,
+        ..Default::default()
+    };
     config.gravity = Vec3::ZERO;
     let make = || gas_box(5, 1e-3, 2.02e-3, 2.0, 0.0, frictional(), config.clone(), 9).build().unwrap();
     let mut w = make();

@@ -5,9 +5,9 @@
 use grainlab::analysis::janssen::{self, Fit, Janssen};
 use grainlab::analysis::stress::{Profile, WallMobilization, wall_mobilization};
 use grainlab::scene::SceneParams;
-use grainlab::scene::silo::{ForceBalance, Phase, SIDE_WALLS, Silo, SiloParams};
 #[allow(unused_imports)]
 use grainlab::scene::silo::Mobilize;
+use grainlab::scene::silo::{ForceBalance, Phase, SIDE_WALLS, Silo, SiloParams};
 use std::sync::OnceLock;
 
 struct Outcome {
@@ -63,13 +63,35 @@ fn run_params(params: SiloParams) -> Outcome {
         "silo {} grains μ_w = {} Q0 = {:.1} Pa: φ = {:.4}, H = {:.2} mm, K = {:.3}, mobilised {:.3} → {:.3}, \
          y0 fit {:.2} ± {:.2} mm, theory {:.2} (μ_w) / {:.2} mm (mobilised), σ0 fit {:.1} ± {:.1} Pa, theory {:.1} / {:.1} Pa, \
          force balance {:+.2e}",
-        o.params.count, o.params.wall_friction, o.profile.top_pressure, o.profile.packing_fraction,
-        (o.profile.surface - o.profile.floor) * 1e3, o.k, o.before.vertical, o.after.vertical, o.fit.y0 * 1e3,
-        o.fit.y0_err * 1e3, t.y0 * 1e3, tm.y0 * 1e3, o.fit.sigma0, o.fit.sigma0_err, t.sigma0, tm.sigma0, o.balance.residual()
+        o.params.count,
+        o.params.wall_friction,
+        o.profile.top_pressure,
+        o.profile.packing_fraction,
+        (o.profile.surface - o.profile.floor) * 1e3,
+        o.k,
+        o.before.vertical,
+        o.after.vertical,
+        o.fit.y0 * 1e3,
+        o.fit.y0_err * 1e3,
+        t.y0 * 1e3,
+        tm.y0 * 1e3,
+        o.fit.sigma0,
+        o.fit.sigma0_err,
+        t.sigma0,
+        tm.sigma0,
+        o.balance.residual()
     );
     for s in &o.profile.slabs {
-        eprintln!("  depth {:7.2} mm σ_yy {:8.2} σ_rr {:8.2} K {:.3} wall σ_rr {:8.2} mobilised {:.3} φ {:.3}",
-            s.depth * 1e3, s.sigma_yy(), s.sigma_rr(), s.k_local(), s.wall_sigma_rr, s.wall_mobilized, s.packing_fraction);
+        eprintln!(
+            "  depth {:7.2} mm σ_yy {:8.2} σ_rr {:8.2} K {:.3} wall σ_rr {:8.2} mobilised {:.3} φ {:.3}",
+            s.depth * 1e3,
+            s.sigma_yy(),
+            s.sigma_rr(),
+            s.k_local(),
+            s.wall_sigma_rr,
+            s.wall_mobilized,
+            s.packing_fraction
+        );
     }
     o
 }
@@ -103,10 +125,16 @@ fn pour_is_reproducible_from_its_seed() {
 #[test]
 fn settled_silo_floor_and_wall_friction_carry_the_weight() {
     let b = default_2k().balance;
-    assert!(b.residual().abs() < 0.005, "floor {:.5} N + wall friction {:.5} N vs weight {:.5} N: {:+.3e}", b.floor, b.wall_friction, b.weight, b.residual());
+    assert!(
+        b.residual().abs() < 0.005,
+        "floor {:.5} N + wall friction {:.5} N vs weight {:.5} N: {:+.3e}",
+        b.floor,
+        b.wall_friction,
+        b.weight,
+        b.residual()
+    );
     assert!(b.wall_friction > 0.1 * b.weight, "the walls carry part of the weight");
 }
-
 
 #[test]
 fn mobilisation_raises_wall_friction_towards_the_cone() {
@@ -157,8 +185,13 @@ fn top_load_decays_towards_the_saturation_stress() {
     let rms = (under.iter().map(|s| (s.sigma_yy() - t.sigma_yy(s.depth, q0)).powi(2)).sum::<f64>() / under.len() as f64).sqrt();
     let peak = under.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
     let base = under.first().unwrap().sigma_yy();
-    eprintln!("loaded: Q0 {q0:.1} Pa, theory σ0 {:.1} Pa, rms departure {:.1} Pa ({:.1} % of Q0), peak {peak:.1} Pa, base {base:.1} Pa, overshoot of the base over σ0: {:+.1} %",
-        t.sigma0, rms, 100.0 * rms / q0, 100.0 * (base / t.sigma0 - 1.0));
+    eprintln!(
+        "loaded: Q0 {q0:.1} Pa, theory σ0 {:.1} Pa, rms departure {:.1} Pa ({:.1} % of Q0), peak {peak:.1} Pa, base {base:.1} Pa, overshoot of the base over σ0: {:+.1} %",
+        t.sigma0,
+        rms,
+        100.0 * rms / q0,
+        100.0 * (base / t.sigma0 - 1.0)
+    );
     // The shallowest slab carries the lid's pressure; the theory's curve goes from Q0 to σ0.
     let top = under.last().unwrap().sigma_yy();
     assert!((top / q0 - 1.0).abs() < 0.25, "top slab {top:.1} Pa vs Q0 {q0:.1} Pa");
@@ -176,7 +209,8 @@ fn default_silo_saturates_without_a_mid_depth_peak() {
     let o = default_10k();
     let p = &o.profile;
     let under: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).collect();
-    let smooth: Vec<f64> = (1..under.len() - 1).map(|k| (under[k - 1].sigma_yy() + under[k].sigma_yy() + under[k + 1].sigma_yy()) / 3.0).collect();
+    let smooth: Vec<f64> =
+        (1..under.len() - 1).map(|k| (under[k - 1].sigma_yy() + under[k].sigma_yy() + under[k + 1].sigma_yy()) / 3.0).collect();
     let peak = smooth.iter().copied().fold(0.0, f64::max);
     let n = smooth.len() / 3;
     let deep = smooth[1..1 + n].iter().sum::<f64>() / n as f64;

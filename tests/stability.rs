@@ -81,7 +81,14 @@ fn violent_impacts_stop_at_the_guard_or_stay_finite() {
     for v in [1.0, 10.0, 20.0, 50.0] {
         let soft = ImpactParams {
             radius: 1e-3,
-            material: Material { youngs_modulus: 1e7, poisson_ratio: 0.3, density: 2500.0, restitution: 0.5, friction: 0.5, shear_strength: None },
+            material: Material {
+                youngs_modulus: 1e7,
+                poisson_ratio: 0.3,
+                density: 2500.0,
+                restitution: 0.5,
+                friction: 0.5,
+                shear_strength: None,
+            },
             speed: v,
             angle_deg: 30.0,
             ..Default::default()
@@ -135,7 +142,12 @@ fn dense_compression_ends_at_the_overlap_guard() {
 /// through a contact; the largest travel per step is recorded for reports.
 #[test]
 fn tunnelling_is_caught_by_the_travel_guard() {
-    let config = WorldConfig { dt: 1e-6, gravity: Vec3::ZERO, guard: grainlab::sim::Guard { check_time_step: false, ..Default::default() }, ..Default::default() };
+    let config = WorldConfig {
+        dt: 1e-6,
+        gravity: Vec3::ZERO,
+        guard: grainlab::sim::Guard { check_time_step: false, ..Default::default() },
+        ..Default::default()
+    };
     let mut b = grainlab::sim::WorldBuilder::new(config);
     let m = b.material(Material::default());
     b.grain_moving(Vec3::ZERO, Vec3::new(600.0, 0.0, 0.0), Vec3::ZERO, 1e-3, m);
@@ -153,8 +165,14 @@ fn tunnelling_is_caught_by_the_travel_guard() {
 }
 
 fn material() -> impl Strategy<Value = Material> {
-    (5.0f64..11.0, -0.9f64..0.49, 100.0f64..20000.0, 0.05f64..1.0, 0.0f64..2.0)
-        .prop_map(|(le, nu, rho, e, mu)| Material { youngs_modulus: 10f64.powf(le), poisson_ratio: nu, density: rho, restitution: e, friction: mu, shear_strength: None })
+    (5.0f64..11.0, -0.9f64..0.49, 100.0f64..20000.0, 0.05f64..1.0, 0.0f64..2.0).prop_map(|(le, nu, rho, e, mu)| Material {
+        youngs_modulus: 10f64.powf(le),
+        poisson_ratio: nu,
+        density: rho,
+        restitution: e,
+        friction: mu,
+        shear_strength: None,
+    })
 }
 
 proptest! {

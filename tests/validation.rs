@@ -6,29 +6,56 @@ fn assert_group(name: &str) {
     let g = validate::groups().into_iter().find(|g| g.name == name).expect("group exists");
     let checks = (g.run)().unwrap_or_else(|e| panic!("{name}: {e}"));
     assert!(checks.iter().any(|c| c.kind != ErrorKind::Report), "{name} asserts something");
-    let failed: Vec<String> = checks.iter().filter(|c| !c.passed()).map(|c| {
-        format!("{} / {}: measured {:.6e}, reference {:.6e}, error {:.3e} > {:.1e}", c.case, c.quantity, c.measured, c.reference, c.error, c.tolerance)
-    }).collect();
+    let failed: Vec<String> = checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| {
+            format!(
+                "{} / {}: measured {:.6e}, reference {:.6e}, error {:.3e} > {:.1e}",
+                c.case, c.quantity, c.measured, c.reference, c.error, c.tolerance
+            )
+        })
+        .collect();
     assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
 #[test]
-fn chung_ooi_t1_elastic_spheres() { assert_group("t1"); }
+fn chung_ooi_t1_elastic_spheres() {
+    assert_group("t1");
+}
 #[test]
-fn chung_ooi_t2_elastic_wall() { assert_group("t2"); }
+fn chung_ooi_t2_elastic_wall() {
+    assert_group("t2");
+}
 #[test]
-fn chung_ooi_t3_restitution() { assert_group("t3"); }
+fn chung_ooi_t3_restitution() {
+    assert_group("t3");
+}
 #[test]
-fn chung_ooi_t4_oblique() { assert_group("t4"); }
+fn chung_ooi_t4_oblique() {
+    assert_group("t4");
+}
 #[test]
-fn chung_ooi_t5_plateau() { assert_group("t5"); }
+fn chung_ooi_t5_plateau() {
+    assert_group("t5");
+}
 #[test]
-fn chung_ooi_t6_spin_on_plane() { assert_group("t6"); }
+fn chung_ooi_t6_spin_on_plane() {
+    assert_group("t6");
+}
 #[test]
-fn chung_ooi_t7_opposite_spins() { assert_group("t7"); }
+fn chung_ooi_t7_opposite_spins() {
+    assert_group("t7");
+}
 #[test]
-fn chung_ooi_t8_spin_on_sphere() { assert_group("t8"); }
+fn chung_ooi_t8_spin_on_sphere() {
+    assert_group("t8");
+}
 #[test]
-fn damping_models_restitution_against_speed() { assert_group("damping"); }
+fn damping_models_restitution_against_speed() {
+    assert_group("damping");
+}
 #[test]
-fn incline_rolls_and_slides() { assert_group("incline"); }
+fn incline_rolls_and_slides() {
+    assert_group("incline");
+}

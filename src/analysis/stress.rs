@@ -381,19 +381,25 @@ impl ProfileAccumulator {
         let s = 1.0 / self.samples as Real;
         let floor = self.floor * s;
         let h = self.thickness;
-        let mut slabs: Vec<Slab> = self.sum.iter().enumerate().map(|(k, a)| Slab {
-            y_lo: floor + k as Real * h,
-            y_hi: floor + (k + 1) as Real * h,
-            depth: 0.0,
-            sigma: a.sigma * s,
-            wall_sigma_rr: a.wall_sigma_rr * s,
-            wall_mobilized: a.wall_mobilized * s,
-            packing_fraction: a.packing_fraction * s,
-            grains: a.grains * s,
-        }).collect();
+        let mut slabs: Vec<Slab> = self
+            .sum
+            .iter()
+            .enumerate()
+            .map(|(k, a)| Slab {
+                y_lo: floor + k as Real * h,
+                y_hi: floor + (k + 1) as Real * h,
+                depth: 0.0,
+                sigma: a.sigma * s,
+                wall_sigma_rr: a.wall_sigma_rr * s,
+                wall_mobilized: a.wall_mobilized * s,
+                packing_fraction: a.packing_fraction * s,
+                grains: a.grains * s,
+            })
+            .collect();
         // Bulk φ: slabs at least two slabs from the floor and from the top.
         let n = slabs.len();
-        let inner: Vec<Real> = slabs.iter().enumerate().filter(|(k, _)| *k >= 2 && *k + 3 <= n).map(|(_, sl)| sl.packing_fraction).collect();
+        let inner: Vec<Real> =
+            slabs.iter().enumerate().filter(|(k, _)| *k >= 2 && *k + 3 <= n).map(|(_, sl)| sl.packing_fraction).collect();
         let phi = if inner.is_empty() {
             slabs.iter().map(|sl| sl.packing_fraction).fold(0.0, Real::max)
         } else {
@@ -447,8 +453,14 @@ mod tests {
         let delta = 1e-5;
         let l = 2.0 * r - delta;
         let a = l * 2f64.sqrt();
-        let config = WorldConfig { gravity: Vec3::ZERO, record_forces: true, checkpoint_interval: 0, dt: 1e-6,
-                                   guard: crate::sim::Guard { max_initial_overlap: 0.02, ..Default::default() }, ..Default::default() };
+        let config = WorldConfig {
+            gravity: Vec3::ZERO,
+            record_forces: true,
+            checkpoint_interval: 0,
+            dt: 1e-6,
+            guard: crate::sim::Guard { max_initial_overlap: 0.02, ..Default::default() },
+            ..Default::default()
+        };
         let mut b = WorldBuilder::new(config);
         let m = b.material(Material::default());
         let n = 8;

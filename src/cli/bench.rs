@@ -11,9 +11,15 @@ use std::path::Path;
 
 /// Steps the packing `steps` times and prints one JSON line.
 pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &[String], record: bool, no_skips: bool) -> Result<()> {
-    let tiles = replicate.split_once('x').and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))
+    let tiles = replicate
+        .split_once('x')
+        .and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))
         .filter(|(a, b)| *a >= 1 && *b >= 1)
-        .ok_or_else(|| Error::InvalidParameter { name: "replicate".into(), value: replicate.into(), valid: "NXxNZ with NX, NZ ≥ 1, e.g. 4x4".into() })?;
+        .ok_or_else(|| Error::InvalidParameter {
+            name: "replicate".into(),
+            value: replicate.into(),
+            valid: "NXxNZ with NX, NZ ≥ 1, e.g. 4x4".into(),
+        })?;
     let mut p = SiloParams::default();
     p.threads = threads;
     for s in set {

@@ -6,9 +6,9 @@ use crate::scene::impact::ImpactParams;
 use crate::scene::silo::SiloParams;
 
 mod bench;
-mod tradeoff;
 pub mod plot;
 mod silo;
+mod tradeoff;
 use crate::scene::params::split_assignment;
 use crate::validate::{self, Check, ErrorKind};
 use clap::{Parser, Subcommand};
@@ -194,10 +194,15 @@ fn validate_cmd(json_out: bool, only: &[String]) -> i32 {
     bar.finish_and_clear();
     failures += checks.iter().filter(|c| !c.passed()).count();
     if json_out {
-        let cases: Vec<_> = checks.iter().map(|c| json!({
-            "case": c.case, "quantity": c.quantity, "measured": c.measured, "reference": c.reference,
-            "error": c.error, "tolerance": c.tolerance, "kind": format!("{:?}", c.kind), "passed": c.passed(),
-        })).collect();
+        let cases: Vec<_> = checks
+            .iter()
+            .map(|c| {
+                json!({
+                    "case": c.case, "quantity": c.quantity, "measured": c.measured, "reference": c.reference,
+                    "error": c.error, "tolerance": c.tolerance, "kind": format!("{:?}", c.kind), "passed": c.passed(),
+                })
+            })
+            .collect();
         println!("{}", json!({ "passed": failures == 0, "failures": failures, "checks": cases }));
     } else {
         println!("{:<22} {:<52} {:>13} {:>13} {:>10} {:>9}  ", "case", "quantity", "measured", "reference", "error", "tol");
@@ -208,8 +213,25 @@ fn validate_cmd(json_out: bool, only: &[String]) -> i32 {
                 ErrorKind::Report if c.reference == 0.0 => (format!("{:.4}", c.measured), "paper".to_string()),
                 _ => (format!("{:.6e}", c.measured), format!("{:.6e}", c.reference)),
             };
-            println!("{:<22} {:<52} {:>13} {:>13} {:>10.2e} {:>9.1e}  {}", c.case, c.quantity, m, r, c.error, c.tolerance,
-                     match (c.kind, c.passed()) { (ErrorKind::Report, _) => if c.error <= c.tolerance { "report: within" } else { "report: UNMET" }, (_, true) => "ok", _ => "FAIL" });
+            println!(
+                "{:<22} {:<52} {:>13} {:>13} {:>10.2e} {:>9.1e}  {}",
+                c.case,
+                c.quantity,
+                m,
+                r,
+                c.error,
+                c.tolerance,
+                match (c.kind, c.passed()) {
+                    (ErrorKind::Report, _) =>
+                        if c.error <= c.tolerance {
+                            "report: within"
+                        } else {
+                            "report: UNMET"
+                        },
+                    (_, true) => "ok",
+                    _ => "FAIL",
+                }
+            );
         }
         let reported = checks.iter().filter(|c| c.kind == ErrorKind::Report).count();
         let unmet = checks.iter().filter(|c| c.kind == ErrorKind::Report && !(c.error <= c.tolerance)).count();

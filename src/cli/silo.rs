@@ -23,8 +23,10 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
         if !saved && s.mobilization_before.is_some() {
             if let Some(path) = save_packing {
                 let p = s.world.particles();
-                let text = format_packing((0..p.len()).map(|i| (p.x[i], p.radius[i])),
-                    &format!("grainlab packing: {} grains, settled pour of scene `{name}` (seed {})", p.len(), s.params.seed));
+                let text = format_packing(
+                    (0..p.len()).map(|i| (p.x[i], p.radius[i])),
+                    &format!("grainlab packing: {} grains, settled pour of scene `{name}` (seed {})", p.len(), s.params.seed),
+                );
                 let _ = std::fs::write(path, text);
             }
             saved = true;
@@ -68,11 +70,25 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
         },
     });
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
-    let mut csv = String::from("depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit\n");
+    let mut csv = String::from(
+        "depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit\n",
+    );
     for s in &profile.slabs {
-        csv.push_str(&format!("{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.2},{:.5},{:.5},{:.6e},{:.6e}\n",
-            s.depth, s.sigma_yy(), s.sigma_xx(), s.sigma_zz(), s.sigma_rr(), s.wall_sigma_rr, s.k_local(), s.grains,
-            s.packing_fraction, s.wall_mobilized, theory.sigma_yy(s.depth, q0), janssen::curve(fit.sigma0, fit.y0, q0, s.depth)));
+        csv.push_str(&format!(
+            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.2},{:.5},{:.5},{:.6e},{:.6e}\n",
+            s.depth,
+            s.sigma_yy(),
+            s.sigma_xx(),
+            s.sigma_zz(),
+            s.sigma_rr(),
+            s.wall_sigma_rr,
+            s.k_local(),
+            s.grains,
+            s.packing_fraction,
+            s.wall_mobilized,
+            theory.sigma_yy(s.depth, q0),
+            janssen::curve(fit.sigma0, fit.y0, q0, s.depth)
+        ));
     }
     std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
     super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, &fit, q0)?;

@@ -76,8 +76,16 @@ fn silo_point(e: Real, f: Real, count: u64) -> Result<(Real, Real, Real)> {
 
 fn silo_point_seed(e: Real, f: Real, count: u64, seed: u64) -> Result<(Real, Real, Real)> {
     let mut p = SiloParams::default();
-    p.set_all([("count", count.to_string().as_str()), ("length", "0.01"), ("width", "0.01"), ("seed", seed.to_string().as_str()),
-               ("pour_speed", "0.2"), ("drop_height", "4e-3"), ("batch_fraction", "0.5"), ("mobilize_speed", "0.02")])?;
+    p.set_all([
+        ("count", count.to_string().as_str()),
+        ("length", "0.01"),
+        ("width", "0.01"),
+        ("seed", seed.to_string().as_str()),
+        ("pour_speed", "0.2"),
+        ("drop_height", "4e-3"),
+        ("batch_fraction", "0.5"),
+        ("mobilize_speed", "0.02"),
+    ])?;
     p.material.youngs_modulus = e;
     let probe = p.empty_world()?;
     // The critical step of the grains at the pour's impact speed, with a grain present.
@@ -100,11 +108,8 @@ fn silo_point_seed(e: Real, f: Real, count: u64, seed: u64) -> Result<(Real, Rea
 pub fn tradeoff(out: &Path, quick: bool, silo_count: u64) -> Result<()> {
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     std::fs::create_dir_all(out).map_err(io)?;
-    let (es, fs): (Vec<Real>, Vec<Real>) = if quick {
-        (vec![1e5, 1e7], vec![0.1, 0.4])
-    } else {
-        (vec![1e5, 1e6, 1e7, 1e8, 1e9], vec![0.05, 0.1, 0.2, 0.4, 0.8])
-    };
+    let (es, fs): (Vec<Real>, Vec<Real>) =
+        if quick { (vec![1e5, 1e7], vec![0.1, 0.4]) } else { (vec![1e5, 1e6, 1e7, 1e8, 1e9], vec![0.05, 0.1, 0.2, 0.4, 0.8]) };
     let (e_mid, f_mid) = (1e7, 0.2);
     let mut plan: Vec<(&'static str, Real, Real)> = fs.iter().map(|f| ("dt", e_mid, *f)).collect();
     plan.extend(es.iter().map(|e| ("E", *e, f_mid)));
@@ -125,24 +130,42 @@ pub fn tradeoff(out: &Path, quick: bool, silo_count: u64) -> Result<()> {
         let (impact_error, impact_seconds, dt) = impact_point(e, f)?;
         let (sigma0, k, silo_seconds) = silo_point(e, f, silo_count)?;
         let silo_error = crate::math::rel_err(sigma0, ref_s0).max(crate::math::rel_err(k, ref_k));
-        points.push(Point { knob, youngs_modulus: e, dt_fraction: f, dt, impact_error, impact_seconds, sigma0, k, silo_seconds, silo_error });
+        points.push(Point {
+            knob,
+            youngs_modulus: e,
+            dt_fraction: f,
+            dt,
+            impact_error,
+            impact_seconds,
+            sigma0,
+            k,
+            silo_seconds,
+            silo_error,
+        });
         bar.inc(1);
     }
     bar.finish_and_clear();
     let mut csv = String::from("knob,youngs_modulus,dt_fraction,dt,impact_error,impact_seconds,sigma0,K,silo_seconds,silo_error\n");
     for p in &points {
-        csv.push_str(&format!("{},{:e},{},{:e},{:e},{:e},{:.3},{:.4},{:.3},{:e}\n", p.knob, p.youngs_modulus, p.dt_fraction, p.dt,
-            p.impact_error, p.impact_seconds, p.sigma0, p.k, p.silo_seconds, p.silo_error));
+        csv.push_str(&format!(
+            "{},{:e},{},{:e},{:e},{:e},{:.3},{:.4},{:.3},{:e}\n",
+            p.knob, p.youngs_modulus, p.dt_fraction, p.dt, p.impact_error, p.impact_seconds, p.sigma0, p.k, p.silo_seconds, p.silo_error
+        ));
     }
     std::fs::write(out.join("tradeoff.csv"), csv).map_err(io)?;
     plot(&out.join("tradeoff.png"), &points)?;
     let front = |err: fn(&Point) -> Real, secs: fn(&Point) -> Real| -> Vec<&Point> {
-        let mut f: Vec<&Point> = points.iter().filter(|p| !points.iter().any(|q| (secs(q) < secs(p) && err(q) <= err(p)) || (secs(q) <= secs(p) && err(q) < err(p)))).collect();
+        let mut f: Vec<&Point> = points
+            .iter()
+            .filter(|p| !points.iter().any(|q| (secs(q) < secs(p) && err(q) <= err(p)) || (secs(q) <= secs(p) && err(q) < err(p))))
+            .collect();
         f.sort_by(|a, b| secs(a).total_cmp(&secs(b)));
         f
     };
-    let show = |p: &Point| json!({ "knob": p.knob, "youngs_modulus": p.youngs_modulus, "dt_fraction": p.dt_fraction, "dt": p.dt,
-        "impact_error": p.impact_error, "silo_error": p.silo_error, "silo_seconds": p.silo_seconds, "sigma0": p.sigma0, "K": p.k });
+    let show = |p: &Point| {
+        json!({ "knob": p.knob, "youngs_modulus": p.youngs_modulus, "dt_fraction": p.dt_fraction, "dt": p.dt,
+        "impact_error": p.impact_error, "silo_error": p.silo_error, "silo_seconds": p.silo_seconds, "sigma0": p.sigma0, "K": p.k })
+    };
     let summary = json!({
         "reference": { "youngs_modulus": reference.0, "dt_fraction": reference.1, "sigma0": ref_s0, "K": ref_k, "silo_seconds": ref_secs },
         "silo_seed_noise": { "sigma0_other_seed": alt_s0, "K_other_seed": alt_k, "relative": noise,
@@ -168,18 +191,38 @@ fn plot(path: &Path, points: &[Point]) -> Result<()> {
         let pts: Vec<(Real, Real)> = points.iter().map(get).map(|(t, e)| (t.max(1e-6), e.max(1e-7))).collect();
         let (tmin, tmax) = pts.iter().fold((f64::MAX, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
         let (emin, emax) = pts.iter().fold((f64::MAX, 0.0f64), |a, p| (a.0.min(p.1), a.1.max(p.1)));
-        let mut chart = ChartBuilder::on(&area).caption(title, ("sans-serif", 16)).margin(12).x_label_area_size(40).y_label_area_size(60)
-            .build_cartesian_2d((tmin / 2.0..tmax * 2.0).log_scale(), (emin / 2.0..emax * 2.0).log_scale()).map_err(|e| err(&e))?;
-        chart.configure_mesh().x_desc("wall time (s)").y_desc("relative error").label_style(("sans-serif", 13)).draw().map_err(|e| err(&e))?;
+        let mut chart = ChartBuilder::on(&area)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((tmin / 2.0..tmax * 2.0).log_scale(), (emin / 2.0..emax * 2.0).log_scale())
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time (s)")
+            .y_desc("relative error")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| err(&e))?;
         for (knob, color) in [("dt", BLUE), ("E", RED)] {
             let mut line: Vec<(Real, Real)> = points.iter().zip(&pts).filter(|(p, _)| p.knob == knob).map(|(_, q)| *q).collect();
             line.sort_by(|a, b| a.0.total_cmp(&b.0));
             let label = if knob == "dt" { "dt / critical (E = 1e7 Pa)" } else { "E (dt = 0.2 × critical)" };
-            chart.draw_series(LineSeries::new(line.clone(), color.stroke_width(2))).map_err(|e| err(&e))?
-                .label(label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            chart
+                .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
+                .map_err(|e| err(&e))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
             chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, color.filled()))).map_err(|e| err(&e))?;
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 13)).draw().map_err(|e| err(&e))?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())

@@ -264,8 +264,14 @@ impl ImpactParams {
         let mut model = self.model;
         if let Damping::Constant { .. } = model.damping {
             let (e_star, r_star, m_star) = self.effective();
-            let g = calibrate_constant_damping(self.material.restitution, e_star, r_star, m_star,
-                                               self.damping_reference_speed, model.allow_attraction);
+            let g = calibrate_constant_damping(
+                self.material.restitution,
+                e_star,
+                r_star,
+                m_star,
+                self.damping_reference_speed,
+                model.allow_attraction,
+            );
             model.damping = Damping::Constant { gamma_n: g, gamma_t: g };
         }
         let hertz = self.hertz();

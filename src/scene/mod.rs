@@ -4,7 +4,7 @@
 
 pub mod impact;
 pub mod packing;
-pub mod silo;
 pub mod params;
+pub mod silo;
 
 pub use params::{KeySpec, SceneParams};

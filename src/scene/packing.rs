@@ -11,7 +11,10 @@ pub fn parse_packing(text: &str) -> Result<Vec<(Vec3, Real)>> {
         if line.is_empty() {
             continue;
         }
-        let v: Vec<Real> = line.split_whitespace().map(|s| s.parse::<Real>()).collect::<std::result::Result<_, _>>()
+        let v: Vec<Real> = line
+            .split_whitespace()
+            .map(|s| s.parse::<Real>())
+            .collect::<std::result::Result<_, _>>()
             .map_err(|e| Error::Scene(format!("packing line {}: {e}: `{line}`", k + 1)))?;
         if v.len() != 4 || v.iter().any(|x| !x.is_finite()) || v[3] <= 0.0 {
             return Err(Error::Scene(format!("packing line {}: expected `x y z r` (finite, r > 0), got `{line}`", k + 1)));

@@ -71,7 +71,5 @@ pub fn parse_choice<'a>(key: &str, value: &str, choices: &[&'a str]) -> Result<&
 
 /// Splits `key=value`.
 pub fn split_assignment(s: &str) -> Result<(&str, &str)> {
-    s.split_once('=')
-        .map(|(k, v)| (k.trim(), v.trim()))
-        .ok_or_else(|| Error::Scene(format!("expected key=value, got `{s}`")))
+    s.split_once('=').map(|(k, v)| (k.trim(), v.trim())).ok_or_else(|| Error::Scene(format!("expected key=value, got `{s}`")))
 }

@@ -196,9 +196,8 @@ impl SiloParams {
     /// afterwards (σ0 = φ ρ g y0, φ = 0.6 assumed before the packing exists).
     pub fn loaded() -> SiloParams {
         let mut p = SiloParams::default();
-        p.top_pressure = crate::analysis::janssen::Janssen::theory(
-            0.6, p.material.density, p.wall_friction, 0.5, p.length, p.width, p.radius,
-        ).sigma0;
+        p.top_pressure =
+            crate::analysis::janssen::Janssen::theory(0.6, p.material.density, p.wall_friction, 0.5, p.length, p.width, p.radius).sigma0;
         p
     }
 
@@ -550,11 +549,8 @@ impl Silo {
         let mut attempts = 0;
         while placed.len() < batch && attempts < 50 * batch {
             attempts += 1;
-            let x = Vec3::new(
-                self.rng.range(margin, p.length - margin),
-                self.rng.range(y0, y0 + d),
-                self.rng.range(margin, p.width - margin),
-            );
+            let x =
+                Vec3::new(self.rng.range(margin, p.length - margin), self.rng.range(y0, y0 + d), self.rng.range(margin, p.width - margin));
             let clear = |q: &Vec3| (*q - x).length_squared() >= (1.001 * d) * (1.001 * d);
             if existing.iter().all(clear) && placed.iter().all(clear) {
                 placed.push(x);

@@ -32,14 +32,7 @@ pub struct Material {
 
 impl Default for Material {
     fn default() -> Self {
-        Material {
-            youngs_modulus: 1e7,
-            poisson_ratio: 0.3,
-            density: 2500.0,
-            restitution: 0.5,
-            friction: 0.5,
-            shear_strength: None,
-        }
+        Material { youngs_modulus: 1e7, poisson_ratio: 0.3, density: 2500.0, restitution: 0.5, friction: 0.5, shear_strength: None }
     }
 }
 
@@ -47,11 +40,14 @@ impl Material {
     /// Checks every field against its valid range; `prefix` names the material in messages.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         check_positive(&format!("{prefix}youngs_modulus"), self.youngs_modulus, "Pa")?;
-        check(&format!("{prefix}poisson_ratio"), self.poisson_ratio,
-              self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5, "-1 < ν < 0.5")?;
+        check(
+            &format!("{prefix}poisson_ratio"),
+            self.poisson_ratio,
+            self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5,
+            "-1 < ν < 0.5",
+        )?;
         check_positive(&format!("{prefix}density"), self.density, "kg/m³")?;
-        check(&format!("{prefix}restitution"), self.restitution,
-              self.restitution > 0.0 && self.restitution <= 1.0, "0 < e ≤ 1")?;
+        check(&format!("{prefix}restitution"), self.restitution, self.restitution > 0.0 && self.restitution <= 1.0, "0 < e ≤ 1")?;
         check(&format!("{prefix}friction"), self.friction, self.friction >= 0.0, "μ ≥ 0")?;
         if let Some(t) = self.shear_strength {
             check_positive(&format!("{prefix}shear_strength"), t, "Pa")?;
@@ -77,8 +73,7 @@ impl Material {
     /// Rayleigh-wave time step dt_R = π R √(ρ/G) / (0.1631 ν + 0.8766) (s) for a grain of radius R
     /// (LIGGGHTS `fix check/timestep/gran`; Li et al. 2005).
     pub fn rayleigh_time_step(&self, radius: Real) -> Real {
-        std::f64::consts::PI * radius * (self.density / self.shear_modulus()).sqrt()
-            / (0.1631 * self.poisson_ratio + 0.8766)
+        std::f64::consts::PI * radius * (self.density / self.shear_modulus()).sqrt() / (0.1631 * self.poisson_ratio + 0.8766)
     }
 }
 

@@ -138,11 +138,7 @@ impl Grid {
         }
         self.origin = lo;
         self.inv_h = 1.0 / h;
-        self.dims = [
-            (ext.x * self.inv_h) as usize + 1,
-            (ext.y * self.inv_h) as usize + 1,
-            (ext.z * self.inv_h) as usize + 1,
-        ];
+        self.dims = [(ext.x * self.inv_h) as usize + 1, (ext.y * self.inv_h) as usize + 1, (ext.z * self.inv_h) as usize + 1];
         let [nx, ny, nz] = self.dims;
         let n_cells = nx * ny * nz;
         self.cell_start.clear();
@@ -217,14 +213,7 @@ impl Grid {
 
 /// Builds the grain–wall candidate list: grain i near wall w when its centre is closer than
 /// R_i + skin to the plane (walls in order, grains in increasing id).
-pub fn build_wall_pairs(
-    x: &[Vec3],
-    radius: &[Real],
-    walls: &[super::walls::Wall],
-    skin: Real,
-    pairs: &mut PairList,
-    record: bool,
-) {
+pub fn build_wall_pairs(x: &[Vec3], radius: &[Real], walls: &[super::walls::Wall], skin: Real, pairs: &mut PairList, record: bool) {
     pairs.begin();
     for (w, wall) in walls.iter().enumerate() {
         for i in 0..x.len() {

@@ -59,8 +59,7 @@ impl Particles {
     pub fn kinetic_energy(&self) -> Real {
         let mut e = 0.0;
         for i in 0..self.len() {
-            e += 0.5 * self.v[i].length_squared() / self.inv_mass[i]
-                + 0.5 * self.omega[i].length_squared() / self.inv_inertia[i];
+            e += 0.5 * self.v[i].length_squared() / self.inv_mass[i] + 0.5 * self.omega[i].length_squared() / self.inv_inertia[i];
         }
         e
     }
@@ -72,9 +71,7 @@ impl Particles {
 
     /// Total angular momentum about the origin, Σ (x × m v + I ω) (kg·m²/s).
     pub fn angular_momentum(&self) -> Vec3 {
-        (0..self.len()).fold(Vec3::ZERO, |l, i| {
-            l + self.x[i].cross(self.v[i]) / self.inv_mass[i] + self.omega[i] / self.inv_inertia[i]
-        })
+        (0..self.len()).fold(Vec3::ZERO, |l, i| l + self.x[i].cross(self.v[i]) / self.inv_mass[i] + self.omega[i] / self.inv_inertia[i])
     }
 
     /// Heap bytes held by the state arrays.

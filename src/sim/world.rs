@@ -240,10 +240,18 @@ impl World {
         check_positive("dt", config.dt, "s")?;
         check("gravity", config.gravity.length(), config.gravity.is_finite(), "finite (m/s²)")?;
         check_positive("expected_max_speed", config.expected_max_speed, "m/s")?;
-        check("guard.max_overlap_ratio", config.guard.max_overlap_ratio,
-              config.guard.max_overlap_ratio > 0.0 && config.guard.max_overlap_ratio < 1.0, "0 < ratio < 1")?;
-        check("guard.max_initial_overlap", config.guard.max_initial_overlap,
-              config.guard.max_initial_overlap >= 0.0 && config.guard.max_initial_overlap < 1.0, "0 ≤ ratio < 1")?;
+        check(
+            "guard.max_overlap_ratio",
+            config.guard.max_overlap_ratio,
+            config.guard.max_overlap_ratio > 0.0 && config.guard.max_overlap_ratio < 1.0,
+            "0 < ratio < 1",
+        )?;
+        check(
+            "guard.max_initial_overlap",
+            config.guard.max_initial_overlap,
+            config.guard.max_initial_overlap >= 0.0 && config.guard.max_initial_overlap < 1.0,
+            "0 ≤ ratio < 1",
+        )?;
         if materials.is_empty() && !particles.is_empty() {
             return Err(Error::InvalidParameter { name: "materials".into(), value: "none".into(), valid: "at least one material".into() });
         }
@@ -252,20 +260,31 @@ impl World {
         }
         for (w, wall) in walls.iter().enumerate() {
             check(&format!("wall[{w}].friction"), wall.friction, wall.friction >= 0.0, "μ_w ≥ 0")?;
-            check(&format!("wall[{w}].normal"), wall.normal.length(),
-                  (wall.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
+            check(&format!("wall[{w}].normal"), wall.normal.length(), (wall.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
             if let Some(m) = wall.material {
-                check(&format!("wall[{w}].material"), m as f64, (m as usize) < materials.len(),
-                      &format!("0 ≤ index < {}", materials.len()))?;
+                check(
+                    &format!("wall[{w}].material"),
+                    m as f64,
+                    (m as usize) < materials.len(),
+                    &format!("0 ≤ index < {}", materials.len()),
+                )?;
             }
         }
         for i in 0..particles.len() {
             check_positive(&format!("grain[{i}].radius"), particles.radius[i], "m")?;
-            check(&format!("grain[{i}].material"), particles.material[i] as f64,
-                  (particles.material[i] as usize) < materials.len(), &format!("0 ≤ index < {}", materials.len()))?;
+            check(
+                &format!("grain[{i}].material"),
+                particles.material[i] as f64,
+                (particles.material[i] as usize) < materials.len(),
+                &format!("0 ≤ index < {}", materials.len()),
+            )?;
             let ok = particles.x[i].is_finite() && particles.v[i].is_finite() && particles.omega[i].is_finite();
             if !ok {
-                return Err(Error::InvalidParameter { name: format!("grain[{i}].state"), value: format!("x = {}, v = {}, ω = {}", particles.x[i], particles.v[i], particles.omega[i]), valid: "finite position and velocities".into() });
+                return Err(Error::InvalidParameter {
+                    name: format!("grain[{i}].state"),
+                    value: format!("x = {}, v = {}, ω = {}", particles.x[i], particles.v[i], particles.omega[i]),
+                    valid: "finite position and velocities".into(),
+                });
             }
         }
         let mean_d = if particles.is_empty() { 0.0 } else { 2.0 * particles.radius.iter().sum::<Real>() / particles.len() as Real };
@@ -302,7 +321,11 @@ impl World {
             },
             checkpoint: None,
             timers: StageTimes::default(),
-            par: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter { name: "threads".into(), value: config.threads.to_string(), valid })?,
+            par: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter {
+                name: "threads".into(),
+                value: config.threads.to_string(),
+                valid,
+            })?,
             materials,
             config,
         };
@@ -397,8 +420,7 @@ impl World {
     /// Heap bytes of the rollback checkpoint.
     pub fn checkpoint_bytes(&self) -> usize {
         self.checkpoint.as_ref().map_or(0, |c| {
-            c.particles.heap_bytes() + c.pairs.heap_bytes() + c.wall_pairs.heap_bytes()
-                + c.x_ref.capacity() * std::mem::size_of::<Vec3>()
+            c.particles.heap_bytes() + c.pairs.heap_bytes() + c.wall_pairs.heap_bytes() + c.x_ref.capacity() * std::mem::size_of::<Vec3>()
         })
     }
 
@@ -534,7 +556,12 @@ impl World {
         check(&format!("wall[{w}].friction"), wall.friction, wall.friction >= 0.0, "μ_w ≥ 0")?;
         check(&format!("wall[{w}].normal"), wall.normal.length(), (wall.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
         if let Some(m) = wall.material {
-            check(&format!("wall[{w}].material"), m as f64, (m as usize) < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
+            check(
+                &format!("wall[{w}].material"),
+                m as f64,
+                (m as usize) < self.materials.len(),
+                &format!("0 ≤ index < {}", self.materials.len()),
+            )?;
         }
         if let Some(s) = wall.servo {
             check_positive(&format!("wall[{w}].servo.target_force"), s.target_force, "N")?;
@@ -582,8 +609,13 @@ impl World {
         self.s.wall_pairs.ensure_recording(on);
         if on {
             // Fill the records for the current state without advancing any history.
-            let saved = (self.s.pairs.hist.clone(), self.s.wall_pairs.hist.clone(), self.s.particles.force.clone(),
-                         self.s.particles.torque.clone(), self.s.stats);
+            let saved = (
+                self.s.pairs.hist.clone(),
+                self.s.wall_pairs.hist.clone(),
+                self.s.particles.force.clone(),
+                self.s.particles.torque.clone(),
+                self.s.stats,
+            );
             let _ = self.forces_pass(0.0);
             self.s.pairs.hist = saved.0;
             self.s.wall_pairs.hist = saved.1;
@@ -603,8 +635,12 @@ impl World {
     pub fn add_grain(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, material: u32) -> Result<usize> {
         let n = self.s.particles.len();
         check_positive(&format!("grain[{n}].radius"), radius, "m")?;
-        check(&format!("grain[{n}].material"), material as f64, (material as usize) < self.materials.len(),
-              &format!("0 ≤ index < {}", self.materials.len()))?;
+        check(
+            &format!("grain[{n}].material"),
+            material as f64,
+            (material as usize) < self.materials.len(),
+            &format!("0 ≤ index < {}", self.materials.len()),
+        )?;
         for (w, wall) in self.s.walls.iter().enumerate() {
             let d = wall.distance(x);
             if d < (1.0 - self.config.guard.max_initial_overlap) * radius {
@@ -618,7 +654,11 @@ impl World {
             if d2 < cut * cut {
                 let ratio = (cut - d2.sqrt()) / radius.min(p.radius[j]);
                 if ratio > self.config.guard.max_initial_overlap {
-                    return Err(Error::InitialOverlap { what: format!("grains {j} and {n}"), ratio, limit: self.config.guard.max_initial_overlap });
+                    return Err(Error::InitialOverlap {
+                        what: format!("grains {j} and {n}"),
+                        ratio,
+                        limit: self.config.guard.max_initial_overlap,
+                    });
                 }
             }
         }
@@ -715,13 +755,18 @@ impl World {
         );
         let travel_limit = self.config.guard.max_travel_ratio;
         if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
-            let i = (0..p.x.len()).max_by(|&a, &b| {
-                let ra = (dt * p.v[a]).length() / p.radius[a];
-                let rb = (dt * p.v[b]).length() / p.radius[b];
-                ra.total_cmp(&rb)
-            }).unwrap_or(0);
-            return Err(format!("grain {i} travelled {:.3} of its radius in one step (guard limit {travel_limit}): \
-                                contacts could be missed", (dt * p.v[i]).length() / p.radius[i]));
+            let i = (0..p.x.len())
+                .max_by(|&a, &b| {
+                    let ra = (dt * p.v[a]).length() / p.radius[a];
+                    let rb = (dt * p.v[b]).length() / p.radius[b];
+                    ra.total_cmp(&rb)
+                })
+                .unwrap_or(0);
+            return Err(format!(
+                "grain {i} travelled {:.3} of its radius in one step (guard limit {travel_limit}): \
+                                contacts could be missed",
+                (dt * p.v[i]).length() / p.radius[i]
+            ));
         }
         let mut wall_disp: Real = 0.0;
         for (w, wall) in self.s.walls.iter_mut().enumerate() {
@@ -795,7 +840,14 @@ impl World {
 
         let pairs = &mut s.pairs;
         let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
-        let law = Law { params: &self.pair_params, nm, model: &model, dt, tangential, skip_frictionless: self.config.skips.frictionless_tangential };
+        let law = Law {
+            params: &self.pair_params,
+            nm,
+            model: &model,
+            dt,
+            tangential,
+            skip_frictionless: self.config.skips.frictionless_tangential,
+        };
         let stats = if self.par.active() {
             self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record)
         } else {
@@ -846,7 +898,15 @@ impl World {
             let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(n);
             let pp = &self.wall_params[w * nm + p.material[i] as usize];
             let c = contact_force(
-                pp, &model, n, delta, ri, 1.0 / p.inv_mass[i], u, dt, &mut wp.hist[k],
+                pp,
+                &model,
+                n,
+                delta,
+                ri,
+                1.0 / p.inv_mass[i],
+                u,
+                dt,
+                &mut wp.hist[k],
                 tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential),
             );
             p.force[i] += c.force;
@@ -1001,8 +1061,21 @@ impl World {
 /// the last rebuild, squared step, and squared step over radius².
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn kick_drift(x: &mut [Vec3], v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real], r: &[Real],
-              x_ref: &[Vec3], half: Real, dt: Real, g: Vec3, tangential: bool) -> (Real, Real, Real) {
+fn kick_drift(
+    x: &mut [Vec3],
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    f: &[Vec3],
+    t: &[Vec3],
+    im: &[Real],
+    ii: &[Real],
+    r: &[Real],
+    x_ref: &[Vec3],
+    half: Real,
+    dt: Real,
+    g: Vec3,
+    tangential: bool,
+) -> (Real, Real, Real) {
     let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
     for i in 0..x.len() {
         let vi = v[i] + half * (f[i] * im[i] + g);
@@ -1120,7 +1193,14 @@ pub(crate) struct Grain {
 impl Kin<'_> {
     #[inline(always)]
     fn grain(&self, i: usize) -> Grain {
-        Grain { x: self.x[i], v: self.v[i], omega: self.omega[i], r: self.radius[i], inv_mass: self.inv_mass[i], material: self.material[i] as usize }
+        Grain {
+            x: self.x[i],
+            v: self.v[i],
+            omega: self.omega[i],
+            r: self.radius[i],
+            inv_mass: self.inv_mass[i],
+            material: self.material[i] as usize,
+        }
     }
 }
 
@@ -1140,9 +1220,8 @@ fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Optio
         *hist = Vec3::ZERO;
         return None;
     }
-    let (vj, wj, imj, mj) = unsafe {
-        (*k.v.get_unchecked(j), *k.omega.get_unchecked(j), *k.inv_mass.get_unchecked(j), *k.material.get_unchecked(j) as usize)
-    };
+    let (vj, wj, imj, mj) =
+        unsafe { (*k.v.get_unchecked(j), *k.omega.get_unchecked(j), *k.inv_mass.get_unchecked(j), *k.material.get_unchecked(j) as usize) };
     let dist = dist2.sqrt();
     let inv = 1.0 / dist;
     let n = d * inv;
@@ -1153,7 +1232,15 @@ fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Optio
     let u = gi.v - vj - di * gi.omega.cross(n) - dj * wj.cross(n);
     let pp = if law.nm == 1 { &law.params[0] } else { &law.params[gi.material * law.nm + mj] };
     let c: ContactForce = contact_force(
-        pp, law.model, n, delta, ri * rj / rs, 1.0 / (gi.inv_mass + imj), u, law.dt, hist,
+        pp,
+        law.model,
+        n,
+        delta,
+        ri * rj / rs,
+        1.0 / (gi.inv_mass + imj),
+        u,
+        law.dt,
+        hist,
         law.tangential && (pp.friction > 0.0 || !law.skip_frictionless),
     );
     let (ti, tj) = if law.tangential {
@@ -1191,7 +1278,15 @@ pub(crate) type Ahead = Option<PairOut>;
 /// in pair order, into `ahead`; their result is added here, at their place in the order.
 /// `out` holds the range's slices (offset by lo and ks).
 #[inline(always)]
-fn block_pass(kin: &Kin, law: &Law, a: &[u32], b: &[u32], (lo, hi, ks, ke): (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]) -> PassStats {
+fn block_pass(
+    kin: &Kin,
+    law: &Law,
+    a: &[u32],
+    b: &[u32],
+    (lo, hi, ks, ke): (usize, usize, usize, usize),
+    out: RangeOut,
+    ahead: &[Ahead],
+) -> PassStats {
     let RangeOut { force, torque, hist, rec_force, rec_normal } = out;
     let record = !rec_force.is_empty();
     let tangential = law.tangential;
@@ -1315,7 +1410,9 @@ impl Parallel {
         let (mut lo, mut ks) = (0usize, 0usize);
         for r in 0..t {
             // Cut where the pair count reaches (r+1)/t of all, at a change of i.
-            let (mut hi, mut ke) = if r + 1 == t { (n, np) } else {
+            let (mut hi, mut ke) = if r + 1 == t {
+                (n, np)
+            } else {
                 let mut ke = ((r + 1) * np / t).max(ks);
                 while ke < np && ke > 0 && pairs.a[ke] == pairs.a[ke - 1] {
                     ke += 1;
@@ -1367,7 +1464,15 @@ impl Parallel {
     }
 
     #[allow(unused_variables)]
-    fn pair_pass(&mut self, kin: &Kin, law: &Law, pairs: &mut PairList, force: &mut [Vec3], torque: &mut [Vec3], record: bool) -> PassStats {
+    fn pair_pass(
+        &mut self,
+        kin: &Kin,
+        law: &Law,
+        pairs: &mut PairList,
+        force: &mut [Vec3],
+        torque: &mut [Vec3],
+        record: bool,
+    ) -> PassStats {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
             use rayon::prelude::*;
@@ -1419,20 +1524,23 @@ impl Parallel {
                 outs.push(RangeOut { force: f, torque: t, hist, rec_force: rf, rec_normal: rn });
             }
             let stats: Vec<PassStats> = pool.install(|| {
-                outs.into_par_iter().enumerate().map(|(r, out)| {
-                    let (lo, _, _, _) = ranges[r];
-                    out.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
-                    out.torque.iter_mut().for_each(|t| *t = Vec3::ZERO);
-                    for &(q, src, c) in &incoming[r] {
-                        if let Some(o) = ahead[src as usize][c as usize] {
-                            out.force[q as usize - lo] -= o.force;
-                            if tangential {
-                                out.torque[q as usize - lo] -= o.tj;
+                outs.into_par_iter()
+                    .enumerate()
+                    .map(|(r, out)| {
+                        let (lo, _, _, _) = ranges[r];
+                        out.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
+                        out.torque.iter_mut().for_each(|t| *t = Vec3::ZERO);
+                        for &(q, src, c) in &incoming[r] {
+                            if let Some(o) = ahead[src as usize][c as usize] {
+                                out.force[q as usize - lo] -= o.force;
+                                if tangential {
+                                    out.torque[q as usize - lo] -= o.tj;
+                                }
                             }
                         }
-                    }
-                    block_pass(kin, law, a, b, ranges[r], out, &ahead[r])
-                }).collect()
+                        block_pass(kin, law, a, b, ranges[r], out, &ahead[r])
+                    })
+                    .collect()
             });
             let mut total = PassStats::default();
             for st in stats {
@@ -1454,7 +1562,15 @@ impl Parallel {
     /// to pay for the hand-over (measured: at 10,000 grains the parallel kick was slower), and combines the chunks'
     /// results with `combine` (which must not depend on the order: max, and).
     #[allow(unused_variables)]
-    fn map_grains<M: Chunks + Send, R: Chunks + Send, T: Send + Sync + Copy>(&self, n: usize, m: M, r: R, f: &(dyn Fn(M, R) -> T + Sync), init: T, combine: &(dyn Fn(T, T) -> T + Sync)) -> T {
+    fn map_grains<M: Chunks + Send, R: Chunks + Send, T: Send + Sync + Copy>(
+        &self,
+        n: usize,
+        m: M,
+        r: R,
+        f: &(dyn Fn(M, R) -> T + Sync),
+        init: T,
+        combine: &(dyn Fn(T, T) -> T + Sync),
+    ) -> T {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         if self.active() && n >= 65_536 {
             let pool = self.pool.as_ref().expect("pool");

@@ -7,7 +7,16 @@ use grainlab::{Real, Vec3};
 
 /// A closed box [0, l]³ (six walls) holding a jittered cubic lattice of `n_side`³ grains of
 /// radius `r`, lattice spacing `spacing`, with random velocities of scale `v` and spins `w`.
-pub fn gas_box(n_side: usize, r: Real, spacing: Real, v: Real, w: Real, material: Material, config: WorldConfig, seed: u64) -> WorldBuilder {
+pub fn gas_box(
+    n_side: usize,
+    r: Real,
+    spacing: Real,
+    v: Real,
+    w: Real,
+    material: Material,
+    config: WorldConfig,
+    seed: u64,
+) -> WorldBuilder {
     let l = spacing * n_side as Real;
     let mut b = WorldBuilder::new(config);
     let m = b.material(material.clone());
