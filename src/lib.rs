@@ -35,6 +35,8 @@ pub mod scene;
 pub mod sim;
 pub mod validate;
 
+#[cfg(feature = "app")]
+pub mod app;
 #[cfg(feature = "cli")]
 pub mod cli;
 

@@ -1,9 +1,16 @@
-//! `grainlab`: the command line (and, with the `app` feature, the desktop app when run without
-//! arguments).
+//! `grainlab`: the command line; with the `app` feature and no arguments, the desktop app.
 
 use clap::Parser;
 
 fn main() {
+    #[cfg(feature = "app")]
+    if std::env::args().len() == 1 {
+        if let Err(e) = grainlab::app::run_native() {
+            eprintln!("error: the app could not start: {e}");
+            std::process::exit(2);
+        }
+        return;
+    }
     let cli = grainlab::cli::Cli::parse();
     std::process::exit(grainlab::cli::main_with(cli));
 }

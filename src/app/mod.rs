@@ -5,6 +5,8 @@
 //! many steps as a frame budget allows, so the UI stays responsive.
 
 pub mod render;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 use crate::analysis::janssen::{self, Janssen};
 use crate::analysis::stress::{Profile, ProfileAccumulator, wall_mobilization};
@@ -54,10 +56,11 @@ impl Camera {
         self.target + self.distance * glam::Vec3::new(self.pitch.cos() * self.yaw.sin(), self.pitch.sin(), self.pitch.cos() * self.yaw.cos())
     }
     fn view(&self) -> glam::Mat4 {
-        glam::Mat4::look_at_rh(self.eye(), self.target, glam::Vec3::Y)
+        glam::camera::rh::view::look_at_mat4(self.eye(), self.target, glam::Vec3::Y)
     }
     fn proj(&self, aspect: f32) -> glam::Mat4 {
-        glam::Mat4::perspective_rh(0.8, aspect.max(0.1), 0.01 * self.distance, 20.0 * self.distance)
+        // wgpu clip space: z in [0, 1], y up (glam's "directx" convention).
+        glam::camera::rh::proj::directx::perspective(0.8, aspect.max(0.1), 0.01 * self.distance, 20.0 * self.distance)
     }
 }
 
@@ -194,7 +197,7 @@ impl GrainApp {
     /// Moves the walls towards the target size at ≤ 2 cm/s (called every frame).
     fn move_walls(&mut self, frame_dt: Real) {
         let Some(s) = &mut self.silo else { return };
-        let speed = 0.02;
+        let speed: Real = 0.02;
         for (wall, target) in [(2usize, self.target_length), (4usize, self.target_width)] {
             let w = &s.world.walls()[wall];
             let now = if wall == 2 { w.point.x } else { w.point.z };
@@ -258,7 +261,7 @@ impl GrainApp {
             }
         });
         ui.horizontal(|ui| {
-            if ui.button(if self.running { "⏸ pause" } else { "▶ play" }).clicked() {
+            if ui.button(if self.running { "pause" } else { "play" }).clicked() {
                 self.running = !self.running;
             }
             if ui.button("step").clicked() {

@@ -53,8 +53,8 @@ fn grain(e: Real, restitution: Real) -> Material {
 
 fn impact_point(e: Real, f: Real) -> Result<(Real, Real, Real)> {
     let base = |rest: Real| ImpactParams { radius: 1e-3, material: grain(e, rest), speed: 0.3, ..Default::default() };
-    let probe = base(1.0).build()?;
-    let (critical, _) = probe.critical_step().limit();
+    // The damped variant has the smaller critical step (the dashpot shortens it).
+    let (critical, _) = base(0.5).build()?.critical_step().limit();
     let dt = f * critical;
     let start = Instant::now();
     let mut elastic = base(1.0);
