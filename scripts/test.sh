@@ -15,6 +15,9 @@ fi
 step "native tests (release: the physics cases need optimised code)"
 cargo test --release --all-targets
 
+step "the app's live controls (feature app, no window needed)"
+cargo test --release --features app --test app
+
 step "core for wasm32-unknown-unknown"
 cargo build --target wasm32-unknown-unknown --no-default-features
 

@@ -354,15 +354,36 @@ impl GrainApp {
         }
     }
 
+    /// The Janssen curve drawn over the profile: the panel's K, the live μ_w and box size, and the
+    /// measured packing fraction.
+    pub fn theory(&self) -> Option<Janssen> {
+        let (p, s) = (self.profile.as_ref()?, self.silo.as_ref()?);
+        let sp = &s.params;
+        let (l, w) = (s.world.walls()[2].point.x, s.world.walls()[4].point.z);
+        Some(Janssen::theory_box(p.packing_fraction.max(0.1), sp.material.density, sp.wall_friction.max(1e-3), self.k_theory, l, w))
+    }
+
+    /// The latest measured profile.
+    pub fn profile(&self) -> Option<&Profile> {
+        self.profile.as_ref()
+    }
+
+    /// One frame of the app without drawing: walls move, the simulation steps for `budget_ms`, the
+    /// profile refreshes. (The UI calls the same pieces.)
+    pub fn tick(&mut self, frame_dt: Real, budget_ms: f64) {
+        self.move_walls(frame_dt);
+        if self.running {
+            self.step_for(budget_ms);
+        }
+        self.update_profile();
+    }
+
     fn plot(&mut self, ui: &mut egui::Ui) {
-        let Some(p) = &self.profile else {
+        let Some(theory) = self.theory() else {
             ui.label("stress profile: waiting for grains");
             return;
         };
-        let Some(s) = &self.silo else { return };
-        let sp = &s.params;
-        let (l, w) = (s.world.walls()[2].point.x, s.world.walls()[4].point.z);
-        let theory = Janssen::theory_box(p.packing_fraction.max(0.1), sp.material.density, sp.wall_friction.max(1e-3), self.k_theory, l, w);
+        let Some(p) = &self.profile else { return };
         let pts = janssen::profile_points(p);
         let fit = janssen::fit(&pts, p.top_pressure);
         let depth_max = (p.surface - p.floor).max(1e-3);
