@@ -34,6 +34,11 @@ fi
 CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER="$(command -v chromedriver)" \
   WASM_BINDGEN_TEST_ONLY_WEB=1 cargo test --release --target wasm32-unknown-unknown --no-default-features --test web
 
+step "browser end-to-end: build web/dist, load it in headless Chromium, screenshot, check grains and plot"
+./web/build.sh > /dev/null
+[ -d web/node_modules/playwright-core ] || npm ci --prefix web --no-audit --no-fund
+node web/e2e.mjs 20
+
 step "bench and tradeoff (they must run; timings are reported, never asserted)"
 cargo run --release --quiet -- bench --packing tests/data/packing-500.txt --steps 200 --threads 2
 cargo run --release --quiet -- tradeoff --quick --out target/tradeoff-quick > /dev/null

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the browser app into web/dist/ (index.html, grainlab.js, grainlab_bg.wasm): a static site
 # that works from any file server, offline. Needs wasm-bindgen-cli at the version in Cargo.lock
-# (scripts/test.sh installs it). Serve: python3 -m http.server -d web/dist 8080
+# (installed here if missing). Serve: python3 -m http.server -d web/dist 8080
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown

@@ -398,7 +398,8 @@ impl GrainApp {
                 plot.points(Points::new("σ_yy measured", pts.iter().map(|(z, sy)| [*sy, -z * 1e3]).collect::<PlotPoints>()).radius(3.0));
                 plot.points(Points::new("σ_rr measured", p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| [s.sigma_rr(), -s.depth * 1e3]).collect::<PlotPoints>()).radius(2.5));
                 plot.line(Line::new(format!("Janssen, K = {:.2}", self.k_theory), curve(&|z| theory.sigma_yy(z, p.top_pressure))));
-                if let Some(f) = fit {
+                // The fit only once the column is deep enough to constrain it.
+                if let Some(f) = fit.filter(|f| f.y0 < 5.0 * depth_max) {
                     plot.line(Line::new(format!("fit: y0 = {:.1} mm", f.y0 * 1e3), curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z))));
                 }
             });
@@ -491,8 +492,9 @@ impl GrainApp {
                 0.0, egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8));
         }
         let unit = match self.color_by { ColorBy::Speed => "m/s", ColorBy::Force => "N", ColorBy::Height => "m" };
-        painter.text(bar.left_top() - egui::vec2(4.0, 4.0), egui::Align2::RIGHT_BOTTOM, format!("{vmax:.2e} {unit}"), egui::FontId::proportional(12.0), egui::Color32::WHITE);
-        painter.text(bar.left_bottom() + egui::vec2(-4.0, 4.0), egui::Align2::RIGHT_TOP, format!("0 {unit}"), egui::FontId::proportional(12.0), egui::Color32::WHITE);
+        let ink = ui.visuals().text_color();
+        painter.text(bar.left_top() - egui::vec2(4.0, 4.0), egui::Align2::RIGHT_BOTTOM, format!("{vmax:.2e} {unit}"), egui::FontId::proportional(12.0), ink);
+        painter.text(bar.left_bottom() + egui::vec2(-4.0, 4.0), egui::Align2::RIGHT_TOP, format!("0 {unit}"), egui::FontId::proportional(12.0), ink);
         // Click a grain: the nearest projected centre within its radius.
         if response.clicked() {
             if let Some(pos) = response.interact_pointer_pos() {
@@ -511,10 +513,28 @@ impl GrainApp {
     }
 }
 
-/// The interactive defaults: 1,500 soft grains (E = 1e6 Pa, dt = 1e-5 s) in a 20 mm box.
+impl GrainApp {
+    /// A one-line status for pages and end-to-end tests: grains, slabs with data, particle-steps/s.
+    pub fn status(&self) -> String {
+        let n = self.silo.as_ref().map_or(0, |s| s.world.particles().len());
+        let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
+        format!("grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s", self.steps_per_second * n as f64)
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn publish_status(&self) {
+        if let Some(doc) = web_sys::window().and_then(|w| w.document()) {
+            doc.set_title(&self.status());
+        }
+    }
+}
+
+/// The interactive defaults, chosen from `grainlab tradeoff`: 1,500 soft grains (E = 1e6 Pa) with
+/// dt = 2e-5 s ≈ 0.2 × the critical step (impact error 1.2e-3; σ0 26 % below the stiff reference,
+/// against a 15 % pour-to-pour scatter), 5× fewer steps per simulated second than research runs.
 pub fn demo_params() -> SiloParams {
     let mut p = SiloParams::default();
-    p.set_all([("count", "1500"), ("youngs_modulus", "1e6"), ("dt", "1e-5"), ("mobilize", "0")]).expect("valid demo keys");
+    p.set_all([("count", "1500"), ("youngs_modulus", "1e6"), ("dt", "2e-5"), ("mobilize", "0")]).expect("valid demo keys");
     p
 }
 
@@ -545,6 +565,8 @@ impl eframe::App for GrainApp {
         });
         egui::Panel::right("plot").resizable(true).default_size(340.0).show(ui, |ui| self.plot(ui));
         egui::CentralPanel::default().show(ui, |ui| self.view3d(ui));
+        #[cfg(target_arch = "wasm32")]
+        self.publish_status();
         ui.ctx().request_repaint();
     }
 }
