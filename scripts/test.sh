@@ -22,9 +22,10 @@ step "core for wasm32-unknown-unknown"
 cargo build --target wasm32-unknown-unknown --no-default-features
 
 step "the core's browser suite (wasm32 in headless Chromium, via wasm-bindgen-test-runner)"
-if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+# Debian's Chromium and its driver (the browser suites); ImageMagick's /usr/bin/convert (e2e check).
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null || [ ! -x /usr/bin/convert ]; then
   apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver imagemagick
 fi
 # wasm-bindgen-cli must be the version of wasm-bindgen in Cargo.lock (no --locked: see toolchain notes).
 wb_version=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')

@@ -53,7 +53,8 @@ pub struct Camera {
 
 impl Camera {
     fn eye(&self) -> glam::Vec3 {
-        self.target + self.distance * glam::Vec3::new(self.pitch.cos() * self.yaw.sin(), self.pitch.sin(), self.pitch.cos() * self.yaw.cos())
+        self.target
+            + self.distance * glam::Vec3::new(self.pitch.cos() * self.yaw.sin(), self.pitch.sin(), self.pitch.cos() * self.yaw.cos())
     }
     fn view(&self) -> glam::Mat4 {
         glam::camera::rh::view::look_at_mat4(self.eye(), self.target, glam::Vec3::Y)
@@ -388,19 +389,34 @@ impl GrainApp {
         let fit = janssen::fit(&pts, p.top_pressure);
         let depth_max = (p.surface - p.floor).max(1e-3);
         let curve = |f: &dyn Fn(Real) -> Real| -> PlotPoints {
-            (0..=100).map(|k| {
-                let z = depth_max * k as Real / 100.0;
-                [f(z), -z * 1e3]
-            }).collect()
+            (0..=100)
+                .map(|k| {
+                    let z = depth_max * k as Real / 100.0;
+                    [f(z), -z * 1e3]
+                })
+                .collect()
         };
-        Plot::new("profile").legend(Legend::default()).x_axis_label("stress (Pa)").y_axis_label("−depth (mm)").height(ui.available_height())
+        Plot::new("profile")
+            .legend(Legend::default())
+            .x_axis_label("stress (Pa)")
+            .y_axis_label("−depth (mm)")
+            .height(ui.available_height())
             .show(ui, |plot| {
                 plot.points(Points::new("σ_yy measured", pts.iter().map(|(z, sy)| [*sy, -z * 1e3]).collect::<PlotPoints>()).radius(3.0));
-                plot.points(Points::new("σ_rr measured", p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| [s.sigma_rr(), -s.depth * 1e3]).collect::<PlotPoints>()).radius(2.5));
+                plot.points(
+                    Points::new(
+                        "σ_rr measured",
+                        p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| [s.sigma_rr(), -s.depth * 1e3]).collect::<PlotPoints>(),
+                    )
+                    .radius(2.5),
+                );
                 plot.line(Line::new(format!("Janssen, K = {:.2}", self.k_theory), curve(&|z| theory.sigma_yy(z, p.top_pressure))));
                 // The fit only once the column is deep enough to constrain it.
                 if let Some(f) = fit.filter(|f| f.y0 < 5.0 * depth_max) {
-                    plot.line(Line::new(format!("fit: y0 = {:.1} mm", f.y0 * 1e3), curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z))));
+                    plot.line(Line::new(
+                        format!("fit: y0 = {:.1} mm", f.y0 * 1e3),
+                        curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z)),
+                    ));
                 }
             });
     }
@@ -424,21 +440,28 @@ impl GrainApp {
         let Some(s) = &self.silo else { return };
         let p = s.world.particles();
         let n = p.len();
-        let values: Vec<f32> = (0..n).map(|i| match self.color_by {
-            ColorBy::Speed => p.v[i].length() as f32,
-            ColorBy::Force => p.force[i].length() as f32,
-            ColorBy::Height => p.x[i].y as f32,
-        }).collect();
+        let values: Vec<f32> = (0..n)
+            .map(|i| match self.color_by {
+                ColorBy::Speed => p.v[i].length() as f32,
+                ColorBy::Force => p.force[i].length() as f32,
+                ColorBy::Height => p.x[i].y as f32,
+            })
+            .collect();
         let vmax = values.iter().copied().fold(1e-12, f32::max);
-        let instances: Vec<render::Instance> = (0..n).map(|i| render::Instance {
-            center: [p.x[i].x as f32, p.x[i].y as f32, p.x[i].z as f32],
-            radius: p.radius[i] as f32,
-            color: colormap(values[i] / vmax),
-        }).collect();
+        let instances: Vec<render::Instance> = (0..n)
+            .map(|i| render::Instance {
+                center: [p.x[i].x as f32, p.x[i].y as f32, p.x[i].z as f32],
+                radius: p.radius[i] as f32,
+                color: colormap(values[i] / vmax),
+            })
+            .collect();
         let aspect = rect.width() / rect.height().max(1.0);
         let (view, proj) = (self.camera.view(), self.camera.proj(aspect));
         if self.gpu {
-            ui.painter().add(eframe::egui_wgpu::Callback::new_paint_callback(rect, render::SpheresCallback { view, proj, instances: Arc::new(instances) }));
+            ui.painter().add(eframe::egui_wgpu::Callback::new_paint_callback(
+                rect,
+                render::SpheresCallback { view, proj, instances: Arc::new(instances) },
+            ));
         }
         // Walls (translucent) and force chains, projected.
         let vp = proj * view;
@@ -488,13 +511,32 @@ impl GrainApp {
             let t = k as f32 / 31.0;
             let c = colormap(t);
             let y0 = bar.bottom() - (k as f32 + 1.0) * bar.height() / 32.0;
-            painter.rect_filled(egui::Rect::from_min_size(egui::pos2(bar.left(), y0), egui::vec2(bar.width(), bar.height() / 32.0 + 0.5)),
-                0.0, egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8));
+            painter.rect_filled(
+                egui::Rect::from_min_size(egui::pos2(bar.left(), y0), egui::vec2(bar.width(), bar.height() / 32.0 + 0.5)),
+                0.0,
+                egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8),
+            );
         }
-        let unit = match self.color_by { ColorBy::Speed => "m/s", ColorBy::Force => "N", ColorBy::Height => "m" };
+        let unit = match self.color_by {
+            ColorBy::Speed => "m/s",
+            ColorBy::Force => "N",
+            ColorBy::Height => "m",
+        };
         let ink = ui.visuals().text_color();
-        painter.text(bar.left_top() - egui::vec2(4.0, 4.0), egui::Align2::RIGHT_BOTTOM, format!("{vmax:.2e} {unit}"), egui::FontId::proportional(12.0), ink);
-        painter.text(bar.left_bottom() + egui::vec2(-4.0, 4.0), egui::Align2::RIGHT_TOP, format!("0 {unit}"), egui::FontId::proportional(12.0), ink);
+        painter.text(
+            bar.left_top() - egui::vec2(4.0, 4.0),
+            egui::Align2::RIGHT_BOTTOM,
+            format!("{vmax:.2e} {unit}"),
+            egui::FontId::proportional(12.0),
+            ink,
+        );
+        painter.text(
+            bar.left_bottom() + egui::vec2(-4.0, 4.0),
+            egui::Align2::RIGHT_TOP,
+            format!("0 {unit}"),
+            egui::FontId::proportional(12.0),
+            ink,
+        );
         // Click a grain: the nearest projected centre within its radius.
         if response.clicked() {
             if let Some(pos) = response.interact_pointer_pos() {

@@ -75,7 +75,11 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
         fragment: Some(wgpu::FragmentState {
             module: &shader,
             entry_point: Some("fs_main"),
-            targets: &[Some(wgpu::ColorTargetState { format: render_state.target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+            targets: &[Some(wgpu::ColorTargetState {
+                format: render_state.target_format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
             compilation_options: Default::default(),
         }),
         primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleStrip, ..Default::default() },
@@ -136,7 +140,8 @@ impl egui_wgpu::CallbackTrait for SpheresCallback {
     ) -> Vec<wgpu::CommandBuffer> {
         let Some(r) = resources.get_mut::<Resources>() else { return Vec::new() };
         let light = (self.view * glam::Vec4::new(0.4, 1.0, 0.6, 0.0)).truncate().normalize();
-        let u = Uniforms { view: self.view.to_cols_array_2d(), proj: self.proj.to_cols_array_2d(), light: [light.x, light.y, light.z, 0.0] };
+        let u =
+            Uniforms { view: self.view.to_cols_array_2d(), proj: self.proj.to_cols_array_2d(), light: [light.x, light.y, light.z, 0.0] };
         queue.write_buffer(&r.uniforms, 0, bytemuck::bytes_of(&u));
         if self.instances.len() > r.capacity {
             r.capacity = self.instances.len().next_power_of_two();

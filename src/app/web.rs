@@ -13,9 +13,7 @@ pub fn start(canvas_id: String) {
             .and_then(|e| e.dyn_into::<web_sys::HtmlCanvasElement>().ok())
             .expect("a canvas element with the given id");
         let options = eframe::WebOptions { depth_buffer: 24, ..Default::default() };
-        let result = eframe::WebRunner::new()
-            .start(canvas, options, Box::new(|cc| Ok(Box::new(super::GrainApp::new(cc)))))
-            .await;
+        let result = eframe::WebRunner::new().start(canvas, options, Box::new(|cc| Ok(Box::new(super::GrainApp::new(cc))))).await;
         if let Err(e) = result {
             web_sys::console::error_1(&format!("grainlab failed to start: {e:?}").into());
         }

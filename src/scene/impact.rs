@@ -100,7 +100,9 @@ impl SceneParams for ImpactParams {
     }
 
     fn set(&mut self, key: &str, value: &str) -> Result<()> {
-        let m = &mut self.material;
+        if let Some(r) = super::params::set_material_key(&mut self.material, key, value) {
+            return r;
+        }
         match key {
             "target" => {
                 self.target = match parse_choice(key, value, &["wall", "sphere"])? {
@@ -109,12 +111,6 @@ impl SceneParams for ImpactParams {
                 }
             }
             "radius" => self.radius = parse_real(key, value)?,
-            "density" => m.density = parse_real(key, value)?,
-            "youngs_modulus" => m.youngs_modulus = parse_real(key, value)?,
-            "poisson_ratio" => m.poisson_ratio = parse_real(key, value)?,
-            "restitution" => m.restitution = parse_real(key, value)?,
-            "friction" => m.friction = parse_real(key, value)?,
-            "shear_strength" => m.shear_strength = Some(parse_real(key, value)?),
             "speed" => self.speed = parse_real(key, value)?,
             "angle_deg" => self.angle_deg = parse_real(key, value)?,
             "spin" => self.spin = parse_real(key, value)?,

@@ -69,6 +69,21 @@ pub fn parse_choice<'a>(key: &str, value: &str, choices: &[&'a str]) -> Result<&
     })
 }
 
+/// Sets a grain-material key shared by the scenes (`density`, `youngs_modulus`, `poisson_ratio`,
+/// `restitution`, `friction`, `shear_strength`); `None` when `key` is not one of them.
+pub fn set_material_key(m: &mut crate::sim::Material, key: &str, value: &str) -> Option<Result<()>> {
+    let slot = match key {
+        "density" => &mut m.density,
+        "youngs_modulus" => &mut m.youngs_modulus,
+        "poisson_ratio" => &mut m.poisson_ratio,
+        "restitution" => &mut m.restitution,
+        "friction" => &mut m.friction,
+        "shear_strength" => return Some(parse_real(key, value).map(|v| m.shear_strength = Some(v))),
+        _ => return None,
+    };
+    Some(parse_real(key, value).map(|v| *slot = v))
+}
+
 /// Splits `key=value`.
 pub fn split_assignment(s: &str) -> Result<(&str, &str)> {
     s.split_once('=').map(|(k, v)| (k.trim(), v.trim())).ok_or_else(|| Error::Scene(format!("expected key=value, got `{s}`")))

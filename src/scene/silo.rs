@@ -138,15 +138,12 @@ impl SceneParams for SiloParams {
         KEYS
     }
     fn set(&mut self, key: &str, value: &str) -> Result<()> {
-        let m = &mut self.material;
+        if let Some(r) = super::params::set_material_key(&mut self.material, key, value) {
+            return r;
+        }
         match key {
             "count" => self.count = parse_count(key, value)?,
             "radius" => self.radius = parse_real(key, value)?,
-            "density" => m.density = parse_real(key, value)?,
-            "youngs_modulus" => m.youngs_modulus = parse_real(key, value)?,
-            "poisson_ratio" => m.poisson_ratio = parse_real(key, value)?,
-            "restitution" => m.restitution = parse_real(key, value)?,
-            "friction" => m.friction = parse_real(key, value)?,
             "wall_friction" => self.wall_friction = parse_real(key, value)?,
             "length" => self.length = parse_real(key, value)?,
             "width" => self.width = parse_real(key, value)?,

@@ -530,9 +530,13 @@ impl World {
         Ok(())
     }
 
+    fn check_wall(&self, w: usize) -> Result<()> {
+        check("wall", w as f64, w < self.s.walls.len(), &format!("0 ≤ index < {}", self.s.walls.len()))
+    }
+
     /// Sets the velocity of wall `w` (m/s); it moves from the next step on.
     pub fn set_wall_velocity(&mut self, w: usize, v: Vec3) -> Result<()> {
-        check("wall", w as f64, w < self.s.walls.len(), &format!("0 ≤ index < {}", self.s.walls.len()))?;
+        self.check_wall(w)?;
         check("wall velocity", v.length(), v.is_finite(), "finite (m/s)")?;
         self.s.walls[w].velocity = v;
         self.take_checkpoint();
@@ -541,7 +545,7 @@ impl World {
 
     /// Moves wall `w` to pass through `point` (m) at once.
     pub fn set_wall_point(&mut self, w: usize, point: Vec3) -> Result<()> {
-        check("wall", w as f64, w < self.s.walls.len(), &format!("0 ≤ index < {}", self.s.walls.len()))?;
+        self.check_wall(w)?;
         check("wall point", point.length(), point.is_finite(), "finite (m)")?;
         self.s.walls[w].point = point;
         self.s.needs_rebuild = true;
