@@ -61,6 +61,21 @@ impl Wall {
         }
     }
 
+    /// Checks the wall's parameters (it is wall number `w` of a world with `materials` materials).
+    pub fn validate(&self, w: usize, materials: usize) -> crate::error::Result<()> {
+        use crate::error::{check, check_positive};
+        check(&format!("wall[{w}].friction"), self.friction, self.friction >= 0.0, "μ_w ≥ 0")?;
+        check(&format!("wall[{w}].normal"), self.normal.length(), (self.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
+        if let Some(m) = self.material {
+            check(&format!("wall[{w}].material"), m as f64, (m as usize) < materials, &format!("0 ≤ index < {materials}"))?;
+        }
+        if let Some(s) = self.servo {
+            check_positive(&format!("wall[{w}].servo.target_force"), s.target_force, "N")?;
+            check_positive(&format!("wall[{w}].servo.max_speed"), s.max_speed, "m/s")?;
+        }
+        Ok(())
+    }
+
     /// The force the grains press on the wall along −normal (N).
     pub fn push(&self) -> Real {
         -self.force.dot(self.normal)

@@ -259,16 +259,7 @@ impl World {
             m.validate("").map_err(|e| rename(e, materials.len(), k))?;
         }
         for (w, wall) in walls.iter().enumerate() {
-            check(&format!("wall[{w}].friction"), wall.friction, wall.friction >= 0.0, "μ_w ≥ 0")?;
-            check(&format!("wall[{w}].normal"), wall.normal.length(), (wall.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
-            if let Some(m) = wall.material {
-                check(
-                    &format!("wall[{w}].material"),
-                    m as f64,
-                    (m as usize) < materials.len(),
-                    &format!("0 ≤ index < {}", materials.len()),
-                )?;
-            }
+            wall.validate(w, materials.len())?;
         }
         for i in 0..particles.len() {
             check_positive(&format!("grain[{i}].radius"), particles.radius[i], "m")?;
@@ -557,20 +548,7 @@ impl World {
     /// Adds a wall (a lid, an intruder's face) and returns its index. Grains must lie on its side.
     pub fn add_wall(&mut self, wall: Wall) -> Result<usize> {
         let w = self.s.walls.len();
-        check(&format!("wall[{w}].friction"), wall.friction, wall.friction >= 0.0, "μ_w ≥ 0")?;
-        check(&format!("wall[{w}].normal"), wall.normal.length(), (wall.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
-        if let Some(m) = wall.material {
-            check(
-                &format!("wall[{w}].material"),
-                m as f64,
-                (m as usize) < self.materials.len(),
-                &format!("0 ≤ index < {}", self.materials.len()),
-            )?;
-        }
-        if let Some(s) = wall.servo {
-            check_positive(&format!("wall[{w}].servo.target_force"), s.target_force, "N")?;
-            check_positive(&format!("wall[{w}].servo.max_speed"), s.max_speed, "m/s")?;
-        }
+        wall.validate(w, self.materials.len())?;
         for i in 0..self.s.particles.len() {
             let d = wall.distance(self.s.particles.x[i]);
             if d < 0.0 {
