@@ -4,6 +4,7 @@
 //! force chains; a plot shows σ_yy against depth over the Janssen curve. The simulation runs as
 //! many steps as a frame budget allows, so the UI stays responsive.
 
+pub mod impact_demo;
 pub mod render;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
@@ -11,8 +12,11 @@ pub mod web;
 use crate::analysis::janssen::{self, Janssen};
 use crate::analysis::stress::{Profile, ProfileAccumulator, wall_mobilization};
 use crate::scene::SceneParams;
+use crate::scene::impact::{ImpactParams, Target};
 use crate::scene::silo::{SIDE_WALLS, Silo, SiloParams};
+use crate::sim::World;
 use crate::{Real, Vec3};
+use impact_demo::{ImpactDemo, demo_impact_params};
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 use std::sync::Arc;
@@ -25,6 +29,8 @@ pub enum SceneKind {
     Silo,
     /// The silo with a piston lid carrying Q0.
     LoadedSilo,
+    /// One sphere on a wall (or two spheres), in slow motion, with F(δ) over Hertz.
+    Impact,
 }
 
 /// How grains are coloured.
@@ -81,10 +87,56 @@ pub struct GrainApp {
     profile: Option<Profile>,
     last_profile: Instant,
     steps_per_second: f64,
-    budget_ms: f64,
     target_length: Real,
     target_width: Real,
     gpu: bool,
+    impact_params: ImpactParams,
+    impact: Option<ImpactDemo>,
+    frames: FrameClock,
+    view_rect: Option<egui::Rect>,
+    #[cfg(not(target_arch = "wasm32"))]
+    capture: Option<capture::Capture>,
+}
+
+/// Frame rate and the simulation's share of each frame. The step budget shrinks when drawing is
+/// slow so that the UI keeps `TARGET_FPS`; it never exceeds `MAX_BUDGET_MS` (which leaves a
+/// 60 Hz frame room to draw).
+#[derive(Clone, Copy, Debug)]
+pub struct FrameClock {
+    last: Option<Instant>,
+    /// Frames per second (moving average).
+    pub fps: f64,
+    /// Milliseconds per frame spent outside the simulation (moving average).
+    pub other_ms: f64,
+    /// Milliseconds of simulation allowed in the next frame.
+    pub budget_ms: f64,
+    /// Frames drawn.
+    pub frames: u64,
+}
+
+/// Frame rate the step budget protects (frames/s).
+pub const TARGET_FPS: f64 = 40.0;
+/// Largest step budget (ms per frame).
+pub const MAX_BUDGET_MS: f64 = 14.0;
+
+impl FrameClock {
+    fn new() -> FrameClock {
+        FrameClock { last: None, fps: 0.0, other_ms: 0.0, budget_ms: MAX_BUDGET_MS, frames: 0 }
+    }
+
+    /// Call once per frame with the milliseconds the simulation took in the previous frame.
+    fn tick(&mut self, sim_ms: f64) {
+        let now = Instant::now();
+        if let Some(last) = self.last {
+            let frame_ms = (now - last).as_secs_f64() * 1e3;
+            let a = if self.frames < 3 { 1.0 } else { 0.1 };
+            self.fps = (1.0 - a) * self.fps + a * 1e3 / frame_ms.max(1e-3);
+            self.other_ms = (1.0 - a) * self.other_ms + a * (frame_ms - sim_ms).max(0.0);
+            self.budget_ms = (1e3 / TARGET_FPS - self.other_ms).clamp(1.0, MAX_BUDGET_MS);
+        }
+        self.frames += 1;
+        self.last = Some(now);
+    }
 }
 
 impl GrainApp {
@@ -121,8 +173,13 @@ impl GrainApp {
             profile: None,
             last_profile: Instant::now(),
             steps_per_second: 0.0,
-            budget_ms: 14.0,
             gpu: false,
+            impact_params: demo_impact_params(),
+            impact: None,
+            frames: FrameClock::new(),
+            view_rect: None,
+            #[cfg(not(target_arch = "wasm32"))]
+            capture: None,
         };
         app.reset();
         app
@@ -143,8 +200,55 @@ impl GrainApp {
         self.error.as_deref()
     }
 
-    /// Re-pours the scene with the current parameters.
+    /// The running impact (scene `Impact`).
+    pub fn impact(&self) -> Option<&ImpactDemo> {
+        self.impact.as_ref()
+    }
+
+    /// The world of the running scene.
+    pub fn world(&self) -> Option<&World> {
+        match self.kind {
+            SceneKind::Impact => self.impact.as_ref().map(|d| &d.world),
+            _ => self.silo.as_ref().map(|s| &s.world),
+        }
+    }
+
+    /// The running scene.
+    pub fn kind(&self) -> SceneKind {
+        self.kind
+    }
+
+    /// Switches scene and starts it.
+    pub fn set_kind(&mut self, kind: SceneKind) {
+        if kind != self.kind {
+            self.kind = kind;
+            self.params.top_pressure = 0.0;
+            self.reset();
+        }
+    }
+
+    /// The frame clock (fps, step budget).
+    pub fn frame_clock(&self) -> &FrameClock {
+        &self.frames
+    }
+
+    /// Restarts the scene with the current parameters (a re-pour for the silos).
     pub fn reset(&mut self) {
+        self.profile = None;
+        self.selected = None;
+        self.error = None;
+        if self.kind == SceneKind::Impact {
+            self.silo = None;
+            match ImpactDemo::new(self.impact_params.clone()) {
+                Ok(d) => self.impact = Some(d),
+                Err(e) => self.error = Some(e.to_string()),
+            }
+            let r = self.impact_params.radius as f32;
+            self.camera.target = glam::Vec3::new(0.0, if self.impact_params.target == Target::Wall { r } else { 0.0 }, 0.0);
+            self.camera.distance = 14.0 * r;
+            return;
+        }
+        self.impact = None;
         let mut p = self.params.clone();
         if self.kind == SceneKind::LoadedSilo && p.top_pressure <= 0.0 {
             p.top_pressure = Janssen::theory_box(0.6, p.material.density, p.wall_friction, 0.8, p.length, p.width).sigma0;
@@ -157,14 +261,13 @@ impl GrainApp {
             Ok(mut s) => {
                 s.world.set_record_forces(true);
                 self.silo = Some(s);
-                self.error = None;
             }
             Err(e) => self.error = Some(e.to_string()),
         }
         self.target_length = self.params.length;
         self.target_width = self.params.width;
-        self.profile = None;
-        self.selected = None;
+        self.camera.target = glam::Vec3::new(0.5 * self.params.length as f32, 0.02, 0.5 * self.params.width as f32);
+        self.camera.distance = 0.12;
     }
 
     /// Sets the wall friction μ_w live (next step).
@@ -195,46 +298,40 @@ impl GrainApp {
         self.target_width = width;
     }
 
-    /// Moves the walls towards the target size at ≤ 2 cm/s (called every frame).
-    fn move_walls(&mut self, frame_dt: Real) {
-        let Some(s) = &mut self.silo else { return };
-        let speed: Real = 0.02;
-        for (wall, target) in [(2usize, self.target_length), (4usize, self.target_width)] {
-            let w = &s.world.walls()[wall];
-            let now = if wall == 2 { w.point.x } else { w.point.z };
-            let gap = target - now;
-            let v = if gap.abs() < 1e-6 { 0.0 } else { gap.signum() * speed.min(gap.abs() / frame_dt.max(1e-3)) };
-            let vel = if wall == 2 { Vec3::new(v, 0.0, 0.0) } else { Vec3::new(0.0, 0.0, v) };
-            if w.velocity != vel {
-                if let Err(e) = s.world.set_wall_velocity(wall, vel) {
-                    self.error = Some(e.to_string());
-                }
-            }
-        }
-        if self.params.length != self.target_length || self.params.width != self.target_width {
-            let (l, w) = (s.world.walls()[2].point.x, s.world.walls()[4].point.z);
-            s.params.length = l;
-            s.params.width = w;
-        }
-    }
-
-    /// Runs the simulation for up to the frame budget; returns the steps taken.
-    pub fn step_for(&mut self, budget_ms: f64) -> u64 {
-        let Some(s) = &mut self.silo else { return 0 };
+    /// Runs the simulation for up to `budget_ms` of this frame (the impact: `frame_dt` seconds of
+    /// slow motion); returns the steps taken.
+    pub fn step_for(&mut self, frame_dt: Real, budget_ms: f64) -> u64 {
         let start = Instant::now();
         let mut steps = 0;
-        while start.elapsed().as_secs_f64() * 1e3 < budget_ms {
-            match s.advance(20) {
-                Ok(_) => steps += 20,
-                Err(e) => {
-                    self.error = Some(e.to_string());
-                    self.running = false;
+        let mut failed = None;
+        if let Some(d) = &mut self.impact {
+            match d.advance(frame_dt) {
+                Ok(n) => steps = n,
+                Err(e) => failed = Some(e),
+            }
+        } else if let Some(s) = &mut self.silo {
+            let chunk = 20;
+            while start.elapsed().as_secs_f64() * 1e3 < budget_ms {
+                if let Err(e) = move_walls(s, self.target_length, self.target_width, chunk as Real * s.world.config().dt) {
+                    failed = Some(e);
                     break;
+                }
+                match s.advance(chunk) {
+                    Ok(_) => steps += chunk,
+                    Err(e) => {
+                        failed = Some(e);
+                        break;
+                    }
                 }
             }
         }
+        if let Some(e) = failed {
+            // The core keeps its last good state; the panel shows why it stopped.
+            self.error = Some(e.to_string());
+            self.running = false;
+        }
         let secs = start.elapsed().as_secs_f64();
-        if secs > 0.0 {
+        if secs > 0.0 && steps > 0 {
             self.steps_per_second = 0.8 * self.steps_per_second + 0.2 * steps as f64 / secs;
         }
         steps
@@ -253,29 +350,88 @@ impl GrainApp {
     fn panel(&mut self, ui: &mut egui::Ui) {
         ui.heading("grainlab");
         ui.horizontal(|ui| {
-            let before = self.kind;
-            ui.selectable_value(&mut self.kind, SceneKind::Silo, "silo");
-            ui.selectable_value(&mut self.kind, SceneKind::LoadedSilo, "loaded silo");
-            if self.kind != before {
-                self.params.top_pressure = 0.0;
-                self.reset();
-            }
+            let mut kind = self.kind;
+            ui.selectable_value(&mut kind, SceneKind::Silo, "silo");
+            ui.selectable_value(&mut kind, SceneKind::LoadedSilo, "loaded silo");
+            ui.selectable_value(&mut kind, SceneKind::Impact, "impact");
+            self.set_kind(kind);
         });
         ui.horizontal(|ui| {
             if ui.button(if self.running { "pause" } else { "play" }).clicked() {
                 self.running = !self.running;
             }
             if ui.button("step").clicked() {
-                if let Some(s) = &mut self.silo {
-                    if let Err(e) = s.advance(1) {
-                        self.error = Some(e.to_string());
-                    }
+                let r = match (&mut self.impact, &mut self.silo) {
+                    (Some(d), _) => d.world.step(),
+                    (None, Some(s)) => s.advance(1).map(|_| ()),
+                    _ => Ok(()),
+                };
+                if let Err(e) = r {
+                    self.error = Some(e.to_string());
                 }
             }
             if ui.button("reset").clicked() {
                 self.reset();
             }
         });
+        if self.kind == SceneKind::Impact {
+            self.impact_panel(ui);
+        } else {
+            self.silo_panel(ui);
+        }
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.label("colour by");
+            ui.selectable_value(&mut self.color_by, ColorBy::Speed, "speed");
+            ui.selectable_value(&mut self.color_by, ColorBy::Force, "force");
+            ui.selectable_value(&mut self.color_by, ColorBy::Height, "height");
+        });
+        ui.checkbox(&mut self.chains, "force chains");
+        ui.separator();
+        if let Some(w) = self.world() {
+            let n = w.particles().len();
+            ui.label(format!("simulated time: {:.4} s", w.time()));
+            ui.label(format!("steps/s: {:.0}   particle-steps/s: {:.2e}", self.steps_per_second, self.steps_per_second * n as f64));
+            ui.label(format!("frame rate: {:.0} fps   step budget: {:.1} ms", self.frames.fps, self.frames.budget_ms));
+        }
+        if let Some(e) = &self.error {
+            ui.colored_label(egui::Color32::RED, e);
+        }
+        self.selected_panel(ui);
+    }
+
+    fn impact_panel(&mut self, ui: &mut egui::Ui) {
+        ui.separator();
+        ui.label("Impact (restarts)");
+        let p = &mut self.impact_params;
+        let mut changed = false;
+        ui.horizontal(|ui| {
+            ui.label("target");
+            changed |= ui.selectable_value(&mut p.target, Target::Wall, "wall").changed();
+            changed |= ui.selectable_value(&mut p.target, Target::Sphere, "sphere").changed();
+        });
+        let mut e_log = p.material.youngs_modulus.log10();
+        changed |= ui.add(egui::Slider::new(&mut p.speed, 0.1..=10.0).logarithmic(true).text("speed (m/s)")).changed();
+        changed |= ui.add(egui::Slider::new(&mut p.angle_deg, 0.0..=80.0).text("angle from normal (°)")).changed();
+        changed |= ui.add(egui::Slider::new(&mut e_log, 5.0..=11.0).text("log10 E (Pa)")).changed();
+        changed |= ui.add(egui::Slider::new(&mut p.material.restitution, 0.1..=1.0).text("restitution e")).changed();
+        changed |= ui.add(egui::Slider::new(&mut p.material.friction, 0.0..=1.0).text("μ friction")).changed();
+        p.material.youngs_modulus = 10f64.powf(e_log);
+        if changed {
+            self.reset();
+        }
+        if let Some(d) = &self.impact {
+            let h = d.hertz;
+            ui.label(format!("slow motion: 1 s on screen = {:.2e} s", d.time_scale()));
+            ui.label(format!("Hertz (elastic): t_c {:.3e} s, δ_max {:.3e} m, F_max {:.3e} N", h.duration, h.max_overlap, h.max_force));
+            if let Some(r) = d.last {
+                ui.label(format!("measured: t_c {:.3e} s, δ_max {:.3e} m, F_max {:.3e} N", r.duration, r.max_overlap, r.max_force));
+                ui.label(format!("restitution {:.3} (set {:.3}), spin after {:.1} rad/s", r.restitution, d.params.material.restitution, r.spin_out));
+            }
+        }
+    }
+
+    fn silo_panel(&mut self, ui: &mut egui::Ui) {
         ui.separator();
         ui.label("Friction (live)");
         let mut mu_g = self.params.material.friction;
@@ -316,30 +472,18 @@ impl GrainApp {
         if repour {
             self.reset();
         }
-        ui.separator();
-        ui.horizontal(|ui| {
-            ui.label("colour by");
-            ui.selectable_value(&mut self.color_by, ColorBy::Speed, "speed");
-            ui.selectable_value(&mut self.color_by, ColorBy::Force, "force");
-            ui.selectable_value(&mut self.color_by, ColorBy::Height, "height");
-        });
-        ui.checkbox(&mut self.chains, "force chains");
-        ui.separator();
         if let Some(s) = &self.silo {
-            let n = s.world.particles().len();
-            ui.label(format!("phase: {}   grains: {n}", s.phase().name()));
-            ui.label(format!("simulated time: {:.3} s", s.world.time()));
-            ui.label(format!("steps/s: {:.0}   particle-steps/s: {:.2e}", self.steps_per_second, self.steps_per_second * n as f64));
+            ui.separator();
+            ui.label(format!("phase: {}   grains: {}", s.phase().name(), s.world.particles().len()));
             let m = wall_mobilization(&s.world, &SIDE_WALLS);
             ui.label(format!("wall friction mobilised: {:.2}", m.vertical));
         }
-        if let Some(e) = &self.error {
-            ui.colored_label(egui::Color32::RED, e);
-        }
-        if let (Some(i), Some(s)) = (self.selected, &self.silo) {
+    }
+
+    fn selected_panel(&mut self, ui: &mut egui::Ui) {
+        if let (Some(i), Some(w)) = (self.selected, self.world()) {
             ui.separator();
             ui.label(format!("grain {i}: contacts (f_n, |f_t|, |f_t|/(μ f_n))"));
-            let w = &s.world;
             let pairs = w.pairs();
             for k in 0..pairs.len().min(pairs.force.len()) {
                 let (a, b) = (pairs.a[k] as usize, pairs.b[k] as usize);
@@ -372,14 +516,17 @@ impl GrainApp {
     /// One frame of the app without drawing: walls move, the simulation steps for `budget_ms`, the
     /// profile refreshes. (The UI calls the same pieces.)
     pub fn tick(&mut self, frame_dt: Real, budget_ms: f64) {
-        self.move_walls(frame_dt);
         if self.running {
-            self.step_for(budget_ms);
+            self.step_for(frame_dt, budget_ms);
         }
         self.update_profile();
     }
 
     fn plot(&mut self, ui: &mut egui::Ui) {
+        if let Some(d) = &self.impact {
+            Self::impact_plot(d, ui);
+            return;
+        }
         let Some(theory) = self.theory() else {
             ui.label("stress profile: waiting for grains");
             return;
@@ -421,6 +568,51 @@ impl GrainApp {
             });
     }
 
+    /// The translucent walls to draw: the silo's box (floor and four sides, 10 % above the top
+    /// grain), or the impact's wall as a square of 8 radii.
+    fn wall_quads(&self) -> Vec<[Vec3; 4]> {
+        if let Some(d) = &self.impact {
+            if d.params.target != Target::Wall {
+                return Vec::new();
+            }
+            let a = 4.0 * d.params.radius;
+            return vec![[Vec3::new(-a, 0.0, -a), Vec3::new(a, 0.0, -a), Vec3::new(a, 0.0, a), Vec3::new(-a, 0.0, a)]];
+        }
+        let Some(s) = &self.silo else { return Vec::new() };
+        let (l, w) = (s.world.walls()[2].point.x, s.world.walls()[4].point.z);
+        let floor = s.world.walls()[0].point.y;
+        let h = (s.top() - floor).max(0.01) * 1.1;
+        let c = |x: Real, y: Real, z: Real| Vec3::new(x, floor + y, z);
+        vec![
+            [c(0.0, 0.0, 0.0), c(0.0, h, 0.0), c(0.0, h, w), c(0.0, 0.0, w)],
+            [c(l, 0.0, 0.0), c(l, h, 0.0), c(l, h, w), c(l, 0.0, w)],
+            [c(0.0, 0.0, 0.0), c(l, 0.0, 0.0), c(l, h, 0.0), c(0.0, h, 0.0)],
+            [c(0.0, 0.0, w), c(l, 0.0, w), c(l, h, w), c(0.0, h, w)],
+            [c(0.0, 0.0, 0.0), c(l, 0.0, 0.0), c(l, 0.0, w), c(0.0, 0.0, w)],
+        ]
+    }
+
+    /// Force against overlap of the current (or last) contact over Hertz's elastic curve.
+    fn impact_plot(d: &ImpactDemo, ui: &mut egui::Ui) {
+        let trace = d.shown_trace();
+        let d_max = trace.iter().map(|p| p[0]).fold(d.hertz.max_overlap, Real::max) * 1.05;
+        let hertz: PlotPoints = (0..=100)
+            .map(|k| {
+                let x = d_max * k as Real / 100.0;
+                [x * 1e3, d.hertz_force(x)]
+            })
+            .collect();
+        Plot::new("force-overlap")
+            .legend(Legend::default())
+            .x_axis_label("overlap δ (mm)")
+            .y_axis_label("normal force f_n (N)")
+            .height(ui.available_height())
+            .show(ui, |plot| {
+                plot.line(Line::new("Hertz, elastic: (4/3) E* √R* δ^3/2", hertz));
+                plot.line(Line::new("simulated f_n (loading and unloading)", trace.iter().map(|p| [p[0] * 1e3, p[1]]).collect::<PlotPoints>()));
+            });
+    }
+
     fn view3d(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         if response.dragged_by(egui::PointerButton::Primary) {
@@ -437,8 +629,9 @@ impl GrainApp {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y + (i.zoom_delta() - 1.0) * 100.0);
             self.camera.distance = (self.camera.distance * (1.0 - scroll * 0.002)).clamp(0.01, 2.0);
         }
-        let Some(s) = &self.silo else { return };
-        let p = s.world.particles();
+        self.view_rect = Some(rect);
+        let Some(world) = self.world() else { return };
+        let p = world.particles();
         let n = p.len();
         let values: Vec<f32> = (0..n)
             .map(|i| match self.color_by {
@@ -474,26 +667,16 @@ impl GrainApp {
             Some(egui::pos2(rect.left() + (ndc.x + 1.0) * 0.5 * rect.width(), rect.top() + (1.0 - ndc.y) * 0.5 * rect.height()))
         };
         let painter = ui.painter_at(rect);
-        let (l, w) = (s.world.walls()[2].point.x, s.world.walls()[4].point.z);
-        let floor = s.world.walls()[0].point.y;
-        let h = (s.top() - floor).max(0.01) * 1.1;
-        let corner = |x: f64, y: f64, z: f64| to_screen(Vec3::new(x, floor + y, z));
         let fill = egui::Color32::from_rgba_unmultiplied(120, 160, 220, 28);
         let edge = egui::Stroke::new(1.0, egui::Color32::from_rgba_unmultiplied(150, 190, 255, 140));
-        for quad in [
-            [(0.0, 0.0, 0.0), (0.0, h, 0.0), (0.0, h, w), (0.0, 0.0, w)],
-            [(l, 0.0, 0.0), (l, h, 0.0), (l, h, w), (l, 0.0, w)],
-            [(0.0, 0.0, 0.0), (l, 0.0, 0.0), (l, h, 0.0), (0.0, h, 0.0)],
-            [(0.0, 0.0, w), (l, 0.0, w), (l, h, w), (0.0, h, w)],
-            [(0.0, 0.0, 0.0), (l, 0.0, 0.0), (l, 0.0, w), (0.0, 0.0, w)],
-        ] {
-            let pts: Option<Vec<egui::Pos2>> = quad.iter().map(|&(x, y, z)| corner(x, y, z)).collect();
+        for quad in self.wall_quads() {
+            let pts: Option<Vec<egui::Pos2>> = quad.iter().map(|&x| to_screen(x)).collect();
             if let Some(pts) = pts {
                 painter.add(egui::Shape::convex_polygon(pts, fill, edge));
             }
         }
         if self.chains {
-            let pairs = s.world.pairs();
+            let pairs = world.pairs();
             let fmax = pairs.normal.iter().copied().fold(1e-30, Real::max);
             for k in 0..pairs.normal.len() {
                 if pairs.normal[k] > 0.05 * fmax {
@@ -558,9 +741,13 @@ impl GrainApp {
 impl GrainApp {
     /// A one-line status for pages and end-to-end tests: grains, slabs with data, particle-steps/s.
     pub fn status(&self) -> String {
-        let n = self.silo.as_ref().map_or(0, |s| s.world.particles().len());
+        let n = self.world().map_or(0, |w| w.particles().len());
         let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
-        format!("grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s", self.steps_per_second * n as f64)
+        format!(
+            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps",
+            self.steps_per_second * n as f64,
+            self.frames.fps
+        )
     }
 
     #[cfg(target_arch = "wasm32")]
@@ -569,6 +756,26 @@ impl GrainApp {
             doc.set_title(&self.status());
         }
     }
+}
+
+/// Drives the side walls (x = L: wall 2, z = W: wall 4) towards the target size at ≤ 2 cm/s of
+/// simulated time, so that they arrive exactly within the next `span` seconds of simulation.
+fn move_walls(s: &mut Silo, length: Real, width: Real, span: Real) -> crate::Result<()> {
+    let speed: Real = 0.02;
+    for (wall, target) in [(2usize, length), (4usize, width)] {
+        let w = &s.world.walls()[wall];
+        let now = if wall == 2 { w.point.x } else { w.point.z };
+        let gap = target - now;
+        let v = if gap == 0.0 { 0.0 } else { gap.signum() * speed.min(gap.abs() / span) };
+        // Only the normal component: a mobilising slide (y) keeps going.
+        let vel = if wall == 2 { Vec3::new(v, w.velocity.y, w.velocity.z) } else { Vec3::new(w.velocity.x, w.velocity.y, v) };
+        if w.velocity != vel {
+            s.world.set_wall_velocity(wall, vel)?;
+        }
+    }
+    s.params.length = s.world.walls()[2].point.x;
+    s.params.width = s.world.walls()[4].point.z;
+    Ok(())
 }
 
 /// The interactive defaults, chosen from `grainlab tradeoff`: 1,500 soft grains (E = 1e6 Pa) with
@@ -591,14 +798,17 @@ fn colormap(t: f32) -> [f32; 4] {
     [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f, 1.0]
 }
 
-impl eframe::App for GrainApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+impl GrainApp {
+    /// One frame: move the walls, step within the budget, refresh the profile, draw the panel, the
+    /// plot and the 3D view. The desktop window, the browser and the UI tests all call this.
+    pub fn frame(&mut self, ui: &mut egui::Ui) {
         let frame_dt = ui.input(|i| i.stable_dt as Real);
-        self.move_walls(frame_dt);
+        let sim_start = Instant::now();
         if self.running {
-            self.step_for(self.budget_ms);
+            self.step_for(frame_dt, self.frames.budget_ms);
         }
-        if self.last_profile.elapsed().as_secs_f64() > 0.5 {
+        let sim_ms = sim_start.elapsed().as_secs_f64() * 1e3;
+        if self.profile.is_none() || self.last_profile.elapsed().as_secs_f64() > 0.5 {
             self.update_profile();
             self.last_profile = Instant::now();
         }
@@ -607,15 +817,120 @@ impl eframe::App for GrainApp {
         });
         egui::Panel::right("plot").resizable(true).default_size(340.0).show(ui, |ui| self.plot(ui));
         egui::CentralPanel::default().show(ui, |ui| self.view3d(ui));
+        self.frames.tick(sim_ms);
         #[cfg(target_arch = "wasm32")]
         self.publish_status();
+        #[cfg(not(target_arch = "wasm32"))]
+        self.capture_frame(ui.ctx());
         ui.ctx().request_repaint();
     }
+}
+
+impl eframe::App for GrainApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.frame(ui);
+    }
+}
+
+/// How the desktop app starts.
+#[derive(Clone, Debug, Default)]
+pub struct NativeRun {
+    /// The scene to start with.
+    pub scene: Option<SceneKind>,
+    /// Save a screenshot (PNG) here after `seconds`, print the frame rate, and close.
+    pub screenshot: Option<std::path::PathBuf>,
+    /// Seconds of running before the screenshot.
+    pub seconds: f64,
 }
 
 /// Runs the desktop window.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn run_native() -> eframe::Result<()> {
-    let options = eframe::NativeOptions { depth_buffer: 24, renderer: eframe::Renderer::Wgpu, ..Default::default() };
-    eframe::run_native("grainlab", options, Box::new(|cc| Ok(Box::new(GrainApp::new(cc)))))
+    run_native_with(NativeRun::default())
+}
+
+/// Runs the desktop window with a start scene and, optionally, a self-screenshot.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn run_native_with(run: NativeRun) -> eframe::Result<()> {
+    let viewport = egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("grainlab");
+    let options = eframe::NativeOptions { depth_buffer: 24, renderer: eframe::Renderer::Wgpu, viewport, ..Default::default() };
+    eframe::run_native(
+        "grainlab",
+        options,
+        Box::new(move |cc| {
+            let mut app = GrainApp::new(cc);
+            if let Some(kind) = run.scene {
+                app.set_kind(kind);
+            }
+            if let Some(path) = run.screenshot {
+                app.capture = Some(capture::Capture::new(path, run.seconds));
+            }
+            Ok(Box::new(app))
+        }),
+    )
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+mod capture {
+    //! Self-screenshot of the desktop window (for the Xvfb test): after the given seconds, ask
+    //! eframe for the frame, write it as PNG, print one JSON line of what was measured, close.
+    use super::{GrainApp, egui};
+    use std::path::PathBuf;
+    use std::sync::{Arc, Mutex};
+    use web_time::Instant;
+
+    type Slot = Arc<Mutex<Option<Arc<egui::ColorImage>>>>;
+
+    pub struct Capture {
+        path: PathBuf,
+        seconds: f64,
+        start: Instant,
+        first_frame: Option<u64>,
+        slot: Slot,
+        requested: bool,
+    }
+
+    impl Capture {
+        pub fn new(path: PathBuf, seconds: f64) -> Capture {
+            Capture { path, seconds, start: Instant::now(), first_frame: None, slot: Arc::default(), requested: false }
+        }
+    }
+
+    impl GrainApp {
+        pub(super) fn capture_frame(&mut self, ctx: &egui::Context) {
+            let frames = self.frames.frames;
+            let summary = self.status();
+            let Some(c) = &mut self.capture else { return };
+            let first = *c.first_frame.get_or_insert(frames);
+            if !c.requested && c.start.elapsed().as_secs_f64() >= c.seconds {
+                let slot = c.slot.clone();
+                ctx.request_screenshot(move |img| *slot.lock().expect("screenshot slot") = Some(img));
+                c.requested = true;
+            }
+            let Some(img) = c.slot.lock().expect("screenshot slot").take() else { return };
+            let secs = c.start.elapsed().as_secs_f64();
+            let rgba: Vec<u8> = img.pixels.iter().flat_map(|p| p.to_array()).collect();
+            let saved = image::RgbaImage::from_raw(img.size[0] as u32, img.size[1] as u32, rgba)
+                .ok_or_else(|| "screenshot buffer has the wrong size".to_string())
+                .and_then(|im| im.save(&c.path).map_err(|e| e.to_string()));
+            match saved {
+                Ok(()) => println!(
+                    "{{\"screenshot\": \"{}\", \"size\": [{}, {}], \"seconds\": {:.1}, \"frames\": {}, \"fps_mean\": {:.1}, \"fps_recent\": {:.1}, \"status\": \"{}\"}}",
+                    c.path.display(),
+                    img.size[0],
+                    img.size[1],
+                    secs,
+                    frames - first,
+                    (frames - first) as f64 / secs,
+                    self.frames.fps,
+                    summary
+                ),
+                Err(e) => {
+                    eprintln!("error: could not write the screenshot {}: {e}", c.path.display());
+                    std::process::exit(1);
+                }
+            }
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
 }

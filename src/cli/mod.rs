@@ -78,6 +78,19 @@ pub enum Command {
         #[arg(long, default_value_t = 500)]
         silo_count: u64,
     },
+    /// Open the interactive app (the same as no arguments); optionally screenshot it and close.
+    #[cfg(feature = "app")]
+    App {
+        /// Scene to start with: silo, loaded-silo or impact.
+        #[arg(long, default_value = "silo")]
+        scene: String,
+        /// Save a PNG of the window here after `--seconds`, print the frame rate (JSON), and exit.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Seconds to run before the screenshot.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+    },
     /// Run the analytic validation cases; exits non-zero if any is out of tolerance.
     Validate {
         /// Print one JSON object instead of a table.
@@ -89,6 +102,31 @@ pub enum Command {
     },
 }
 
+#[cfg(feature = "app")]
+fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64) -> i32 {
+    use crate::app::{NativeRun, SceneKind};
+    let kind = match scene {
+        "silo" => SceneKind::Silo,
+        "loaded-silo" => SceneKind::LoadedSilo,
+        "impact" => SceneKind::Impact,
+        other => {
+            eprintln!("error: --scene = \"{other}\" is not a scene of the app (valid: silo, loaded-silo, impact)");
+            return 2;
+        }
+    };
+    if !(seconds.is_finite() && seconds >= 0.0) {
+        eprintln!("error: --seconds = {seconds} is out of range (valid: a finite number ≥ 0)");
+        return 2;
+    }
+    match crate::app::run_native_with(NativeRun { scene: Some(kind), screenshot, seconds }) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: the app could not start: {e} (it needs a display: DISPLAY or WAYLAND_DISPLAY)");
+            2
+        }
+    }
+}
+
 /// Runs the command line; returns the process exit code.
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
@@ -98,6 +136,8 @@ pub fn main_with(cli: Cli) -> i32 {
             bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips)
         }
         Command::Validate { json, only } => return validate_cmd(json, &only),
+        #[cfg(feature = "app")]
+        Command::App { scene, screenshot, seconds } => return app_cmd(&scene, screenshot, seconds),
     };
     match r {
         Ok(()) => 0,
