@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds the browser app into web/dist/ (index.html, grainlab.js, grainlab_bg.wasm): a static site
-# that works from any file server, offline. Needs wasm-bindgen-cli at the version in Cargo.lock
-# (installed here if missing). Serve: python3 -m http.server -d web/dist 8080
+# that works from any file server, offline. Needs wasm-bindgen-cli at the version in Cargo.lock and
+# wasm-opt 132 (npm `binaryen`, pinned in web/package-lock.json; Debian's binaryen 108 breaks the
+# wasm); both are installed here if missing. Serve: python3 -m http.server -d web/dist 8080
+# WASM_OPT=0 skips wasm-opt (it takes about 2 minutes on 2 cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
@@ -11,5 +13,16 @@ RUSTFLAGS="${RUSTFLAGS:-} -C target-feature=+simd128" \
   cargo build --release --lib --target wasm32-unknown-unknown --no-default-features --features app
 rm -rf web/dist && mkdir -p web/dist
 wasm-bindgen --target web --no-typescript --out-dir web/dist target/wasm32-unknown-unknown/release/grainlab.wasm
+wasm=web/dist/grainlab_bg.wasm
+if [ "${WASM_OPT:-1}" != 0 ]; then
+  [ -x web/node_modules/.bin/wasm-opt ] || npm ci --prefix web --no-audit --no-fund
+  raw=$(stat -c %s "$wasm")
+  # The features rustc's wasm32 target and +simd128 emit; -O2 optimises for speed.
+  web/node_modules/.bin/wasm-opt -O2 --enable-simd --enable-bulk-memory --enable-nontrapping-float-to-int \
+    --enable-sign-ext --enable-mutable-globals --enable-reference-types --enable-multivalue \
+    "$wasm" -o "$wasm.opt"
+  mv "$wasm.opt" "$wasm"
+  echo "wasm-opt -O2: $raw -> $(stat -c %s "$wasm") bytes"
+fi
 cp web/index.html web/dist/
-ls -l web/dist
+echo "web/dist: $(stat -c %s "$wasm") bytes of wasm ($(gzip -9 -c "$wasm" | wc -c) gzipped), $(stat -c %s web/dist/grainlab.js) bytes of JS"

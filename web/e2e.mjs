@@ -31,7 +31,14 @@ const page = await ctx.newPage();
 const errors = [];
 page.on('pageerror', e => errors.push(String(e)));
 await page.goto(url);
-await page.waitForTimeout(seconds * 1000);
+// Poll the status once a second: when the pour has filled and settled (phase past "settling").
+const t0 = Date.now();
+let settledAfter = null;
+while (Date.now() - t0 < seconds * 1000) {
+  await page.waitForTimeout(1000);
+  const t = await page.title();
+  if (settledAfter === null && /phase (mobilizing|relaxing|measuring|done)/.test(t)) settledAfter = (Date.now() - t0) / 1000;
+}
 const shot = join(ud, 'grainlab-browser.png');
 await page.screenshot({ path: shot });
 const title = await page.title();
@@ -39,6 +46,7 @@ await ctx.close();
 server.close();
 console.log(`screenshot: ${shot}`);
 console.log(`status: ${title}`);
+console.log(settledAfter === null ? `not yet filled and settled after ${seconds} s` : `filled and settled after ${settledAfter.toFixed(0)} s of wall time`);
 // The 3D view (middle of the page) must not be blank: its pixels must vary.
 const sd = Number(execFileSync('/usr/bin/convert', [shot, '-crop', '700x600+300+100', '-colorspace', 'Gray', '-format', '%[fx:standard_deviation]', 'info:']).toString());
 console.log(`3D view pixel standard deviation: ${sd.toFixed(4)}`);

@@ -100,7 +100,9 @@ pub struct GrainApp {
 
 /// Frame rate and the simulation's share of each frame. The step budget shrinks when drawing is
 /// slow so that the UI keeps `TARGET_FPS`; it never exceeds `MAX_BUDGET_MS` (which leaves a
-/// 60 Hz frame room to draw).
+/// 60 Hz frame room to draw). When drawing alone is too slow for `TARGET_FPS` (software
+/// rendering), the simulation still gets a quarter of the drawing time (up to `SLOW_BUDGET_MS`):
+/// the frame rate then drops by at most 20 % below what drawing allows, and the grains keep moving.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameClock {
     last: Option<Instant>,
@@ -116,8 +118,10 @@ pub struct FrameClock {
 
 /// Frame rate the step budget protects (frames/s).
 pub const TARGET_FPS: f64 = 40.0;
-/// Largest step budget (ms per frame).
+/// Largest step budget when drawing is fast (ms per frame).
 pub const MAX_BUDGET_MS: f64 = 14.0;
+/// Largest step budget when drawing alone is slower than `TARGET_FPS` (ms per frame).
+pub const SLOW_BUDGET_MS: f64 = 50.0;
 
 impl FrameClock {
     fn new() -> FrameClock {
@@ -132,7 +136,8 @@ impl FrameClock {
             let a = if self.frames < 3 { 1.0 } else { 0.1 };
             self.fps = (1.0 - a) * self.fps + a * 1e3 / frame_ms.max(1e-3);
             self.other_ms = (1.0 - a) * self.other_ms + a * (frame_ms - sim_ms).max(0.0);
-            self.budget_ms = (1e3 / TARGET_FPS - self.other_ms).clamp(1.0, MAX_BUDGET_MS);
+            let fast = (1e3 / TARGET_FPS - self.other_ms).min(MAX_BUDGET_MS);
+            self.budget_ms = fast.max(0.25 * self.other_ms).clamp(1.0, SLOW_BUDGET_MS);
         }
         self.frames += 1;
         self.last = Some(now);
@@ -743,10 +748,15 @@ impl GrainApp {
     pub fn status(&self) -> String {
         let n = self.world().map_or(0, |w| w.particles().len());
         let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
+        let phase = match self.kind {
+            SceneKind::Impact => "impact",
+            _ => self.silo.as_ref().map_or("none", |s| s.phase().name()),
+        };
         format!(
-            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps",
+            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps, phase {phase}, {:.3} s simulated",
             self.steps_per_second * n as f64,
-            self.frames.fps
+            self.frames.fps,
+            self.world().map_or(0.0, |w| w.time()),
         )
     }
 
@@ -781,9 +791,11 @@ fn move_walls(s: &mut Silo, length: Real, width: Real, span: Real) -> crate::Res
 /// The interactive defaults, chosen from `grainlab tradeoff`: 1,500 soft grains (E = 1e6 Pa) with
 /// dt = 2e-5 s ≈ 0.2 × the critical step (impact error 1.2e-3; σ0 26 % below the stiff reference,
 /// against a 15 % pour-to-pour scatter), 5× fewer steps per simulated second than research runs.
+/// The walls then slide up 1 d (the research protocol) so the wall friction is mobilised and σ_yy
+/// saturates as Janssen says; without it σ_yy stays near hydrostatic.
 pub fn demo_params() -> SiloParams {
     let mut p = SiloParams::default();
-    p.set_all([("count", "1500"), ("youngs_modulus", "1e6"), ("dt", "2e-5"), ("mobilize", "0")]).expect("valid demo keys");
+    p.set_all([("count", "1500"), ("youngs_modulus", "1e6"), ("dt", "2e-5")]).expect("valid demo keys");
     p
 }
 

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The desktop window under Xvfb (software Vulkan: Mesa lavapipe): start the app, let it run,
+# take its own screenshot, and check that the 3D view is drawn (pixels vary) and that the plot has
+# data. Prints the screenshot's path and the measured frame rate. Installs Xvfb and Mesa if missing.
+#   scripts/native-window.sh [seconds] [scene]     (scene: silo | loaded-silo | impact)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-15}
+scene=${2:-silo}
+pkgs=(xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 libvulkan1 libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6 imagemagick)
+missing=()
+for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ]; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
+fi
+cargo build --release --quiet
+out=target/screenshots
+mkdir -p "$out"
+shot="$PWD/$out/app-native-$scene.png"
+XDG_RUNTIME_DIR=$(mktemp -d)
+export XDG_RUNTIME_DIR
+line=$(xvfb-run -a -s "-screen 0 1280x800x24" target/release/grainlab app --scene "$scene" --screenshot "$shot" --seconds "$seconds" 2>/dev/null | grep '^{"screenshot"')
+echo "$line"
+echo "screenshot: $shot"
+# The 3D view sits between the panel (300 px) and the plot (340 px): its pixels must vary.
+sd=$(/usr/bin/convert "$shot" -crop 560x600+340+100 -colorspace Gray -format '%[fx:standard_deviation]' info:)
+echo "3D view pixel standard deviation: $sd"
+fail=0
+awk -v sd="$sd" 'BEGIN { exit !(sd > 0.05) }' || { echo "the 3D view looks blank (standard deviation $sd)"; fail=1; }
+grains=$(sed -n 's/.*: \([0-9]*\) grains, \([0-9]*\) profile slabs.*/\1/p' <<<"$line")
+slabs=$(sed -n 's/.*: \([0-9]*\) grains, \([0-9]*\) profile slabs.*/\2/p' <<<"$line")
+if [ "$scene" = impact ]; then
+  [ "${grains:-0}" -ge 1 ] || { echo "no sphere: $line"; fail=1; }
+else
+  [ "${grains:-0}" -ge 100 ] || { echo "too few grains: $line"; fail=1; }
+  [ "${slabs:-0}" -ge 3 ] || { echo "the plot has no data: $line"; fail=1; }
+fi
+[ $fail = 0 ] && echo "native window: 1 passed, 0 failed"
+exit $fail
