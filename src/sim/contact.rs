@@ -38,6 +38,53 @@ pub struct ContactForce {
     pub sliding: bool,
 }
 
+/// The inner quantities of one contact evaluation, for an energy audit (see [`Observer`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactTrace {
+    /// Elastic normal force f_el = k_n δ^{3/2} (N).
+    pub f_el: Real,
+    /// Normal force after damping and the clamp (N).
+    pub f_n: Real,
+    /// Normal relative velocity u_n (m/s).
+    pub u_n: Real,
+    /// Tangential relative velocity u_t (m/s).
+    pub u_t: Vec3,
+    /// Tangential dashpot γ_t (N·s/m).
+    pub gamma_t: Real,
+    /// Tangential stiffness k_t (N/m).
+    pub k_t: Real,
+    /// The history before this step, after turning it onto the tangent plane, after adding this
+    /// step's slip (the trial), and at the end (after a Coulomb reset).
+    pub old: Vec3,
+    /// See `old`.
+    pub rotated: Vec3,
+    /// See `old`.
+    pub trial: Vec3,
+    /// See `old`.
+    pub end: Vec3,
+    /// The tangential force f_t on body i (N).
+    pub f_t: Vec3,
+    /// Whether the cap was active.
+    pub sliding: bool,
+}
+
+/// Sees the inside of a contact evaluation. The hot path uses [`NoObserver`], which compiles away.
+pub trait Observer {
+    /// Whether `observe` is called (a constant, so the trace is not even built when false).
+    const ACTIVE: bool;
+    /// Called once per evaluation with the tangential part present (`tangential` = true) or not.
+    fn observe(&mut self, trace: &ContactTrace, tangential: bool);
+}
+
+/// The observer of the hot path: sees nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    const ACTIVE: bool = false;
+    #[inline(always)]
+    fn observe(&mut self, _: &ContactTrace, _: bool) {}
+}
+
 /// Evaluates the contact law and advances the tangential history `hist` (m) by one step `dt` (s).
 ///
 /// `delta` > 0 is the overlap (m), `r_star` the effective radius (m), `m_star` the effective mass
@@ -56,6 +103,25 @@ pub fn contact_force(
     hist: &mut Vec3,
     tangential: bool,
 ) -> ContactForce {
+    contact_force_observed(p, model, n, delta, r_star, m_star, u, dt, hist, tangential, &mut NoObserver)
+}
+
+/// [`contact_force`], showing its inner quantities to `obs`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn contact_force_observed<O: Observer>(
+    p: &PairParams,
+    model: &ContactModel,
+    n: Vec3,
+    delta: Real,
+    r_star: Real,
+    m_star: Real,
+    u: Vec3,
+    dt: Real,
+    hist: &mut Vec3,
+    tangential: bool,
+    obs: &mut O,
+) -> ContactForce {
     let a = (r_star * delta).sqrt();
     let f_el = p.kn_factor * a * delta;
     let u_n = u.dot(n);
@@ -71,6 +137,9 @@ pub fn contact_force(
         f_n = 0.0;
     }
     if !tangential {
+        if O::ACTIVE {
+            obs.observe(&ContactTrace { f_el, f_n, u_n, ..Default::default() }, false);
+        }
         return ContactForce { force: f_n * n, tangential: Vec3::ZERO, normal: f_n, sliding: false };
     }
 
@@ -89,6 +158,7 @@ pub fn contact_force(
         TangentialStiffness::Constant(k) => k,
     };
     let incremental = model.tangential_history == TangentialHistory::Force;
+    let rotated = h;
     // Displacement history: h is δ_t and the spring force is −k_t δ_t. Force history: h is the
     // elastic force itself, advanced by −k_t u_t Δt.
     let spring = if incremental {
@@ -98,6 +168,7 @@ pub fn contact_force(
         h += u_t * dt;
         -k_t * h
     };
+    let trial = h;
     let mut f_t = spring - gamma_t * u_t;
     let cap = (p.friction * f_n.max(0.0)).min(p.orowan * a * a);
     let ft2 = f_t.length_squared();
@@ -112,6 +183,9 @@ pub fn contact_force(
         } else if k_t > 0.0 {
             h = -(f_t + gamma_t * u_t) / k_t;
         }
+    }
+    if O::ACTIVE {
+        obs.observe(&ContactTrace { f_el, f_n, u_n, u_t, gamma_t, k_t, old, rotated, trial, end: h, f_t, sliding }, true);
     }
     *hist = h;
     ContactForce { force: f_n * n + f_t, tangential: f_t, normal: f_n, sliding }

@@ -10,7 +10,8 @@
 //! A failed guard rolls the world back to the state after the last good step (from a checkpoint
 //! and a deterministic replay) and returns [`Error::Unstable`].
 
-use super::contact::{ContactForce, contact_force, hertz_energy};
+use super::contact::{ContactForce, ContactTrace, NoObserver, Observer, contact_force_observed, hertz_energy};
+use super::material::TangentialHistory;
 use super::material::{ContactModel, Material, PairParams};
 use super::neighbor::{Grid, PairList, build_wall_pairs};
 use super::particles::Particles;
@@ -167,6 +168,163 @@ struct State {
     time: Real,
     step: u64,
     stats: StepStats,
+    ledger: Option<Box<EnergyLedger>>,
+}
+
+/// The energy ledger of a world (J), kept from the moment it is switched on
+/// ([`World::set_energy_ledger`]): what came in (the mechanical energy then, and that of grains
+/// added since), the work of moving walls, and what each dissipative part of the contact law took
+/// out. [`World::energy_balance`] closes the books. Each term is integrated over the step with the
+/// velocities the contact law saw (v at the half step).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnergyLedger {
+    /// Kinetic energy (translation + rotation) at switch-on plus that of grains added since (J).
+    pub kinetic_in: Real,
+    /// Gravitational potential energy at switch-on plus that of grains added since (J).
+    pub potential_in: Real,
+    /// Elastic energy (normal and tangential springs) at switch-on (J).
+    pub elastic_in: Real,
+    /// Work done on the grains by moving walls, Σ f·v_wall Δt (J).
+    pub wall_work: Real,
+    /// Dissipated by the normal dashpot, Σ (f_el − f_n) u_n Δt = Σ γ_n u_n² Δt (J).
+    pub normal_damping: Real,
+    /// Dissipated in sticking tangential contacts: the work −f_t·u_t Δt the grains put in, less
+    /// the change of spring energy ½ k_t |δ_t|² (J): the dashpot's γ_t |u_t|² Δt, plus the
+    /// explicit spring update's ½ k_t |u_t Δt|² (positive, O(Δt²)).
+    pub tangential_damping: Real,
+    /// Dissipated in sliding contacts (Coulomb or Orowan cap active), booked the same way: the
+    /// friction work μ f_n |u_slip| Δt with the dashpot's share (J).
+    pub slip: Real,
+    /// Spring energy removed when the history is turned onto the new tangent plane,
+    /// Σ ½ k_t (|δ_old|² − |δ_projected|²) (J; zero with `history = rescale`).
+    pub rotation: Real,
+    /// Energy stored in the tangential springs now, Σ ½ k_t |δ_t|² (J).
+    pub tangential_elastic: Real,
+    /// Energy the tangential springs gained without work (J): with Mindlin's k_t = 8 G* a the
+    /// spring energy ½ k_t |δ_t|² changes as the overlap (so k_t) changes at fixed δ_t, and is lost
+    /// when a contact opens with δ_t ≠ 0. k_t(δ_n) is not a potential, so this is the model's own
+    /// source term (zero with a constant k_t); it closes the books and is reported apart.
+    pub stiffness_work: Real,
+    pair_hist: Vec<Vec3>,
+    wall_hist: Vec<Vec3>,
+    pending: Vec<PendingWork>,
+}
+
+/// The books closed: work in against energy now plus dissipated (J). With a constant k_t the
+/// residual is time-discretisation error only; with Mindlin's k_t(δ_n) the springs also do work as
+/// their stiffness changes, which is not a dissipation and lands in the residual.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyBalance {
+    /// Work done by gravity since switch-on, potential_in − potential now (J).
+    pub gravity_work: Real,
+    /// Work done by moving walls (J).
+    pub wall_work: Real,
+    /// Energy the tangential springs gained without work, [`EnergyLedger::stiffness_work`] (J).
+    pub stiffness_work: Real,
+    /// Kinetic energy now minus kinetic_in (J).
+    pub kinetic_change: Real,
+    /// Elastic energy now minus elastic_in (J).
+    pub elastic_change: Real,
+    /// All dissipation: normal + tangential dashpots + slip + history rotation (J).
+    pub dissipated: Real,
+    /// gravity_work + wall_work + stiffness_work − kinetic_change − elastic_change − dissipated (J).
+    pub residual: Real,
+}
+
+impl EnergyBalance {
+    /// |residual| / (|gravity work| + |wall work|).
+    pub fn relative_residual(&self) -> Real {
+        self.residual.abs() / (self.gravity_work.abs() + self.wall_work.abs()).max(Real::MIN_POSITIVE)
+    }
+}
+
+/// A contact force of step n+1, booked against the velocities over the two half-kicks that apply
+/// it (v_{n+1/2} → v_{n+1}, then v_{n+1} → v_{n+3/2}). The work of an impulse J on a velocity that
+/// goes from v to v' is J·(v + v')/2, so these books follow the integrator exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PendingWork {
+    /// Grain i, and grain j (`wall` false) or the wall's index.
+    i: u32,
+    j: u32,
+    wall: bool,
+    sliding: bool,
+    /// Contact geometry at x_{n+1}: normal, arms d_i and d_j (for a wall d_j = 0), wall velocity.
+    n: Vec3,
+    di: Real,
+    dj: Real,
+    v_wall: Vec3,
+    /// Dashpot part of the normal force, f_n − f_el (N, along n).
+    f_d: Real,
+    /// Tangential force on i (N).
+    f_t: Vec3,
+    /// Total force on i (N).
+    force: Vec3,
+    /// Relative contact velocity at the start of the next half-kick (m/s).
+    u: Vec3,
+}
+
+impl PendingWork {
+    /// Relative velocity of i's surface against j's at the contact, with the stored geometry.
+    fn velocity(&self, p: &Particles) -> Vec3 {
+        let i = self.i as usize;
+        let ui = p.v[i] - self.di * p.omega[i].cross(self.n);
+        if self.wall {
+            ui - self.v_wall
+        } else {
+            let j = self.j as usize;
+            ui - p.v[j] - self.dj * p.omega[j].cross(self.n)
+        }
+    }
+
+    /// Books the half-kick that took the contact velocity from `self.u` to `u`.
+    fn book(&mut self, l: &mut EnergyLedger, u: Vec3, half_dt: Real) {
+        let avg = 0.5 * (self.u + u);
+        let u_n = avg.dot(self.n);
+        l.normal_damping -= self.f_d * u_n * half_dt;
+        let into_tangential = -self.f_t.dot(avg - u_n * self.n) * half_dt;
+        if self.sliding {
+            l.slip += into_tangential;
+        } else {
+            l.tangential_damping += into_tangential;
+        }
+        l.wall_work += self.force.dot(self.v_wall) * half_dt;
+        self.u = u;
+    }
+}
+
+/// Collects one step's contact traces: books the springs now, keeps the forces for
+/// [`World::audit_finish`].
+struct Audit<'a> {
+    ledger: &'a mut EnergyLedger,
+    incremental: bool,
+    last: Option<(Real, Vec3, bool)>,
+    /// Σ (e(end) − e(old)) of this step, every spring energy at this step's k_t.
+    spring_change: Real,
+}
+
+impl Observer for Audit<'_> {
+    const ACTIVE: bool = true;
+    fn observe(&mut self, t: &ContactTrace, tangential: bool) {
+        self.last = Some((t.f_n - t.f_el, t.f_t, t.sliding));
+        if !tangential {
+            return;
+        }
+        let l = &mut *self.ledger;
+        // Spring energy of a history h: ½ k_t |δ|² (displacement) or |f|²/(2 k_t) (force).
+        let e = |h: Vec3| if self.incremental { 0.5 * h.length_squared() / t.k_t.max(Real::MIN_POSITIVE) } else { 0.5 * t.k_t * h.length_squared() };
+        // What the grains put into the tangential contact (−f_t·u Δt, booked by audit_finish),
+        // less what its spring kept (after the turn onto the new plane, booked apart), is
+        // dissipated: by the dashpot while the contact sticks, by Coulomb slip while it slides.
+        let kept = e(t.end) - e(t.rotated);
+        if t.sliding {
+            l.slip -= kept;
+        } else {
+            l.tangential_damping -= kept;
+        }
+        l.rotation += e(t.old) - e(t.rotated);
+        l.tangential_elastic += e(t.end);
+        self.spring_change += e(t.end) - e(t.old);
+    }
 }
 
 /// A DEM world of frictional spheres and plane walls.
@@ -309,6 +467,7 @@ impl World {
                 time: 0.0,
                 step: 0,
                 stats: StepStats::default(),
+                ledger: None,
             },
             checkpoint: None,
             timers: StageTimes::default(),
@@ -646,6 +805,13 @@ impl World {
         }
         let density = self.materials[material as usize].density;
         self.s.particles.push(x, v, omega, radius, density, material);
+        if let Some(l) = &mut self.s.ledger {
+            // The new grain brings its kinetic and potential energy into the books.
+            let p = &self.s.particles;
+            let (m, inertia) = (1.0 / p.inv_mass[n], 1.0 / p.inv_inertia[n]);
+            l.kinetic_in += 0.5 * m * v.length_squared() + 0.5 * inertia * omega.length_squared();
+            l.potential_in += -m * self.config.gravity.dot(x);
+        }
         self.s.x_ref.push(x);
         self.s.needs_rebuild = true;
         self.remix();
@@ -773,8 +939,15 @@ impl World {
             self.timers.neighbours += sw.lap();
         }
 
-        // 3–4. Forces, then the guard.
+        // 3–4. Forces, then the guard (and, when the ledger is on, its audit of the same step).
+        if let Some(l) = &mut self.s.ledger {
+            l.pair_hist.clone_from(&self.s.pairs.hist);
+            l.wall_hist.clone_from(&self.s.wall_pairs.hist);
+        }
         self.forces_pass(dt)?;
+        if self.s.ledger.is_some() {
+            self.audit(dt);
+        }
 
         // 5. Second half-kick.
         let mut sw = Stopwatch::start(self.config.timing);
@@ -794,6 +967,9 @@ impl World {
         if !finite {
             let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
             return Err(format!("grain {i} reached a non-finite velocity"));
+        }
+        if self.s.ledger.is_some() {
+            self.audit_finish(dt);
         }
         Ok(())
     }
@@ -861,36 +1037,19 @@ impl World {
             let w = wp.a[k] as usize;
             let i = wp.b[k] as usize;
             let wall = &mut s.walls[w];
-            let ri = p.radius[i];
-            let dist = wall.distance(p.x[i]);
-            let delta = ri - dist;
-            if delta <= 0.0 {
-                wp.hist[k] = Vec3::ZERO;
+            let pp = &self.wall_params[w * nm + p.material[i] as usize];
+            let tangential_here = tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential);
+            let Some((c, dist, ratio)) = eval_wall(wall, i, p, pp, &model, dt, &mut wp.hist[k], tangential_here, &mut NoObserver) else {
                 if record {
                     wp.force[k] = Vec3::ZERO;
                     wp.normal[k] = 0.0;
                 }
                 continue;
-            }
-            let ratio = delta / ri;
+            };
             if ratio > worst.0 {
                 worst = (ratio, i, w, true);
             }
             let n = wall.normal;
-            let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(n);
-            let pp = &self.wall_params[w * nm + p.material[i] as usize];
-            let c = contact_force(
-                pp,
-                &model,
-                n,
-                delta,
-                ri,
-                1.0 / p.inv_mass[i],
-                u,
-                dt,
-                &mut wp.hist[k],
-                tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential),
-            );
             p.force[i] += c.force;
             if tangential {
                 p.torque[i] -= dist * n.cross(c.tangential);
@@ -1002,6 +1161,149 @@ impl World {
             }
         }
         Ok(())
+    }
+
+    /// Switches the energy ledger on (from the current state) or off. Off by default: it re-runs
+    /// the contact law once more per contact and step.
+    pub fn set_energy_ledger(&mut self, on: bool) {
+        self.s.ledger = None;
+        if !on {
+            return;
+        }
+        let mut l = EnergyLedger::default();
+        l.pair_hist.clone_from(&self.s.pairs.hist);
+        l.wall_hist.clone_from(&self.s.wall_pairs.hist);
+        self.s.ledger = Some(Box::new(l));
+        // The tangential spring energy now: the law evaluated with Δt = 0 on copies of the histories.
+        self.audit(0.0);
+        let tangential = self.s.ledger.as_ref().map_or(0.0, |l| l.tangential_elastic);
+        let (kinetic_in, potential_in, hertz) = (self.s.particles.kinetic_energy(), self.potential_energy(), self.elastic_energy());
+        self.s.ledger = Some(Box::new(EnergyLedger {
+            kinetic_in,
+            potential_in,
+            elastic_in: hertz + tangential,
+            tangential_elastic: tangential,
+            ..Default::default()
+        }));
+    }
+
+    /// The energy ledger, when on.
+    pub fn energy_ledger(&self) -> Option<&EnergyLedger> {
+        self.s.ledger.as_deref()
+    }
+
+    /// Closes the books of the ledger (None when it is off).
+    pub fn energy_balance(&self) -> Option<EnergyBalance> {
+        let l = self.s.ledger.as_deref()?;
+        let gravity_work = l.potential_in - self.potential_energy();
+        let kinetic_change = self.s.particles.kinetic_energy() - l.kinetic_in;
+        let elastic_change = self.elastic_energy() + l.tangential_elastic - l.elastic_in;
+        let dissipated = l.normal_damping + l.tangential_damping + l.slip + l.rotation;
+        Some(EnergyBalance {
+            gravity_work,
+            wall_work: l.wall_work,
+            stiffness_work: l.stiffness_work,
+            kinetic_change,
+            elastic_change,
+            dissipated,
+            residual: gravity_work + l.wall_work + l.stiffness_work - kinetic_change - elastic_change - dissipated,
+        })
+    }
+
+    /// Re-evaluates this step's contacts from the histories saved before the force pass and books
+    /// their dissipation, the walls' work and the tangential spring energy.
+    fn audit(&mut self, dt: Real) {
+        let Some(mut ledger) = self.s.ledger.take() else { return };
+        let model = self.config.model;
+        let nm = self.materials.len();
+        let tangential = self.tangential;
+        let p = &self.s.particles;
+        let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
+        let law = Law {
+            params: &self.pair_params,
+            nm,
+            model: &model,
+            dt,
+            tangential,
+            skip_frictionless: self.config.skips.frictionless_tangential,
+        };
+        // The forces of the previous step got their second half-kick in this step's kick-drift.
+        let mut pending = std::mem::take(&mut ledger.pending);
+        for w in &mut pending {
+            let u = w.velocity(p);
+            w.book(&mut ledger, u, 0.5 * dt);
+        }
+        pending.clear();
+        let tangential_before = ledger.tangential_elastic;
+        ledger.tangential_elastic = 0.0;
+        let mut pair_hist = std::mem::take(&mut ledger.pair_hist);
+        let mut wall_hist = std::mem::take(&mut ledger.wall_hist);
+        let incremental = model.tangential_history == TangentialHistory::Force;
+        {
+            let mut audit = Audit { ledger: &mut ledger, incremental, last: None, spring_change: 0.0 };
+            let pairs = &self.s.pairs;
+            for k in 0..pairs.a.len() {
+                let (i, j) = (pairs.a[k], pairs.b[k]);
+                let gi = kin.grain(i as usize);
+                if let Some(o) = eval_pair_observed(&kin, &law, &gi, j as usize, &mut pair_hist[k], &mut audit) {
+                    let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
+                    let (xi, xj) = (p.x[i as usize], p.x[j as usize]);
+                    let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
+                    let dist = (xi - xj).length();
+                    let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
+                    let mut w = PendingWork { i, j, wall: false, sliding, n: (xi - xj) / dist, di, dj: dist - di, f_d, f_t, force: o.force, ..Default::default() };
+                    w.u = w.velocity(p);
+                    pending.push(w);
+                }
+            }
+            let wp = &self.s.wall_pairs;
+            for k in 0..wp.a.len() {
+                let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
+                let wall = &self.s.walls[w];
+                let pp = &self.wall_params[w * nm + p.material[i] as usize];
+                let t = tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential);
+                if let Some((c, dist, _)) = eval_wall(wall, i, p, pp, &model, dt, &mut wall_hist[k], t, &mut audit) {
+                    let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
+                    let mut w = PendingWork {
+                        i: i as u32,
+                        j: w as u32,
+                        wall: true,
+                        sliding,
+                        n: wall.normal,
+                        di: dist,
+                        v_wall: wall.velocity,
+                        f_d,
+                        f_t,
+                        force: c.force,
+                        ..Default::default()
+                    };
+                    w.u = w.velocity(p);
+                    pending.push(w);
+                }
+            }
+            // Spring energy that appeared without work: the springs' energy now against last
+            // step's, less what this step's slip, dashpot and rotation changed at today's k_t.
+            let spring_change = audit.spring_change;
+            if dt > 0.0 {
+                audit.ledger.stiffness_work += audit.ledger.tangential_elastic - tangential_before - spring_change;
+            }
+        }
+        ledger.pending = pending;
+        debug_assert!(dt == 0.0 || (pair_hist == self.s.pairs.hist && wall_hist == self.s.wall_pairs.hist), "the audit re-ran the same law");
+        ledger.pair_hist = pair_hist;
+        ledger.wall_hist = wall_hist;
+        self.s.ledger = Some(ledger);
+    }
+
+    /// Books the first half-kick of this step's contact forces (v_{n+1/2} → v_{n+1}).
+    fn audit_finish(&mut self, dt: Real) {
+        let Some(ledger) = self.s.ledger.as_deref_mut() else { return };
+        let mut pending = std::mem::take(&mut ledger.pending);
+        for w in &mut pending {
+            let u = w.velocity(&self.s.particles);
+            w.book(ledger, u, 0.5 * dt);
+        }
+        ledger.pending = pending;
     }
 
     /// Elastic energy stored in all Hertz contacts, Σ (2/5) k_n δ^{5/2} (J).
@@ -1191,6 +1493,12 @@ impl Kin<'_> {
 /// grains do not touch.
 #[inline(always)]
 fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Option<PairOut> {
+    eval_pair_observed(k, law, gi, j, hist, &mut NoObserver)
+}
+
+/// [`eval_pair`], showing the contact's inner quantities to `obs`.
+#[inline(always)]
+fn eval_pair_observed<O: Observer>(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3, obs: &mut O) -> Option<PairOut> {
     debug_assert!(j < k.x.len());
     // SAFETY: pair lists hold grain ids below the grain count (built from 0..n by the grid, and
     // rebuilt whenever grains are added), and every field slice has that length.
@@ -1214,7 +1522,7 @@ fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Optio
     let dj = dist - di;
     let u = gi.v - vj - di * gi.omega.cross(n) - dj * wj.cross(n);
     let pp = if law.nm == 1 { &law.params[0] } else { &law.params[gi.material * law.nm + mj] };
-    let c: ContactForce = contact_force(
+    let c: ContactForce = contact_force_observed(
         pp,
         law.model,
         n,
@@ -1225,6 +1533,7 @@ fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Optio
         law.dt,
         hist,
         law.tangential && (pp.friction > 0.0 || !law.skip_frictionless),
+        obs,
     );
     let (ti, tj) = if law.tangential {
         let nxt = n.cross(c.tangential);
@@ -1233,6 +1542,34 @@ fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Optio
         (Vec3::ZERO, Vec3::ZERO)
     };
     Some(PairOut { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding })
+}
+
+/// Evaluates the contact of grain i with `wall`, advancing its history; `None` (and the history
+/// dropped) when they do not touch. Returns the force on the grain, the torque arm R − δ and δ/R.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn eval_wall<O: Observer>(
+    wall: &Wall,
+    i: usize,
+    p: &Particles,
+    pp: &PairParams,
+    model: &ContactModel,
+    dt: Real,
+    hist: &mut Vec3,
+    tangential: bool,
+    obs: &mut O,
+) -> Option<(ContactForce, Real, Real)> {
+    let ri = p.radius[i];
+    let dist = wall.distance(p.x[i]);
+    let delta = ri - dist;
+    if delta <= 0.0 {
+        *hist = Vec3::ZERO;
+        return None;
+    }
+    let n = wall.normal;
+    let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(n);
+    let c = contact_force_observed(pp, model, n, delta, ri, 1.0 / p.inv_mass[i], u, dt, hist, tangential, obs);
+    Some((c, dist, delta / ri))
 }
 
 /// Counters of a pair pass.
