@@ -1,44 +1,53 @@
 #!/usr/bin/env bash
-# Runs every test of grainlab. Installs what it needs and is missing (skipping what is there):
-# the rustup wasm32 target now; Debian packages and pinned cargo tools as the app and browser
-# suites land. Idempotent; safe on a fresh machine.
+# Runs every test of grainlab: native, wasm32 in headless Chromium, the desktop window under Xvfb,
+# and the browser app end to end. Installs what it needs and is missing, skipping what is there
+# (idempotent; safe on a fresh Debian machine with a Rust toolchain, Node and root for apt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
-step "toolchain"
+step "install what is missing"
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   rustup target add wasm32-unknown-unknown
 fi
-
-step "native tests (release: the physics cases need optimised code)"
-cargo test --release --all-targets
-
-step "the app's live controls (feature app, no window needed)"
-cargo test --release --features app --test app
-
-step "core for wasm32-unknown-unknown"
-cargo build --target wasm32-unknown-unknown --no-default-features
-
-step "the core's browser suite (wasm32 in headless Chromium, via wasm-bindgen-test-runner)"
-# Debian's Chromium and its driver (the browser suites); ImageMagick's /usr/bin/convert (e2e check).
-if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null || [ ! -x /usr/bin/convert ]; then
+# Debian: Chromium and its driver (browser suites), ImageMagick's /usr/bin/convert (screenshot
+# checks), Xvfb and Mesa's software Vulkan/GL (the desktop window). Not Debian's binaryen: its
+# wasm-opt 108 breaks the app (web/build.sh takes wasm-opt 132 from npm).
+pkgs=(chromium chromium-driver imagemagick xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 libvulkan1
+      libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6)
+missing=()
+for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ]; then
   apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver imagemagick
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
 fi
 # wasm-bindgen-cli must be the version of wasm-bindgen in Cargo.lock (no --locked: see toolchain notes).
 wb_version=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')
 if ! wasm-bindgen --version 2>/dev/null | grep -qF "$wb_version"; then
   cargo install wasm-bindgen-cli --version "$wb_version"
 fi
-CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER="$(command -v chromedriver)" \
-  WASM_BINDGEN_TEST_ONLY_WEB=1 cargo test --release --target wasm32-unknown-unknown --no-default-features --test web
+if ! wasm-pack --version 2>/dev/null | grep -qF "0.15.1"; then
+  cargo install wasm-pack --version 0.15.1
+fi
+[ -d web/node_modules/playwright-core ] && [ -x web/node_modules/.bin/wasm-opt ] || npm ci --prefix web --no-audit --no-fund
 
-step "browser end-to-end: build web/dist, load it in headless Chromium, screenshot, check grains and plot"
-./web/build.sh > /dev/null
-[ -d web/node_modules/playwright-core ] || npm ci --prefix web --no-audit --no-fund
-node web/e2e.mjs 20
+step "native tests, with the app's UI tests (release: the physics cases need optimised code)"
+cargo test --release --all-targets
+
+step "the core alone builds for wasm32-unknown-unknown"
+cargo build --target wasm32-unknown-unknown --no-default-features
+
+step "the core's browser suite: wasm-pack test in headless Chromium (Debian's chromedriver, no downloads)"
+wasm-pack test --headless --chrome --release --mode no-install --chromedriver "$(command -v chromedriver)" web-tests
+
+step "the desktop window under Xvfb: screenshot, grains drawn, plot has data, frame rate"
+./scripts/native-window.sh 15 silo
+./scripts/native-window.sh 4 impact
+
+step "browser end-to-end: build web/dist (wasm-opt), load it in headless Chromium, screenshot, check grains and plot"
+./web/build.sh
+node web/e2e.mjs 25
 
 step "bench and tradeoff (they must run; timings are reported, never asserted)"
 cargo run --release --quiet -- bench --packing tests/data/packing-500.txt --steps 200 --threads 2

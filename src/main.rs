@@ -7,6 +7,7 @@ fn main() {
     if std::env::args().len() == 1 {
         if let Err(e) = grainlab::app::run_native() {
             eprintln!("error: the app could not start: {e}");
+            eprintln!("(it needs a display: DISPLAY or WAYLAND_DISPLAY; without one, try `grainlab --help`)");
             std::process::exit(2);
         }
         return;

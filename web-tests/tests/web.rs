@@ -1,5 +1,5 @@
 //! The core in the browser (wasm32, headless Chromium): impact validation cases, a short silo
-//! pour, and the golden hash, which must equal the native one (tests/core.rs) bit for bit.
+//! pour, and the golden hash, which must equal the native one (grainlab/tests/core.rs) bit for bit.
 #![cfg(target_arch = "wasm32")]
 
 use wasm_bindgen_test::*;
