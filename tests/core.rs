@@ -250,3 +250,16 @@ fn skipped_stages_change_no_bits() {
     // No stress accumulation unless asked for.
     assert_eq!(run(frictional(), on, false).0, run(frictional(), on, true).0);
 }
+
+/// Memory target of issue 4: at most 400 bytes per grain, contact lists and rebuild scratch
+/// included (the rollback checkpoint is counted apart). A settled packing, 3,000 steps, several
+/// neighbour rebuilds (the scratch and the lists reach their steady capacity).
+#[test]
+fn memory_per_grain_stays_within_400_bytes() {
+    let grains = grainlab::scene::packing::parse_packing(include_str!("data/packing-500.txt")).unwrap();
+    let mut world = grainlab::scene::silo::SiloParams::default().world_from_packing(&grains).unwrap();
+    world.run(3000).unwrap();
+    assert!(world.stats().rebuilds >= 3, "{} rebuilds", world.stats().rebuilds);
+    let per_grain = world.heap_bytes() as f64 / grains.len() as f64;
+    assert!(per_grain <= 400.0, "{per_grain:.1} bytes per grain");
+}

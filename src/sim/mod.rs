@@ -17,3 +17,23 @@ pub use world::{CriticalStep, EnergyBalance, EnergyLedger, Guard, Skips, StepSta
 
 #[doc(hidden)]
 pub use material::damping_beta as damping_beta_for_tests;
+
+/// Pushes onto a vector that grows by an eighth (not the standard doubling) when full: the
+/// world's per-grain and per-pair arrays then hold at most 12.5 % slack (memory per grain is a
+/// target), and once their size settles they stop reallocating.
+#[inline]
+pub(crate) fn push_slack<T>(v: &mut Vec<T>, item: T) {
+    if v.len() == v.capacity() {
+        v.reserve_exact(v.capacity() / 8 + 16);
+    }
+    v.push(item);
+}
+
+/// Clears a vector and sizes it for `n` items with at most an eighth of slack.
+#[inline]
+pub(crate) fn clear_for<T>(v: &mut Vec<T>, n: usize) {
+    v.clear();
+    if v.capacity() < n {
+        v.reserve_exact(n + n / 8);
+    }
+}

@@ -25,10 +25,9 @@ pub struct PairList {
     pub force: Vec<Vec3>,
     /// Signed normal force of the last step (N); recorded like `force`.
     pub normal: Vec<Real>,
-    // Scratch for rebuilds, kept to avoid allocation.
-    new_a: Vec<u32>,
-    new_b: Vec<u32>,
-    new_hist: Vec<Vec3>,
+    // Rebuild scratch, kept to avoid allocation: the pairs with a history (the touching ones,
+    // about two thirds of the candidates in a packing), carried over to the new list.
+    carry: Vec<(u32, u32, Vec3)>,
 }
 
 impl PairList {
@@ -41,39 +40,43 @@ impl PairList {
         self.a.is_empty()
     }
 
-    /// Starts a rebuild: candidates are pushed with [`PairList::push_candidate`] in sorted order.
+    /// Starts a rebuild: keeps the pairs that carry a history, then empties the list for the
+    /// candidates, pushed with [`PairList::push_candidate`] in sorted order.
     fn begin(&mut self) {
-        self.new_a.clear();
-        self.new_b.clear();
+        self.carry.clear();
+        for k in 0..self.a.len() {
+            if self.hist[k] != Vec3::ZERO {
+                super::push_slack(&mut self.carry, (self.a[k], self.b[k], self.hist[k]));
+            }
+        }
+        self.a.clear();
+        self.b.clear();
     }
 
     #[inline]
     fn push_candidate(&mut self, a: u32, b: u32) {
-        self.new_a.push(a);
-        self.new_b.push(b);
+        super::push_slack(&mut self.a, a);
+        super::push_slack(&mut self.b, b);
     }
 
-    /// Finishes a rebuild: merges the history of the old list into the new one and swaps them.
+    /// Finishes a rebuild: merges the carried histories into the new list (both sorted by pair).
     fn finish(&mut self, record: bool) {
-        self.new_hist.clear();
+        super::clear_for(&mut self.hist, self.a.len());
         let mut k = 0usize;
-        let n_old = self.a.len();
-        for idx in 0..self.new_a.len() {
-            let key = (self.new_a[idx], self.new_b[idx]);
-            while k < n_old && (self.a[k], self.b[k]) < key {
+        let n_old = self.carry.len();
+        for idx in 0..self.a.len() {
+            let key = (self.a[idx], self.b[idx]);
+            while k < n_old && (self.carry[k].0, self.carry[k].1) < key {
                 k += 1;
             }
-            let h = if k < n_old && (self.a[k], self.b[k]) == key { self.hist[k] } else { Vec3::ZERO };
-            self.new_hist.push(h);
+            let h = if k < n_old && (self.carry[k].0, self.carry[k].1) == key { self.carry[k].2 } else { Vec3::ZERO };
+            self.hist.push(h);
         }
-        std::mem::swap(&mut self.a, &mut self.new_a);
-        std::mem::swap(&mut self.b, &mut self.new_b);
-        std::mem::swap(&mut self.hist, &mut self.new_hist);
         let n = self.a.len();
         if record {
-            self.force.clear();
+            super::clear_for(&mut self.force, n);
             self.force.resize(n, Vec3::ZERO);
-            self.normal.clear();
+            super::clear_for(&mut self.normal, n);
             self.normal.resize(n, 0.0);
         } else {
             self.force.clear();
@@ -91,9 +94,10 @@ impl PairList {
     /// Heap bytes held (including rebuild scratch).
     pub fn heap_bytes(&self) -> usize {
         let v3 = std::mem::size_of::<Vec3>();
-        (self.a.capacity() + self.b.capacity() + self.new_a.capacity() + self.new_b.capacity()) * 4
-            + (self.hist.capacity() + self.force.capacity() + self.new_hist.capacity()) * v3
+        (self.a.capacity() + self.b.capacity()) * 4
+            + (self.hist.capacity() + self.force.capacity()) * v3
             + self.normal.capacity() * 8
+            + self.carry.capacity() * std::mem::size_of::<(u32, u32, Vec3)>()
     }
 }
 
@@ -141,9 +145,9 @@ impl Grid {
         self.dims = [(ext.x * self.inv_h) as usize + 1, (ext.y * self.inv_h) as usize + 1, (ext.z * self.inv_h) as usize + 1];
         let [nx, ny, nz] = self.dims;
         let n_cells = nx * ny * nz;
-        self.cell_start.clear();
+        super::clear_for(&mut self.cell_start, n_cells + 1);
         self.cell_start.resize(n_cells + 1, 0);
-        self.cell_of.clear();
+        super::clear_for(&mut self.cell_of, n);
         for p in x {
             let c = self.cell_coords(*p);
             let id = (c[2] * ny + c[1]) * nx + c[0];
@@ -153,12 +157,12 @@ impl Grid {
         for c in 0..n_cells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        self.items.clear();
+        super::clear_for(&mut self.items, n);
         self.items.resize(n, 0);
         {
             // Counting sort, stable in grain id: each cell lists its grains in increasing order.
             let mut fill: Vec<u32> = std::mem::take(&mut self.cand);
-            fill.clear();
+            super::clear_for(&mut fill, n_cells);
             fill.extend_from_slice(&self.cell_start[..n_cells]);
             for i in 0..n {
                 let c = self.cell_of[i] as usize;

@@ -39,15 +39,29 @@ impl Particles {
     /// Appends a solid sphere of radius `radius` (m) and density `density` (kg/m³).
     pub fn push(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, density: Real, material: u32) {
         let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius * radius * radius;
-        self.x.push(x);
-        self.v.push(v);
-        self.omega.push(omega);
-        self.force.push(Vec3::ZERO);
-        self.torque.push(Vec3::ZERO);
-        self.radius.push(radius);
-        self.inv_mass.push(1.0 / mass);
-        self.inv_inertia.push(1.0 / (0.4 * mass * radius * radius));
-        self.material.push(material);
+        use super::push_slack;
+        push_slack(&mut self.x, x);
+        push_slack(&mut self.v, v);
+        push_slack(&mut self.omega, omega);
+        push_slack(&mut self.force, Vec3::ZERO);
+        push_slack(&mut self.torque, Vec3::ZERO);
+        push_slack(&mut self.radius, radius);
+        push_slack(&mut self.inv_mass, 1.0 / mass);
+        push_slack(&mut self.inv_inertia, 1.0 / (0.4 * mass * radius * radius));
+        push_slack(&mut self.material, material);
+    }
+
+    /// Frees the slack of every array (done once when a world is made).
+    pub fn shrink_to_fit(&mut self) {
+        self.x.shrink_to_fit();
+        self.v.shrink_to_fit();
+        self.omega.shrink_to_fit();
+        self.force.shrink_to_fit();
+        self.torque.shrink_to_fit();
+        self.radius.shrink_to_fit();
+        self.inv_mass.shrink_to_fit();
+        self.inv_inertia.shrink_to_fit();
+        self.material.shrink_to_fit();
     }
 
     /// Mass of grain `i` (kg).

@@ -162,7 +162,10 @@ struct State {
     walls: Vec<Wall>,
     pairs: PairList,
     wall_pairs: PairList,
-    x_ref: Vec<Vec3>,
+    /// Positions at the last neighbour rebuild, in f32 (only the skin test reads them; the
+    /// rounding, at most `x_ref_err`, is added to the displacement).
+    x_ref: Vec<glam::Vec3>,
+    x_ref_err: Real,
     wall_ref: Vec<Vec3>,
     needs_rebuild: bool,
     time: Real,
@@ -394,8 +397,9 @@ impl WorldBuilder {
 
 impl World {
     /// Builds a world, checking every parameter, the time step, the container and initial overlaps.
-    pub fn new(config: WorldConfig, materials: Vec<Material>, particles: Particles, walls: Vec<Wall>) -> Result<World> {
+    pub fn new(config: WorldConfig, materials: Vec<Material>, mut particles: Particles, walls: Vec<Wall>) -> Result<World> {
         check_positive("dt", config.dt, "s")?;
+        particles.shrink_to_fit();
         check("gravity", config.gravity.length(), config.gravity.is_finite(), "finite (m/s²)")?;
         check_positive("expected_max_speed", config.expected_max_speed, "m/s")?;
         check(
@@ -457,7 +461,8 @@ impl World {
             grid: Grid::default(),
             skin: if skin > 0.0 { skin } else { 1e-3 },
             s: State {
-                x_ref: particles.x.clone(),
+                x_ref: particles.x.iter().map(|x| x.as_vec3()).collect(),
+                x_ref_err: 0.0,
                 wall_ref: walls.iter().map(|w| w.point).collect(),
                 particles,
                 walls,
@@ -564,13 +569,13 @@ impl World {
             + self.s.pairs.heap_bytes()
             + self.s.wall_pairs.heap_bytes()
             + self.grid.heap_bytes()
-            + self.s.x_ref.capacity() * std::mem::size_of::<Vec3>()
+            + self.s.x_ref.capacity() * std::mem::size_of::<glam::Vec3>()
             + self.par.heap_bytes()
     }
     /// Heap bytes of the rollback checkpoint.
     pub fn checkpoint_bytes(&self) -> usize {
         self.checkpoint.as_ref().map_or(0, |c| {
-            c.particles.heap_bytes() + c.pairs.heap_bytes() + c.wall_pairs.heap_bytes() + c.x_ref.capacity() * std::mem::size_of::<Vec3>()
+            c.particles.heap_bytes() + c.pairs.heap_bytes() + c.wall_pairs.heap_bytes() + c.x_ref.capacity() * std::mem::size_of::<glam::Vec3>()
         })
     }
 
@@ -812,7 +817,7 @@ impl World {
             l.kinetic_in += 0.5 * m * v.length_squared() + 0.5 * inertia * omega.length_squared();
             l.potential_in += -m * self.config.gravity.dot(x);
         }
-        self.s.x_ref.push(x);
+        super::push_slack(&mut self.s.x_ref, x.as_vec3());
         self.s.needs_rebuild = true;
         self.remix();
         self.take_checkpoint();
@@ -934,7 +939,7 @@ impl World {
         self.timers.integration += sw.lap();
 
         // 2. Neighbours, only when the skin is used up.
-        if self.s.needs_rebuild || max_disp2.sqrt() + wall_disp > 0.5 * self.skin || !self.config.skips.rebuild_on_skin {
+        if self.s.needs_rebuild || max_disp2.sqrt() + self.s.x_ref_err + wall_disp > 0.5 * self.skin || !self.config.skips.rebuild_on_skin {
             self.rebuild();
             self.timers.neighbours += sw.lap();
         }
@@ -1096,8 +1101,11 @@ impl World {
         let s = &mut self.s;
         self.grid.build_pairs(&s.particles.x, &s.particles.radius, self.skin, &mut s.pairs, record);
         build_wall_pairs(&s.particles.x, &s.particles.radius, &s.walls, self.skin, &mut s.wall_pairs, record);
-        s.x_ref.clear();
-        s.x_ref.extend_from_slice(&s.particles.x);
+        super::clear_for(&mut s.x_ref, s.particles.len());
+        s.x_ref.extend(s.particles.x.iter().map(|x| x.as_vec3()));
+        // f32 rounds a coordinate by at most half an ulp: |x| · ε/2 per axis.
+        let reach = s.particles.x.iter().fold(0.0, |m: Real, x| m.max(x.abs().max_element()));
+        s.x_ref_err = reach * f32::EPSILON as Real;
         s.wall_ref.clear();
         s.wall_ref.extend(s.walls.iter().map(|w| w.point));
         s.needs_rebuild = false;
@@ -1354,7 +1362,7 @@ fn kick_drift(
     im: &[Real],
     ii: &[Real],
     r: &[Real],
-    x_ref: &[Vec3],
+    x_ref: &[glam::Vec3],
     half: Real,
     dt: Real,
     g: Vec3,
@@ -1369,7 +1377,7 @@ fn kick_drift(
         step2 = step2.max(l2);
         travel2 = travel2.max(l2 / (r[i] * r[i]));
         x[i] += dx;
-        disp2 = disp2.max((x[i] - x_ref[i]).length_squared());
+        disp2 = disp2.max((x[i] - x_ref[i].as_dvec3()).length_squared());
     }
     if tangential {
         for i in 0..x.len() {
