@@ -263,3 +263,30 @@ fn memory_per_grain_stays_within_400_bytes() {
     let per_grain = world.heap_bytes() as f64 / grains.len() as f64;
     assert!(per_grain <= 400.0, "{per_grain:.1} bytes per grain");
 }
+
+/// Grain-level vertical stress (the app's colour "σ_yy"): two equal grains stacked on a floor, at
+/// rest, with φ = 1. The top grain carries its weight over the arm R − δ/2:
+/// σ_top = ρ g (R − δ_gg/2); the bottom one, the top's weight over R − δ_gg/2 and the floor's 2mg
+/// over R − δ_w: σ_bottom = ρ g [(R − δ_gg/2) + 2 (R − δ_w)].
+#[test]
+fn grain_stress_of_a_resting_stack_matches_statics() {
+    use grainlab::sim::{Material, Particles, Wall, World, WorldConfig};
+    let (r, rho) = (1e-3, 2500.0);
+    let m = Material { youngs_modulus: 1e7, poisson_ratio: 0.3, density: rho, restitution: 0.3, friction: 0.5, shear_strength: None };
+    let mut p = Particles::default();
+    p.push(Vec3::new(0.0, r, 0.0), Vec3::ZERO, Vec3::ZERO, r, rho, 0);
+    p.push(Vec3::new(0.0, 3.0 * r, 0.0), Vec3::ZERO, Vec3::ZERO, r, rho, 0);
+    let cfg = WorldConfig { dt: 2e-6, skin: Some(2e-4), ..Default::default() };
+    let mut w = World::new(cfg, vec![m], p, vec![Wall::new("floor", Vec3::ZERO, Vec3::Y, 0.5)]).unwrap();
+    w.set_record_forces(true);
+    w.run(200_000).unwrap();
+    let x = &w.particles().x;
+    assert!(w.particles().kinetic_energy() < 1e-18, "at rest");
+    let (d_w, d_gg) = (r - x[0].y, 2.0 * r - (x[1] - x[0]).length());
+    let s = grainlab::analysis::stress::grain_stress_yy(&w, 1.0);
+    let g = 9.81;
+    let top = rho * g * (r - 0.5 * d_gg);
+    let bottom = rho * g * ((r - 0.5 * d_gg) + 2.0 * (r - d_w));
+    assert!((s[1] / top - 1.0).abs() < 1e-6, "top {} vs {}", s[1], top);
+    assert!((s[0] / bottom - 1.0).abs() < 1e-6, "bottom {} vs {}", s[0], bottom);
+}

@@ -120,6 +120,50 @@ pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
     }
 }
 
+/// Each grain's vertical stress σ_yy = (1/V) Σ_c f_y l_y (Pa), from the recorded contact forces,
+/// with l the branch from the contact point to the centre and V = (4/3)πR³/φ the grain's share of
+/// the packing (Christoffersen et al. 1981; the grain-level form of the tensor the profile uses).
+/// Needs recorded forces (zero without them).
+pub fn grain_stress_yy(world: &World, phi: Real) -> Vec<Real> {
+    let p = world.particles();
+    let mut s = vec![0.0; p.len()];
+    let pairs = world.pairs();
+    if pairs.force.len() == pairs.len() {
+        for k in 0..pairs.len() {
+            let f = pairs.force[k];
+            if f == Vec3::ZERO {
+                continue;
+            }
+            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+            let d = p.x[i] - p.x[j];
+            let dist = d.length();
+            let n = d / dist;
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
+            // Force f on i at arm +d_i n (contact point → centre of i); −f on j at arm −(dist − d_i) n.
+            s[i] += f.y * di * n.y;
+            s[j] += f.y * (dist - di) * n.y;
+        }
+    }
+    let wp = world.wall_pairs();
+    if wp.force.len() == wp.len() {
+        for k in 0..wp.len() {
+            let f = wp.force[k];
+            if f == Vec3::ZERO {
+                continue;
+            }
+            let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
+            let wall = &world.walls()[w];
+            s[i] += f.y * wall.distance(p.x[i]) * wall.normal.y;
+        }
+    }
+    for (i, v) in s.iter_mut().enumerate() {
+        let r = p.radius[i];
+        *v *= phi / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+    }
+    s
+}
+
 /// Stress tensor of the whole packing over volume `volume` (m³) (Pa), contacts only.
 pub fn packing_stress(world: &World, volume: Real) -> DMat3 {
     let mut s = DMat3::ZERO;

@@ -40,6 +40,8 @@ pub enum ColorBy {
     Speed,
     /// Contact-force magnitude |Σf| (N).
     Force,
+    /// The grain's vertical stress σ_yy = (1/V) Σ_c f_y l_y over its contacts, V = (4/3)πR³/φ (Pa).
+    Stress,
     /// Height y (m), a neutral reference.
     Height,
 }
@@ -389,6 +391,7 @@ impl GrainApp {
             ui.label("colour by");
             ui.selectable_value(&mut self.color_by, ColorBy::Speed, "speed");
             ui.selectable_value(&mut self.color_by, ColorBy::Force, "force");
+            ui.selectable_value(&mut self.color_by, ColorBy::Stress, "σ_yy");
             ui.selectable_value(&mut self.color_by, ColorBy::Height, "height");
         });
         ui.checkbox(&mut self.chains, "force chains");
@@ -539,6 +542,12 @@ impl GrainApp {
         let Some(p) = &self.profile else { return };
         let pts = janssen::profile_points(p);
         let fit = janssen::fit(&pts, p.top_pressure);
+        let (k_measured, _, k_slabs) = janssen::k_saturated(p, fit.map_or(theory.y0, |f| f.y0));
+        let rr_name = if k_slabs > 0 && k_measured.is_finite() {
+            format!("σ_rr measured; K = σ_rr/σ_yy = {k_measured:.2}")
+        } else {
+            "σ_rr measured".to_string()
+        };
         let depth_max = (p.surface - p.floor).max(1e-3);
         let curve = |f: &dyn Fn(Real) -> Real| -> PlotPoints {
             (0..=100)
@@ -557,7 +566,7 @@ impl GrainApp {
                 plot.points(Points::new("σ_yy measured", pts.iter().map(|(z, sy)| [*sy, -z * 1e3]).collect::<PlotPoints>()).radius(3.0));
                 plot.points(
                     Points::new(
-                        "σ_rr measured",
+                        rr_name,
                         p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| [s.sigma_rr(), -s.depth * 1e3]).collect::<PlotPoints>(),
                     )
                     .radius(2.5),
@@ -630,6 +639,12 @@ impl GrainApp {
             let right = glam::Vec3::new(self.camera.yaw.cos(), 0.0, -self.camera.yaw.sin());
             self.camera.target += (-d.x * right + d.y * glam::Vec3::Y) * 0.001 * self.camera.distance;
         }
+        if let Some(touch) = ui.input(|i| i.multi_touch()) {
+            // Two fingers: pan with their mean motion (pinch zoom comes through zoom_delta).
+            let d = touch.translation_delta;
+            let right = glam::Vec3::new(self.camera.yaw.cos(), 0.0, -self.camera.yaw.sin());
+            self.camera.target += (-d.x * right + d.y * glam::Vec3::Y) * 0.001 * self.camera.distance;
+        }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y + (i.zoom_delta() - 1.0) * 100.0);
             self.camera.distance = (self.camera.distance * (1.0 - scroll * 0.002)).clamp(0.01, 2.0);
@@ -638,14 +653,26 @@ impl GrainApp {
         let Some(world) = self.world() else { return };
         let p = world.particles();
         let n = p.len();
+        let phi = self.profile.as_ref().map_or(0.6, |pr| pr.packing_fraction.clamp(0.3, 0.74));
+        let stress = if self.color_by == ColorBy::Stress { crate::analysis::stress::grain_stress_yy(world, phi) } else { Vec::new() };
         let values: Vec<f32> = (0..n)
             .map(|i| match self.color_by {
                 ColorBy::Speed => p.v[i].length() as f32,
                 ColorBy::Force => p.force[i].length() as f32,
+                ColorBy::Stress => stress[i].max(0.0) as f32,
                 ColorBy::Height => p.x[i].y as f32,
             })
             .collect();
-        let vmax = values.iter().copied().fold(1e-12, f32::max);
+        // Forces and stresses are broad-tailed (force chains): scale them to the 95th percentile so
+        // the bulk is not one colour; the bar's top then reads "≥".
+        let robust = matches!(self.color_by, ColorBy::Force | ColorBy::Stress) && n > 20;
+        let vmax = if robust {
+            let mut sorted = values.clone();
+            sorted.sort_unstable_by(f32::total_cmp);
+            sorted[(0.95 * (n - 1) as f32) as usize].max(1e-12)
+        } else {
+            values.iter().copied().fold(1e-12, f32::max)
+        };
         let instances: Vec<render::Instance> = (0..n)
             .map(|i| render::Instance {
                 center: [p.x[i].x as f32, p.x[i].y as f32, p.x[i].z as f32],
@@ -708,13 +735,14 @@ impl GrainApp {
         let unit = match self.color_by {
             ColorBy::Speed => "m/s",
             ColorBy::Force => "N",
+            ColorBy::Stress => "Pa",
             ColorBy::Height => "m",
         };
         let ink = ui.visuals().text_color();
         painter.text(
             bar.left_top() - egui::vec2(4.0, 4.0),
             egui::Align2::RIGHT_BOTTOM,
-            format!("{vmax:.2e} {unit}"),
+            format!("{}{vmax:.2e} {unit}", if robust { "≥ " } else { "" }),
             egui::FontId::proportional(12.0),
             ink,
         );
@@ -853,6 +881,8 @@ pub struct NativeRun {
     pub screenshot: Option<std::path::PathBuf>,
     /// Seconds of running before the screenshot.
     pub seconds: f64,
+    /// How grains are coloured at start.
+    pub color_by: Option<ColorBy>,
 }
 
 /// Runs the desktop window.
@@ -873,6 +903,9 @@ pub fn run_native_with(run: NativeRun) -> eframe::Result<()> {
             let mut app = GrainApp::new(cc);
             if let Some(kind) = run.scene {
                 app.set_kind(kind);
+            }
+            if let Some(c) = run.color_by {
+                app.color_by = c;
             }
             if let Some(path) = run.screenshot {
                 app.capture = Some(capture::Capture::new(path, run.seconds));

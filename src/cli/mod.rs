@@ -90,6 +90,9 @@ pub enum Command {
         /// Seconds to run before the screenshot.
         #[arg(long, default_value_t = 10.0)]
         seconds: f64,
+        /// Colour grains by: speed, force, stress (their σ_yy) or height.
+        #[arg(long, default_value = "speed")]
+        color_by: String,
     },
     /// Run the analytic validation cases; exits non-zero if any is out of tolerance.
     Validate {
@@ -103,8 +106,18 @@ pub enum Command {
 }
 
 #[cfg(feature = "app")]
-fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64) -> i32 {
-    use crate::app::{NativeRun, SceneKind};
+fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &str) -> i32 {
+    use crate::app::{ColorBy, NativeRun, SceneKind};
+    let color_by = match color_by {
+        "speed" => ColorBy::Speed,
+        "force" => ColorBy::Force,
+        "stress" => ColorBy::Stress,
+        "height" => ColorBy::Height,
+        other => {
+            eprintln!("error: --color-by = \"{other}\" is not a colouring (valid: speed, force, stress, height)");
+            return 2;
+        }
+    };
     let kind = match scene {
         "silo" => SceneKind::Silo,
         "loaded-silo" => SceneKind::LoadedSilo,
@@ -118,7 +131,7 @@ fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64) -> i32 {
         eprintln!("error: --seconds = {seconds} is out of range (valid: a finite number ≥ 0)");
         return 2;
     }
-    match crate::app::run_native_with(NativeRun { scene: Some(kind), screenshot, seconds }) {
+    match crate::app::run_native_with(NativeRun { scene: Some(kind), screenshot, seconds, color_by: Some(color_by) }) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: the app could not start: {e} (it needs a display: DISPLAY or WAYLAND_DISPLAY)");
@@ -137,7 +150,7 @@ pub fn main_with(cli: Cli) -> i32 {
         }
         Command::Validate { json, only } => return validate_cmd(json, &only),
         #[cfg(feature = "app")]
-        Command::App { scene, screenshot, seconds } => return app_cmd(&scene, screenshot, seconds),
+        Command::App { scene, screenshot, seconds, color_by } => return app_cmd(&scene, screenshot, seconds, &color_by),
     };
     match r {
         Ok(()) => 0,
