@@ -37,6 +37,9 @@ pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &
     }
     p.length *= tiles.0 as f64;
     p.width *= tiles.1 as f64;
+    // As LIGGGHTS sorts its atoms: grains near in space, near in memory (tiles would otherwise
+    // lie one after the other, each tile's grains far in memory from their neighbours across a seam).
+    crate::scene::packing::spatial_order(&mut grains);
     p.check()?;
     let mut config = p.config();
     config.record_forces = record;
