@@ -6,6 +6,8 @@ pub mod neighbor;
 pub mod particles;
 pub mod timers;
 pub mod walls;
+#[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+pub(crate) mod team;
 pub mod world;
 
 pub use contact::{ContactForce, contact_force};

@@ -839,7 +839,7 @@ impl World {
             }
         }
         let failing = self.s.step + 1;
-        match self.advance_on_pool() {
+        match self.advance() {
             Ok(()) => Ok(()),
             Err(reason) => {
                 self.rollback_to(failing - 1);
@@ -878,15 +878,6 @@ impl World {
         }
     }
 
-    /// The step on the worker pool when threads are on: serial stages then run on a worker too, so
-    /// that idle workers do not compete with the calling thread for the cores.
-    fn advance_on_pool(&mut self) -> std::result::Result<(), String> {
-        #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-        if let Some(pool) = self.par.pool.clone() {
-            return pool.install(|| self.advance());
-        }
-        self.advance()
-    }
 
     /// One velocity-Verlet step without rollback. Err carries the guard's reason.
     fn advance(&mut self) -> std::result::Result<(), String> {
@@ -1671,27 +1662,48 @@ fn block_pass(
     st
 }
 
-/// Threads of the pair pass (feature `parallel`, native only). The grains are cut into contiguous
-/// ranges holding about equal numbers of pairs. A pair whose second grain lies in a later range
-/// (few: the pairs across a cut) is evaluated first, in parallel, by the range that owns it; then
-/// each range zeroes its grains, adds the contributions of such pairs from earlier ranges (all
-/// earlier in pair order), and runs the serial block pass. Every grain therefore sums its pairs in
+/// Grain count from which the kick and drift also run on the team (below it a hand-over costs
+/// more than it saves).
+const PARALLEL_INTEGRATION_MIN: usize = 4096;
+
+/// Threads of the step (feature `parallel`, native only), run by a [`super::team::Team`] whose
+/// helpers spin between the step's hand-overs. The grains are cut into contiguous ranges, one per
+/// thread, holding about equal numbers of pairs. In one job, each range first evaluates the pairs
+/// whose second grain lies in a later range (few: the pairs across a cut), then waits for the
+/// earlier ranges to have done the same, zeroes its grains, adds the contributions of such pairs
+/// from earlier ranges (all earlier in pair order), and runs the serial block pass. Every grain therefore sums its pairs in
 /// exactly the serial order: the results are bit-identical whatever the thread count.
-#[derive(Clone, Default)]
+#[derive(Default)]
 pub(crate) struct Parallel {
     threads: usize,
     #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    team: Option<std::sync::Arc<super::team::Team>>,
     /// (lo, hi, ks, ke) of each range.
     ranges: Vec<(usize, usize, usize, usize)>,
     /// Per range, the pairs it evaluates ahead (in pair order).
     ahead_pairs: Vec<Vec<u32>>,
-    /// Per range, their results.
-    ahead: Vec<Vec<Ahead>>,
+    /// Per range, their results (written by the range's part, then read by later ranges).
+    ahead: Vec<std::sync::RwLock<Vec<Ahead>>>,
     /// Per range, (grain, source range, index in that range's `ahead`), sorted by grain then pair.
     incoming: Vec<Vec<(u32, u32, u32)>>,
     n: usize,
     np: usize,
+}
+
+impl Clone for Parallel {
+    fn clone(&self) -> Parallel {
+        Parallel {
+            threads: self.threads,
+            #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
+            team: self.team.clone(),
+            ranges: self.ranges.clone(),
+            ahead_pairs: self.ahead_pairs.clone(),
+            ahead: self.ahead.iter().map(|a| std::sync::RwLock::new(a.read().unwrap_or_else(|e| e.into_inner()).clone())).collect(),
+            incoming: self.incoming.clone(),
+            n: self.n,
+            np: self.np,
+        }
+    }
 }
 
 impl std::fmt::Debug for Parallel {
@@ -1708,8 +1720,8 @@ impl Parallel {
         }
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
-            Ok(Parallel { threads, pool: Some(std::sync::Arc::new(pool)), ..Default::default() })
+            let team = super::team::Team::new(threads).map_err(|e| e.to_string())?;
+            Ok(Parallel { threads, team: Some(std::sync::Arc::new(team)), ..Default::default() })
         }
         #[cfg(not(all(feature = "parallel", not(target_arch = "wasm32"))))]
         {
@@ -1732,8 +1744,8 @@ impl Parallel {
             return;
         }
         let np = pairs.len();
-        // Several ranges per thread, so that a late-waking worker still finds work to steal.
-        let t = (4 * self.threads).min(n.max(1));
+        // One range per part of the team (the partition is fixed: no stealing).
+        let t = self.threads;
         self.ranges.clear();
         let (mut lo, mut ks) = (0usize, 0usize);
         for r in 0..t {
@@ -1758,7 +1770,7 @@ impl Parallel {
             ks = ke;
         }
         self.ahead_pairs.resize(t, Vec::new());
-        self.ahead.resize(t, Vec::new());
+        self.ahead.resize_with(t, Default::default);
         self.incoming.resize(t, Vec::new());
         for r in 0..t {
             self.ahead_pairs[r].clear();
@@ -1784,8 +1796,9 @@ impl Parallel {
         }
         for r in 0..t {
             let m = self.ahead_pairs[r].len();
-            self.ahead[r].clear();
-            self.ahead[r].resize(m, None);
+            let a = self.ahead[r].get_mut().unwrap_or_else(|e| e.into_inner());
+            a.clear();
+            a.resize(m, None);
         }
         self.n = n;
         self.np = np;
@@ -1803,43 +1816,25 @@ impl Parallel {
     ) -> PassStats {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
-            use rayon::prelude::*;
-            let pool = self.pool.clone().expect("pool");
+            use std::sync::Mutex;
+            use std::sync::atomic::{AtomicBool, Ordering};
+            let team = self.team.clone().expect("team");
             let (a, b) = (&pairs.a[..], &pairs.b[..]);
-            let ranges = self.ranges.clone();
-            // Split the per-pair arrays by range.
-            let mut hist_parts: Vec<&mut [Vec3]> = Vec::with_capacity(ranges.len());
-            let mut rest = &mut pairs.hist[..];
-            for &(_, _, ks, ke) in &ranges {
-                let (h, r) = std::mem::take(&mut rest).split_at_mut(ke - ks);
-                hist_parts.push(h);
-                rest = r;
-            }
-            // Phase 1: pairs across the cuts, by their owning range.
-            let ahead_pairs = &self.ahead_pairs;
-            pool.install(|| {
-                self.ahead.par_iter_mut().zip(hist_parts.par_iter_mut()).enumerate().for_each(|(r, (out, hist))| {
-                    let ks = ranges[r].2;
-                    for (slot, &k) in out.iter_mut().zip(&ahead_pairs[r]) {
-                        let k = k as usize;
-                        *slot = eval_pair(kin, law, &kin.grain(a[k] as usize), b[k] as usize, &mut hist[k - ks]);
-                    }
-                });
-            });
-            // Phase 2: each range starts its grains with the contributions from earlier ranges,
-            // then runs the block pass.
-            let ahead = &self.ahead;
-            let incoming = &self.incoming;
-            let tangential = law.tangential;
-            let mut outs: Vec<RangeOut> = Vec::with_capacity(ranges.len());
+            let ranges = &self.ranges;
+            debug_assert_eq!(ranges.len(), team.parts());
+            // Each part's slices: its grains' force and torque, its pairs' history and records.
+            let mut outs: Vec<Mutex<Option<RangeOut>>> = Vec::with_capacity(ranges.len());
             let (mut f_rest, mut t_rest) = (force, torque);
+            let mut h_rest = &mut pairs.hist[..];
             let mut rf_rest: &mut [Vec3] = if record { &mut pairs.force[..] } else { &mut [] };
             let mut rn_rest: &mut [Real] = if record { &mut pairs.normal[..] } else { &mut [] };
-            for (&(lo, hi, ks, ke), hist) in ranges.iter().zip(hist_parts) {
+            for &(lo, hi, ks, ke) in ranges.iter() {
                 let (f, fr) = std::mem::take(&mut f_rest).split_at_mut(hi - lo);
                 let (t, tr) = std::mem::take(&mut t_rest).split_at_mut(hi - lo);
+                let (h, hr) = std::mem::take(&mut h_rest).split_at_mut(ke - ks);
                 f_rest = fr;
                 t_rest = tr;
+                h_rest = hr;
                 let (rf, rn) = if record {
                     let (rf, rfr) = std::mem::take(&mut rf_rest).split_at_mut(ke - ks);
                     let (rn, rnr) = std::mem::take(&mut rn_rest).split_at_mut(ke - ks);
@@ -1849,29 +1844,46 @@ impl Parallel {
                 } else {
                     (&mut [][..], &mut [][..])
                 };
-                outs.push(RangeOut { force: f, torque: t, hist, rec_force: rf, rec_normal: rn });
+                outs.push(Mutex::new(Some(RangeOut { force: f, torque: t, hist: h, rec_force: rf, rec_normal: rn })));
             }
-            let stats: Vec<PassStats> = pool.install(|| {
-                outs.into_par_iter()
-                    .enumerate()
-                    .map(|(r, out)| {
-                        let (lo, _, _, _) = ranges[r];
-                        out.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
-                        out.torque.iter_mut().for_each(|t| *t = Vec3::ZERO);
-                        for &(q, src, c) in &incoming[r] {
-                            if let Some(o) = ahead[src as usize][c as usize] {
-                                out.force[q as usize - lo] -= o.force;
-                                if tangential {
-                                    out.torque[q as usize - lo] -= o.tj;
-                                }
-                            }
+            let ready: Vec<AtomicBool> = (0..ranges.len()).map(|_| AtomicBool::new(false)).collect();
+            let stats: Vec<Mutex<PassStats>> = (0..ranges.len()).map(|_| Mutex::new(PassStats::default())).collect();
+            let (ahead, ahead_pairs, incoming) = (&self.ahead, &self.ahead_pairs, &self.incoming);
+            let tangential = law.tangential;
+            // One job: part r evaluates its pairs across the cut ahead, says so, waits until the
+            // earlier parts have done the same (their results reach r's grains), then starts its
+            // grains with those contributions and runs the serial block pass.
+            team.run(&|r| {
+                let out = outs[r].lock().unwrap_or_else(|e| e.into_inner()).take().expect("one part per range");
+                let (lo, _, ks, _) = ranges[r];
+                {
+                    let mut mine = ahead[r].write().unwrap_or_else(|e| e.into_inner());
+                    for (slot, &k) in mine.iter_mut().zip(&ahead_pairs[r]) {
+                        let k = k as usize;
+                        *slot = eval_pair(kin, law, &kin.grain(a[k] as usize), b[k] as usize, &mut out.hist[k - ks]);
+                    }
+                }
+                ready[r].store(true, Ordering::Release);
+                for earlier in &ready[..r] {
+                    super::team::wait_until(|| earlier.load(Ordering::Acquire));
+                }
+                out.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
+                out.torque.iter_mut().for_each(|t| *t = Vec3::ZERO);
+                for &(q, src, c) in &incoming[r] {
+                    let src = ahead[src as usize].read().unwrap_or_else(|e| e.into_inner());
+                    if let Some(o) = src[c as usize] {
+                        out.force[q as usize - lo] -= o.force;
+                        if tangential {
+                            out.torque[q as usize - lo] -= o.tj;
                         }
-                        block_pass(kin, law, a, b, ranges[r], out, &ahead[r])
-                    })
-                    .collect()
+                    }
+                }
+                let mine = ahead[r].read().unwrap_or_else(|e| e.into_inner());
+                *stats[r].lock().unwrap_or_else(|e| e.into_inner()) = block_pass(kin, law, a, b, ranges[r], out, &mine);
             });
             let mut total = PassStats::default();
             for st in stats {
+                let st = st.into_inner().unwrap_or_else(|e| e.into_inner());
                 total.contacts += st.contacts;
                 total.sliding += st.sliding;
                 if st.worst.0 > total.worst.0 {
@@ -1886,7 +1898,7 @@ impl Parallel {
         }
     }
 
-    /// Runs `f` on the grains' slices, in chunks on the pool when active and the grains many enough
+    /// Runs `f` on the grains' slices, in chunks on the team when active and the grains many enough
     /// to pay for the hand-over (measured: at 10,000 grains the parallel kick was slower), and combines the chunks'
     /// results with `combine` (which must not depend on the order: max, and).
     #[allow(unused_variables)]
@@ -1900,30 +1912,36 @@ impl Parallel {
         combine: &(dyn Fn(T, T) -> T + Sync),
     ) -> T {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-        if self.active() && n >= 65_536 {
-            let pool = self.pool.as_ref().expect("pool");
-            let parts = 2 * self.threads;
-            let mut chunks: Vec<(M, R)> = Vec::with_capacity(parts);
+        if self.active() && n >= PARALLEL_INTEGRATION_MIN {
+            use std::sync::Mutex;
+            let team = self.team.as_ref().expect("team");
+            let parts = team.parts();
+            let mut chunks: Vec<Mutex<Option<(M, R)>>> = Vec::with_capacity(parts);
             let (mut m, mut r) = (m, r);
             let mut left = n;
             for c in 0..parts {
                 let len = if c + 1 == parts { left } else { n / parts };
                 let (mh, mt) = m.split(len);
                 let (rh, rt) = r.split(len);
-                chunks.push((mh, rh));
+                chunks.push(Mutex::new(Some((mh, rh))));
                 m = mt;
                 r = rt;
                 left -= len;
             }
-            use rayon::prelude::*;
-            return pool.install(|| chunks.into_par_iter().map(|(m, r)| f(m, r)).reduce(|| init, combine));
+            let results: Vec<Mutex<Option<T>>> = (0..parts).map(|_| Mutex::new(None)).collect();
+            team.run(&|c| {
+                let (m, r) = chunks[c].lock().unwrap_or_else(|e| e.into_inner()).take().expect("one part per chunk");
+                *results[c].lock().unwrap_or_else(|e| e.into_inner()) = Some(f(m, r));
+            });
+            // In part order (the reductions used, max and and, do not depend on it anyway).
+            return results.into_iter().fold(init, |acc, r| combine(acc, r.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every part ran")));
         }
         combine(init, f(m, r))
     }
 
     fn heap_bytes(&self) -> usize {
         self.ahead_pairs.iter().map(|v| v.capacity() * 4).sum::<usize>()
-            + self.ahead.iter().map(|v| v.capacity() * std::mem::size_of::<Ahead>()).sum::<usize>()
+            + self.ahead.iter().map(|v| v.read().map_or(0, |v| v.capacity()) * std::mem::size_of::<Ahead>()).sum::<usize>()
             + self.incoming.iter().map(|v| v.capacity() * 12).sum::<usize>()
     }
 }
