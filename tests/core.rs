@@ -290,3 +290,18 @@ fn grain_stress_of_a_resting_stack_matches_statics() {
     assert!((s[1] / top - 1.0).abs() < 1e-6, "top {} vs {}", s[1], top);
     assert!((s[0] / bottom - 1.0).abs() < 1e-6, "bottom {} vs {}", s[0], bottom);
 }
+
+/// From 4,096 grains the kick and drift run on the thread team as well: still the same bits.
+#[test]
+fn parallel_integration_gives_the_same_bits() {
+    let run = |threads: usize| {
+        let config = WorldConfig { dt: 4e-6, threads, ..Default::default() };
+        let mut w = gas_box(17, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 5).build().unwrap();
+        assert!(w.particles().len() >= 4096);
+        w.run(300).unwrap();
+        w.state_hash()
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+}
