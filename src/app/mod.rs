@@ -541,14 +541,17 @@ impl GrainApp {
         };
         let Some(p) = &self.profile else { return };
         let pts = janssen::profile_points(p);
-        let fit = janssen::fit(&pts, p.top_pressure);
+        let depth_max = (p.surface - p.floor).max(1e-3);
+        // The fit only once the column constrains it: y0 between 5 % and 5 × the column's depth
+        // (with a top load close to σ0 the curve is flat and y0 is not determined).
+        let fit = janssen::fit(&pts, p.top_pressure)
+            .filter(|f| f.y0.is_finite() && f.sigma0.is_finite() && f.y0 > 0.05 * depth_max && f.y0 < 5.0 * depth_max);
         let (k_measured, _, k_slabs) = janssen::k_saturated(p, fit.map_or(theory.y0, |f| f.y0));
         let rr_name = if k_slabs > 0 && k_measured.is_finite() {
             format!("σ_rr measured; K = σ_rr/σ_yy = {k_measured:.2}")
         } else {
             "σ_rr measured".to_string()
         };
-        let depth_max = (p.surface - p.floor).max(1e-3);
         let curve = |f: &dyn Fn(Real) -> Real| -> PlotPoints {
             (0..=100)
                 .map(|k| {
@@ -559,6 +562,7 @@ impl GrainApp {
         };
         Plot::new("profile")
             .legend(Legend::default())
+            .include_x(0.0)
             .x_axis_label("stress (Pa)")
             .y_axis_label("−depth (mm)")
             .height(ui.available_height())
@@ -572,8 +576,8 @@ impl GrainApp {
                     .radius(2.5),
                 );
                 plot.line(Line::new(format!("Janssen, K = {:.2}", self.k_theory), curve(&|z| theory.sigma_yy(z, p.top_pressure))));
-                // The fit only once the column is deep enough to constrain it.
-                if let Some(f) = fit.filter(|f| f.y0 < 5.0 * depth_max) {
+                // The fit, when the column constrains it (see above).
+                if let Some(f) = fit {
                     plot.line(Line::new(
                         format!("fit: y0 = {:.1} mm", f.y0 * 1e3),
                         curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z)),
@@ -597,13 +601,20 @@ impl GrainApp {
         let floor = s.world.walls()[0].point.y;
         let h = (s.top() - floor).max(0.01) * 1.1;
         let c = |x: Real, y: Real, z: Real| Vec3::new(x, floor + y, z);
-        vec![
+        let mut quads = Vec::with_capacity(6);
+        if let Some(lid) = s.lid() {
+            // The piston lid carrying Q0, where it is now.
+            let y = s.world.walls()[lid].point.y - floor;
+            quads.push([c(0.0, y, 0.0), c(l, y, 0.0), c(l, y, w), c(0.0, y, w)]);
+        }
+        quads.extend([
             [c(0.0, 0.0, 0.0), c(0.0, h, 0.0), c(0.0, h, w), c(0.0, 0.0, w)],
             [c(l, 0.0, 0.0), c(l, h, 0.0), c(l, h, w), c(l, 0.0, w)],
             [c(0.0, 0.0, 0.0), c(l, 0.0, 0.0), c(l, h, 0.0), c(0.0, h, 0.0)],
             [c(0.0, 0.0, w), c(l, 0.0, w), c(l, h, w), c(0.0, h, w)],
             [c(0.0, 0.0, 0.0), c(l, 0.0, 0.0), c(l, 0.0, w), c(0.0, 0.0, w)],
-        ]
+        ]);
+        quads
     }
 
     /// Force against overlap of the current (or last) contact over Hertz's elastic curve.
