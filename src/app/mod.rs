@@ -624,17 +624,17 @@ impl GrainApp {
         let hertz: PlotPoints = (0..=100)
             .map(|k| {
                 let x = d_max * k as Real / 100.0;
-                [x * 1e3, d.hertz_force(x)]
+                [x * 1e6, d.hertz_force(x)]
             })
             .collect();
         Plot::new("force-overlap")
             .legend(Legend::default())
-            .x_axis_label("overlap δ (mm)")
+            .x_axis_label("overlap δ (µm)")
             .y_axis_label("normal force f_n (N)")
             .height(ui.available_height())
             .show(ui, |plot| {
                 plot.line(Line::new("Hertz, elastic: (4/3) E* √R* δ^3/2", hertz));
-                plot.line(Line::new("simulated f_n (loading and unloading)", trace.iter().map(|p| [p[0] * 1e3, p[1]]).collect::<PlotPoints>()));
+                plot.line(Line::new("simulated f_n (loading and unloading)", trace.iter().map(|p| [p[0] * 1e6, p[1]]).collect::<PlotPoints>()));
             });
     }
 
