@@ -16,9 +16,9 @@ use crate::scene::impact::{ImpactParams, Target};
 use crate::scene::silo::{SIDE_WALLS, Silo, SiloParams};
 use crate::sim::World;
 use crate::{Real, Vec3};
-use impact_demo::{ImpactDemo, demo_impact_params};
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
+use impact_demo::{ImpactDemo, demo_impact_params};
 use std::sync::Arc;
 use web_time::Instant;
 
@@ -434,7 +434,10 @@ impl GrainApp {
             ui.label(format!("Hertz (elastic): t_c {:.3e} s, δ_max {:.3e} m, F_max {:.3e} N", h.duration, h.max_overlap, h.max_force));
             if let Some(r) = d.last {
                 ui.label(format!("measured: t_c {:.3e} s, δ_max {:.3e} m, F_max {:.3e} N", r.duration, r.max_overlap, r.max_force));
-                ui.label(format!("restitution {:.3} (set {:.3}), spin after {:.1} rad/s", r.restitution, d.params.material.restitution, r.spin_out));
+                ui.label(format!(
+                    "restitution {:.3} (set {:.3}), spin after {:.1} rad/s",
+                    r.restitution, d.params.material.restitution, r.spin_out
+                ));
             }
         }
     }
@@ -634,7 +637,10 @@ impl GrainApp {
             .height(ui.available_height())
             .show(ui, |plot| {
                 plot.line(Line::new("Hertz, elastic: (4/3) E* √R* δ^3/2", hertz));
-                plot.line(Line::new("simulated f_n (loading and unloading)", trace.iter().map(|p| [p[0] * 1e6, p[1]]).collect::<PlotPoints>()));
+                plot.line(Line::new(
+                    "simulated f_n (loading and unloading)",
+                    trace.iter().map(|p| [p[0] * 1e6, p[1]]).collect::<PlotPoints>(),
+                ));
             });
     }
 

@@ -4,10 +4,10 @@ pub mod contact;
 pub mod material;
 pub mod neighbor;
 pub mod particles;
-pub mod timers;
-pub mod walls;
 #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
 pub(crate) mod team;
+pub mod timers;
+pub mod walls;
 pub mod world;
 
 pub use contact::{ContactForce, contact_force};

@@ -314,7 +314,9 @@ impl Observer for Audit<'_> {
         }
         let l = &mut *self.ledger;
         // Spring energy of a history h: ½ k_t |δ|² (displacement) or |f|²/(2 k_t) (force).
-        let e = |h: Vec3| if self.incremental { 0.5 * h.length_squared() / t.k_t.max(Real::MIN_POSITIVE) } else { 0.5 * t.k_t * h.length_squared() };
+        let e = |h: Vec3| {
+            if self.incremental { 0.5 * h.length_squared() / t.k_t.max(Real::MIN_POSITIVE) } else { 0.5 * t.k_t * h.length_squared() }
+        };
         // What the grains put into the tangential contact (−f_t·u Δt, booked by audit_finish),
         // less what its spring kept (after the turn onto the new plane, booked apart), is
         // dissipated: by the dashpot while the contact sticks, by Coulomb slip while it slides.
@@ -575,7 +577,10 @@ impl World {
     /// Heap bytes of the rollback checkpoint.
     pub fn checkpoint_bytes(&self) -> usize {
         self.checkpoint.as_ref().map_or(0, |c| {
-            c.particles.heap_bytes() + c.pairs.heap_bytes() + c.wall_pairs.heap_bytes() + c.x_ref.capacity() * std::mem::size_of::<glam::Vec3>()
+            c.particles.heap_bytes()
+                + c.pairs.heap_bytes()
+                + c.wall_pairs.heap_bytes()
+                + c.x_ref.capacity() * std::mem::size_of::<glam::Vec3>()
         })
     }
 
@@ -877,7 +882,6 @@ impl World {
             }
         }
     }
-
 
     /// One velocity-Verlet step without rollback. Err carries the guard's reason.
     fn advance(&mut self) -> std::result::Result<(), String> {
@@ -1250,7 +1254,19 @@ impl World {
                     let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
                     let dist = (xi - xj).length();
                     let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
-                    let mut w = PendingWork { i, j, wall: false, sliding, n: (xi - xj) / dist, di, dj: dist - di, f_d, f_t, force: o.force, ..Default::default() };
+                    let mut w = PendingWork {
+                        i,
+                        j,
+                        wall: false,
+                        sliding,
+                        n: (xi - xj) / dist,
+                        di,
+                        dj: dist - di,
+                        f_d,
+                        f_t,
+                        force: o.force,
+                        ..Default::default()
+                    };
                     w.u = w.velocity(p);
                     pending.push(w);
                 }
@@ -1288,7 +1304,10 @@ impl World {
             }
         }
         ledger.pending = pending;
-        debug_assert!(dt == 0.0 || (pair_hist == self.s.pairs.hist && wall_hist == self.s.wall_pairs.hist), "the audit re-ran the same law");
+        debug_assert!(
+            dt == 0.0 || (pair_hist == self.s.pairs.hist && wall_hist == self.s.wall_pairs.hist),
+            "the audit re-ran the same law"
+        );
         ledger.pair_hist = pair_hist;
         ledger.wall_hist = wall_hist;
         self.s.ledger = Some(ledger);
@@ -1934,7 +1953,9 @@ impl Parallel {
                 *results[c].lock().unwrap_or_else(|e| e.into_inner()) = Some(f(m, r));
             });
             // In part order (the reductions used, max and and, do not depend on it anyway).
-            return results.into_iter().fold(init, |acc, r| combine(acc, r.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every part ran")));
+            return results
+                .into_iter()
+                .fold(init, |acc, r| combine(acc, r.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every part ran")));
         }
         combine(init, f(m, r))
     }
