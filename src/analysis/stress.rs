@@ -87,6 +87,10 @@ pub struct Branch {
     pub end: Vec3,
     /// Index of the wall for grain–wall contacts.
     pub wall: Option<usize>,
+    /// The grain at `end`.
+    pub grain: usize,
+    /// The grain at `start`, for grain–grain contacts.
+    pub other: Option<usize>,
     /// Signed normal force (N).
     pub normal: Real,
 }
@@ -102,7 +106,7 @@ pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
                 continue;
             }
             let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
-            f(Branch { force: fk, start: p.x[j], end: p.x[i], wall: None, normal: pairs.normal[k] });
+            f(Branch { force: fk, start: p.x[j], end: p.x[i], wall: None, grain: i, other: Some(j), normal: pairs.normal[k] });
         }
     }
     let wp = world.wall_pairs();
@@ -115,7 +119,15 @@ pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
             let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
             let wall = &world.walls()[w];
             let dist = wall.distance(p.x[i]);
-            f(Branch { force: fk, start: p.x[i] - dist * wall.normal, end: p.x[i], wall: Some(w), normal: wp.normal[k] });
+            f(Branch {
+                force: fk,
+                start: p.x[i] - dist * wall.normal,
+                end: p.x[i],
+                wall: Some(w),
+                grain: i,
+                other: None,
+                normal: wp.normal[k],
+            });
         }
     }
 }
@@ -127,36 +139,22 @@ pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
 pub fn grain_stress_yy(world: &World, phi: Real) -> Vec<Real> {
     let p = world.particles();
     let mut s = vec![0.0; p.len()];
-    let pairs = world.pairs();
-    if pairs.force.len() == pairs.len() {
-        for k in 0..pairs.len() {
-            let f = pairs.force[k];
-            if f == Vec3::ZERO {
-                continue;
+    for_each_contact(world, |b| {
+        let (i, l) = (b.grain, b.end - b.start);
+        match b.other {
+            // Split the centre-to-centre branch at the contact plane: force f on i at arm d_i n,
+            // −f on j at arm −d_j n.
+            Some(j) => {
+                let dist = l.length();
+                let (di, dj) = crate::sim::contact::contact_arms(dist, 1.0 / dist, p.radius[i], p.radius[j]);
+                let n_y = l.y / dist;
+                s[i] += b.force.y * di * n_y;
+                s[j] += b.force.y * dj * n_y;
             }
-            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
-            let d = p.x[i] - p.x[j];
-            let dist = d.length();
-            let n = d / dist;
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
-            // Force f on i at arm +d_i n (contact point → centre of i); −f on j at arm −(dist − d_i) n.
-            s[i] += f.y * di * n.y;
-            s[j] += f.y * (dist - di) * n.y;
+            // The branch already runs from the wall contact point to the centre.
+            None => s[i] += b.force.y * l.y,
         }
-    }
-    let wp = world.wall_pairs();
-    if wp.force.len() == wp.len() {
-        for k in 0..wp.len() {
-            let f = wp.force[k];
-            if f == Vec3::ZERO {
-                continue;
-            }
-            let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
-            let wall = &world.walls()[w];
-            s[i] += f.y * wall.distance(p.x[i]) * wall.normal.y;
-        }
-    }
+    });
     for (i, v) in s.iter_mut().enumerate() {
         let r = p.radius[i];
         *v *= phi / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);

@@ -191,6 +191,14 @@ pub fn contact_force_observed<O: Observer>(
     ContactForce { force: f_n * n + f_t, tangential: f_t, normal: f_n, sliding }
 }
 
+/// Distances (d_i, d_j) from the centres of two touching spheres of radii `ri`, `rj`, `dist` apart
+/// (`inv` = 1/dist), to the plane of their contact circle: the torque arms of the contact.
+#[inline(always)]
+pub fn contact_arms(dist: Real, inv: Real, ri: Real, rj: Real) -> (Real, Real) {
+    let di = 0.5 * (dist + (ri * ri - rj * rj) * inv);
+    (di, dist - di)
+}
+
 /// Elastic energy stored in a Hertz contact, (2/5) k_n δ^{5/2} = (2/5) f_el δ (J).
 #[inline]
 pub fn hertz_energy(p: &PairParams, r_star: Real, delta: Real) -> Real {

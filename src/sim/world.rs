@@ -10,7 +10,7 @@
 //! A failed guard rolls the world back to the state after the last good step (from a checkpoint
 //! and a deterministic replay) and returns [`Error::Unstable`].
 
-use super::contact::{ContactForce, ContactTrace, NoObserver, Observer, contact_force_observed, hertz_energy};
+use super::contact::{ContactForce, ContactTrace, NoObserver, Observer, contact_arms, contact_force_observed, hertz_energy};
 use super::material::TangentialHistory;
 use super::material::{ContactModel, Material, PairParams};
 use super::neighbor::{Grid, PairList, build_wall_pairs};
@@ -270,12 +270,11 @@ impl PendingWork {
     /// Relative velocity of i's surface against j's at the contact, with the stored geometry.
     fn velocity(&self, p: &Particles) -> Vec3 {
         let i = self.i as usize;
-        let ui = p.v[i] - self.di * p.omega[i].cross(self.n);
         if self.wall {
-            ui - self.v_wall
+            p.v[i] - self.v_wall - self.di * p.omega[i].cross(self.n)
         } else {
             let j = self.j as usize;
-            ui - p.v[j] - self.dj * p.omega[j].cross(self.n)
+            pair_contact_velocity(p.v[i], p.omega[i], self.di, p.v[j], p.omega[j], self.dj, self.n)
         }
     }
 
@@ -1253,7 +1252,7 @@ impl World {
                     let (xi, xj) = (p.x[i as usize], p.x[j as usize]);
                     let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
                     let dist = (xi - xj).length();
-                    let di = 0.5 * (dist + (ri * ri - rj * rj) / dist);
+                    let (di, dj) = contact_arms(dist, 1.0 / dist, ri, rj);
                     let mut w = PendingWork {
                         i,
                         j,
@@ -1261,7 +1260,7 @@ impl World {
                         sliding,
                         n: (xi - xj) / dist,
                         di,
-                        dj: dist - di,
+                        dj,
                         f_d,
                         f_t,
                         force: o.force,
@@ -1536,9 +1535,8 @@ fn eval_pair_observed<O: Observer>(k: &Kin, law: &Law, gi: &Grain, j: usize, his
     let n = d * inv;
     let delta = rs - dist;
     // Distances from the centres to the plane of the contact circle.
-    let di = 0.5 * (dist + (ri * ri - rj * rj) * inv);
-    let dj = dist - di;
-    let u = gi.v - vj - di * gi.omega.cross(n) - dj * wj.cross(n);
+    let (di, dj) = contact_arms(dist, inv, ri, rj);
+    let u = pair_contact_velocity(gi.v, gi.omega, di, vj, wj, dj, n);
     let pp = if law.nm == 1 { &law.params[0] } else { &law.params[gi.material * law.nm + mj] };
     let c: ContactForce = contact_force_observed(
         pp,
@@ -1560,6 +1558,13 @@ fn eval_pair_observed<O: Observer>(k: &Kin, law: &Law, gi: &Grain, j: usize, his
         (Vec3::ZERO, Vec3::ZERO)
     };
     Some(PairOut { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding })
+}
+
+/// Velocity of i's surface relative to j's at their contact, u = v_i − v_j − d_i ω_i × n − d_j ω_j × n
+/// (n from j to i, d the arms to the contact plane).
+#[inline(always)]
+fn pair_contact_velocity(vi: Vec3, wi: Vec3, di: Real, vj: Vec3, wj: Vec3, dj: Real, n: Vec3) -> Vec3 {
+    vi - vj - di * wi.cross(n) - dj * wj.cross(n)
 }
 
 /// Evaluates the contact of grain i with `wall`, advancing its history; `None` (and the history
