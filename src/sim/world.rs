@@ -1708,6 +1708,10 @@ pub(crate) struct Parallel {
     ahead_pairs: Vec<Vec<u32>>,
     /// Per range, their results (written by the range's part, then read by later ranges).
     ahead: Vec<std::sync::RwLock<Vec<Ahead>>>,
+    /// Per range, set when its pairs across the cut are evaluated (reset every pass).
+    ready: Vec<std::sync::atomic::AtomicBool>,
+    /// Per range, the counters of its pass.
+    stats: Vec<std::sync::Mutex<PassStats>>,
     /// Per range, (grain, source range, index in that range's `ahead`), sorted by grain then pair.
     incoming: Vec<Vec<(u32, u32, u32)>>,
     n: usize,
@@ -1724,6 +1728,8 @@ impl Clone for Parallel {
             ahead_pairs: self.ahead_pairs.clone(),
             ahead: self.ahead.iter().map(|a| std::sync::RwLock::new(a.read().unwrap_or_else(|e| e.into_inner()).clone())).collect(),
             incoming: self.incoming.clone(),
+            ready: self.ready.iter().map(|_| Default::default()).collect(),
+            stats: self.stats.iter().map(|_| Default::default()).collect(),
             n: self.n,
             np: self.np,
         }
@@ -1795,6 +1801,8 @@ impl Parallel {
         }
         self.ahead_pairs.resize(t, Vec::new());
         self.ahead.resize_with(t, Default::default);
+        self.ready.resize_with(t, Default::default);
+        self.stats.resize_with(t, Default::default);
         self.incoming.resize(t, Vec::new());
         for r in 0..t {
             self.ahead_pairs[r].clear();
@@ -1841,7 +1849,7 @@ impl Parallel {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
             use std::sync::Mutex;
-            use std::sync::atomic::{AtomicBool, Ordering};
+            use std::sync::atomic::Ordering;
             let team = self.team.clone().expect("team");
             let (a, b) = (&pairs.a[..], &pairs.b[..]);
             let ranges = &self.ranges;
@@ -1870,8 +1878,10 @@ impl Parallel {
                 };
                 outs.push(Mutex::new(Some(RangeOut { force: f, torque: t, hist: h, rec_force: rf, rec_normal: rn })));
             }
-            let ready: Vec<AtomicBool> = (0..ranges.len()).map(|_| AtomicBool::new(false)).collect();
-            let stats: Vec<Mutex<PassStats>> = (0..ranges.len()).map(|_| Mutex::new(PassStats::default())).collect();
+            let (ready, stats) = (&self.ready, &self.stats);
+            for flag in ready {
+                flag.store(false, Ordering::Relaxed);
+            }
             let (ahead, ahead_pairs, incoming) = (&self.ahead, &self.ahead_pairs, &self.incoming);
             let tangential = law.tangential;
             // One job: part r evaluates its pairs across the cut ahead, says so, waits until the
@@ -1907,7 +1917,7 @@ impl Parallel {
             });
             let mut total = PassStats::default();
             for st in stats {
-                let st = st.into_inner().unwrap_or_else(|e| e.into_inner());
+                let st = *st.lock().unwrap_or_else(|e| e.into_inner());
                 total.contacts += st.contacts;
                 total.sliding += st.sliding;
                 if st.worst.0 > total.worst.0 {
