@@ -7,13 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-15}
 scene=${2:-silo}
-pkgs=(xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 libvulkan1 libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6 imagemagick)
-missing=()
-for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
-if [ ${#missing[@]} -gt 0 ]; then
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
-fi
+./scripts/apt-missing.sh xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 libvulkan1 libxkbcommon-x11-0 \
+  libx11-xcb1 libxcursor1 libxrandr2 libxi6 imagemagick
 cargo build --release --quiet
 out=target/screenshots
 mkdir -p "$out"

@@ -14,14 +14,8 @@ fi
 # Debian: Chromium and its driver (browser suites), ImageMagick's /usr/bin/convert (screenshot
 # checks), Xvfb and Mesa's software Vulkan/GL (the desktop window). Not Debian's binaryen: its
 # wasm-opt 108 breaks the app (web/build.sh takes wasm-opt 132 from npm).
-pkgs=(chromium chromium-driver imagemagick xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 libvulkan1
-      libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6)
-missing=()
-for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
-if [ ${#missing[@]} -gt 0 ]; then
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
-fi
+./scripts/apt-missing.sh chromium chromium-driver imagemagick xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 \
+  libvulkan1 libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6
 # wasm-bindgen-cli must be the version of wasm-bindgen in Cargo.lock (no --locked: see toolchain notes).
 wb_version=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')
 if ! wasm-bindgen --version 2>/dev/null | grep -qF "$wb_version"; then
