@@ -305,3 +305,39 @@ fn parallel_integration_gives_the_same_bits() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
 }
+
+/// The pair pass evaluates touching pairs four at a time in vector lanes (AVX2 where the
+/// processor has it); every lane does the scalar operations in the scalar order, so turning the
+/// wide lanes off changes no bit. Checked on three scenes: one material; two materials, one of
+/// them frictionless (the per-lane parameter gather, and lanes with and without a tangential
+/// part in one group); and the other branches of the law (force history, rescaled rotation, no
+/// attraction, constant stiffness).
+#[test]
+fn wide_lanes_change_no_bits() {
+    use grainlab::sim::{ContactModel, HistoryRotation, TangentialHistory, TangentialStiffness};
+    let other = ContactModel {
+        tangential_history: TangentialHistory::Force,
+        history_rotation: HistoryRotation::ProjectRescale,
+        allow_attraction: false,
+        tangential_stiffness: TangentialStiffness::Constant(2e3),
+        ..Default::default()
+    };
+    let run = |wide_lanes: bool, mixed: bool, model: ContactModel| {
+        let config = WorldConfig { dt: 4e-6, wide_lanes, record_forces: true, model, ..Default::default() };
+        let mut b = gas_box(8, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 13);
+        if mixed {
+            b.materials.push(Material { friction: 0.0, youngs_modulus: 3e7, ..frictional() });
+            for (i, m) in b.particles.material.iter_mut().enumerate() {
+                *m = (i % 3 == 0) as u32;
+            }
+        }
+        let mut w = b.build().unwrap();
+        w.run(2500).unwrap();
+        let sliding = w.stats().sliding;
+        (w.state_hash(), w.pairs().force.iter().map(|f| f.x.to_bits()).fold(0u64, |h, b| h.rotate_left(5) ^ b), sliding)
+    };
+    for (mixed, model) in [(false, ContactModel::default()), (true, ContactModel::default()), (true, other)] {
+        let wide = run(true, mixed, model);
+        assert_eq!(wide, run(false, mixed, model), "mixed = {mixed}, model = {model:?}");
+    }
+}

@@ -22,6 +22,7 @@
 //!    when capped, f_t is rescaled and the spring reset δ_t = −(f_t + γ_t u_t)/k_t, so that the
 //!    spring holds exactly the force the cap allows (Luding 2008, Granular Matter 10:235, eq. 21).
 
+use super::lanes::{Lane, LaneVec, Wide};
 use super::material::{ContactModel, Damping, HistoryRotation, PairParams, TangentialHistory, TangentialStiffness};
 use crate::math::{Real, Vec3};
 
@@ -39,50 +40,123 @@ pub struct ContactForce {
 }
 
 /// The inner quantities of one contact evaluation, for an energy audit (see [`Observer`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ContactTrace {
+#[derive(Clone, Copy, Default)]
+pub struct ContactTrace<S: Lane = Real> {
     /// Elastic normal force f_el = k_n δ^{3/2} (N).
-    pub f_el: Real,
+    pub f_el: S,
     /// Normal force after damping and the clamp (N).
-    pub f_n: Real,
+    pub f_n: S,
     /// Normal relative velocity u_n (m/s).
-    pub u_n: Real,
+    pub u_n: S,
     /// Tangential relative velocity u_t (m/s).
-    pub u_t: Vec3,
+    pub u_t: S::V,
     /// Tangential dashpot γ_t (N·s/m).
-    pub gamma_t: Real,
+    pub gamma_t: S,
     /// Tangential stiffness k_t (N/m).
-    pub k_t: Real,
+    pub k_t: S,
     /// The history before this step, after turning it onto the tangent plane, after adding this
     /// step's slip (the trial), and at the end (after a Coulomb reset).
-    pub old: Vec3,
+    pub old: S::V,
     /// See `old`.
-    pub rotated: Vec3,
+    pub rotated: S::V,
     /// See `old`.
-    pub trial: Vec3,
+    pub trial: S::V,
     /// See `old`.
-    pub end: Vec3,
+    pub end: S::V,
     /// The tangential force f_t on body i (N).
-    pub f_t: Vec3,
+    pub f_t: S::V,
     /// Whether the cap was active.
-    pub sliding: bool,
+    pub sliding: S::Mask,
 }
 
 /// Sees the inside of a contact evaluation. The hot path uses [`NoObserver`], which compiles away.
-pub trait Observer {
+pub trait Observer<S: Lane = Real> {
     /// Whether `observe` is called (a constant, so the trace is not even built when false).
     const ACTIVE: bool;
     /// Called once per evaluation with the tangential part present (`tangential` = true) or not.
-    fn observe(&mut self, trace: &ContactTrace, tangential: bool);
+    fn observe(&mut self, trace: &ContactTrace<S>, tangential: bool);
 }
 
 /// The observer of the hot path: sees nothing.
 pub struct NoObserver;
 
-impl Observer for NoObserver {
+impl<S: Lane> Observer<S> for NoObserver {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn observe(&mut self, _: &ContactTrace, _: bool) {}
+    fn observe(&mut self, _: &ContactTrace<S>, _: bool) {}
+}
+
+/// The constants of one pair type that the law reads, over lanes (from [`PairParams`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LawParams<S> {
+    /// See [`PairParams::kn_factor`].
+    pub kn_factor: S,
+    /// See [`PairParams::gn_factor`].
+    pub gn_factor: S,
+    /// See [`PairParams::gt_factor`].
+    pub gt_factor: S,
+    /// See [`PairParams::g_star`].
+    pub g_star: S,
+    /// See [`PairParams::friction`].
+    pub friction: S,
+    /// See [`PairParams::orowan`].
+    pub orowan: S,
+}
+
+impl LawParams<Real> {
+    /// The constants of `p`.
+    #[inline(always)]
+    pub fn of(p: &PairParams) -> Self {
+        LawParams {
+            kn_factor: p.kn_factor,
+            gn_factor: p.gn_factor,
+            gt_factor: p.gt_factor,
+            g_star: p.g_star,
+            friction: p.friction,
+            orowan: p.orowan,
+        }
+    }
+}
+
+impl<S: Wide> LawParams<S> {
+    /// Lane l holds the constants of `p[l]`.
+    #[inline(always)]
+    pub fn gather(p: [&PairParams; 4]) -> Self {
+        let f = |g: fn(&PairParams) -> Real| S::from_array([g(p[0]), g(p[1]), g(p[2]), g(p[3])]);
+        LawParams {
+            kn_factor: f(|p| p.kn_factor),
+            gn_factor: f(|p| p.gn_factor),
+            gt_factor: f(|p| p.gt_factor),
+            g_star: f(|p| p.g_star),
+            friction: f(|p| p.friction),
+            orowan: f(|p| p.orowan),
+        }
+    }
+    /// Every lane holds the constants of `p`.
+    #[inline(always)]
+    pub fn splat(p: &PairParams) -> Self {
+        LawParams {
+            kn_factor: S::splat(p.kn_factor),
+            gn_factor: S::splat(p.gn_factor),
+            gt_factor: S::splat(p.gt_factor),
+            g_star: S::splat(p.g_star),
+            friction: S::splat(p.friction),
+            orowan: S::splat(p.orowan),
+        }
+    }
+}
+
+/// [`ContactForce`] over lanes.
+#[derive(Clone, Copy, Default)]
+pub struct LaneForce<S: Lane> {
+    /// Total force on body i (N).
+    pub force: S::V,
+    /// Tangential part (N).
+    pub tangential: S::V,
+    /// Signed normal force (N).
+    pub normal: S,
+    /// Whether the cap was active.
+    pub sliding: S::Mask,
 }
 
 /// Evaluates the contact law and advances the tangential history `hist` (m) by one step `dt` (s).
@@ -122,6 +196,29 @@ pub fn contact_force_observed<O: Observer>(
     tangential: bool,
     obs: &mut O,
 ) -> ContactForce {
+    let c = contact_law(&LawParams::of(p), model, n, delta, r_star, m_star, u, dt, hist, tangential, obs);
+    ContactForce { force: c.force, tangential: c.tangential, normal: c.normal, sliding: c.sliding }
+}
+
+/// The contact law over lanes: [`contact_force_observed`] for one pair (`S` = `f64`) or four
+/// (`S` = [`F4`]), with the same operations in the same order (see [`super::lanes`]).
+/// `tangential` may differ between lanes.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn contact_law<S: Lane, O: Observer<S>>(
+    p: &LawParams<S>,
+    model: &ContactModel,
+    n: S::V,
+    delta: S,
+    r_star: S,
+    m_star: S,
+    u: S::V,
+    dt: S,
+    hist: &mut S::V,
+    tangential: S::Mask,
+    obs: &mut O,
+) -> LaneForce<S> {
+    let zero = S::splat(0.0);
     let a = (r_star * delta).sqrt();
     let f_el = p.kn_factor * a * delta;
     let u_n = u.dot(n);
@@ -133,69 +230,75 @@ pub fn contact_force_observed<O: Observer>(
         Damping::Constant { .. } => (p.gn_factor, p.gt_factor),
     };
     let mut f_n = f_el - gamma_n * u_n;
-    if !model.allow_attraction && f_n < 0.0 {
-        f_n = 0.0;
+    if !model.allow_attraction {
+        f_n = S::select(f_n.lt(zero), zero, f_n);
     }
-    if !tangential {
+    if !S::any(tangential) {
         if O::ACTIVE {
             obs.observe(&ContactTrace { f_el, f_n, u_n, ..Default::default() }, false);
         }
-        return ContactForce { force: f_n * n, tangential: Vec3::ZERO, normal: f_n, sliding: false };
+        return LaneForce { force: n.scale(f_n), tangential: S::V::zero(), normal: f_n, sliding: S::mask(false) };
     }
 
-    let u_t = u - u_n * n;
+    let u_t = u - n.scale(u_n);
     // Turn the remembered displacement onto the current tangent plane, then add this step's slip.
     let old = *hist;
-    let mut h = old - old.dot(n) * n;
+    let mut h = old - n.scale(old.dot(n));
     if let HistoryRotation::ProjectRescale = model.history_rotation {
-        let l2 = h.length_squared();
-        if l2 > 0.0 {
-            h *= (old.length_squared() / l2).sqrt();
-        }
+        let l2 = h.dot(h);
+        h = S::V::select(l2.gt(zero), h.scale((old.dot(old) / l2).sqrt()), h);
     }
     let k_t = match model.tangential_stiffness {
-        TangentialStiffness::Mindlin => 8.0 * p.g_star * a,
-        TangentialStiffness::Constant(k) => k,
+        TangentialStiffness::Mindlin => S::splat(8.0) * p.g_star * a,
+        TangentialStiffness::Constant(k) => S::splat(k),
     };
     let incremental = model.tangential_history == TangentialHistory::Force;
     let rotated = h;
     // Displacement history: h is δ_t and the spring force is −k_t δ_t. Force history: h is the
     // elastic force itself, advanced by −k_t u_t Δt.
     let spring = if incremental {
-        h -= k_t * dt * u_t;
+        h = h - u_t.scale(k_t * dt);
         h
     } else {
-        h += u_t * dt;
-        -k_t * h
+        h = h + u_t.scale(dt);
+        h.scale(-k_t)
     };
     let trial = h;
-    let mut f_t = spring - gamma_t * u_t;
-    let cap = (p.friction * f_n.max(0.0)).min(p.orowan * a * a);
-    let ft2 = f_t.length_squared();
-    let mut sliding = false;
-    if ft2 > cap * cap {
-        sliding = true;
-        if ft2 > 0.0 {
-            f_t *= cap / ft2.sqrt();
-        }
+    let mut f_t = spring - u_t.scale(gamma_t);
+    let cap = (p.friction * f_n.max(zero)).min(p.orowan * a * a);
+    let ft2 = f_t.dot(f_t);
+    let sliding = ft2.gt(cap * cap);
+    if S::any(sliding) {
+        f_t = S::V::select(sliding & ft2.gt(zero), f_t.scale(cap / ft2.sqrt()), f_t);
         if incremental {
-            h = f_t + gamma_t * u_t;
-        } else if k_t > 0.0 {
-            h = -(f_t + gamma_t * u_t) / k_t;
+            h = S::V::select(sliding, f_t + u_t.scale(gamma_t), h);
+        } else {
+            h = S::V::select(sliding & k_t.gt(zero), (-(f_t + u_t.scale(gamma_t))).div_by(k_t), h);
         }
     }
     if O::ACTIVE {
         obs.observe(&ContactTrace { f_el, f_n, u_n, u_t, gamma_t, k_t, old, rotated, trial, end: h, f_t, sliding }, true);
     }
-    *hist = h;
-    ContactForce { force: f_n * n + f_t, tangential: f_t, normal: f_n, sliding }
+    let f_nn = n.scale(f_n);
+    if S::all(tangential) {
+        *hist = h;
+        LaneForce { force: f_nn + f_t, tangential: f_t, normal: f_n, sliding }
+    } else {
+        *hist = S::V::select(tangential, h, old);
+        LaneForce {
+            force: S::V::select(tangential, f_nn + f_t, f_nn),
+            tangential: S::V::select(tangential, f_t, S::V::zero()),
+            normal: f_n,
+            sliding: sliding & tangential,
+        }
+    }
 }
 
 /// Distances (d_i, d_j) from the centres of two touching spheres of radii `ri`, `rj`, `dist` apart
 /// (`inv` = 1/dist), to the plane of their contact circle: the torque arms of the contact.
 #[inline(always)]
-pub fn contact_arms(dist: Real, inv: Real, ri: Real, rj: Real) -> (Real, Real) {
-    let di = 0.5 * (dist + (ri * ri - rj * rj) * inv);
+pub fn contact_arms<S: Lane>(dist: S, inv: S, ri: S, rj: S) -> (S, S) {
+    let di = S::splat(0.5) * (dist + (ri * ri - rj * rj) * inv);
     (di, dist - di)
 }
 

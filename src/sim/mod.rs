@@ -1,6 +1,7 @@
 //! The DEM core: no UI, no files, no threads required; builds for `wasm32-unknown-unknown`.
 
 pub mod contact;
+pub mod lanes;
 pub mod material;
 pub mod neighbor;
 pub mod particles;

@@ -10,7 +10,12 @@
 //! A failed guard rolls the world back to the state after the last good step (from a checkpoint
 //! and a deterministic replay) and returns [`Error::Unstable`].
 
-use super::contact::{ContactForce, ContactTrace, NoObserver, Observer, contact_arms, contact_force_observed, hertz_energy};
+use super::contact::{
+    ContactForce, ContactTrace, LawParams, NoObserver, Observer, contact_arms, contact_force_observed, contact_law, hertz_energy,
+};
+#[cfg(target_arch = "x86_64")]
+use super::lanes::A4;
+use super::lanes::{F4, Lane, LaneVec, Wide};
 use super::material::TangentialHistory;
 use super::material::{ContactModel, Material, PairParams};
 use super::neighbor::{Grid, PairList, build_wall_pairs};
@@ -72,6 +77,10 @@ pub struct WorldConfig {
     /// Worker threads of the pair pass (> 1 needs the `parallel` feature; results are the same
     /// bits for every count). Default: `1`.
     pub threads: usize,
+    /// Whether the pair pass uses the processor's 256-bit vectors (AVX2) when it has them. The
+    /// results are the same bits either way (see [`super::lanes`]); off is for measuring what they
+    /// buy. Default: `true`.
+    pub wide_lanes: bool,
 }
 
 impl Default for WorldConfig {
@@ -88,6 +97,7 @@ impl Default for WorldConfig {
             timing: false,
             threads: 1,
             skips: Skips::default(),
+            wide_lanes: true,
         }
     }
 }
@@ -1004,6 +1014,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
+            wide: self.config.wide_lanes,
         };
         let stats = if self.par.active() {
             self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record)
@@ -1228,6 +1239,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
+            wide: self.config.wide_lanes,
         };
         // The forces of the previous step got their second half-kick in this step's kick-drift.
         let mut pending = std::mem::take(&mut ledger.pending);
@@ -1468,6 +1480,16 @@ pub(crate) struct Law<'a> {
     dt: Real,
     tangential: bool,
     skip_frictionless: bool,
+    /// Whether the pair pass may use the processor's wide vectors (AVX2); same results either way.
+    wide: bool,
+}
+
+impl Law<'_> {
+    /// Whether a pair of type `pp` has a tangential part.
+    #[inline(always)]
+    fn tangent_for(&self, pp: &PairParams) -> bool {
+        self.tangential && (pp.friction > 0.0 || !self.skip_frictionless)
+    }
 }
 
 /// One grain pair's contribution: force on i (j gets −force) and the torques −d n × f_t.
@@ -1493,6 +1515,15 @@ pub(crate) struct Grain {
 }
 
 impl Kin<'_> {
+    /// Grains `idx` as lanes.
+    #[inline(always)]
+    fn lanes<L: Wide>(&self, idx: [usize; 4]) -> GrainLanes<L> {
+        debug_assert!(idx.iter().all(|&i| i < self.x.len()));
+        // SAFETY: pair lists hold grain ids below the grain count (see `eval_pair_observed`).
+        let at = |s: &[Real]| L::from_array(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
+        let vat = |s: &[Vec3]| L::vec_from(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
+        GrainLanes { x: vat(self.x), v: vat(self.v), omega: vat(self.omega), r: at(self.radius), inv_mass: at(self.inv_mass) }
+    }
     #[inline(always)]
     fn grain(&self, i: usize) -> Grain {
         Grain {
@@ -1520,51 +1551,77 @@ fn eval_pair_observed<O: Observer>(k: &Kin, law: &Law, gi: &Grain, j: usize, his
     // SAFETY: pair lists hold grain ids below the grain count (built from 0..n by the grid, and
     // rebuilt whenever grains are added), and every field slice has that length.
     let (xj, rj) = unsafe { (*k.x.get_unchecked(j), *k.radius.get_unchecked(j)) };
-    let ri = gi.r;
-    let d = gi.x - xj;
-    let dist2 = d.length_squared();
-    let rs = ri + rj;
-    if dist2 >= rs * rs {
+    let rs = gi.r + rj;
+    if (gi.x - xj).length_squared() >= rs * rs {
         *hist = Vec3::ZERO;
         return None;
     }
     let (vj, wj, imj, mj) =
         unsafe { (*k.v.get_unchecked(j), *k.omega.get_unchecked(j), *k.inv_mass.get_unchecked(j), *k.material.get_unchecked(j) as usize) };
-    let dist = dist2.sqrt();
-    let inv = 1.0 / dist;
-    let n = d * inv;
+    let pp = if law.nm == 1 { &law.params[0] } else { &law.params[gi.material * law.nm + mj] };
+    let gi_l = GrainLanes { x: gi.x, v: gi.v, omega: gi.omega, r: gi.r, inv_mass: gi.inv_mass };
+    let gj_l = GrainLanes { x: xj, v: vj, omega: wj, r: rj, inv_mass: imj };
+    let o = pair_law(law, &gi_l, &gj_l, &LawParams::of(pp), law.tangent_for(pp), hist, obs);
+    Some(PairOut { force: o.force, ti: o.ti, tj: o.tj, normal: o.normal, ratio: o.ratio, sliding: o.sliding })
+}
+
+/// The grain data of the pair law, over lanes.
+struct GrainLanes<S: Lane> {
+    x: S::V,
+    v: S::V,
+    omega: S::V,
+    r: S,
+    inv_mass: S,
+}
+
+/// [`PairOut`] over lanes.
+struct PairLanes<S: Lane> {
+    force: S::V,
+    ti: S::V,
+    tj: S::V,
+    normal: S,
+    ratio: S,
+    sliding: S::Mask,
+}
+
+/// The pair law of touching grains i and j over lanes: geometry, contact velocity, contact force
+/// and torques, in one fixed order of operations (see [`super::lanes`]).
+#[inline(always)]
+fn pair_law<S: Lane, O: Observer<S>>(
+    law: &Law,
+    gi: &GrainLanes<S>,
+    gj: &GrainLanes<S>,
+    pp: &LawParams<S>,
+    tangential: S::Mask,
+    hist: &mut S::V,
+    obs: &mut O,
+) -> PairLanes<S> {
+    let (ri, rj) = (gi.r, gj.r);
+    let d = gi.x - gj.x;
+    let rs = ri + rj;
+    let dist = d.dot(d).sqrt();
+    let inv = S::splat(1.0) / dist;
+    let n = d.scale(inv);
     let delta = rs - dist;
     // Distances from the centres to the plane of the contact circle.
     let (di, dj) = contact_arms(dist, inv, ri, rj);
-    let u = pair_contact_velocity(gi.v, gi.omega, di, vj, wj, dj, n);
-    let pp = if law.nm == 1 { &law.params[0] } else { &law.params[gi.material * law.nm + mj] };
-    let c: ContactForce = contact_force_observed(
-        pp,
-        law.model,
-        n,
-        delta,
-        ri * rj / rs,
-        1.0 / (gi.inv_mass + imj),
-        u,
-        law.dt,
-        hist,
-        law.tangential && (pp.friction > 0.0 || !law.skip_frictionless),
-        obs,
-    );
+    let u = pair_contact_velocity(gi.v, gi.omega, di, gj.v, gj.omega, dj, n);
+    let m_star = S::splat(1.0) / (gi.inv_mass + gj.inv_mass);
+    let c = contact_law(pp, law.model, n, delta, ri * rj / rs, m_star, u, S::splat(law.dt), hist, tangential, obs);
     let (ti, tj) = if law.tangential {
         let nxt = n.cross(c.tangential);
-        (di * nxt, dj * nxt)
+        (nxt.scale(di), nxt.scale(dj))
     } else {
-        (Vec3::ZERO, Vec3::ZERO)
+        (S::V::zero(), S::V::zero())
     };
-    Some(PairOut { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding })
+    PairLanes { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding }
 }
 
 /// Velocity of i's surface relative to j's at their contact, u = v_i − v_j − d_i ω_i × n − d_j ω_j × n
 /// (n from j to i, d the arms to the contact plane).
 #[inline(always)]
-fn pair_contact_velocity(vi: Vec3, wi: Vec3, di: Real, vj: Vec3, wj: Vec3, dj: Real, n: Vec3) -> Vec3 {
-    vi - vj - di * wi.cross(n) - dj * wj.cross(n)
+fn pair_contact_velocity<S: Lane>(vi: S::V, wi: S::V, di: S, vj: S::V, wj: S::V, dj: S, n: S::V) -> S::V {
+    vi - vj - wi.cross(n).scale(di) - wj.cross(n).scale(dj)
 }
 
 /// Evaluates the contact of grain i with `wall`, advancing its history; `None` (and the history
@@ -1615,13 +1672,73 @@ pub(crate) struct RangeOut<'a> {
 /// A pair evaluated ahead (its second grain belongs to a later range): `None` when not touching.
 pub(crate) type Ahead = Option<PairOut>;
 
+/// Pairs handled per round of a block pass (the touching ones are evaluated four at a time).
+const CHUNK: usize = 64;
+
 /// The pair pass over the grains [lo, hi) and their pairs [ks, ke) (the list is sorted by i, and
-/// every pair's i lies in [lo, hi)). Grain i is loaded once and its force and torque kept in
-/// registers while its pairs are summed. Pairs whose j lies at or beyond `hi` were evaluated ahead,
+/// every pair's i lies in [lo, hi)). Pairs whose j lies at or beyond `hi` were evaluated ahead,
 /// in pair order, into `ahead`; their result is added here, at their place in the order.
 /// `out` holds the range's slices (offset by lo and ks).
-#[inline(always)]
+///
+/// Runs [`block_pass_lanes`] compiled for AVX2 where the processor has it, else for the target's
+/// baseline: the same operations, so the same bits.
 fn block_pass(
+    kin: &Kin,
+    law: &Law,
+    a: &[u32],
+    b: &[u32],
+    range: (usize, usize, usize, usize),
+    out: RangeOut,
+    ahead: &[Ahead],
+) -> PassStats {
+    #[cfg(target_arch = "x86_64")]
+    if law.wide && std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
+        // SAFETY: the processor has AVX-512 F and VL (checked just above).
+        return unsafe { block_pass_avx512(kin, law, a, b, range, out, ahead) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if law.wide && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { block_pass_avx2(kin, law, a, b, range, out, ahead) };
+    }
+    block_pass_lanes::<F4>(kin, law, a, b, range, out, ahead)
+}
+
+/// [`block_pass_lanes`] compiled with AVX-512 (32 vector registers, mask registers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
+unsafe fn block_pass_avx512(
+    kin: &Kin,
+    law: &Law,
+    a: &[u32],
+    b: &[u32],
+    range: (usize, usize, usize, usize),
+    out: RangeOut,
+    ahead: &[Ahead],
+) -> PassStats {
+    block_pass_lanes::<A4>(kin, law, a, b, range, out, ahead)
+}
+
+/// [`block_pass_lanes`] compiled with AVX2 (four f64 lanes per instruction).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn block_pass_avx2(
+    kin: &Kin,
+    law: &Law,
+    a: &[u32],
+    b: &[u32],
+    range: (usize, usize, usize, usize),
+    out: RangeOut,
+    ahead: &[Ahead],
+) -> PassStats {
+    block_pass_lanes::<A4>(kin, law, a, b, range, out, ahead)
+}
+
+/// The block pass, round by round of [`CHUNK`] pairs: find the touching pairs (dropping the
+/// history of the others), evaluate them four at a time with [`pair_law`] over [`F4`], then add
+/// every pair's force and torques to its grains in pair order, as one pair at a time would.
+#[inline(always)]
+fn block_pass_lanes<L: Wide>(
     kin: &Kin,
     law: &Law,
     a: &[u32],
@@ -1635,53 +1752,96 @@ fn block_pass(
     let tangential = law.tangential;
     let mut st = PassStats::default();
     let mut next_ahead = 0;
-    let mut k = ks;
-    while k < ke {
-        let i = a[k] as usize;
-        let gi = kin.grain(i);
-        let (mut fi, mut ti) = (force[i - lo], torque[i - lo]);
-        while k < ke && a[k] as usize == i {
-            let j = b[k] as usize;
+    let mut outs = [PairOut::default(); CHUNK];
+    let mut list = [0u8; CHUNK];
+    let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
+    let mut k0 = ks;
+    while k0 < ke {
+        let k1 = (k0 + CHUNK).min(ke);
+        // 1. Which pairs touch. No branch on the answer (it is unpredictable): every pair's
+        // result starts at zero, which adds nothing to the sums below (they start at +0, and a sum
+        // that starts at +0 never becomes −0, so adding ±0 leaves every bit as it was).
+        let mut m = 0;
+        for k in k0..k1 {
+            let (i, j) = (a[k] as usize, b[k] as usize);
+            debug_assert!(i < kin.x.len() && j < kin.x.len());
+            // SAFETY: pair lists hold grain ids below the grain count (see `eval_pair_observed`).
+            let (xi, xj, ri, rj) =
+                unsafe { (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j), *kin.radius.get_unchecked(i), *kin.radius.get_unchecked(j)) };
+            let rs = ri + rj;
+            let inside = j < hi;
+            // Spelled as in `eval_pair_observed` (a NaN distance counts as touching there too).
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let t = inside & !((xi - xj).length_squared() >= rs * rs);
+            list[m] = (k - k0) as u8;
+            m += t as usize;
+            outs[k - k0] = PairOut::default();
+            // The history of a pair that does not touch is dropped (set to +0 bit by bit).
+            let keep = ((t | !inside) as u64).wrapping_neg();
+            let h = &mut hist[k - ks];
+            let z = |c: Real| Real::from_bits(c.to_bits() & keep);
+            *h = Vec3::new(z(h.x), z(h.y), z(h.z));
+        }
+        st.contacts += m;
+        // 2. The touching pairs, four at a time (the last group repeats its last pair).
+        let mut q = 0;
+        while q < m {
+            let c: [usize; 4] = std::array::from_fn(|l| list[(q + l).min(m - 1)] as usize);
+            let ki: [usize; 4] = std::array::from_fn(|l| k0 + c[l]);
+            let ii: [usize; 4] = std::array::from_fn(|l| a[ki[l]] as usize);
+            let jj: [usize; 4] = std::array::from_fn(|l| b[ki[l]] as usize);
+            let gi = kin.lanes::<L>(ii);
+            let gj = kin.lanes::<L>(jj);
+            let mut h = L::vec_from(std::array::from_fn(|l| hist[ki[l] - ks]));
+            let (pp, tang) = match &uniform {
+                Some(u) => *u,
+                None => {
+                    let p: [&PairParams; 4] =
+                        std::array::from_fn(|l| &law.params[kin.material[ii[l]] as usize * law.nm + kin.material[jj[l]] as usize]);
+                    (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))))
+                }
+            };
+            let o = pair_law(law, &gi, &gj, &pp, tang, &mut h, &mut NoObserver);
+            let (h, force, ti, tj) = (L::vec_to(h), L::vec_to(o.force), L::vec_to(o.ti), L::vec_to(o.tj));
+            let (normal, ratio, sliding) = (o.normal.to_array(), o.ratio.to_array(), L::bits(o.sliding));
+            for l in 0..(m - q).min(4) {
+                hist[ki[l] - ks] = h[l];
+                outs[c[l]] =
+                    PairOut { force: force[l], ti: ti[l], tj: tj[l], normal: normal[l], ratio: ratio[l], sliding: sliding >> l & 1 != 0 };
+            }
+            q += 4;
+        }
+        // 3. Forces and torques to the grains, in pair order.
+        for k in k0..k1 {
+            let (i, j) = (a[k] as usize, b[k] as usize);
             let o = if j >= hi {
                 let o = ahead[next_ahead];
                 next_ahead += 1;
-                o
+                st.contacts += o.is_some() as usize;
+                o.unwrap_or_default()
             } else {
-                eval_pair(kin, law, &gi, j, &mut hist[k - ks])
+                outs[k - k0]
             };
-            match o {
-                Some(o) => {
-                    if o.ratio > st.worst.0 {
-                        st.worst = (o.ratio, i, j);
-                    }
-                    fi += o.force;
-                    if tangential {
-                        ti -= o.ti;
-                    }
-                    if j < hi {
-                        force[j - lo] -= o.force;
-                        if tangential {
-                            torque[j - lo] -= o.tj;
-                        }
-                    }
-                    st.contacts += 1;
-                    st.sliding += o.sliding as usize;
-                    if record {
-                        rec_force[k - ks] = o.force;
-                        rec_normal[k - ks] = o.normal;
-                    }
-                }
-                None => {
-                    if record {
-                        rec_force[k - ks] = Vec3::ZERO;
-                        rec_normal[k - ks] = 0.0;
-                    }
+            if o.ratio > st.worst.0 {
+                st.worst = (o.ratio, i, j);
+            }
+            force[i - lo] += o.force;
+            if tangential {
+                torque[i - lo] -= o.ti;
+            }
+            if j < hi {
+                force[j - lo] -= o.force;
+                if tangential {
+                    torque[j - lo] -= o.tj;
                 }
             }
-            k += 1;
+            st.sliding += o.sliding as usize;
+            if record {
+                rec_force[k - ks] = o.force;
+                rec_normal[k - ks] = o.normal;
+            }
         }
-        force[i - lo] = fi;
-        torque[i - lo] = ti;
+        k0 = k1;
     }
     st
 }

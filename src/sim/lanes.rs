@@ -1,0 +1,624 @@
+//! Lanes: the contact law written once, run on one pair (`f64`, `Vec3`) or on four at a time
+//! ([`F4`], [`V4`]).
+//!
+//! Every lane operation is the IEEE 754 operation of `f64` applied lane by lane (add, subtract,
+//! multiply, divide and square root are correctly rounded; `min`/`max` are `f64::min`/`f64::max`),
+//! and the generic code fixes the order of every sum and product. So a pair evaluated in lane 2 of
+//! an [`F4`] gets the same bits as the same pair evaluated alone: the step stays bit-identical
+//! whichever path, thread count or target runs it. Branches become [`Lane::select`]s, and a branch
+//! that is rarely taken is guarded by [`Lane::any`] so that no lane pays for it when none needs it.
+//!
+//! [`F4`] is a plain `[f64; 4]` whose operations LLVM turns into 256-bit vector instructions inside
+//! a function compiled with AVX2 (see `world::block_pass`), and into two 128-bit ones on SSE2 or
+//! wasm's simd128.
+
+use crate::math::{Real, Vec3};
+use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
+
+/// A number type of the contact law: `f64` (one pair) or [`F4`] (four pairs).
+pub trait Lane:
+    Copy + Default + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+{
+    /// Per-lane truth values.
+    type Mask: Copy + Default + BitAnd<Output = Self::Mask> + Not<Output = Self::Mask>;
+    /// The 3-vector over these lanes.
+    type V: LaneVec<Self>;
+    /// Every lane `x`.
+    fn splat(x: Real) -> Self;
+    /// Square root, lane by lane.
+    fn sqrt(self) -> Self;
+    /// `self < o`, lane by lane.
+    fn lt(self, o: Self) -> Self::Mask;
+    /// `self > o`, lane by lane.
+    fn gt(self, o: Self) -> Self::Mask;
+    /// `o` where `o < self`, else `self`, lane by lane (so a NaN `o` is never taken; spelled out,
+    /// not `f64::min`, whose choice between −0 and +0 is unspecified).
+    fn min(self, o: Self) -> Self;
+    /// `o` where `o > self`, else `self`, lane by lane.
+    fn max(self, o: Self) -> Self;
+    /// `a` where `m`, else `b`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Whether any lane of `m` is true.
+    fn any(m: Self::Mask) -> bool;
+    /// Whether every lane of `m` is true.
+    fn all(m: Self::Mask) -> bool;
+    /// Every lane `b`.
+    fn mask(b: bool) -> Self::Mask;
+}
+
+/// A 3-vector over lanes `S`, with the operations (and operand orders) of `glam::DVec3`.
+pub trait LaneVec<S: Lane>: Copy + Default + Add<Output = Self> + Sub<Output = Self> + Neg<Output = Self> {
+    /// The zero vector.
+    fn zero() -> Self;
+    /// Each component times `s`.
+    fn scale(self, s: S) -> Self;
+    /// Each component divided by `s`.
+    fn div_by(self, s: S) -> Self;
+    /// (x·x') + (y·y') + (z·z'), summed in that order.
+    fn dot(self, o: Self) -> S;
+    /// The cross product, glam's formula.
+    fn cross(self, o: Self) -> Self;
+    /// `a` where `m`, else `b`.
+    fn select(m: S::Mask, a: Self, b: Self) -> Self;
+}
+
+impl Lane for Real {
+    type Mask = bool;
+    type V = Vec3;
+    #[inline(always)]
+    fn splat(x: Real) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Real::sqrt(self)
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> bool {
+        self > o
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if o < self { o } else { self }
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        if o > self { o } else { self }
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m { a } else { b }
+    }
+    #[inline(always)]
+    fn any(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn all(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn mask(b: bool) -> bool {
+        b
+    }
+}
+
+impl LaneVec<Real> for Vec3 {
+    #[inline(always)]
+    fn zero() -> Self {
+        Vec3::ZERO
+    }
+    #[inline(always)]
+    fn scale(self, s: Real) -> Self {
+        self * s
+    }
+    #[inline(always)]
+    fn div_by(self, s: Real) -> Self {
+        self / s
+    }
+    #[inline(always)]
+    fn dot(self, o: Self) -> Real {
+        Vec3::dot(self, o)
+    }
+    #[inline(always)]
+    fn cross(self, o: Self) -> Self {
+        Vec3::cross(self, o)
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m { a } else { b }
+    }
+}
+
+/// A four-lane [`Lane`] that loads from and stores to plain `f64`s and `Vec3`s.
+pub trait Wide: Lane {
+    /// Lane l is `a[l]`.
+    fn from_array(a: [Real; 4]) -> Self;
+    /// Lane l to `a[l]`.
+    fn to_array(self) -> [Real; 4];
+    /// Lane l is `v[l]`.
+    fn vec_from(v: [Vec3; 4]) -> Self::V;
+    /// Lane l to element l.
+    fn vec_to(v: Self::V) -> [Vec3; 4];
+    /// Bit l set where lane l of `m` is true.
+    fn bits(m: Self::Mask) -> u32;
+    /// Lane l is `m[l]`.
+    fn mask_from(m: [bool; 4]) -> Self::Mask;
+}
+
+/// Four `f64` lanes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct F4(pub [Real; 4]);
+
+/// Four truth values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct M4(pub [bool; 4]);
+
+macro_rules! lanewise {
+    ($a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let (a, b) = ($a.0, $b.0);
+        let f = |$x: Real, $y: Real| $e;
+        [f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])]
+    }};
+}
+
+macro_rules! f4_op {
+    ($tr:ident, $m:ident, $op:tt) => {
+        impl $tr for F4 {
+            type Output = F4;
+            #[inline(always)]
+            fn $m(self, o: F4) -> F4 {
+                F4(lanewise!(self, o, |x, y| x $op y))
+            }
+        }
+    };
+}
+f4_op!(Add, add, +);
+f4_op!(Sub, sub, -);
+f4_op!(Mul, mul, *);
+f4_op!(Div, div, /);
+
+impl Neg for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn neg(self) -> F4 {
+        let a = self.0;
+        F4([-a[0], -a[1], -a[2], -a[3]])
+    }
+}
+
+impl BitAnd for M4 {
+    type Output = M4;
+    #[inline(always)]
+    fn bitand(self, o: M4) -> M4 {
+        let (a, b) = (self.0, o.0);
+        M4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
+    }
+}
+
+impl Not for M4 {
+    type Output = M4;
+    #[inline(always)]
+    fn not(self) -> M4 {
+        let a = self.0;
+        M4([!a[0], !a[1], !a[2], !a[3]])
+    }
+}
+
+impl Lane for F4 {
+    type Mask = M4;
+    type V = V4;
+    #[inline(always)]
+    fn splat(x: Real) -> Self {
+        F4([x; 4])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        let a = self.0;
+        F4([a[0].sqrt(), a[1].sqrt(), a[2].sqrt(), a[3].sqrt()])
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> M4 {
+        let (a, b) = (self.0, o.0);
+        M4([a[0] < b[0], a[1] < b[1], a[2] < b[2], a[3] < b[3]])
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> M4 {
+        o.lt(self)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        F4(lanewise!(self, o, |x, y| if y < x { y } else { x }))
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        F4(lanewise!(self, o, |x, y| if y > x { y } else { x }))
+    }
+    #[inline(always)]
+    fn select(m: M4, a: Self, b: Self) -> Self {
+        let (m, a, b) = (m.0, a.0, b.0);
+        F4([if m[0] { a[0] } else { b[0] }, if m[1] { a[1] } else { b[1] }, if m[2] { a[2] } else { b[2] }, if m[3] { a[3] } else { b[3] }])
+    }
+    #[inline(always)]
+    fn any(m: M4) -> bool {
+        let m = m.0;
+        (m[0] | m[1]) | (m[2] | m[3])
+    }
+    #[inline(always)]
+    fn all(m: M4) -> bool {
+        let m = m.0;
+        (m[0] & m[1]) & (m[2] & m[3])
+    }
+    #[inline(always)]
+    fn mask(b: bool) -> M4 {
+        M4([b; 4])
+    }
+}
+
+impl Wide for F4 {
+    #[inline(always)]
+    fn from_array(a: [Real; 4]) -> Self {
+        F4(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [Real; 4] {
+        self.0
+    }
+    #[inline(always)]
+    fn vec_from(v: [Vec3; 4]) -> V4 {
+        V4 { x: F4([v[0].x, v[1].x, v[2].x, v[3].x]), y: F4([v[0].y, v[1].y, v[2].y, v[3].y]), z: F4([v[0].z, v[1].z, v[2].z, v[3].z]) }
+    }
+    #[inline(always)]
+    fn vec_to(v: V4) -> [Vec3; 4] {
+        std::array::from_fn(|l| v.get(l))
+    }
+    #[inline(always)]
+    fn bits(m: M4) -> u32 {
+        let m = m.0;
+        (m[0] as u32) | (m[1] as u32) << 1 | (m[2] as u32) << 2 | (m[3] as u32) << 3
+    }
+    #[inline(always)]
+    fn mask_from(m: [bool; 4]) -> M4 {
+        M4(m)
+    }
+}
+
+/// Four 3-vectors, one per lane, stored by component.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct V4 {
+    /// x components (lane l is vector l's).
+    pub x: F4,
+    /// y components.
+    pub y: F4,
+    /// z components.
+    pub z: F4,
+}
+
+impl V4 {
+    /// Lane `l` as a `Vec3`.
+    #[inline(always)]
+    pub fn get(&self, l: usize) -> Vec3 {
+        Vec3::new(self.x.0[l], self.y.0[l], self.z.0[l])
+    }
+    /// Sets lane `l`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, v: Vec3) {
+        self.x.0[l] = v.x;
+        self.y.0[l] = v.y;
+        self.z.0[l] = v.z;
+    }
+    /// Gathers lane l from `v[idx[l]]`.
+    #[inline(always)]
+    pub fn gather(v: &[Vec3], idx: [usize; 4]) -> V4 {
+        let mut out = V4::default();
+        for (l, &i) in idx.iter().enumerate() {
+            out.set(l, v[i]);
+        }
+        out
+    }
+}
+
+impl Add for V4 {
+    type Output = V4;
+    #[inline(always)]
+    fn add(self, o: V4) -> V4 {
+        V4 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+    }
+}
+
+impl Sub for V4 {
+    type Output = V4;
+    #[inline(always)]
+    fn sub(self, o: V4) -> V4 {
+        V4 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+    }
+}
+
+impl Neg for V4 {
+    type Output = V4;
+    #[inline(always)]
+    fn neg(self) -> V4 {
+        V4 { x: -self.x, y: -self.y, z: -self.z }
+    }
+}
+
+impl LaneVec<F4> for V4 {
+    #[inline(always)]
+    fn zero() -> Self {
+        V4::default()
+    }
+    #[inline(always)]
+    fn scale(self, s: F4) -> Self {
+        V4 { x: self.x * s, y: self.y * s, z: self.z * s }
+    }
+    #[inline(always)]
+    fn div_by(self, s: F4) -> Self {
+        V4 { x: self.x / s, y: self.y / s, z: self.z / s }
+    }
+    #[inline(always)]
+    fn dot(self, o: Self) -> F4 {
+        (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
+    }
+    #[inline(always)]
+    fn cross(self, o: Self) -> Self {
+        V4 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+    }
+    #[inline(always)]
+    fn select(m: M4, a: Self, b: Self) -> Self {
+        V4 { x: F4::select(m, a.x, b.x), y: F4::select(m, a.y, b.y), z: F4::select(m, a.z, b.z) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lane l of every F4 operation equals the f64 operation on lane l's inputs, bit for bit.
+    #[test]
+    fn lanes_are_the_scalar_operations() {
+        let a = F4([1.5, -0.0, 3e-300, 1e300]);
+        let b = F4([7.25, 2.0, 1e10, 0.5]);
+        for l in 0..4 {
+            let (x, y) = (a.0[l], b.0[l]);
+            assert_eq!((a + b).0[l].to_bits(), (x + y).to_bits());
+            assert_eq!((a - b).0[l].to_bits(), (x - y).to_bits());
+            assert_eq!((a * b).0[l].to_bits(), (x * y).to_bits());
+            assert_eq!((a / b).0[l].to_bits(), (x / y).to_bits());
+            assert_eq!(b.sqrt().0[l].to_bits(), y.sqrt().to_bits());
+            assert_eq!(a.min(b).0[l].to_bits(), Lane::min(x, y).to_bits());
+            assert_eq!(a.max(b).0[l].to_bits(), Lane::max(x, y).to_bits());
+            assert_eq!(a.lt(b).0[l], x < y);
+        }
+        let u = V4 { x: a, y: b, z: a * b };
+        let v = V4 { x: b, y: a - b, z: b };
+        for l in 0..4 {
+            assert_eq!(u.cross(v).get(l), u.get(l).cross(v.get(l)));
+            assert_eq!(u.dot(v).0[l].to_bits(), u.get(l).dot(v.get(l)).to_bits());
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use avx::{A4, VA4};
+
+/// Four lanes in one 256-bit AVX register. Every operation is an `#[inline(always)]` wrapper of an
+/// AVX intrinsic, so it must only run inside a function compiled with AVX enabled
+/// (`#[target_feature(enable = "avx2")]`, entered after `is_x86_feature_detected!`): there the
+/// wrappers and the intrinsics inline into straight vector code held in registers.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::{Lane, LaneVec, Wide};
+    use crate::math::{Real, Vec3};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
+
+    /// Four `f64` lanes (AVX). See the module's note on where it may run.
+    #[derive(Clone, Copy, Debug)]
+    pub struct A4(__m256d);
+
+    /// Four masks, all-ones or all-zeros per lane (AVX).
+    #[derive(Clone, Copy, Debug)]
+    pub struct MA4(__m256d);
+
+    // SAFETY (every `unsafe` block below): the AVX intrinsics need AVX, which the only callers
+    // (the `#[target_feature(enable = "avx2")]` pair passes, entered after a runtime check) have.
+    // Loads and stores go through arrays of four.
+
+    impl Default for A4 {
+        #[inline(always)]
+        fn default() -> Self {
+            A4::splat(0.0)
+        }
+    }
+    impl Default for MA4 {
+        #[inline(always)]
+        fn default() -> Self {
+            A4::mask(false)
+        }
+    }
+
+    macro_rules! a4_op {
+        ($tr:ident, $m:ident, $f:ident) => {
+            impl $tr for A4 {
+                type Output = A4;
+                #[inline(always)]
+                fn $m(self, o: A4) -> A4 {
+                    A4(unsafe { $f(self.0, o.0) })
+                }
+            }
+        };
+    }
+    a4_op!(Add, add, _mm256_add_pd);
+    a4_op!(Sub, sub, _mm256_sub_pd);
+    a4_op!(Mul, mul, _mm256_mul_pd);
+    a4_op!(Div, div, _mm256_div_pd);
+
+    impl Neg for A4 {
+        type Output = A4;
+        #[inline(always)]
+        fn neg(self) -> A4 {
+            // Flip the sign bit, as f64's negation does.
+            A4(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
+    }
+
+    impl BitAnd for MA4 {
+        type Output = MA4;
+        #[inline(always)]
+        fn bitand(self, o: MA4) -> MA4 {
+            MA4(unsafe { _mm256_and_pd(self.0, o.0) })
+        }
+    }
+
+    impl Not for MA4 {
+        type Output = MA4;
+        #[inline(always)]
+        fn not(self) -> MA4 {
+            MA4(unsafe { _mm256_xor_pd(self.0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))) })
+        }
+    }
+
+    impl Lane for A4 {
+        type Mask = MA4;
+        type V = VA4;
+        #[inline(always)]
+        fn splat(x: Real) -> Self {
+            A4(unsafe { _mm256_set1_pd(x) })
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            A4(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> MA4 {
+            MA4(unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn gt(self, o: Self) -> MA4 {
+            MA4(unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            A4::select(o.lt(self), o, self)
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            A4::select(o.gt(self), o, self)
+        }
+        #[inline(always)]
+        fn select(m: MA4, a: Self, b: Self) -> Self {
+            A4(unsafe { _mm256_blendv_pd(b.0, a.0, m.0) })
+        }
+        #[inline(always)]
+        fn any(m: MA4) -> bool {
+            unsafe { _mm256_movemask_pd(m.0) != 0 }
+        }
+        #[inline(always)]
+        fn all(m: MA4) -> bool {
+            unsafe { _mm256_movemask_pd(m.0) == 0xF }
+        }
+        #[inline(always)]
+        fn mask(b: bool) -> MA4 {
+            MA4(unsafe { _mm256_castsi256_pd(_mm256_set1_epi64x(-(b as i64))) })
+        }
+    }
+
+    impl Wide for A4 {
+        #[inline(always)]
+        fn from_array(a: [Real; 4]) -> Self {
+            A4(unsafe { _mm256_loadu_pd(a.as_ptr()) })
+        }
+        #[inline(always)]
+        fn to_array(self) -> [Real; 4] {
+            let mut a = [0.0; 4];
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+        #[inline(always)]
+        fn vec_from(v: [Vec3; 4]) -> VA4 {
+            unsafe {
+                VA4 {
+                    x: A4(_mm256_set_pd(v[3].x, v[2].x, v[1].x, v[0].x)),
+                    y: A4(_mm256_set_pd(v[3].y, v[2].y, v[1].y, v[0].y)),
+                    z: A4(_mm256_set_pd(v[3].z, v[2].z, v[1].z, v[0].z)),
+                }
+            }
+        }
+        #[inline(always)]
+        fn vec_to(v: VA4) -> [Vec3; 4] {
+            let (x, y, z) = (v.x.to_array(), v.y.to_array(), v.z.to_array());
+            std::array::from_fn(|l| Vec3::new(x[l], y[l], z[l]))
+        }
+        #[inline(always)]
+        fn bits(m: MA4) -> u32 {
+            unsafe { _mm256_movemask_pd(m.0) as u32 }
+        }
+        #[inline(always)]
+        fn mask_from(m: [bool; 4]) -> MA4 {
+            let b = |x: bool| -(x as i64);
+            MA4(unsafe { _mm256_castsi256_pd(_mm256_set_epi64x(b(m[3]), b(m[2]), b(m[1]), b(m[0]))) })
+        }
+    }
+
+    /// Four 3-vectors by component (AVX).
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct VA4 {
+        x: A4,
+        y: A4,
+        z: A4,
+    }
+
+    impl Add for VA4 {
+        type Output = VA4;
+        #[inline(always)]
+        fn add(self, o: VA4) -> VA4 {
+            VA4 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+        }
+    }
+    impl Sub for VA4 {
+        type Output = VA4;
+        #[inline(always)]
+        fn sub(self, o: VA4) -> VA4 {
+            VA4 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+        }
+    }
+    impl Neg for VA4 {
+        type Output = VA4;
+        #[inline(always)]
+        fn neg(self) -> VA4 {
+            VA4 { x: -self.x, y: -self.y, z: -self.z }
+        }
+    }
+
+    impl LaneVec<A4> for VA4 {
+        #[inline(always)]
+        fn zero() -> Self {
+            VA4::default()
+        }
+        #[inline(always)]
+        fn scale(self, s: A4) -> Self {
+            VA4 { x: self.x * s, y: self.y * s, z: self.z * s }
+        }
+        #[inline(always)]
+        fn div_by(self, s: A4) -> Self {
+            VA4 { x: self.x / s, y: self.y / s, z: self.z / s }
+        }
+        #[inline(always)]
+        fn dot(self, o: Self) -> A4 {
+            (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
+        }
+        #[inline(always)]
+        fn cross(self, o: Self) -> Self {
+            VA4 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+        }
+        #[inline(always)]
+        fn select(m: MA4, a: Self, b: Self) -> Self {
+            VA4 { x: A4::select(m, a.x, b.x), y: A4::select(m, a.y, b.y), z: A4::select(m, a.z, b.z) }
+        }
+    }
+}
