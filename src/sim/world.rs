@@ -1515,14 +1515,24 @@ pub(crate) struct Grain {
 }
 
 impl Kin<'_> {
-    /// Grains `idx` as lanes.
+    /// Pairs (ii[l], jj[l]) as lanes.
     #[inline(always)]
-    fn lanes<L: Wide>(&self, idx: [usize; 4]) -> GrainLanes<L> {
-        debug_assert!(idx.iter().all(|&i| i < self.x.len()));
+    fn lanes<L: Wide>(&self, ii: [usize; 4], jj: [usize; 4]) -> PairInput<L> {
+        debug_assert!(ii.iter().chain(&jj).all(|&i| i < self.x.len()));
         // SAFETY: pair lists hold grain ids below the grain count (see `eval_pair_observed`).
-        let at = |s: &[Real]| L::from_array(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
-        let vat = |s: &[Vec3]| L::vec_from(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
-        GrainLanes { x: vat(self.x), v: vat(self.v), omega: vat(self.omega), r: at(self.radius), inv_mass: at(self.inv_mass) }
+        let at = |s: &[Real], idx: [usize; 4]| L::from_array(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
+        let vat = |s: &[Vec3], idx: [usize; 4]| L::vec_from(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
+        let diff = |s: &[Vec3]| L::vec_from(std::array::from_fn(|l| unsafe { *s.get_unchecked(ii[l]) - *s.get_unchecked(jj[l]) }));
+        PairInput {
+            d: diff(self.x),
+            dv: diff(self.v),
+            wi: vat(self.omega, ii),
+            wj: vat(self.omega, jj),
+            ri: at(self.radius, ii),
+            rj: at(self.radius, jj),
+            imi: at(self.inv_mass, ii),
+            imj: at(self.inv_mass, jj),
+        }
     }
     #[inline(always)]
     fn grain(&self, i: usize) -> Grain {
@@ -1559,19 +1569,22 @@ fn eval_pair_observed<O: Observer>(k: &Kin, law: &Law, gi: &Grain, j: usize, his
     let (vj, wj, imj, mj) =
         unsafe { (*k.v.get_unchecked(j), *k.omega.get_unchecked(j), *k.inv_mass.get_unchecked(j), *k.material.get_unchecked(j) as usize) };
     let pp = if law.nm == 1 { &law.params[0] } else { &law.params[gi.material * law.nm + mj] };
-    let gi_l = GrainLanes { x: gi.x, v: gi.v, omega: gi.omega, r: gi.r, inv_mass: gi.inv_mass };
-    let gj_l = GrainLanes { x: xj, v: vj, omega: wj, r: rj, inv_mass: imj };
-    let o = pair_law(law, &gi_l, &gj_l, &LawParams::of(pp), law.tangent_for(pp), hist, obs);
+    let input = PairInput { d: gi.x - xj, dv: gi.v - vj, wi: gi.omega, wj, ri: gi.r, rj, imi: gi.inv_mass, imj };
+    let o = pair_law(law, &input, &LawParams::of(pp), law.tangent_for(pp), hist, obs);
     Some(PairOut { force: o.force, ti: o.ti, tj: o.tj, normal: o.normal, ratio: o.ratio, sliding: o.sliding })
 }
 
-/// The grain data of the pair law, over lanes.
-struct GrainLanes<S: Lane> {
-    x: S::V,
-    v: S::V,
-    omega: S::V,
-    r: S,
-    inv_mass: S,
+/// What the pair law reads of grains i and j, over lanes: x_i − x_j, v_i − v_j, both spins,
+/// radii and inverse masses.
+struct PairInput<S: Lane> {
+    d: S::V,
+    dv: S::V,
+    wi: S::V,
+    wj: S::V,
+    ri: S,
+    rj: S,
+    imi: S,
+    imj: S,
 }
 
 /// [`PairOut`] over lanes.
@@ -1589,15 +1602,13 @@ struct PairLanes<S: Lane> {
 #[inline(always)]
 fn pair_law<S: Lane, O: Observer<S>>(
     law: &Law,
-    gi: &GrainLanes<S>,
-    gj: &GrainLanes<S>,
+    g: &PairInput<S>,
     pp: &LawParams<S>,
     tangential: S::Mask,
     hist: &mut S::V,
     obs: &mut O,
 ) -> PairLanes<S> {
-    let (ri, rj) = (gi.r, gj.r);
-    let d = gi.x - gj.x;
+    let (ri, rj, d) = (g.ri, g.rj, g.d);
     let rs = ri + rj;
     let dist = d.dot(d).sqrt();
     let inv = S::splat(1.0) / dist;
@@ -1605,8 +1616,8 @@ fn pair_law<S: Lane, O: Observer<S>>(
     let delta = rs - dist;
     // Distances from the centres to the plane of the contact circle.
     let (di, dj) = contact_arms(dist, inv, ri, rj);
-    let u = pair_contact_velocity(gi.v, gi.omega, di, gj.v, gj.omega, dj, n);
-    let m_star = S::splat(1.0) / (gi.inv_mass + gj.inv_mass);
+    let u = relative_contact_velocity(g.dv, g.wi, di, g.wj, dj, n);
+    let m_star = S::splat(1.0) / (g.imi + g.imj);
     let c = contact_law(pp, law.model, n, delta, ri * rj / rs, m_star, u, S::splat(law.dt), hist, tangential, obs);
     let (ti, tj) = if law.tangential {
         let nxt = n.cross(c.tangential);
@@ -1620,8 +1631,14 @@ fn pair_law<S: Lane, O: Observer<S>>(
 /// Velocity of i's surface relative to j's at their contact, u = v_i − v_j − d_i ω_i × n − d_j ω_j × n
 /// (n from j to i, d the arms to the contact plane).
 #[inline(always)]
-fn pair_contact_velocity<S: Lane>(vi: S::V, wi: S::V, di: S, vj: S::V, wj: S::V, dj: S, n: S::V) -> S::V {
-    vi - vj - wi.cross(n).scale(di) - wj.cross(n).scale(dj)
+fn pair_contact_velocity(vi: Vec3, wi: Vec3, di: Real, vj: Vec3, wj: Vec3, dj: Real, n: Vec3) -> Vec3 {
+    relative_contact_velocity(vi - vj, wi, di, wj, dj, n)
+}
+
+/// [`pair_contact_velocity`] over lanes, from `dv` = v_i − v_j.
+#[inline(always)]
+fn relative_contact_velocity<S: Lane>(dv: S::V, wi: S::V, di: S, wj: S::V, dj: S, n: S::V) -> S::V {
+    dv - wi.cross(n).scale(di) - wj.cross(n).scale(dj)
 }
 
 /// Evaluates the contact of grain i with `wall`, advancing its history; `None` (and the history
@@ -1790,8 +1807,7 @@ fn block_pass_lanes<L: Wide>(
             let ki: [usize; 4] = std::array::from_fn(|l| k0 + c[l]);
             let ii: [usize; 4] = std::array::from_fn(|l| a[ki[l]] as usize);
             let jj: [usize; 4] = std::array::from_fn(|l| b[ki[l]] as usize);
-            let gi = kin.lanes::<L>(ii);
-            let gj = kin.lanes::<L>(jj);
+            let g = kin.lanes::<L>(ii, jj);
             let mut h = L::vec_from(std::array::from_fn(|l| hist[ki[l] - ks]));
             let (pp, tang) = match &uniform {
                 Some(u) => *u,
@@ -1801,7 +1817,7 @@ fn block_pass_lanes<L: Wide>(
                     (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))))
                 }
             };
-            let o = pair_law(law, &gi, &gj, &pp, tang, &mut h, &mut NoObserver);
+            let o = pair_law(law, &g, &pp, tang, &mut h, &mut NoObserver);
             let (h, force, ti, tj) = (L::vec_to(h), L::vec_to(o.force), L::vec_to(o.ti), L::vec_to(o.tj));
             let (normal, ratio, sliding) = (o.normal.to_array(), o.ratio.to_array(), L::bits(o.sliding));
             for l in 0..(m - q).min(4) {
