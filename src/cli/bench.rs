@@ -10,7 +10,17 @@ use serde_json::json;
 use std::path::Path;
 
 /// Steps the packing `steps` times and prints one JSON line.
-pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &[String], record: bool, no_skips: bool) -> Result<()> {
+#[allow(clippy::too_many_arguments)]
+pub fn bench(
+    packing: &Path,
+    steps: u64,
+    threads: usize,
+    replicate: &str,
+    set: &[String],
+    record: bool,
+    no_skips: bool,
+    no_wide: bool,
+) -> Result<()> {
     let tiles = replicate
         .split_once('x')
         .and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))
@@ -43,6 +53,7 @@ pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &
     p.check()?;
     let mut config = p.config();
     config.record_forces = record;
+    config.wide_lanes = !no_wide;
     if no_skips {
         config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false };
     }
@@ -79,6 +90,7 @@ pub fn bench(packing: &Path, steps: u64, threads: usize, replicate: &str, set: &
         "skips": !no_skips,
         "steps": steps,
         "threads": threads,
+        "lanes": world.pair_lanes(),
         "seconds": seconds,
         "particle_steps_per_s": n as f64 * steps as f64 / seconds,
         "contacts_per_particle": (2 * st.contacts + st.wall_contacts) as f64 / n as f64,

@@ -59,6 +59,10 @@ pub enum Command {
         /// Turn off the skips (tangential stage without friction, rebuilds only on the skin).
         #[arg(long)]
         no_skips: bool,
+        /// Evaluate pairs without the processor's wide vectors (AVX2, AVX-512): the same results,
+        /// to measure what they buy.
+        #[arg(long)]
+        no_wide: bool,
         /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
         #[arg(long, default_value = "1x1")]
         replicate: String,
@@ -145,8 +149,8 @@ pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
-        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips } => {
-            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips)
+        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips, no_wide } => {
+            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips, no_wide)
         }
         Command::Validate { json, only } => return validate_cmd(json, &only),
         #[cfg(feature = "app")]

@@ -562,6 +562,21 @@ impl World {
     pub fn skin(&self) -> Real {
         self.skin
     }
+    /// The vector lanes of the pair pass: "avx512vl" or "avx2" (four f64 lanes in 32 or 16
+    /// registers), or "baseline" (the target's own, e.g. SSE2 or wasm simd128).
+    pub fn pair_lanes(&self) -> &'static str {
+        #[cfg(target_arch = "x86_64")]
+        if self.config.wide_lanes {
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
+                return "avx512vl";
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return "avx2";
+            }
+        }
+        "baseline"
+    }
+
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
     pub fn tangential_active(&self) -> bool {
         self.tangential
@@ -1588,6 +1603,7 @@ struct PairInput<S: Lane> {
 }
 
 /// [`PairOut`] over lanes.
+#[derive(Clone, Copy, Default)]
 struct PairLanes<S: Lane> {
     force: S::V,
     ti: S::V,
@@ -1608,6 +1624,28 @@ fn pair_law<S: Lane, O: Observer<S>>(
     hist: &mut S::V,
     obs: &mut O,
 ) -> PairLanes<S> {
+    pair_forces(law, &pair_geometry(g), pp, tangential, hist, obs)
+}
+
+/// The geometry and kinematics of a touching pair (the first half of [`pair_law`]).
+#[derive(Clone, Copy, Default)]
+struct Geometry<S: Lane> {
+    /// Unit normal from j to i.
+    n: S::V,
+    /// Contact velocity of i relative to j.
+    u: S::V,
+    delta: S,
+    di: S,
+    dj: S,
+    r_star: S,
+    m_star: S,
+    /// δ / min(R_i, R_j), for the overlap guard.
+    ratio: S,
+}
+
+/// The first half of [`pair_law`]: normal, overlap, arms, contact velocity, effective radius and mass.
+#[inline(always)]
+fn pair_geometry<S: Lane>(g: &PairInput<S>) -> Geometry<S> {
     let (ri, rj, d) = (g.ri, g.rj, g.d);
     let rs = ri + rj;
     let dist = d.dot(d).sqrt();
@@ -1618,14 +1656,27 @@ fn pair_law<S: Lane, O: Observer<S>>(
     let (di, dj) = contact_arms(dist, inv, ri, rj);
     let u = relative_contact_velocity(g.dv, g.wi, di, g.wj, dj, n);
     let m_star = S::splat(1.0) / (g.imi + g.imj);
-    let c = contact_law(pp, law.model, n, delta, ri * rj / rs, m_star, u, S::splat(law.dt), hist, tangential, obs);
+    Geometry { n, u, delta, di, dj, r_star: ri * rj / rs, m_star, ratio: delta / ri.min(rj) }
+}
+
+/// The second half of [`pair_law`]: the contact law and the torques.
+#[inline(always)]
+fn pair_forces<S: Lane, O: Observer<S>>(
+    law: &Law,
+    g: &Geometry<S>,
+    pp: &LawParams<S>,
+    tangential: S::Mask,
+    hist: &mut S::V,
+    obs: &mut O,
+) -> PairLanes<S> {
+    let c = contact_law(pp, law.model, g.n, g.delta, g.r_star, g.m_star, g.u, S::splat(law.dt), hist, tangential, obs);
     let (ti, tj) = if law.tangential {
-        let nxt = n.cross(c.tangential);
-        (nxt.scale(di), nxt.scale(dj))
+        let nxt = g.n.cross(c.tangential);
+        (nxt.scale(g.di), nxt.scale(g.dj))
     } else {
         (S::V::zero(), S::V::zero())
     };
-    PairLanes { force: c.force, ti, tj, normal: c.normal, ratio: delta / ri.min(rj), sliding: c.sliding }
+    PairLanes { force: c.force, ti, tj, normal: c.normal, ratio: g.ratio, sliding: c.sliding }
 }
 
 /// Velocity of i's surface relative to j's at their contact, u = v_i − v_j − d_i ω_i × n − d_j ω_j × n
@@ -1721,7 +1772,9 @@ fn block_pass(
     block_pass_lanes::<F4>(kin, law, a, b, range, out, ahead)
 }
 
-/// [`block_pass_lanes`] compiled with AVX-512 (32 vector registers, mask registers).
+/// [`block_pass_lanes`] compiled with AVX-512 VL: the same four lanes (256-bit) as with AVX2, but
+/// 32 vector registers instead of 16, so fewer of the pair law's inputs wait on the stack.
+/// (Measured: eight 512-bit lanes were slower here; the gathers cost more than the wider math.)
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
 unsafe fn block_pass_avx512(
@@ -1772,6 +1825,10 @@ fn block_pass_lanes<L: Wide>(
     let mut outs = [PairOut::default(); CHUNK];
     let mut list = [0u8; CHUNK];
     let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
+    let mut geo = [Geometry::<L>::default(); CHUNK / 4];
+    let mut hs = [L::V::default(); CHUNK / 4];
+    let mut res = [PairLanes::<L>::default(); CHUNK / 4];
+    let mut params = [(LawParams::<L>::default(), L::Mask::default()); CHUNK / 4];
     let mut k0 = ks;
     while k0 < ke {
         let k1 = (k0 + CHUNK).min(ke);
@@ -1800,32 +1857,39 @@ fn block_pass_lanes<L: Wide>(
             *h = Vec3::new(z(h.x), z(h.y), z(h.z));
         }
         st.contacts += m;
-        // 2. The touching pairs, four at a time (the last group repeats its last pair).
-        let mut q = 0;
-        while q < m {
-            let c: [usize; 4] = std::array::from_fn(|l| list[(q + l).min(m - 1)] as usize);
-            let ki: [usize; 4] = std::array::from_fn(|l| k0 + c[l]);
-            let ii: [usize; 4] = std::array::from_fn(|l| a[ki[l]] as usize);
-            let jj: [usize; 4] = std::array::from_fn(|l| b[ki[l]] as usize);
-            let g = kin.lanes::<L>(ii, jj);
-            let mut h = L::vec_from(std::array::from_fn(|l| hist[ki[l] - ks]));
+        // 2. The touching pairs, four at a time (the last group repeats its last pair), in three
+        // sweeps over the groups that each keep few vectors live: geometry, law, results out.
+        let groups = m.div_ceil(4);
+        let lanes_of = |q: usize| -> [usize; 4] { std::array::from_fn(|l| list[(4 * q + l).min(m - 1)] as usize) };
+        for q in 0..groups {
+            let c = lanes_of(q);
+            let ii: [usize; 4] = std::array::from_fn(|l| a[k0 + c[l]] as usize);
+            let jj: [usize; 4] = std::array::from_fn(|l| b[k0 + c[l]] as usize);
+            geo[q] = pair_geometry(&kin.lanes::<L>(ii, jj));
+            hs[q] = L::vec_from(std::array::from_fn(|l| hist[k0 + c[l] - ks]));
+            if uniform.is_none() {
+                let p: [&PairParams; 4] =
+                    std::array::from_fn(|l| &law.params[kin.material[ii[l]] as usize * law.nm + kin.material[jj[l]] as usize]);
+                params[q] = (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))));
+            }
+        }
+        for q in 0..groups {
             let (pp, tang) = match &uniform {
-                Some(u) => *u,
-                None => {
-                    let p: [&PairParams; 4] =
-                        std::array::from_fn(|l| &law.params[kin.material[ii[l]] as usize * law.nm + kin.material[jj[l]] as usize]);
-                    (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))))
-                }
+                Some(u) => u,
+                None => &params[q],
             };
-            let o = pair_law(law, &g, &pp, tang, &mut h, &mut NoObserver);
-            let (h, force, ti, tj) = (L::vec_to(h), L::vec_to(o.force), L::vec_to(o.ti), L::vec_to(o.tj));
+            res[q] = pair_forces(law, &geo[q], pp, *tang, &mut hs[q], &mut NoObserver);
+        }
+        for q in 0..groups {
+            let c = lanes_of(q);
+            let o = &res[q];
+            let (h, force, ti, tj) = (L::vec_to(hs[q]), L::vec_to(o.force), L::vec_to(o.ti), L::vec_to(o.tj));
             let (normal, ratio, sliding) = (o.normal.to_array(), o.ratio.to_array(), L::bits(o.sliding));
-            for l in 0..(m - q).min(4) {
-                hist[ki[l] - ks] = h[l];
+            for l in 0..(m - 4 * q).min(4) {
+                hist[k0 + c[l] - ks] = h[l];
                 outs[c[l]] =
                     PairOut { force: force[l], ti: ti[l], tj: tj[l], normal: normal[l], ratio: ratio[l], sliding: sliding >> l & 1 != 0 };
             }
-            q += 4;
         }
         // 3. Forces and torques to the grains, in pair order.
         for k in k0..k1 {
