@@ -40,3 +40,21 @@ pub(crate) fn clear_for<T>(v: &mut Vec<T>, n: usize) {
         v.reserve_exact(n + n / 8);
     }
 }
+
+/// `Clone` for a struct of vectors whose `clone_from` goes field by field, so that a copy into an
+/// existing one (the rollback checkpoint, every few hundred steps) reuses its buffers instead of
+/// allocating new ones (`#[derive(Clone)]`'s `clone_from` clones whole). Fields after `;` are
+/// scratch: not copied, empty in a clone.
+macro_rules! clone_by_field {
+    ($t:ident { $($f:ident),* $(; $($scratch:ident),*)? }) => {
+        impl Clone for $t {
+            fn clone(&self) -> Self {
+                $t { $($f: self.$f.clone(),)* $($($scratch: Default::default(),)*)? }
+            }
+            fn clone_from(&mut self, src: &Self) {
+                $(self.$f.clone_from(&src.$f);)*
+            }
+        }
+    };
+}
+pub(crate) use clone_by_field;

@@ -12,7 +12,7 @@ use crate::math::{Real, Vec3};
 
 /// Contact candidates with their history. For grain pairs `a` < `b` are grain ids; for the
 /// grain–wall list `a` is the wall index and `b` the grain id.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct PairList {
     /// First member of each pair (grain i, or wall index).
     pub a: Vec<u32>,
@@ -29,6 +29,8 @@ pub struct PairList {
     // about two thirds of the candidates in a packing), carried over to the new list.
     carry: Vec<(u32, u32, Vec3)>,
 }
+
+super::clone_by_field!(PairList { a, b, hist, force, normal; carry });
 
 impl PairList {
     /// Number of candidate pairs.

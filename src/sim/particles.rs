@@ -4,7 +4,7 @@
 use crate::math::{Real, Vec3};
 
 /// The grains of a world.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct Particles {
     /// Centre positions x (m).
     pub x: Vec<Vec3>,
@@ -97,3 +97,5 @@ impl Particles {
             + self.material.capacity() * 4
     }
 }
+
+super::clone_by_field!(Particles { x, v, omega, force, torque, radius, inv_mass, inv_inertia, material });

@@ -166,7 +166,7 @@ impl CriticalStep {
 }
 
 /// Everything that changes during a run (what a checkpoint holds).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 struct State {
     particles: Particles,
     walls: Vec<Wall>,
@@ -303,6 +303,8 @@ impl PendingWork {
         self.u = u;
     }
 }
+
+super::clone_by_field!(State { particles, walls, pairs, wall_pairs, x_ref, x_ref_err, wall_ref, needs_rebuild, time, step, stats, ledger });
 
 /// Collects one step's contact traces: books the springs now, keeps the forces for
 /// [`World::audit_finish`].
@@ -1926,6 +1928,9 @@ fn block_pass_lanes<L: Wide>(
     st
 }
 
+/// The most threads a world runs (its per-step hand-over slots live on the stack).
+pub const MAX_THREADS: usize = 64;
+
 /// Grain count from which the kick and drift also run on the team (below it a hand-over costs
 /// more than it saves).
 const PARALLEL_INTEGRATION_MIN: usize = 4096;
@@ -1987,6 +1992,9 @@ impl Parallel {
     fn new(threads: usize) -> std::result::Result<Parallel, String> {
         if threads <= 1 {
             return Ok(Parallel { threads: 1, ..Default::default() });
+        }
+        if threads > MAX_THREADS {
+            return Err(format!("1 ≤ threads ≤ {MAX_THREADS}"));
         }
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
@@ -2095,12 +2103,13 @@ impl Parallel {
             let ranges = &self.ranges;
             debug_assert_eq!(ranges.len(), team.parts());
             // Each part's slices: its grains' force and torque, its pairs' history and records.
-            let mut outs: Vec<Mutex<Option<RangeOut>>> = Vec::with_capacity(ranges.len());
+            // On the stack (no allocation in the step): one slot per part, at most MAX_THREADS.
+            let outs: [Mutex<Option<RangeOut>>; MAX_THREADS] = std::array::from_fn(|_| Mutex::new(None));
             let (mut f_rest, mut t_rest) = (force, torque);
             let mut h_rest = &mut pairs.hist[..];
             let mut rf_rest: &mut [Vec3] = if record { &mut pairs.force[..] } else { &mut [] };
             let mut rn_rest: &mut [Real] = if record { &mut pairs.normal[..] } else { &mut [] };
-            for &(lo, hi, ks, ke) in ranges.iter() {
+            for (slot, &(lo, hi, ks, ke)) in outs.iter().zip(ranges.iter()) {
                 let (f, fr) = std::mem::take(&mut f_rest).split_at_mut(hi - lo);
                 let (t, tr) = std::mem::take(&mut t_rest).split_at_mut(hi - lo);
                 let (h, hr) = std::mem::take(&mut h_rest).split_at_mut(ke - ks);
@@ -2116,7 +2125,8 @@ impl Parallel {
                 } else {
                     (&mut [][..], &mut [][..])
                 };
-                outs.push(Mutex::new(Some(RangeOut { force: f, torque: t, hist: h, rec_force: rf, rec_normal: rn })));
+                *slot.lock().unwrap_or_else(|e| e.into_inner()) =
+                    Some(RangeOut { force: f, torque: t, hist: h, rec_force: rf, rec_normal: rn });
             }
             let (ready, stats) = (&self.ready, &self.stats);
             for flag in ready {
@@ -2190,19 +2200,20 @@ impl Parallel {
             use std::sync::Mutex;
             let team = self.team.as_ref().expect("team");
             let parts = team.parts();
-            let mut chunks: Vec<Mutex<Option<(M, R)>>> = Vec::with_capacity(parts);
+            // On the stack (no allocation in the step): one slot per part, at most MAX_THREADS.
+            let chunks: [Mutex<Option<(M, R)>>; MAX_THREADS] = std::array::from_fn(|_| Mutex::new(None));
             let (mut m, mut r) = (m, r);
             let mut left = n;
             for c in 0..parts {
                 let len = if c + 1 == parts { left } else { n / parts };
                 let (mh, mt) = m.split(len);
                 let (rh, rt) = r.split(len);
-                chunks.push(Mutex::new(Some((mh, rh))));
+                *chunks[c].lock().unwrap_or_else(|e| e.into_inner()) = Some((mh, rh));
                 m = mt;
                 r = rt;
                 left -= len;
             }
-            let results: Vec<Mutex<Option<T>>> = (0..parts).map(|_| Mutex::new(None)).collect();
+            let results: [Mutex<Option<T>>; MAX_THREADS] = std::array::from_fn(|_| Mutex::new(None));
             team.run(&|c| {
                 let (m, r) = chunks[c].lock().unwrap_or_else(|e| e.into_inner()).take().expect("one part per chunk");
                 *results[c].lock().unwrap_or_else(|e| e.into_inner()) = Some(f(m, r));
@@ -2210,6 +2221,7 @@ impl Parallel {
             // In part order (the reductions used, max and and, do not depend on it anyway).
             return results
                 .into_iter()
+                .take(parts)
                 .fold(init, |acc, r| combine(acc, r.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every part ran")));
         }
         combine(init, f(m, r))
