@@ -1449,6 +1449,7 @@ fn kick(v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii:
 pub(crate) trait Chunks: Sized {
     /// Splits at `mid`.
     #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
+    #[cfg_attr(not(all(feature = "parallel", not(target_arch = "wasm32"))), allow(dead_code))]
     fn split(self, mid: usize) -> (Self, Self);
 }
 
@@ -1498,6 +1499,7 @@ pub(crate) struct Law<'a> {
     tangential: bool,
     skip_frictionless: bool,
     /// Whether the pair pass may use the processor's wide vectors (AVX2); same results either way.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     wide: bool,
 }
 
@@ -1566,6 +1568,7 @@ impl Kin<'_> {
 
 /// Evaluates grain pair (i, j), advancing its history; `None` (and the history dropped) when the
 /// grains do not touch.
+#[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
 #[inline(always)]
 fn eval_pair(k: &Kin, law: &Law, gi: &Grain, j: usize, hist: &mut Vec3) -> Option<PairOut> {
     eval_pair_observed(k, law, gi, j, hist, &mut NoObserver)
@@ -1933,6 +1936,7 @@ pub const MAX_THREADS: usize = 64;
 
 /// Grain count from which the kick and drift also run on the team (below it a hand-over costs
 /// more than it saves).
+#[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
 const PARALLEL_INTEGRATION_MIN: usize = 4096;
 
 /// Threads of the step (feature `parallel`, native only), run by a [`super::team::Team`] whose
