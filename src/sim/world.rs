@@ -1448,7 +1448,6 @@ fn kick(v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii:
 /// Slices that can be cut into chunks at the same positions.
 pub(crate) trait Chunks: Sized {
     /// Splits at `mid`.
-    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     #[cfg_attr(not(all(feature = "parallel", not(target_arch = "wasm32"))), allow(dead_code))]
     fn split(self, mid: usize) -> (Self, Self);
 }
