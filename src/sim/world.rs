@@ -2207,8 +2207,17 @@ impl Parallel {
             let chunks: [Mutex<Option<(M, R)>>; MAX_THREADS] = std::array::from_fn(|_| Mutex::new(None));
             let (mut m, mut r) = (m, r);
             let mut left = n;
+            // The pair pass's ranges when they cover these grains (each thread then integrates the
+            // grains whose forces it summed, still in its cache), else equal chunks.
+            let aligned = self.n == n && self.ranges.len() == parts;
             for c in 0..parts {
-                let len = if c + 1 == parts { left } else { n / parts };
+                let len = if c + 1 == parts {
+                    left
+                } else if aligned {
+                    self.ranges[c].1 - self.ranges[c].0
+                } else {
+                    n / parts
+                };
                 let (mh, mt) = m.split(len);
                 let (rh, rt) = r.split(len);
                 *chunks[c].lock().unwrap_or_else(|e| e.into_inner()) = Some((mh, rh));
