@@ -2210,7 +2210,7 @@ impl Parallel {
             // The pair pass's ranges when they cover these grains (each thread then integrates the
             // grains whose forces it summed, still in its cache), else equal chunks.
             let aligned = self.n == n && self.ranges.len() == parts;
-            for c in 0..parts {
+            for (c, slot) in chunks.iter().enumerate().take(parts) {
                 let len = if c + 1 == parts {
                     left
                 } else if aligned {
@@ -2220,7 +2220,7 @@ impl Parallel {
                 };
                 let (mh, mt) = m.split(len);
                 let (rh, rt) = r.split(len);
-                *chunks[c].lock().unwrap_or_else(|e| e.into_inner()) = Some((mh, rh));
+                *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some((mh, rh));
                 m = mt;
                 r = rt;
                 left -= len;
