@@ -17,6 +17,14 @@ use std::time::{Duration, Instant};
 /// How long a helper spins for the next job before it parks.
 const SPIN: Duration = Duration::from_millis(2);
 
+/// Whether the machine has fewer cores than a team of `threads`: then a waiting thread yields its
+/// core at each try (a spinner would starve the thread it waits for); else it only spins, since
+/// a `sched_yield` per try cost the 2-thread step 0.4 s of kernel time in 2,000 steps (measured
+/// with /usr/bin/time, 10,000 grains) for nothing.
+fn oversubscribed(threads: usize) -> bool {
+    std::thread::available_parallelism().map_or(true, |n| threads > n.get())
+}
+
 type Job = *const (dyn Fn(usize) + Sync);
 
 struct Shared {
@@ -28,6 +36,8 @@ struct Shared {
     panicked: AtomicBool,
     shutdown: AtomicBool,
     parked: AtomicUsize,
+    /// See [`oversubscribed`].
+    yields: bool,
     lock: Mutex<()>,
     wake: Condvar,
     /// Held for the whole of a job: a team shared by cloned worlds runs one job at a time.
@@ -57,6 +67,7 @@ impl Team {
             panicked: AtomicBool::new(false),
             shutdown: AtomicBool::new(false),
             parked: AtomicUsize::new(0),
+            yields: oversubscribed(threads),
             lock: Mutex::new(()),
             wake: Condvar::new(),
             busy: Mutex::new(()),
@@ -94,7 +105,7 @@ impl Team {
             s.wake.notify_all();
         }
         let mine = catch_unwind(AssertUnwindSafe(|| f(0)));
-        wait_until(|| s.done.load(Ordering::Acquire) >= s.parts - 1);
+        wait_until(s.yields, || s.done.load(Ordering::Acquire) >= s.parts - 1);
         // SAFETY: every helper has finished this job.
         unsafe { *s.job.get() = None };
         if let Err(p) = mine {
@@ -126,7 +137,7 @@ fn helper(s: &Shared, part: usize) {
                     g = s.wake.wait_timeout(g, Duration::from_millis(50)).unwrap_or_else(|e| e.into_inner()).0;
                 }
                 s.parked.fetch_sub(1, Ordering::AcqRel);
-            } else if spins < 256 {
+            } else if spins < 256 || !s.yields {
                 std::hint::spin_loop();
             } else {
                 std::thread::yield_now();
@@ -144,18 +155,26 @@ fn helper(s: &Shared, part: usize) {
     }
 }
 
-/// Waits until `ready()`: spins briefly, then yields the core at each try (a team may have more
-/// threads than the machine has cores, and a spinning waiter must not starve the one it waits for).
+/// Waits until `ready()`: spins, and with `yields` (more threads than cores, see
+/// [`oversubscribed`]) yields the core at each try after a brief spin, so that a spinning waiter
+/// does not starve the thread it waits for.
 #[inline]
-pub(crate) fn wait_until(mut ready: impl FnMut() -> bool) {
+pub(crate) fn wait_until(yields: bool, mut ready: impl FnMut() -> bool) {
     let mut tries = 0u32;
     while !ready() {
-        tries += 1;
-        if tries < 256 {
+        tries = tries.saturating_add(1);
+        if tries < 256 || !yields {
             std::hint::spin_loop();
         } else {
             std::thread::yield_now();
         }
+    }
+}
+
+impl Team {
+    /// Whether this team's waiters yield their core (see [`oversubscribed`]).
+    pub(crate) fn yields(&self) -> bool {
+        self.shared.yields
     }
 }
 

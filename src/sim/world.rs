@@ -2152,7 +2152,7 @@ impl Parallel {
                 }
                 ready[r].store(true, Ordering::Release);
                 for earlier in &ready[..r] {
-                    super::team::wait_until(|| earlier.load(Ordering::Acquire));
+                    super::team::wait_until(team.yields(), || earlier.load(Ordering::Acquire));
                 }
                 out.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
                 out.torque.iter_mut().for_each(|t| *t = Vec3::ZERO);
