@@ -205,7 +205,9 @@ fn results_do_not_depend_on_the_thread_count() {
         w.run(1500).unwrap();
         w.add_grain(Vec3::new(8.4e-3, 15.0e-3, 8.4e-3), Vec3::new(0.0, -0.5, 0.0), Vec3::ZERO, 1e-3, 0).ok();
         w.run(1500).unwrap();
-        (w.state_hash(), w.pairs().force.iter().map(|f| f.x).sum::<f64>())
+        let walls: Vec<u64> =
+            w.walls().iter().flat_map(|w| [w.force.x, w.force.y, w.normal_force_sum, w.tangential_force_sum]).map(f64::to_bits).collect();
+        (w.state_hash(), w.pairs().force.iter().map(|f| f.x).sum::<f64>(), walls)
     };
     let one = run(1);
     assert_eq!(one, run(2));

@@ -357,6 +357,8 @@ pub struct World {
     checkpoint: Option<Box<State>>,
     timers: StageTimes,
     par: Parallel,
+    /// Per (wall, block of grains), this step's sums of the wall's contacts (see [`WallSum`]).
+    wall_sums: Vec<WallSum>,
 }
 
 /// Builds a world; every parameter is checked in [`WorldBuilder::build`].
@@ -471,6 +473,7 @@ impl World {
             tangential: false,
             pair_params: Vec::new(),
             wall_params: Vec::new(),
+            wall_sums: Vec::new(),
             grid: Grid::default(),
             skin: if skin > 0.0 { skin } else { 1e-3 },
             s: State {
@@ -599,6 +602,7 @@ impl World {
             + self.grid.heap_bytes()
             + self.s.x_ref.capacity() * std::mem::size_of::<glam::Vec3>()
             + self.par.heap_bytes()
+            + self.wall_sums.capacity() * std::mem::size_of::<WallSum>()
     }
     /// Heap bytes of the rollback checkpoint.
     pub fn checkpoint_bytes(&self) -> usize {
@@ -900,7 +904,7 @@ impl World {
     fn rollback_to(&mut self, target: u64) {
         if let Some(c) = &self.checkpoint {
             self.s.clone_from(c);
-            self.par.rebuild(self.s.particles.len(), &self.s.pairs);
+            self.par.rebuild(self.s.particles.len(), &self.s.pairs, &self.s.wall_pairs);
             while self.s.step < target {
                 if self.advance().is_err() {
                     break; // cannot happen: these steps succeeded before
@@ -1009,8 +1013,8 @@ impl World {
         let nm = self.materials.len();
         let s = &mut self.s;
         let p = &mut s.particles;
-        if self.par.stale(p.len(), &s.pairs) {
-            self.par.rebuild(p.len(), &s.pairs);
+        if self.par.stale(p.len(), &s.pairs, &s.wall_pairs) {
+            self.par.rebuild(p.len(), &s.pairs, &s.wall_pairs);
         }
         if !self.par.active() {
             for f in p.force.iter_mut() {
@@ -1033,8 +1037,21 @@ impl World {
             skip_frictionless: self.config.skips.frictionless_tangential,
             wide: self.config.wide_lanes,
         };
-        let stats = if self.par.active() {
-            self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record)
+        let wp = &mut s.wall_pairs;
+        let blocks = p.len().div_ceil(WALL_BLOCK);
+        super::clear_for(&mut self.wall_sums, s.walls.len() * blocks);
+        self.wall_sums.resize(s.walls.len() * blocks, WallSum::default());
+        let wall_out = WallOut {
+            hist: wp.hist.as_mut_ptr(),
+            rec_force: wp.force.as_mut_ptr(),
+            rec_normal: wp.normal.as_mut_ptr(),
+            record: record && wp.force.len() == wp.a.len(),
+            sums: self.wall_sums.as_mut_ptr(),
+            blocks,
+        };
+        let walls = (&s.walls[..], &self.wall_params[..], (&wp.a[..], &wp.b[..]), wall_out);
+        let (stats, wall_stats, wall_seconds) = if self.par.active() {
+            self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record, walls, self.config.timing)
         } else {
             let np = pairs.a.len();
             let out = RangeOut {
@@ -1044,52 +1061,40 @@ impl World {
                 rec_force: if record { &mut pairs.force[..] } else { &mut [] },
                 rec_normal: if record { &mut pairs.normal[..] } else { &mut [] },
             };
-            block_pass(&kin, &law, &pairs.a, &pairs.b, (0, kin.x.len(), 0, np), out, &[])
+            let st = block_pass(&kin, &law, &pairs.a, &pairs.b, (0, kin.x.len(), 0, np), out, &[]);
+            self.timers.contacts += sw.lap();
+            let nw = walls.2.0.len() as u32;
+            // SAFETY: one pass over the whole list and every block; `wall_out` points into the
+            // wall list's history and records and into `wall_sums`, all alive and sized.
+            let ws = unsafe { wall_pass(&kin, &law, walls.0, walls.1, walls.2, &[(0, nw)], 0, &mut p.force, &mut p.torque, wall_out) };
+            (st, ws, 0.0)
         };
         let contacts = stats.contacts;
         let mut sliding = stats.sliding;
         if stats.worst.0 > worst.0 {
             worst = (stats.worst.0, stats.worst.1, stats.worst.2, false);
         }
-        self.timers.contacts += sw.lap();
+        // Threaded, one job ran both passes: its walls are the time part 0 spent on them.
+        let lap = sw.lap();
+        self.timers.contacts += lap - wall_seconds;
+        self.timers.walls += wall_seconds;
 
-        for wall in s.walls.iter_mut() {
-            wall.force = Vec3::ZERO;
-            wall.normal_force_sum = 0.0;
-            wall.tangential_force_sum = 0.0;
+        // The walls' totals: their blocks' sums, in block order.
+        for (w, wall) in s.walls.iter_mut().enumerate() {
+            let (mut f, mut fnn, mut ft) = (Vec3::ZERO, 0.0, 0.0);
+            for b in &self.wall_sums[w * blocks..(w + 1) * blocks] {
+                f += b.force;
+                fnn += b.normal;
+                ft += b.tangential;
+            }
+            wall.force = f;
+            wall.normal_force_sum = fnn;
+            wall.tangential_force_sum = ft;
         }
-        let wp = &mut s.wall_pairs;
-        let mut wall_contacts = 0usize;
-        for k in 0..wp.a.len() {
-            let w = wp.a[k] as usize;
-            let i = wp.b[k] as usize;
-            let wall = &mut s.walls[w];
-            let pp = &self.wall_params[w * nm + p.material[i] as usize];
-            let tangential_here = tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential);
-            let Some((c, dist, ratio)) = eval_wall(wall, i, p, pp, &model, dt, &mut wp.hist[k], tangential_here, &mut NoObserver) else {
-                if record {
-                    wp.force[k] = Vec3::ZERO;
-                    wp.normal[k] = 0.0;
-                }
-                continue;
-            };
-            if ratio > worst.0 {
-                worst = (ratio, i, w, true);
-            }
-            let n = wall.normal;
-            p.force[i] += c.force;
-            if tangential {
-                p.torque[i] -= dist * n.cross(c.tangential);
-            }
-            wall.force -= c.force;
-            wall.normal_force_sum += c.normal;
-            wall.tangential_force_sum += c.tangential.length();
-            wall_contacts += 1;
-            sliding += c.sliding as usize;
-            if record {
-                wp.force[k] = c.force;
-                wp.normal[k] = c.normal;
-            }
+        let wall_contacts = wall_stats.contacts;
+        sliding += wall_stats.sliding;
+        if wall_stats.worst.0 > worst.0 {
+            worst = (wall_stats.worst.0, wall_stats.worst.2, wall_stats.worst.3, true);
         }
         s.stats.contacts = contacts;
         s.stats.wall_contacts = wall_contacts;
@@ -1132,7 +1137,7 @@ impl World {
         s.wall_ref.extend(s.walls.iter().map(|w| w.point));
         s.needs_rebuild = false;
         s.stats.rebuilds += 1;
-        self.par.rebuild(s.particles.len(), &s.pairs);
+        self.par.rebuild(s.particles.len(), &s.pairs, &s.wall_pairs);
     }
 
     /// Re-mixes the pair tables after a material or friction change.
@@ -1305,7 +1310,7 @@ impl World {
                 let wall = &self.s.walls[w];
                 let pp = &self.wall_params[w * nm + p.material[i] as usize];
                 let t = tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential);
-                if let Some((c, dist, _)) = eval_wall(wall, i, p, pp, &model, dt, &mut wall_hist[k], t, &mut audit) {
+                if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &model, dt, &mut wall_hist[k], t, &mut audit) {
                     let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
                     let mut w = PendingWork {
                         i: i as u32,
@@ -1703,7 +1708,7 @@ fn relative_contact_velocity<S: Lane>(dv: S::V, wi: S::V, di: S, wj: S::V, dj: S
 fn eval_wall<O: Observer>(
     wall: &Wall,
     i: usize,
-    p: &Particles,
+    p: &Kin,
     pp: &PairParams,
     model: &ContactModel,
     dt: Real,
@@ -1722,6 +1727,124 @@ fn eval_wall<O: Observer>(
     let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(n);
     let c = contact_force_observed(pp, model, n, delta, ri, 1.0 / p.inv_mass[i], u, dt, hist, tangential, obs);
     Some((c, dist, delta / ri))
+}
+
+/// Grains per block of the wall sums (see [`WallSum`]); the threads' ranges are cut at multiples
+/// of it.
+const WALL_BLOCK: usize = 128;
+
+/// The sums of one wall's contacts with one block of [`WALL_BLOCK`] grains, in list order. A
+/// wall's totals are the sum of its blocks' in block order, the same grouping whatever the
+/// thread count (each block lies within one thread's range), so the totals are the same bits.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct WallSum {
+    force: Vec3,
+    normal: Real,
+    tangential: Real,
+}
+
+/// Counters of a wall pass; `worst` is (δ/R, list index, grain, wall).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct WallStats {
+    contacts: usize,
+    sliding: usize,
+    worst: (Real, usize, usize, usize),
+}
+
+impl WallStats {
+    /// Combines two passes as one pass over both lists in list order would have counted.
+    fn merge(self, o: WallStats) -> WallStats {
+        let worst = if o.worst.0 > self.worst.0 || (o.worst.0 == self.worst.0 && o.worst.0 > 0.0 && o.worst.1 < self.worst.1) {
+            o.worst
+        } else {
+            self.worst
+        };
+        WallStats { contacts: self.contacts + o.contacts, sliding: self.sliding + o.sliding, worst }
+    }
+}
+
+/// Where a wall pass writes by list index k and by (wall, block): shared by the threads, each of
+/// which writes only its own indices (see [`wall_pass`]).
+#[derive(Clone, Copy)]
+pub(crate) struct WallOut {
+    hist: *mut Vec3,
+    rec_force: *mut Vec3,
+    rec_normal: *mut Real,
+    record: bool,
+    sums: *mut WallSum,
+    blocks: usize,
+}
+
+// SAFETY: the pointers are only written through by `wall_pass`, whose callers give each thread
+// disjoint list indices and blocks; the slices they point into outlive the pass.
+unsafe impl Send for WallOut {}
+unsafe impl Sync for WallOut {}
+
+/// The wall contacts of grains [lo, hi): list entries `spans` (each of a single wall, grains
+/// ascending). Adds each contact's force and torque to the grain (`force`, `torque` start at
+/// grain lo), after the grain's pair forces, in list order, as the serial pass does, and to the
+/// sums of its (wall, block).
+///
+/// # Safety
+/// The list indices in `spans` and the blocks of the grains [lo, hi) are written by this call
+/// alone while it runs, and `out` points into live slices of the list's and the sums' lengths.
+#[allow(clippy::too_many_arguments)]
+unsafe fn wall_pass(
+    kin: &Kin,
+    law: &Law,
+    walls: &[Wall],
+    wall_params: &[PairParams],
+    wp: (&[u32], &[u32]),
+    spans: &[(u32, u32)],
+    lo: usize,
+    force: &mut [Vec3],
+    torque: &mut [Vec3],
+    out: WallOut,
+) -> WallStats {
+    let mut st = WallStats::default();
+    let nm = law.nm;
+    for &(s, e) in spans {
+        for k in s as usize..e as usize {
+            let (w, i) = (wp.0[k] as usize, wp.1[k] as usize);
+            let wall = &walls[w];
+            let pp = &wall_params[w * nm + kin.material[i] as usize];
+            // SAFETY: k is this call's alone (the caller's contract), and below the list length.
+            let hist = unsafe { &mut *out.hist.add(k) };
+            let c = eval_wall(wall, i, kin, pp, law.model, law.dt, hist, law.tangent_for(pp), &mut NoObserver);
+            let Some((c, dist, ratio)) = c else {
+                if out.record {
+                    // SAFETY: as for `hist`.
+                    unsafe {
+                        *out.rec_force.add(k) = Vec3::ZERO;
+                        *out.rec_normal.add(k) = 0.0;
+                    }
+                }
+                continue;
+            };
+            if ratio > st.worst.0 {
+                st.worst = (ratio, k, i, w);
+            }
+            force[i - lo] += c.force;
+            if law.tangential {
+                torque[i - lo] -= dist * wall.normal.cross(c.tangential);
+            }
+            // SAFETY: block i / WALL_BLOCK of grain i in [lo, hi) is this call's alone.
+            let sum = unsafe { &mut *out.sums.add(w * out.blocks + i / WALL_BLOCK) };
+            sum.force -= c.force;
+            sum.normal += c.normal;
+            sum.tangential += c.tangential.length();
+            st.contacts += 1;
+            st.sliding += c.sliding as usize;
+            if out.record {
+                // SAFETY: as for `hist`.
+                unsafe {
+                    *out.rec_force.add(k) = c.force;
+                    *out.rec_normal.add(k) = c.normal;
+                }
+            }
+        }
+    }
+    st
 }
 
 /// Counters of a pair pass.
@@ -1958,8 +2081,11 @@ pub(crate) struct Parallel {
     ahead: Vec<std::sync::RwLock<Vec<Ahead>>>,
     /// Per range, set when its pairs across the cut are evaluated (reset every pass).
     ready: Vec<std::sync::atomic::AtomicBool>,
-    /// Per range, the counters of its pass.
-    stats: Vec<std::sync::Mutex<PassStats>>,
+    /// Per range, the counters of its pass (pairs, walls).
+    stats: Vec<std::sync::Mutex<(PassStats, WallStats)>>,
+    /// Per range, the spans of the wall list holding its grains (one per wall that has any).
+    wall_spans: Vec<Vec<(u32, u32)>>,
+    nwp: usize,
     /// Per range, (grain, source range, index in that range's `ahead`), sorted by grain then pair.
     incoming: Vec<Vec<(u32, u32, u32)>>,
     n: usize,
@@ -1978,6 +2104,8 @@ impl Clone for Parallel {
             incoming: self.incoming.clone(),
             ready: self.ready.iter().map(|_| Default::default()).collect(),
             stats: self.stats.iter().map(|_| Default::default()).collect(),
+            wall_spans: self.wall_spans.clone(),
+            nwp: self.nwp,
             n: self.n,
             np: self.np,
         }
@@ -2015,12 +2143,12 @@ impl Parallel {
         self.threads > 1
     }
 
-    fn stale(&self, n: usize, pairs: &PairList) -> bool {
-        self.active() && (self.n != n || self.np != pairs.len())
+    fn stale(&self, n: usize, pairs: &PairList, wall_pairs: &PairList) -> bool {
+        self.active() && (self.n != n || self.np != pairs.len() || self.nwp != wall_pairs.len())
     }
 
     /// Cuts the grains into ranges and lists the pairs across the cuts (after each rebuild).
-    fn rebuild(&mut self, n: usize, pairs: &PairList) {
+    fn rebuild(&mut self, n: usize, pairs: &PairList, wall_pairs: &PairList) {
         if !self.active() {
             return;
         }
@@ -2031,14 +2159,15 @@ impl Parallel {
         let (mut lo, mut ks) = (0usize, 0usize);
         for r in 0..t {
             // Cut where the pair count reaches (r+1)/t of all, at a change of i.
+            // Cut where the pair count reaches (r+1)/t of all, at the nearest multiple of
+            // WALL_BLOCK grains (a block of the wall sums lies within one range).
             let (mut hi, mut ke) = if r + 1 == t {
                 (n, np)
             } else {
-                let mut ke = ((r + 1) * np / t).max(ks);
-                while ke < np && ke > 0 && pairs.a[ke] == pairs.a[ke - 1] {
-                    ke += 1;
-                }
-                (if ke < np { pairs.a[ke] as usize } else { n }, ke)
+                let target = ((r + 1) * np / t).max(ks);
+                let g = if target < np { pairs.a[target] as usize } else { n };
+                let hi = ((g + WALL_BLOCK / 2) / WALL_BLOCK * WALL_BLOCK).clamp(lo, n);
+                (hi, pairs.a.partition_point(|&i| (i as usize) < hi))
             };
             if hi < lo {
                 hi = lo;
@@ -2083,11 +2212,35 @@ impl Parallel {
             a.clear();
             a.resize(m, None);
         }
+        // Each range's spans of the wall list (sorted by wall, then grain).
+        self.wall_spans.resize(t, Vec::new());
+        for spans in &mut self.wall_spans {
+            spans.clear();
+        }
+        let (wa, wb) = (&wall_pairs.a, &wall_pairs.b);
+        let mut s0 = 0;
+        while s0 < wa.len() {
+            let mut e0 = s0;
+            while e0 < wa.len() && wa[e0] == wa[s0] {
+                e0 += 1;
+            }
+            let block = &wb[s0..e0];
+            for (r, &(lo, hi, _, _)) in self.ranges.iter().enumerate() {
+                let s = s0 + block.partition_point(|&i| (i as usize) < lo);
+                let e = s0 + block.partition_point(|&i| (i as usize) < hi);
+                if e > s {
+                    self.wall_spans[r].push((s as u32, e as u32));
+                }
+            }
+            s0 = e0;
+        }
         self.n = n;
         self.np = np;
+        self.nwp = wall_pairs.len();
     }
 
     #[allow(unused_variables)]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn pair_pass(
         &mut self,
         kin: &Kin,
@@ -2096,7 +2249,9 @@ impl Parallel {
         force: &mut [Vec3],
         torque: &mut [Vec3],
         record: bool,
-    ) -> PassStats {
+        (walls, wall_params, wp, wall_out): (&[Wall], &[PairParams], (&[u32], &[u32]), WallOut),
+        timing: bool,
+    ) -> (PassStats, WallStats, Real) {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
             use std::sync::Mutex;
@@ -2135,7 +2290,8 @@ impl Parallel {
             for flag in ready {
                 flag.store(false, Ordering::Relaxed);
             }
-            let (ahead, ahead_pairs, incoming) = (&self.ahead, &self.ahead_pairs, &self.incoming);
+            let (ahead, ahead_pairs, incoming, wall_spans) = (&self.ahead, &self.ahead_pairs, &self.incoming, &self.wall_spans);
+            let wall_time = Mutex::new(0.0);
             let tangential = law.tangential;
             // One job: part r evaluates its pairs across the cut ahead, says so, waits until the
             // earlier parts have done the same (their results reach r's grains), then starts its
@@ -2166,18 +2322,37 @@ impl Parallel {
                     }
                 }
                 let mine = ahead[r].read().unwrap_or_else(|e| e.into_inner());
-                *stats[r].lock().unwrap_or_else(|e| e.into_inner()) = block_pass(kin, law, a, b, ranges[r], out, &mine);
+                let reborrow = RangeOut {
+                    force: &mut *out.force,
+                    torque: &mut *out.torque,
+                    hist: &mut *out.hist,
+                    rec_force: &mut *out.rec_force,
+                    rec_normal: &mut *out.rec_normal,
+                };
+                let st = block_pass(kin, law, a, b, ranges[r], reborrow, &mine);
+                // Then the range's wall contacts, after its pair forces (as in the serial pass).
+                let mut sw = Stopwatch::start(timing && r == 0);
+                // SAFETY: range r's wall spans and its grains' blocks are its own (ranges are cut
+                // at multiples of WALL_BLOCK; spans hold only the range's grains).
+                let ws = unsafe { wall_pass(kin, law, walls, wall_params, wp, &wall_spans[r], lo, out.force, out.torque, wall_out) };
+                if r == 0 {
+                    *wall_time.lock().unwrap_or_else(|e| e.into_inner()) = sw.lap();
+                }
+                *stats[r].lock().unwrap_or_else(|e| e.into_inner()) = (st, ws);
             });
             let mut total = PassStats::default();
+            let mut wall_total = WallStats::default();
             for st in stats {
-                let st = *st.lock().unwrap_or_else(|e| e.into_inner());
+                let (st, ws) = *st.lock().unwrap_or_else(|e| e.into_inner());
                 total.contacts += st.contacts;
                 total.sliding += st.sliding;
                 if st.worst.0 > total.worst.0 {
                     total.worst = st.worst;
                 }
+                wall_total = wall_total.merge(ws);
             }
-            total
+            let wall_seconds = *wall_time.lock().unwrap_or_else(|e| e.into_inner());
+            (total, wall_total, wall_seconds)
         }
         #[cfg(not(all(feature = "parallel", not(target_arch = "wasm32"))))]
         {
@@ -2243,6 +2418,7 @@ impl Parallel {
         self.ahead_pairs.iter().map(|v| v.capacity() * 4).sum::<usize>()
             + self.ahead.iter().map(|v| v.read().map_or(0, |v| v.capacity()) * std::mem::size_of::<Ahead>()).sum::<usize>()
             + self.incoming.iter().map(|v| v.capacity() * 12).sum::<usize>()
+            + self.wall_spans.iter().map(|v| v.capacity() * 8).sum::<usize>()
     }
 }
 
