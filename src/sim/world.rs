@@ -1067,6 +1067,7 @@ impl World {
             // SAFETY: one pass over the whole list and every block; `wall_out` points into the
             // wall list's history and records and into `wall_sums`, all alive and sized.
             let ws = unsafe { wall_pass(&kin, &law, walls.0, walls.1, walls.2, &[(0, nw)], 0, &mut p.force, &mut p.torque, wall_out) };
+            self.timers.walls += sw.lap();
             (st, ws, 0.0)
         };
         let contacts = stats.contacts;
@@ -1074,10 +1075,12 @@ impl World {
         if stats.worst.0 > worst.0 {
             worst = (stats.worst.0, stats.worst.1, stats.worst.2, false);
         }
-        // Threaded, one job ran both passes: its walls are the time part 0 spent on them.
-        let lap = sw.lap();
-        self.timers.contacts += lap - wall_seconds;
-        self.timers.walls += wall_seconds;
+        if self.par.active() {
+            // One job ran both passes: its walls are the time part 0 spent on them.
+            let lap = sw.lap();
+            self.timers.contacts += (lap - wall_seconds).max(0.0);
+            self.timers.walls += wall_seconds;
+        }
 
         // The walls' totals: their blocks' sums, in block order.
         for (w, wall) in s.walls.iter_mut().enumerate() {
