@@ -259,11 +259,16 @@ fn skipped_stages_change_no_bits() {
 #[test]
 fn memory_per_grain_stays_within_400_bytes() {
     let grains = grainlab::scene::packing::parse_packing(include_str!("data/packing-500.txt")).unwrap();
-    let mut world = grainlab::scene::silo::SiloParams::default().world_from_packing(&grains).unwrap();
-    world.run(3000).unwrap();
-    assert!(world.stats().rebuilds >= 3, "{} rebuilds", world.stats().rebuilds);
-    let per_grain = world.heap_bytes() as f64 / grains.len() as f64;
-    assert!(per_grain <= 400.0, "{per_grain:.1} bytes per grain");
+    // On 1 thread, and on 2 (which add the lists of the pairs across the threads' cut).
+    for threads in [1, 2] {
+        let mut p = grainlab::scene::silo::SiloParams::default();
+        p.threads = threads;
+        let mut world = p.world_from_packing(&grains).unwrap();
+        world.run(3000).unwrap();
+        assert!(world.stats().rebuilds >= 3, "{} rebuilds", world.stats().rebuilds);
+        let per_grain = world.heap_bytes() as f64 / grains.len() as f64;
+        assert!(per_grain <= 400.0, "{threads} threads: {per_grain:.1} bytes per grain");
+    }
 }
 
 /// Grain-level vertical stress (the app's colour "σ_yy"): two equal grains stacked on a floor, at

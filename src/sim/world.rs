@@ -2194,7 +2194,7 @@ impl Parallel {
         for (r, &(_, hi, ks, ke)) in self.ranges.iter().enumerate() {
             for k in ks..ke {
                 if pairs.b[k] as usize >= hi {
-                    self.ahead_pairs[r].push(k as u32);
+                    super::push_slack(&mut self.ahead_pairs[r], k as u32);
                 }
             }
         }
@@ -2202,7 +2202,7 @@ impl Parallel {
             for (c, &k) in self.ahead_pairs[r].iter().enumerate() {
                 let q = pairs.b[k as usize] as usize;
                 let dest = self.ranges.iter().position(|&(lo, hi, _, _)| q >= lo && q < hi).unwrap_or(t - 1);
-                self.incoming[dest].push((q as u32, r as u32, c as u32));
+                super::push_slack(&mut self.incoming[dest], (q as u32, r as u32, c as u32));
             }
         }
         // By grain; for one grain, by pair (sources in range order, each in pair order).
@@ -2212,7 +2212,7 @@ impl Parallel {
         for r in 0..t {
             let m = self.ahead_pairs[r].len();
             let a = self.ahead[r].get_mut().unwrap_or_else(|e| e.into_inner());
-            a.clear();
+            super::clear_for(a, m);
             a.resize(m, None);
         }
         // Each range's spans of the wall list (sorted by wall, then grain).
