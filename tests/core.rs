@@ -128,6 +128,12 @@ fn bad_parameters_name_the_parameter_value_and_range() {
     let mut p = ImpactParams::default();
     let msg = p.set("speeed", "1").unwrap_err().to_string();
     assert!(msg.contains("speeed") && msg.contains("speed") && msg.contains("angle_deg"), "{msg}");
+    // Thread counts outside 1..=64 are refused, not clamped.
+    for threads in [0, 65] {
+        let config = WorldConfig { threads, ..Default::default() };
+        let msg = gas_box(2, 1e-3, 2.1e-3, 0.0, 0.0, frictional(), config, 1).build().unwrap_err().to_string();
+        assert!(msg.contains("threads") && msg.contains(&threads.to_string()) && msg.contains("≤ 64"), "{msg}");
+    }
 }
 
 #[test]

@@ -2124,11 +2124,11 @@ impl std::fmt::Debug for Parallel {
 impl Parallel {
     #[allow(unused_variables)]
     fn new(threads: usize) -> std::result::Result<Parallel, String> {
-        if threads <= 1 {
-            return Ok(Parallel { threads: 1, ..Default::default() });
-        }
-        if threads > MAX_THREADS {
+        if threads == 0 || threads > MAX_THREADS {
             return Err(format!("1 ≤ threads ≤ {MAX_THREADS}"));
+        }
+        if threads == 1 {
+            return Ok(Parallel { threads: 1, ..Default::default() });
         }
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
