@@ -1952,8 +1952,11 @@ fn block_pass_lanes<L: Wide>(
     let tangential = law.tangential;
     let mut st = PassStats::default();
     let mut next_ahead = 0;
-    let mut outs = [PairOut::default(); CHUNK];
+    // Results of the round's touching pairs by their place in `list`; slot CHUNK stays zero, the
+    // result of every pair that does not touch.
+    let mut outs = [PairOut::default(); CHUNK + 1];
     let mut list = [0u8; CHUNK];
+    let mut slot = [0u8; CHUNK];
     let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
     let mut geo = [Geometry::<L>::default(); CHUNK / 4];
     let mut hs = [L::V::default(); CHUNK / 4];
@@ -1978,8 +1981,8 @@ fn block_pass_lanes<L: Wide>(
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let t = inside & !((xi - xj).length_squared() >= rs * rs);
             list[m] = (k - k0) as u8;
+            slot[k - k0] = if t { m as u8 } else { CHUNK as u8 };
             m += t as usize;
-            outs[k - k0] = PairOut::default();
             // The history of a pair that does not touch is dropped (set to +0 bit by bit).
             let keep = ((t | !inside) as u64).wrapping_neg();
             let h = &mut hist[k - ks];
@@ -2017,7 +2020,7 @@ fn block_pass_lanes<L: Wide>(
             let (normal, ratio, sliding) = (o.normal.to_array(), o.ratio.to_array(), L::bits(o.sliding));
             for l in 0..(m - 4 * q).min(4) {
                 hist[k0 + c[l] - ks] = h[l];
-                outs[c[l]] =
+                outs[4 * q + l] =
                     PairOut { force: force[l], ti: ti[l], tj: tj[l], normal: normal[l], ratio: ratio[l], sliding: sliding >> l & 1 != 0 };
             }
         }
@@ -2030,7 +2033,7 @@ fn block_pass_lanes<L: Wide>(
                 st.contacts += o.is_some() as usize;
                 o.unwrap_or_default()
             } else {
-                outs[k - k0]
+                outs[slot[k - k0] as usize]
             };
             if o.ratio > st.worst.0 {
                 st.worst = (o.ratio, i, j);
