@@ -1935,8 +1935,9 @@ unsafe fn block_pass_avx2(
 }
 
 /// The block pass, round by round of [`CHUNK`] pairs: find the touching pairs (dropping the
-/// history of the others), evaluate them four at a time with [`pair_law`] over [`F4`], then add
-/// every pair's force and torques to its grains in pair order, as one pair at a time would.
+/// history of the others), evaluate them four at a time with [`pair_geometry`] and
+/// [`pair_forces`] over the lanes `L` ([`A4`] or [`F4`]), then add every pair's force and torques
+/// to its grains in pair order, as one pair at a time would.
 #[inline(always)]
 fn block_pass_lanes<L: Wide>(
     kin: &Kin,
