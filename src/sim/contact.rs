@@ -201,7 +201,7 @@ pub fn contact_force_observed<O: Observer>(
 }
 
 /// The contact law over lanes: [`contact_force_observed`] for one pair (`S` = `f64`) or four
-/// (`S` = [`F4`]), with the same operations in the same order (see [`super::lanes`]).
+/// (`S` = [`F4`](super::lanes::F4) or [`A4`](super::lanes::A4)), with the same operations in the same order (see [`super::lanes`]).
 /// `tangential` may differ between lanes.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
