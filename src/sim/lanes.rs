@@ -15,6 +15,60 @@
 use crate::math::{Real, Vec3};
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
 
+/// The 3-vector over a lane type `$s` (mask `$m`), stored by component `x`, `y`, `z`: the
+/// operators and [`LaneVec`] in glam's operand orders.
+macro_rules! lane_vec {
+    ($v:ident, $s:ident, $m:ident) => {
+        impl Add for $v {
+            type Output = $v;
+            #[inline(always)]
+            fn add(self, o: $v) -> $v {
+                $v { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+            }
+        }
+        impl Sub for $v {
+            type Output = $v;
+            #[inline(always)]
+            fn sub(self, o: $v) -> $v {
+                $v { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+            }
+        }
+        impl Neg for $v {
+            type Output = $v;
+            #[inline(always)]
+            fn neg(self) -> $v {
+                $v { x: -self.x, y: -self.y, z: -self.z }
+            }
+        }
+        impl LaneVec<$s> for $v {
+            #[inline(always)]
+            fn zero() -> Self {
+                $v::default()
+            }
+            #[inline(always)]
+            fn scale(self, s: $s) -> Self {
+                $v { x: self.x * s, y: self.y * s, z: self.z * s }
+            }
+            #[inline(always)]
+            fn div_by(self, s: $s) -> Self {
+                $v { x: self.x / s, y: self.y / s, z: self.z / s }
+            }
+            #[inline(always)]
+            fn dot(self, o: Self) -> $s {
+                (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
+            }
+            #[inline(always)]
+            fn cross(self, o: Self) -> Self {
+                $v { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
+            }
+            #[inline(always)]
+            fn select(m: $m, a: Self, b: Self) -> Self {
+                $v { x: $s::select(m, a.x, b.x), y: $s::select(m, a.y, b.y), z: $s::select(m, a.z, b.z) }
+            }
+        }
+    };
+}
+
 /// A number type of the contact law: `f64` (one pair) or [`F4`] (four pairs).
 pub trait Lane:
     Copy + Default + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
@@ -323,56 +377,7 @@ impl V4 {
     }
 }
 
-impl Add for V4 {
-    type Output = V4;
-    #[inline(always)]
-    fn add(self, o: V4) -> V4 {
-        V4 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
-    }
-}
-
-impl Sub for V4 {
-    type Output = V4;
-    #[inline(always)]
-    fn sub(self, o: V4) -> V4 {
-        V4 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
-    }
-}
-
-impl Neg for V4 {
-    type Output = V4;
-    #[inline(always)]
-    fn neg(self) -> V4 {
-        V4 { x: -self.x, y: -self.y, z: -self.z }
-    }
-}
-
-impl LaneVec<F4> for V4 {
-    #[inline(always)]
-    fn zero() -> Self {
-        V4::default()
-    }
-    #[inline(always)]
-    fn scale(self, s: F4) -> Self {
-        V4 { x: self.x * s, y: self.y * s, z: self.z * s }
-    }
-    #[inline(always)]
-    fn div_by(self, s: F4) -> Self {
-        V4 { x: self.x / s, y: self.y / s, z: self.z / s }
-    }
-    #[inline(always)]
-    fn dot(self, o: Self) -> F4 {
-        (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
-    }
-    #[inline(always)]
-    fn cross(self, o: Self) -> Self {
-        V4 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
-    }
-    #[inline(always)]
-    fn select(m: M4, a: Self, b: Self) -> Self {
-        V4 { x: F4::select(m, a.x, b.x), y: F4::select(m, a.y, b.y), z: F4::select(m, a.z, b.z) }
-    }
-}
+lane_vec!(V4, F4, M4);
 
 #[cfg(test)]
 mod tests {
@@ -573,52 +578,5 @@ mod avx {
         z: A4,
     }
 
-    impl Add for VA4 {
-        type Output = VA4;
-        #[inline(always)]
-        fn add(self, o: VA4) -> VA4 {
-            VA4 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
-        }
-    }
-    impl Sub for VA4 {
-        type Output = VA4;
-        #[inline(always)]
-        fn sub(self, o: VA4) -> VA4 {
-            VA4 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
-        }
-    }
-    impl Neg for VA4 {
-        type Output = VA4;
-        #[inline(always)]
-        fn neg(self) -> VA4 {
-            VA4 { x: -self.x, y: -self.y, z: -self.z }
-        }
-    }
-
-    impl LaneVec<A4> for VA4 {
-        #[inline(always)]
-        fn zero() -> Self {
-            VA4::default()
-        }
-        #[inline(always)]
-        fn scale(self, s: A4) -> Self {
-            VA4 { x: self.x * s, y: self.y * s, z: self.z * s }
-        }
-        #[inline(always)]
-        fn div_by(self, s: A4) -> Self {
-            VA4 { x: self.x / s, y: self.y / s, z: self.z / s }
-        }
-        #[inline(always)]
-        fn dot(self, o: Self) -> A4 {
-            (self.x * o.x) + (self.y * o.y) + (self.z * o.z)
-        }
-        #[inline(always)]
-        fn cross(self, o: Self) -> Self {
-            VA4 { x: self.y * o.z - o.y * self.z, y: self.z * o.x - o.z * self.x, z: self.x * o.y - o.x * self.y }
-        }
-        #[inline(always)]
-        fn select(m: MA4, a: Self, b: Self) -> Self {
-            VA4 { x: A4::select(m, a.x, b.x), y: A4::select(m, a.y, b.y), z: A4::select(m, a.z, b.z) }
-        }
-    }
+    lane_vec!(VA4, A4, MA4);
 }

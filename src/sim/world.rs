@@ -1756,6 +1756,7 @@ pub(crate) struct WallStats {
 
 impl WallStats {
     /// Combines two passes as one pass over both lists in list order would have counted.
+    #[cfg_attr(not(all(feature = "parallel", not(target_arch = "wasm32"))), allow(dead_code))]
     fn merge(self, o: WallStats) -> WallStats {
         let worst = if o.worst.0 > self.worst.0 || (o.worst.0 == self.worst.0 && o.worst.0 > 0.0 && o.worst.1 < self.worst.1) {
             o.worst
