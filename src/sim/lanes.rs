@@ -366,15 +366,6 @@ impl V4 {
         self.y.0[l] = v.y;
         self.z.0[l] = v.z;
     }
-    /// Gathers lane l from `v[idx[l]]`.
-    #[inline(always)]
-    pub fn gather(v: &[Vec3], idx: [usize; 4]) -> V4 {
-        let mut out = V4::default();
-        for (l, &i) in idx.iter().enumerate() {
-            out.set(l, v[i]);
-        }
-        out
-    }
 }
 
 lane_vec!(V4, F4, M4);
