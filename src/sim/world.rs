@@ -77,7 +77,7 @@ pub struct WorldConfig {
     /// Worker threads of the pair pass (> 1 needs the `parallel` feature; results are the same
     /// bits for every count). Default: `1`.
     pub threads: usize,
-    /// Whether the pair pass uses the processor's 256-bit vectors (AVX2) when it has them. The
+    /// Whether the pair pass uses the processor's 256-bit vectors (AVX2, AVX-512VL) when it has them. The
     /// results are the same bits either way (see [`super::lanes`]); off is for measuring what they
     /// buy. Default: `true`.
     pub wide_lanes: bool,
@@ -570,16 +570,13 @@ impl World {
     /// The vector lanes of the pair pass: "avx512vl" or "avx2" (four f64 lanes in 32 or 16
     /// registers), or "baseline" (the target's own, e.g. SSE2 or wasm simd128).
     pub fn pair_lanes(&self) -> &'static str {
-        #[cfg(target_arch = "x86_64")]
-        if self.config.wide_lanes {
-            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
-                return "avx512vl";
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return "avx2";
-            }
+        match Kernel::for_cpu(self.config.wide_lanes) {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512vl => "avx512vl",
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => "avx2",
+            Kernel::Baseline => "baseline",
         }
-        "baseline"
     }
 
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
@@ -1312,8 +1309,7 @@ impl World {
                 let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
                 let wall = &self.s.walls[w];
                 let pp = &self.wall_params[w * nm + p.material[i] as usize];
-                let t = tangential && (pp.friction > 0.0 || !self.config.skips.frictionless_tangential);
-                if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &model, dt, &mut wall_hist[k], t, &mut audit) {
+                if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &model, dt, &mut wall_hist[k], law.tangent_for(pp), &mut audit) {
                     let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
                     let mut w = PendingWork {
                         i: i as u32,
@@ -1505,8 +1501,8 @@ pub(crate) struct Law<'a> {
     dt: Real,
     tangential: bool,
     skip_frictionless: bool,
-    /// Whether the pair pass may use the processor's wide vectors (AVX2); same results either way.
-    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    /// Whether the pair pass may use the processor's wide vectors (see [`Kernel`]); same results
+    /// either way.
     wide: bool,
 }
 
@@ -1874,13 +1870,45 @@ pub(crate) type Ahead = Option<PairOut>;
 /// Pairs handled per round of a block pass (the touching ones are evaluated four at a time).
 const CHUNK: usize = 64;
 
+/// Which compilation of [`block_pass_lanes`] runs, chosen from the processor (once per pass; the
+/// check is cached by the standard library).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kernel {
+    /// Four lanes in 256-bit registers, of which AVX-512 VL gives 32 instead of 16, so fewer of
+    /// the pair law's inputs wait on the stack. (Measured: eight 512-bit lanes were slower here;
+    /// the gathers cost more than the wider math.)
+    #[cfg(target_arch = "x86_64")]
+    Avx512vl,
+    /// Four lanes in AVX2's 16 registers.
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    /// The target's own vectors (SSE2, wasm simd128): [`F4`].
+    Baseline,
+}
+
+impl Kernel {
+    fn for_cpu(wide: bool) -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
+                return Kernel::Avx512vl;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Kernel::Avx2;
+            }
+        }
+        let _ = wide;
+        Kernel::Baseline
+    }
+}
+
 /// The pair pass over the grains [lo, hi) and their pairs [ks, ke) (the list is sorted by i, and
 /// every pair's i lies in [lo, hi)). Pairs whose j lies at or beyond `hi` were evaluated ahead,
 /// in pair order, into `ahead`; their result is added here, at their place in the order.
 /// `out` holds the range's slices (offset by lo and ks).
 ///
-/// Runs [`block_pass_lanes`] compiled for AVX2 where the processor has it, else for the target's
-/// baseline: the same operations, so the same bits.
+/// Runs [`block_pass_lanes`] compiled for the processor's widest registers (see [`Kernel`]): the
+/// same operations on every path, so the same bits.
 fn block_pass(
     kin: &Kin,
     law: &Law,
@@ -1890,50 +1918,36 @@ fn block_pass(
     out: RangeOut,
     ahead: &[Ahead],
 ) -> PassStats {
-    #[cfg(target_arch = "x86_64")]
-    if law.wide && std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
-        // SAFETY: the processor has AVX-512 F and VL (checked just above).
-        return unsafe { block_pass_avx512(kin, law, a, b, range, out, ahead) };
+    match Kernel::for_cpu(law.wide) {
+        // SAFETY: `for_cpu` found the features these compilations need.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512vl => unsafe { block_pass_avx512vl(kin, law, a, b, range, out, ahead) },
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 => unsafe { block_pass_avx2(kin, law, a, b, range, out, ahead) },
+        Kernel::Baseline => block_pass_lanes::<F4>(kin, law, a, b, range, out, ahead),
     }
-    #[cfg(target_arch = "x86_64")]
-    if law.wide && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor has AVX2 (checked just above).
-        return unsafe { block_pass_avx2(kin, law, a, b, range, out, ahead) };
-    }
-    block_pass_lanes::<F4>(kin, law, a, b, range, out, ahead)
 }
 
-/// [`block_pass_lanes`] compiled with AVX-512 VL: the same four lanes (256-bit) as with AVX2, but
-/// 32 vector registers instead of 16, so fewer of the pair law's inputs wait on the stack.
-/// (Measured: eight 512-bit lanes were slower here; the gathers cost more than the wider math.)
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
-unsafe fn block_pass_avx512(
-    kin: &Kin,
-    law: &Law,
-    a: &[u32],
-    b: &[u32],
-    range: (usize, usize, usize, usize),
-    out: RangeOut,
-    ahead: &[Ahead],
-) -> PassStats {
-    block_pass_lanes::<A4>(kin, law, a, b, range, out, ahead)
+/// Compiles [`block_pass_lanes`] over [`A4`] with the given target features.
+macro_rules! wide_block_pass {
+    ($name:ident, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $name(
+            kin: &Kin,
+            law: &Law,
+            a: &[u32],
+            b: &[u32],
+            range: (usize, usize, usize, usize),
+            out: RangeOut,
+            ahead: &[Ahead],
+        ) -> PassStats {
+            block_pass_lanes::<A4>(kin, law, a, b, range, out, ahead)
+        }
+    };
 }
-
-/// [`block_pass_lanes`] compiled with AVX2 (four f64 lanes per instruction).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn block_pass_avx2(
-    kin: &Kin,
-    law: &Law,
-    a: &[u32],
-    b: &[u32],
-    range: (usize, usize, usize, usize),
-    out: RangeOut,
-    ahead: &[Ahead],
-) -> PassStats {
-    block_pass_lanes::<A4>(kin, law, a, b, range, out, ahead)
-}
+wide_block_pass!(block_pass_avx512vl, "avx2,avx512f,avx512vl,avx512dq");
+wide_block_pass!(block_pass_avx2, "avx2");
 
 /// The block pass, round by round of [`CHUNK`] pairs: find the touching pairs (dropping the
 /// history of the others), evaluate them four at a time with [`pair_geometry`] and
@@ -1967,9 +1981,9 @@ fn block_pass_lanes<L: Wide>(
     let mut k0 = ks;
     while k0 < ke {
         let k1 = (k0 + CHUNK).min(ke);
-        // 1. Which pairs touch. No branch on the answer (it is unpredictable): every pair's
-        // result starts at zero, which adds nothing to the sums below (they start at +0, and a sum
-        // that starts at +0 never becomes −0, so adding ±0 leaves every bit as it was).
+        // 1. Which pairs touch. No branch on the answer (it is unpredictable): a pair that does
+        // not touch takes the zero slot, which adds nothing to the sums below (they start at +0,
+        // and a sum that starts at +0 never becomes −0, so adding ±0 leaves every bit as it was).
         let mut m = 0;
         for k in k0..k1 {
             let (i, j) = (a[k] as usize, b[k] as usize);
