@@ -955,9 +955,9 @@ impl World {
             &|(x, v, w), (f, t, im, ii, r, xr)| {
                 let h = KickDrift { half, dt, g, tangential };
                 if pending {
-                    h.kick_kick_drift(x, v, w, f, t, im, ii, r, xr)
+                    h.kick_drift::<true>(x, v, w, f, t, im, ii, r, xr)
                 } else {
-                    (usize::MAX, h.kick_drift(x, v, w, f, t, im, ii, r, xr))
+                    h.kick_drift::<false>(x, v, w, f, t, im, ii, r, xr)
                 }
             },
             (usize::MAX, (0.0, 0.0, 0.0)),
@@ -1471,10 +1471,13 @@ impl KickDrift {
         tr.0 = tr.0.max((*x - x_ref.as_dvec3()).length_squared());
     }
 
-    /// First half-kick and drift.
+    /// This step's first half-kick and drift; with `PENDING`, the last step's second half-kick
+    /// first, in the same pass over the grains (the very operations of [`KickDrift::kick`], then
+    /// of this without it). Returns the first grain whose velocity was not finite after that
+    /// second half-kick (usize::MAX if none, as always without `PENDING`), and the travel.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn kick_drift(
+    fn kick_drift<const PENDING: bool>(
         &self,
         x: &mut [Vec3],
         v: &mut [Vec3],
@@ -1485,19 +1488,30 @@ impl KickDrift {
         ii: &[Real],
         r: &[Real],
         x_ref: &[glam::Vec3],
-    ) -> Travel {
+    ) -> (usize, Travel) {
+        let mut bad = usize::MAX;
         let mut tr = (0.0, 0.0, 0.0);
         for i in 0..x.len() {
-            let vi = v[i] + self.dv(f[i], im[i]);
+            let dv = self.dv(f[i], im[i]);
+            let dw = if self.tangential { self.dw(t[i], ii[i]) } else { Vec3::ZERO };
+            let (mut vi, mut wi) = (v[i], w[i]);
+            if PENDING {
+                vi += dv;
+                if self.tangential {
+                    wi += dw;
+                }
+                if bad == usize::MAX && !(vi.is_finite() && wi.is_finite()) {
+                    bad = i;
+                }
+            }
+            vi += dv;
             v[i] = vi;
+            if self.tangential {
+                w[i] = wi + dw;
+            }
             self.drift(&mut x[i], x_ref[i], vi, r[i], &mut tr);
         }
-        if self.tangential {
-            for i in 0..x.len() {
-                w[i] += self.dw(t[i], ii[i]);
-            }
-        }
-        tr
+        (bad, tr)
     }
 
     /// Second half-kick; returns the first grain whose velocity is not finite (usize::MAX if none).
@@ -1517,47 +1531,6 @@ impl KickDrift {
             }
         }
         bad
-    }
-
-    /// The last step's second half-kick, then this step's first half-kick and drift, in one pass:
-    /// the same operations as [`KickDrift::kick`] then [`KickDrift::kick_drift`]. Returns the
-    /// first grain whose velocity was not finite after the second half-kick, and the travel.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn kick_kick_drift(
-        &self,
-        x: &mut [Vec3],
-        v: &mut [Vec3],
-        w: &mut [Vec3],
-        f: &[Vec3],
-        t: &[Vec3],
-        im: &[Real],
-        ii: &[Real],
-        r: &[Real],
-        x_ref: &[glam::Vec3],
-    ) -> (usize, Travel) {
-        let mut bad = usize::MAX;
-        let mut tr = (0.0, 0.0, 0.0);
-        for i in 0..x.len() {
-            let dv = self.dv(f[i], im[i]);
-            let v1 = v[i] + dv;
-            let (w1, dw) = if self.tangential {
-                let dw = self.dw(t[i], ii[i]);
-                (w[i] + dw, dw)
-            } else {
-                (w[i], Vec3::ZERO)
-            };
-            if bad == usize::MAX && !(v1.is_finite() && w1.is_finite()) {
-                bad = i;
-            }
-            let vi = v1 + dv;
-            v[i] = vi;
-            if self.tangential {
-                w[i] = w1 + dw;
-            }
-            self.drift(&mut x[i], x_ref[i], vi, r[i], &mut tr);
-        }
-        (bad, tr)
     }
 }
 
