@@ -1800,17 +1800,40 @@ fn eval_wall<O: Observer>(
     tangential: bool,
     obs: &mut O,
 ) -> Option<(ContactForce, Real, Real)> {
+    let Some(t) = wall_touch(wall, i, p) else {
+        *hist = Vec3::ZERO;
+        return None;
+    };
+    let c = contact_force_observed(pp, model, wall.normal, t.delta, t.r, t.m, t.u, dt, hist, tangential, obs);
+    Some((c, t.dist, t.delta / t.r))
+}
+
+/// What the contact law reads of grain i touching a wall.
+#[derive(Clone, Copy, Default)]
+struct WallTouch {
+    /// Distance from the centre to the wall's plane, the torque arm (m).
+    dist: Real,
+    /// Overlap δ = R − dist (m).
+    delta: Real,
+    /// Radius R, the effective radius against a plane (m).
+    r: Real,
+    /// Mass, the effective mass against a wall (kg).
+    m: Real,
+    /// Contact velocity of the grain relative to the wall (m/s).
+    u: Vec3,
+}
+
+/// Grain i against `wall`: `None` when they do not touch.
+#[inline(always)]
+fn wall_touch(wall: &Wall, i: usize, p: &Kin) -> Option<WallTouch> {
     let ri = p.radius[i];
     let dist = wall.distance(p.x[i]);
     let delta = ri - dist;
     if delta <= 0.0 {
-        *hist = Vec3::ZERO;
         return None;
     }
-    let n = wall.normal;
-    let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(n);
-    let c = contact_force_observed(pp, model, n, delta, ri, 1.0 / p.inv_mass[i], u, dt, hist, tangential, obs);
-    Some((c, dist, delta / ri))
+    let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(wall.normal);
+    Some(WallTouch { dist, delta, r: ri, m: 1.0 / p.inv_mass[i], u })
 }
 
 /// Grains per block of the wall sums (see [`WallSum`]); the threads' ranges are cut at multiples
@@ -1886,47 +1909,132 @@ unsafe fn wall_pass(
     torque: &mut [Vec3],
     out: WallOut,
 ) -> WallStats {
+    // SAFETY: `for_cpu` found the features the wide compilations need; the rest is the caller's.
+    unsafe {
+        match Kernel::for_cpu(law.wide) {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512vl => wall_pass_avx512vl(kin, law, walls, wall_params, wp, spans, lo, force, torque, out),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => wall_pass_avx2(kin, law, walls, wall_params, wp, spans, lo, force, torque, out),
+            Kernel::Baseline => wall_pass_lanes::<F4>(kin, law, walls, wall_params, wp, spans, lo, force, torque, out),
+        }
+    }
+}
+
+/// [`wall_pass`] over the lanes `L`, round by round of [`CHUNK`] list entries: find the touching
+/// contacts (dropping the history of the others), evaluate them four at a time with
+/// [`contact_law`], then add them to their grains and walls in list order, as one contact at a
+/// time would.
+///
+/// # Safety
+/// As for [`wall_pass`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn wall_pass_lanes<L: Wide>(
+    kin: &Kin,
+    law: &Law,
+    walls: &[Wall],
+    wall_params: &[PairParams],
+    wp: (&[u32], &[u32]),
+    spans: &[(u32, u32)],
+    lo: usize,
+    force: &mut [Vec3],
+    torque: &mut [Vec3],
+    out: WallOut,
+) -> WallStats {
     let mut st = WallStats::default();
     let nm = law.nm;
-    for &(s, e) in spans {
-        for k in s as usize..e as usize {
-            let (w, i) = (wp.0[k] as usize, wp.1[k] as usize);
-            let wall = &walls[w];
-            let pp = &wall_params[w * nm + kin.material[i] as usize];
-            // SAFETY: k is this call's alone (the caller's contract), and below the list length.
-            let hist = unsafe { &mut *out.hist.add(k) };
-            let c = eval_wall(wall, i, kin, pp, law.model, law.dt, hist, law.tangent_for(pp), &mut NoObserver);
-            let Some((c, dist, ratio)) = c else {
-                if out.record {
-                    // SAFETY: as for `hist`.
+    let params = |w: usize, i: usize| &wall_params[w * nm + kin.material[i] as usize];
+    // The round's touching contacts, their list indices, and their results.
+    let mut touch = [WallTouch::default(); CHUNK];
+    let mut at = [0usize; CHUNK];
+    let mut res = [ContactForce::default(); CHUNK];
+    // Each span cut into runs of one wall (the list is sorted by wall).
+    let runs = spans.iter().flat_map(|&(s, e)| {
+        let mut s = s as usize;
+        std::iter::from_fn(move || {
+            (s < e as usize).then(|| {
+                let w = wp.0[s];
+                let run = (s, s + wp.0[s..e as usize].partition_point(|&x| x <= w));
+                s = run.1;
+                run
+            })
+        })
+    });
+    for (s, e) in runs {
+        let w = wp.0[s] as usize;
+        let wall = &walls[w];
+        let n = L::vec_from([wall.normal; 4]);
+        let uniform = (nm == 1).then(|| (LawParams::<L>::splat(&wall_params[w]), L::mask(law.tangent_for(&wall_params[w]))));
+        let mut k0 = s;
+        while k0 < e {
+            let k1 = (k0 + CHUNK).min(e);
+            let mut m = 0;
+            for k in k0..k1 {
+                if let Some(t) = wall_touch(wall, wp.1[k] as usize, kin) {
+                    (touch[m], at[m]) = (t, k);
+                    m += 1;
+                } else {
+                    // SAFETY: k is this call's alone (the caller's contract), and below the list length.
                     unsafe {
-                        *out.rec_force.add(k) = Vec3::ZERO;
-                        *out.rec_normal.add(k) = 0.0;
+                        *out.hist.add(k) = Vec3::ZERO;
+                        if out.record {
+                            *out.rec_force.add(k) = Vec3::ZERO;
+                            *out.rec_normal.add(k) = 0.0;
+                        }
                     }
                 }
-                continue;
-            };
-            if ratio > st.worst.0 {
-                st.worst = (ratio, k, i, w);
             }
-            force[i - lo] += c.force;
-            if law.tangential {
-                torque[i - lo] -= dist * wall.normal.cross(c.tangential);
-            }
-            // SAFETY: block i / WALL_BLOCK of grain i in [lo, hi) is this call's alone.
-            let sum = unsafe { &mut *out.sums.add(w * out.blocks + i / WALL_BLOCK) };
-            sum.force -= c.force;
-            sum.normal += c.normal;
-            sum.tangential += c.tangential.length();
-            st.contacts += 1;
-            st.sliding += c.sliding as usize;
-            if out.record {
-                // SAFETY: as for `hist`.
-                unsafe {
-                    *out.rec_force.add(k) = c.force;
-                    *out.rec_normal.add(k) = c.normal;
+            // Four at a time; the last group repeats its last contact (its result is not kept).
+            for q in 0..m.div_ceil(4) {
+                let c: [usize; 4] = std::array::from_fn(|l| (4 * q + l).min(m - 1));
+                let lanes = |f: fn(&WallTouch) -> Real| L::from_array(std::array::from_fn(|l| f(&touch[c[l]])));
+                let (pp, tang) = match &uniform {
+                    Some(u) => *u,
+                    None => {
+                        let p: [&PairParams; 4] = std::array::from_fn(|l| params(w, wp.1[at[c[l]]] as usize));
+                        (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))))
+                    }
+                };
+                // SAFETY: as above.
+                let mut h = L::vec_from(std::array::from_fn(|l| unsafe { *out.hist.add(at[c[l]]) }));
+                let u = L::vec_from(std::array::from_fn(|l| touch[c[l]].u));
+                let (delta, r, mass) = (lanes(|t| t.delta), lanes(|t| t.r), lanes(|t| t.m));
+                let f = contact_law(&pp, law.model, n, delta, r, mass, u, L::splat(law.dt), &mut h, tang, &mut NoObserver);
+                let (h, fo, ft, normal, sliding) =
+                    (L::vec_to(h), L::vec_to(f.force), L::vec_to(f.tangential), f.normal.to_array(), L::bits(f.sliding));
+                for l in 0..(m - 4 * q).min(4) {
+                    // SAFETY: as above.
+                    unsafe { *out.hist.add(at[4 * q + l]) = h[l] };
+                    res[4 * q + l] = ContactForce { force: fo[l], tangential: ft[l], normal: normal[l], sliding: sliding >> l & 1 != 0 };
                 }
             }
+            for ((t, &k), c) in touch.iter().zip(&at).zip(&res).take(m) {
+                let i = wp.1[k] as usize;
+                let ratio = t.delta / t.r;
+                if ratio > st.worst.0 {
+                    st.worst = (ratio, k, i, w);
+                }
+                force[i - lo] += c.force;
+                if law.tangential {
+                    torque[i - lo] -= t.dist * wall.normal.cross(c.tangential);
+                }
+                // SAFETY: block i / WALL_BLOCK of grain i in [lo, hi) is this call's alone.
+                let sum = unsafe { &mut *out.sums.add(w * out.blocks + i / WALL_BLOCK) };
+                sum.force -= c.force;
+                sum.normal += c.normal;
+                sum.tangential += c.tangential.length();
+                st.contacts += 1;
+                st.sliding += c.sliding as usize;
+                if out.record {
+                    // SAFETY: as for the history.
+                    unsafe {
+                        *out.rec_force.add(k) = c.force;
+                        *out.rec_normal.add(k) = c.normal;
+                    }
+                }
+            }
+            k0 = k1;
         }
     }
     st
@@ -2013,26 +2121,35 @@ fn block_pass(
     }
 }
 
-/// Compiles [`block_pass_lanes`] over [`A4`] with the given target features.
-macro_rules! wide_block_pass {
-    ($name:ident, $features:literal) => {
+/// Compiles the lane function `$lanes` over [`A4`] as `$name`, with the target features
+/// `$features` (the caller checks them at run time, see [`Kernel`]).
+macro_rules! wide {
+    ($name:ident, $features:literal, $lanes:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        unsafe fn $name(
-            kin: &Kin,
-            law: &Law,
-            a: &[u32],
-            b: &[u32],
-            range: (usize, usize, usize, usize),
-            out: RangeOut,
-            ahead: &[Ahead],
-        ) -> PassStats {
-            block_pass_lanes::<A4>(kin, law, a, b, range, out, ahead)
+        #[allow(clippy::too_many_arguments, unused_unsafe)]
+        unsafe fn $name($($arg: $ty),*) -> $ret {
+            // SAFETY: the caller's contract is that of `$lanes`.
+            unsafe { $lanes::<A4>($($arg),*) }
         }
     };
 }
-wide_block_pass!(block_pass_avx512vl, "avx2,avx512f,avx512vl,avx512dq");
-wide_block_pass!(block_pass_avx2, "avx2");
+/// The wide compilations of the pair pass and the wall pass.
+macro_rules! wide_passes {
+    ($($features:literal: $block:ident, $wall:ident;)*) => {$(
+        wide!($block, $features, block_pass_lanes(
+            kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
+        ) -> PassStats);
+        wide!($wall, $features, wall_pass_lanes(
+            kin: &Kin, law: &Law, walls: &[Wall], wall_params: &[PairParams], wp: (&[u32], &[u32]), spans: &[(u32, u32)],
+            lo: usize, force: &mut [Vec3], torque: &mut [Vec3], out: WallOut
+        ) -> WallStats);
+    )*};
+}
+wide_passes! {
+    "avx2,avx512f,avx512vl,avx512dq": block_pass_avx512vl, wall_pass_avx512vl;
+    "avx2": block_pass_avx2, wall_pass_avx2;
+}
 
 /// The block pass, round by round of [`CHUNK`] pairs: find the touching pairs (dropping the
 /// history of the others), evaluate them four at a time with [`pair_geometry`] and
@@ -2536,5 +2653,103 @@ fn rename(e: Error, n: usize, k: usize) -> Error {
             Error::InvalidParameter { name: format!("material[{k}].{name}"), value, valid }
         }
         e => e,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lane passes against one contact at a time: on a settled packing of two materials (one
+    /// frictionless, one stiffer) against five walls, with histories built up, the pair pass and
+    /// the wall pass give the forces, torques, histories and wall sums of [`eval_pair_observed`]
+    /// and [`eval_wall`] summed in list order, bit for bit, on every kernel this processor has.
+    #[test]
+    fn lane_passes_equal_one_contact_at_a_time() {
+        let grains = crate::scene::packing::parse_packing(include_str!("../../tests/data/packing-500.txt")).unwrap();
+        let mut b = WorldBuilder::new(WorldConfig { checkpoint_interval: 0, ..Default::default() });
+        let rough = b.material(Material { friction: 0.5, restitution: 0.5, ..Default::default() });
+        let smooth = b.material(Material { friction: 0.0, youngs_modulus: 3e7, restitution: 0.7, ..Default::default() });
+        for (k, (x, r)) in grains.iter().enumerate() {
+            b.grain(*x, *r, if k % 3 == 0 { smooth } else { rough });
+        }
+        b.walls = super::super::walls::open_box(0.02, 0.02, 0.3);
+        let mut w = b.build().unwrap();
+        w.run(300).unwrap();
+        assert!(w.stats().contacts > 300, "{} contacts", w.stats().contacts);
+        assert!(w.s.pairs.hist.iter().filter(|h| **h != Vec3::ZERO).count() > 150);
+        assert!(w.s.wall_pairs.hist.iter().filter(|h| **h != Vec3::ZERO).count() > 50);
+
+        let p = &w.s.particles;
+        let n = p.len();
+        let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
+        let law = |wide| Law {
+            params: &w.pair_params,
+            nm: w.materials.len(),
+            model: &w.config.model,
+            dt: w.config.dt,
+            tangential: w.tangential,
+            skip_frictionless: true,
+            wide,
+        };
+        let (pairs, wp) = (&w.s.pairs, &w.s.wall_pairs);
+        let blocks = n.div_ceil(WALL_BLOCK);
+        // One contact at a time.
+        let scalar = law(false);
+        let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
+        let mut sums = vec![WallSum::default(); w.s.walls.len() * blocks];
+        for k in 0..pairs.len() {
+            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+            if let Some(o) = eval_pair_observed(&kin, &scalar, &kin.grain(i), j, &mut h[k], &mut NoObserver) {
+                f[i] += o.force;
+                t[i] -= o.ti;
+                f[j] -= o.force;
+                t[j] -= o.tj;
+            }
+        }
+        for k in 0..wp.len() {
+            let (wi, i) = (wp.a[k] as usize, wp.b[k] as usize);
+            let (wall, pp) = (&w.s.walls[wi], &w.wall_params[wi * w.materials.len() + p.material[i] as usize]);
+            if let Some((c, dist, _)) =
+                eval_wall(wall, i, &kin, pp, scalar.model, scalar.dt, &mut wh[k], scalar.tangent_for(pp), &mut NoObserver)
+            {
+                f[i] += c.force;
+                t[i] -= dist * wall.normal.cross(c.tangential);
+                let s = &mut sums[wi * blocks + i / WALL_BLOCK];
+                s.force -= c.force;
+                s.normal += c.normal;
+                s.tangential += c.tangential.length();
+            }
+        }
+        // The passes, on each kernel.
+        // The first entry whose bits differ, if any.
+        let differ = |a: &[Vec3], b: &[Vec3]| {
+            let bits = |v: &Vec3| [v.x, v.y, v.z].map(f64::to_bits);
+            (0..a.len().max(b.len())).find(|&k| a.get(k).map(bits) != b.get(k).map(bits)).map(|k| (k, a.get(k).copied(), b.get(k).copied()))
+        };
+        for wide in [false, true] {
+            let law = law(wide);
+            let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
+            let mut lsums = vec![WallSum::default(); sums.len()];
+            let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
+            block_pass(&kin, &law, &pairs.a, &pairs.b, (0, n, 0, pairs.len()), out, &[]);
+            let out = WallOut {
+                hist: lwh.as_mut_ptr(),
+                rec_force: std::ptr::null_mut(),
+                rec_normal: std::ptr::null_mut(),
+                record: false,
+                sums: lsums.as_mut_ptr(),
+                blocks,
+            };
+            // SAFETY: one call over the whole list; the pointers are into live vectors of the
+            // list's and the sums' lengths.
+            unsafe { wall_pass(&kin, &law, &w.s.walls, &w.wall_params, (&wp.a, &wp.b), &[(0, wp.len() as u32)], 0, &mut lf, &mut lt, out) };
+            let kernel = format!("{:?}", Kernel::for_cpu(wide));
+            assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
+            assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
+            assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
+            assert_eq!(differ(&lwh, &wh), None, "wall histories, {kernel}");
+            assert_eq!(lsums, sums, "wall sums, {kernel}");
+        }
     }
 }
