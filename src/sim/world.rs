@@ -1610,6 +1610,11 @@ pub(crate) struct PairOut {
     sliding: bool,
 }
 
+impl PairOut {
+    /// The contribution of a pair that does not touch.
+    const ZERO: PairOut = PairOut { force: Vec3::ZERO, ti: Vec3::ZERO, tj: Vec3::ZERO, normal: 0.0, ratio: 0.0, sliding: false };
+}
+
 /// The first grain of a pair, loaded once for all its pairs (the list is sorted by i).
 #[derive(Clone, Copy)]
 pub(crate) struct Grain {
@@ -2245,13 +2250,14 @@ fn block_pass_lanes<L: Wide>(
         // 3. Forces and torques to the grains, in pair order.
         for k in k0..k1 {
             let (i, j) = (a[k] as usize, b[k] as usize);
+            // By reference: the fields read below, not the whole result, are loaded.
             let o = if j >= hi {
-                let o = ahead[next_ahead];
+                let o = &ahead[next_ahead];
                 next_ahead += 1;
                 st.contacts += o.is_some() as usize;
-                o.unwrap_or_default()
+                o.as_ref().unwrap_or(&PairOut::ZERO)
             } else {
-                outs[slot[k - k0] as usize]
+                &outs[slot[k - k0] as usize]
             };
             if o.ratio > st.worst.0 {
                 st.worst = (o.ratio, i, j);
