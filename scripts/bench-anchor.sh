@@ -1,19 +1,46 @@
 #!/usr/bin/env bash
-# Side-by-side throughput in one run: LIGGGHTS (Debian package, via ../shared/anchors/bench.sh) and
-# grainlab on the same settled packing, then grainlab's scaling from 2,000 to 160,000 grains.
-#   scripts/bench-anchor.sh [STEPS]
-# Prints JSON lines (grainlab) and ANCHOR lines (LIGGGHTS); compare as ratios of one run.
+# Side-by-side throughput: LIGGGHTS (Debian package, via ../shared/anchors/bench.sh) and grainlab
+# on the same settled packing, then grainlab's scaling from 2,000 to 160,000 grains.
+#   scripts/bench-anchor.sh [STEPS] [ROUNDS]
+# Runs ROUNDS rounds (default 3). Each round runs every case once, back to back, so the ratios of
+# one round are measured under the same load; on a shared machine the load changes from round to
+# round. Prints every JSON line (grainlab) and ANCHOR line (LIGGGHTS) as it comes, then a summary:
+# each round's ratios, and the best (least disturbed) round's figures.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=${1:-2000}
+rounds=${2:-3}
 shared=../shared
 cargo build --release --quiet
+out=$(mktemp); trap 'rm -f "$out"' EXIT
+tag() { sed "s/^/$1 /" | tee -a "$out"; }
 gl() { ./target/release/grainlab bench "$@"; }
-"$shared/anchors/bench.sh" liggghts "$shared/packings/silo-10000.txt" "$steps" 1
-gl --packing "$shared/packings/silo-10000.txt" --steps "$steps" --threads 1
-gl --packing "$shared/packings/silo-10000.txt" --steps "$steps" --threads 2
-"$shared/anchors/bench.sh" liggghts "$shared/packings/silo-10000.txt" "$steps" 1
-gl --packing "$shared/packings/silo-2000.txt" --steps "$steps" --threads 1
-gl --packing "$shared/packings/silo-10000.txt" --steps $((steps / 4)) --threads 1 --replicate 2x2
-gl --packing "$shared/packings/silo-10000.txt" --steps $((steps / 16)) --threads 1 --replicate 4x4
-gl --packing "$shared/packings/silo-10000.txt" --steps $((steps / 16)) --threads 2 --replicate 4x4
+p10=$shared/packings/silo-10000.txt
+for r in $(seq "$rounds"); do
+  "$shared/anchors/bench.sh" liggghts "$p10" "$steps" 1 | tag "$r liggghts"
+  gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1"
+  gl --packing "$p10" --steps "$steps" --threads 2 | tag "$r 10k-2"
+  gl --packing "$shared/packings/silo-2000.txt" --steps "$steps" --threads 1 | tag "$r 2k-1"
+  gl --packing "$p10" --steps $((steps / 4)) --threads 1 --replicate 2x2 | tag "$r 40k-1"
+  gl --packing "$p10" --steps $((steps / 16)) --threads 1 --replicate 4x4 | tag "$r 160k-1"
+  gl --packing "$p10" --steps $((steps / 16)) --threads 2 --replicate 4x4 | tag "$r 160k-2"
+done
+python3 - "$out" <<'PY'
+import json, sys
+runs = {}
+for line in open(sys.argv[1]):
+    r, case, rest = line.split(" ", 2)
+    if case == "liggghts":
+        psps = float(rest.split("psps=")[1])
+    else:
+        psps = json.loads(rest)["particle_steps_per_s"]
+    runs.setdefault(int(r), {})[case] = psps
+ns = lambda psps: 1e9 / psps
+print("\nround | LIGGGHTS psps | grainlab 1 thread (x LIGGGHTS) | 2 threads (x 1 thread) | ns per particle-step 2k / 10k / 40k / 160k (160k/2k) | 160k 2 threads (x 1 thread)")
+for r, c in sorted(runs.items()):
+    print(f"{r} | {c['liggghts']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1']:.2f}) | "
+          f"{ns(c['2k-1']):.0f} / {ns(c['10k-1']):.0f} / {ns(c['40k-1']):.0f} / {ns(c['160k-1']):.0f} ({c['2k-1'] / c['160k-1']:.2f}) | "
+          f"{c['160k-2']:.3g} ({c['160k-2'] / c['160k-1']:.2f})")
+best = max(runs, key=lambda r: runs[r]["liggghts"])
+print(f"least disturbed round (fastest LIGGGHTS): {best}")
+PY
