@@ -1092,7 +1092,7 @@ impl World {
             sums: self.wall_sums.as_mut_ptr(),
             blocks,
         };
-        let walls = (&s.walls[..], &self.wall_params[..], (&wp.a[..], &wp.b[..]), wall_out);
+        let walls = WallJob { walls: &s.walls, params: &self.wall_params, list: (&wp.a, &wp.b), out: wall_out };
         let (stats, wall_stats, wall_seconds) = if self.par.active() {
             self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record, walls, self.config.timing)
         } else {
@@ -1106,10 +1106,10 @@ impl World {
             };
             let st = block_pass(&kin, &law, &pairs.a, &pairs.b, (0, kin.x.len(), 0, np), out, &[]);
             self.timers.contacts += sw.lap();
-            let nw = walls.2.0.len() as u32;
+            let nw = walls.list.0.len() as u32;
             // SAFETY: one pass over the whole list and every block; `wall_out` points into the
             // wall list's history and records and into `wall_sums`, all alive and sized.
-            let ws = unsafe { wall_pass(&kin, &law, walls.0, walls.1, walls.2, &[(0, nw)], 0, &mut p.force, &mut p.torque, wall_out) };
+            let ws = unsafe { wall_pass(&kin, &law, walls, &[(0, nw)], 0, &mut p.force, &mut p.torque) };
             self.timers.walls += sw.lap();
             (st, ws, 0.0)
         };
@@ -1893,35 +1893,43 @@ pub(crate) struct WallOut {
 unsafe impl Send for WallOut {}
 unsafe impl Sync for WallOut {}
 
-/// The wall contacts of grains [lo, hi): list entries `spans` (each of a single wall, grains
-/// ascending). Adds each contact's force and torque to the grain (`force`, `torque` start at
-/// grain lo), after the grain's pair forces, in list order, as the serial pass does, and to the
-/// sums of its (wall, block).
+/// What a wall pass reads and where it writes, shared by the threads: the walls, the pair types
+/// by (wall, material), the grain–wall list (wall, grain), sorted by wall then grain.
+#[derive(Clone, Copy)]
+pub(crate) struct WallJob<'a> {
+    walls: &'a [Wall],
+    params: &'a [PairParams],
+    list: (&'a [u32], &'a [u32]),
+    out: WallOut,
+}
+
+/// The wall contacts of grains [lo, hi): the list entries in `spans` (ranges of the list, each
+/// holding only grains of [lo, hi)). Adds each contact's force and torque to the grain (`force`,
+/// `torque` start at grain lo), after the grain's pair forces, in list order, as the serial pass
+/// does, and to the sums of its (wall, block).
+///
+/// Runs [`wall_pass_lanes`] compiled for the processor's widest registers (see [`Kernel`]).
 ///
 /// # Safety
 /// The list indices in `spans` and the blocks of the grains [lo, hi) are written by this call
-/// alone while it runs, and `out` points into live slices of the list's and the sums' lengths.
-#[allow(clippy::too_many_arguments)]
+/// alone while it runs, and `job.out` points into live slices of the list's and the sums' lengths.
 unsafe fn wall_pass(
     kin: &Kin,
     law: &Law,
-    walls: &[Wall],
-    wall_params: &[PairParams],
-    wp: (&[u32], &[u32]),
+    job: WallJob,
     spans: &[(u32, u32)],
     lo: usize,
     force: &mut [Vec3],
     torque: &mut [Vec3],
-    out: WallOut,
 ) -> WallStats {
     // SAFETY: `for_cpu` found the features the wide compilations need; the rest is the caller's.
     unsafe {
         match Kernel::for_cpu(law.wide) {
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512vl => wall_pass_avx512vl(kin, law, walls, wall_params, wp, spans, lo, force, torque, out),
+            Kernel::Avx512vl => wall_pass_avx512vl(kin, law, job, spans, lo, force, torque),
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => wall_pass_avx2(kin, law, walls, wall_params, wp, spans, lo, force, torque, out),
-            Kernel::Baseline => wall_pass_lanes::<F4>(kin, law, walls, wall_params, wp, spans, lo, force, torque, out),
+            Kernel::Avx2 => wall_pass_avx2(kin, law, job, spans, lo, force, torque),
+            Kernel::Baseline => wall_pass_lanes::<F4>(kin, law, job, spans, lo, force, torque),
         }
     }
 }
@@ -1934,19 +1942,16 @@ unsafe fn wall_pass(
 /// # Safety
 /// As for [`wall_pass`].
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 unsafe fn wall_pass_lanes<L: Wide>(
     kin: &Kin,
     law: &Law,
-    walls: &[Wall],
-    wall_params: &[PairParams],
-    wp: (&[u32], &[u32]),
+    job: WallJob,
     spans: &[(u32, u32)],
     lo: usize,
     force: &mut [Vec3],
     torque: &mut [Vec3],
-    out: WallOut,
 ) -> WallStats {
+    let WallJob { walls, params: wall_params, list: wp, out } = job;
     let mut st = WallStats::default();
     let nm = law.nm;
     let params = |w: usize, i: usize| &wall_params[w * nm + kin.material[i] as usize];
@@ -2146,8 +2151,7 @@ macro_rules! wide_passes {
             kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
         ) -> PassStats);
         wide!($wall, $features, wall_pass_lanes(
-            kin: &Kin, law: &Law, walls: &[Wall], wall_params: &[PairParams], wp: (&[u32], &[u32]), spans: &[(u32, u32)],
-            lo: usize, force: &mut [Vec3], torque: &mut [Vec3], out: WallOut
+            kin: &Kin, law: &Law, job: WallJob, spans: &[(u32, u32)], lo: usize, force: &mut [Vec3], torque: &mut [Vec3]
         ) -> WallStats);
     )*};
 }
@@ -2479,7 +2483,7 @@ impl Parallel {
         force: &mut [Vec3],
         torque: &mut [Vec3],
         record: bool,
-        (walls, wall_params, wp, wall_out): (&[Wall], &[PairParams], (&[u32], &[u32]), WallOut),
+        walls: WallJob,
         timing: bool,
     ) -> (PassStats, WallStats, Real) {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
@@ -2564,7 +2568,7 @@ impl Parallel {
                 let mut sw = Stopwatch::start(timing && r == 0);
                 // SAFETY: range r's wall spans and its grains' blocks are its own (ranges are cut
                 // at multiples of WALL_BLOCK; spans hold only the range's grains).
-                let ws = unsafe { wall_pass(kin, law, walls, wall_params, wp, &wall_spans[r], lo, out.force, out.torque, wall_out) };
+                let ws = unsafe { wall_pass(kin, law, walls, &wall_spans[r], lo, out.force, out.torque) };
                 if r == 0 {
                     *wall_time.lock().unwrap_or_else(|e| e.into_inner()) = sw.lap();
                 }
@@ -2704,21 +2708,19 @@ mod tests {
         let scalar = law(false);
         let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
         let mut sums = vec![WallSum::default(); w.s.walls.len() * blocks];
-        for k in 0..pairs.len() {
+        for (k, hk) in h.iter_mut().enumerate() {
             let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
-            if let Some(o) = eval_pair_observed(&kin, &scalar, &kin.grain(i), j, &mut h[k], &mut NoObserver) {
+            if let Some(o) = eval_pair_observed(&kin, &scalar, &kin.grain(i), j, hk, &mut NoObserver) {
                 f[i] += o.force;
                 t[i] -= o.ti;
                 f[j] -= o.force;
                 t[j] -= o.tj;
             }
         }
-        for k in 0..wp.len() {
+        for (k, hk) in wh.iter_mut().enumerate() {
             let (wi, i) = (wp.a[k] as usize, wp.b[k] as usize);
             let (wall, pp) = (&w.s.walls[wi], &w.wall_params[wi * w.materials.len() + p.material[i] as usize]);
-            if let Some((c, dist, _)) =
-                eval_wall(wall, i, &kin, pp, scalar.model, scalar.dt, &mut wh[k], scalar.tangent_for(pp), &mut NoObserver)
-            {
+            if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, scalar.model, scalar.dt, hk, scalar.tangent_for(pp), &mut NoObserver) {
                 f[i] += c.force;
                 t[i] -= dist * wall.normal.cross(c.tangential);
                 let s = &mut sums[wi * blocks + i / WALL_BLOCK];
@@ -2749,7 +2751,8 @@ mod tests {
             };
             // SAFETY: one call over the whole list; the pointers are into live vectors of the
             // list's and the sums' lengths.
-            unsafe { wall_pass(&kin, &law, &w.s.walls, &w.wall_params, (&wp.a, &wp.b), &[(0, wp.len() as u32)], 0, &mut lf, &mut lt, out) };
+            let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
+            unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
             let kernel = format!("{:?}", Kernel::for_cpu(wide));
             assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
             assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
