@@ -948,7 +948,7 @@ impl World {
         let half = 0.5 * dt;
         let tangential = self.tangential;
         let pending = std::mem::take(&mut self.kick_pending);
-        let (bad, (max_disp2, max_step2, max_travel2)) = self.par.map_grains(
+        let (finite, (max_disp2, max_step2, max_travel2)) = self.par.map_grains(
             p.x.len(),
             (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
@@ -960,14 +960,14 @@ impl World {
                     h.kick_drift::<false>(x, v, w, f, t, im, ii, r, xr)
                 }
             },
-            (usize::MAX, (0.0, 0.0, 0.0)),
-            &|a: (usize, (Real, Real, Real)), b: (usize, (Real, Real, Real))| {
-                let ((i, a), (j, b)) = (a, b);
-                (i.min(j), (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)))
+            (true, (0.0, 0.0, 0.0)),
+            &|a: (bool, (Real, Real, Real)), b: (bool, (Real, Real, Real))| {
+                let ((fa, a), (fb, b)) = (a, b);
+                (fa & fb, (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)))
             },
         );
-        if bad != usize::MAX {
-            return Err((false, format!("grain {bad} reached a non-finite velocity")));
+        if !finite {
+            return Err((false, non_finite(p)));
         }
         let travel_limit = self.config.guard.max_travel_ratio;
         if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
@@ -1029,17 +1029,17 @@ impl World {
         let mut sw = Stopwatch::start(self.config.timing);
         let p = &mut self.s.particles;
         let h = KickDrift { half, dt, g, tangential: self.tangential };
-        let bad = self.par.map_grains(
+        let finite = self.par.map_grains(
             p.x.len(),
             (&mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..]),
             &|(v, w), (f, t, im, ii)| h.kick(v, w, f, t, im, ii),
-            usize::MAX,
-            &|a: usize, b: usize| a.min(b),
+            true,
+            &|a: bool, b: bool| a & b,
         );
         self.timers.integration += sw.lap();
-        if bad != usize::MAX {
-            return Err((true, format!("grain {bad} reached a non-finite velocity")));
+        if !finite {
+            return Err((true, non_finite(p)));
         }
         if self.s.ledger.is_some() {
             self.audit_finish(dt);
@@ -1437,6 +1437,12 @@ impl World {
     }
 }
 
+/// The guard's message for a velocity that is no longer finite, naming the first such grain.
+fn non_finite(p: &Particles) -> String {
+    let i = (0..p.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
+    format!("grain {i} reached a non-finite velocity")
+}
+
 /// The velocity-Verlet updates of a slice of grains (half-kicks v += ½Δt (f/m + g),
 /// ω += ½Δt τ/I, and the drift x += Δt v), each written once so that the fused pass does the very
 /// operations of the separate ones.
@@ -1473,8 +1479,8 @@ impl KickDrift {
 
     /// This step's first half-kick and drift; with `PENDING`, the last step's second half-kick
     /// first, in the same pass over the grains (the very operations of [`KickDrift::kick`], then
-    /// of this without it). Returns the first grain whose velocity was not finite after that
-    /// second half-kick (usize::MAX if none, as always without `PENDING`), and the travel.
+    /// of this without it). Returns whether every velocity was finite after that second
+    /// half-kick (always true without `PENDING`), and the travel.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn kick_drift<const PENDING: bool>(
@@ -1488,8 +1494,8 @@ impl KickDrift {
         ii: &[Real],
         r: &[Real],
         x_ref: &[glam::Vec3],
-    ) -> (usize, Travel) {
-        let mut bad = usize::MAX;
+    ) -> (bool, Travel) {
+        let mut finite = true;
         let mut tr = (0.0, 0.0, 0.0);
         for i in 0..x.len() {
             let dv = self.dv(f[i], im[i]);
@@ -1500,9 +1506,7 @@ impl KickDrift {
                 if self.tangential {
                     wi += dw;
                 }
-                if bad == usize::MAX && !(vi.is_finite() && wi.is_finite()) {
-                    bad = i;
-                }
+                finite &= vi.is_finite() & wi.is_finite();
             }
             vi += dv;
             v[i] = vi;
@@ -1511,14 +1515,14 @@ impl KickDrift {
             }
             self.drift(&mut x[i], x_ref[i], vi, r[i], &mut tr);
         }
-        (bad, tr)
+        (finite, tr)
     }
 
-    /// Second half-kick; returns the first grain whose velocity is not finite (usize::MAX if none).
+    /// Second half-kick; returns whether every velocity stayed finite.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn kick(&self, v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real]) -> usize {
-        let mut bad = usize::MAX;
+    fn kick(&self, v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real]) -> bool {
+        let mut finite = true;
         for i in 0..v.len() {
             let vi = v[i] + self.dv(f[i], im[i]);
             v[i] = vi;
@@ -1526,11 +1530,9 @@ impl KickDrift {
             if self.tangential {
                 w[i] = wi;
             }
-            if bad == usize::MAX && !(vi.is_finite() && wi.is_finite()) {
-                bad = i;
-            }
+            finite &= vi.is_finite() & wi.is_finite();
         }
-        bad
+        finite
     }
 }
 
