@@ -185,47 +185,6 @@ fn unstable_run_stops_and_keeps_the_last_good_state() {
     assert!(w.step().is_err(), "the failing step fails again");
 }
 
-/// `run(n)` does the second half-kick of each step in one pass with the next step's first
-/// half-kick; it must give the bits of `n` single steps: with and without friction, on 1 and 2
-/// threads, across checkpoints (every 37 steps) and chunks of odd length, and when a run fails
-/// (the same failing step, the same state kept).
-#[test]
-fn run_gives_the_bits_of_single_steps() {
-    for (m, threads) in [(frictional(), 1), (frictional(), 2), (Material { friction: 0.0, ..frictional() }, 1)] {
-        let config = WorldConfig { dt: 4e-6, threads, checkpoint_interval: 37, ..Default::default() };
-        let make = || gas_box(7, 1e-3, 2.1e-3, 0.3, 30.0, m.clone(), config.clone(), 13).build().unwrap();
-        let (mut ran, mut stepped) = (make(), make());
-        for n in [1000, 777, 1, 2] {
-            ran.run(n).unwrap();
-        }
-        for _ in 0..1780 {
-            stepped.step().unwrap();
-        }
-        assert_eq!(ran.steps(), stepped.steps());
-        assert_eq!(ran.state_hash(), stepped.state_hash(), "threads {threads}, friction {}", m.friction);
-        let walls = |w: &World| w.walls().iter().map(|w| (w.force.y.to_bits(), w.normal_force_sum.to_bits())).collect::<Vec<_>>();
-        assert_eq!(walls(&ran), walls(&stepped));
-    }
-    // A run past its stability limit: `run` fails at the step where single steps fail.
-    let config = WorldConfig {
-        dt: 1.5e-4,
-        gravity: Vec3::ZERO,
-        guard: Guard { check_time_step: false, ..Default::default() },
-        checkpoint_interval: 64,
-        ..Default::default()
-    };
-    let make = || gas_box(5, 1e-3, 2.02e-3, 2.0, 0.0, frictional(), config.clone(), 9).build().unwrap();
-    let (mut ran, mut stepped) = (make(), make());
-    let Err(Error::Unstable { step: ran_at, .. }) = ran.run(100_000) else { panic!("the guard fired") };
-    let stepped_at = (0..100_000).find_map(|_| match stepped.step() {
-        Err(Error::Unstable { step, .. }) => Some(step),
-        _ => None,
-    });
-    assert_eq!(Some(ran_at), stepped_at);
-    assert_eq!(ran.steps(), ran_at - 1);
-    assert_eq!(ran.state_hash(), stepped.state_hash());
-}
-
 #[test]
 fn frictionless_world_skips_rotation() {
     let m = Material { friction: 0.0, ..Default::default() };

@@ -359,10 +359,6 @@ pub struct World {
     par: Parallel,
     /// Per (wall, block of grains), this step's sums of the wall's contacts (see [`WallSum`]).
     wall_sums: Vec<WallSum>,
-    /// Whether the last step's second half-kick is still to be done: only between two steps of
-    /// one [`World::run`], which does it together with the next step's first half-kick (one pass
-    /// over the grains instead of two). Never true when `run` returns.
-    kick_pending: bool,
 }
 
 /// Builds a world; every parameter is checked in [`WorldBuilder::build`].
@@ -478,7 +474,6 @@ impl World {
             pair_params: Vec::new(),
             wall_params: Vec::new(),
             wall_sums: Vec::new(),
-            kick_pending: false,
             grid: Grid::default(),
             skin: if skin > 0.0 { skin } else { 1e-3 },
             s: State {
@@ -866,43 +861,31 @@ impl World {
     /// Advances one time step. On a guard failure the world is rolled back to the state after the
     /// last good step and [`Error::Unstable`] is returned.
     pub fn step(&mut self) -> Result<()> {
-        self.step_deferring(false)
-    }
-
-    /// Advances `n` steps, stopping at the first error. The same bits as `n` calls of
-    /// [`World::step`]; between two of its steps the second half-kick of the one is done in the
-    /// same pass as the first half-kick of the next.
-    pub fn run(&mut self, n: u64) -> Result<()> {
-        for k in 0..n {
-            self.step_deferring(k + 1 < n)?;
+        if self.config.checkpoint_interval > 0 {
+            let due = match &self.checkpoint {
+                Some(c) => self.s.step - c.step >= self.config.checkpoint_interval,
+                None => true,
+            };
+            if due {
+                self.take_checkpoint();
+            }
         }
-        Ok(())
-    }
-
-    /// [`World::step`]; with `defer`, leaves the second half-kick to the next step (see
-    /// `kick_pending`) unless that step takes a checkpoint or the energy ledger audits the step.
-    fn step_deferring(&mut self, defer: bool) -> Result<()> {
-        if self.checkpoint_due(self.s.step) {
-            debug_assert!(!self.kick_pending, "a checkpoint never holds a pending kick");
-            self.take_checkpoint();
-        }
-        let defer = defer && self.s.ledger.is_none() && !self.checkpoint_due(self.s.step + 1);
-        match self.advance(defer) {
+        let failing = self.s.step + 1;
+        match self.advance() {
             Ok(()) => Ok(()),
-            Err((failing, reason)) => {
+            Err(reason) => {
                 self.rollback_to(failing - 1);
                 Err(Error::Unstable { step: failing, reason })
             }
         }
     }
 
-    /// Whether a step that starts at step `at` takes a checkpoint first.
-    fn checkpoint_due(&self, at: u64) -> bool {
-        self.config.checkpoint_interval > 0
-            && match &self.checkpoint {
-                Some(c) => at - c.step >= self.config.checkpoint_interval,
-                None => true,
-            }
+    /// Advances `n` steps, stopping at the first error.
+    pub fn run(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
     }
 
     fn take_checkpoint(&mut self) {
@@ -916,59 +899,35 @@ impl World {
 
     /// Restores the checkpoint and replays (deterministically) up to `target` steps.
     fn rollback_to(&mut self, target: u64) {
-        self.kick_pending = false;
         if let Some(c) = &self.checkpoint {
             self.s.clone_from(c);
             self.par.rebuild(self.s.particles.len(), &self.s.pairs, &self.s.wall_pairs);
             while self.s.step < target {
-                if self.advance(false).is_err() {
+                if self.advance().is_err() {
                     break; // cannot happen: these steps succeeded before
                 }
             }
         }
     }
 
-    /// One velocity-Verlet step without rollback; with `defer`, its second half-kick is left
-    /// pending (see `kick_pending`). Err carries the failing step and the guard's reason.
-    fn advance(&mut self, defer: bool) -> std::result::Result<(), (u64, String)> {
-        let step = self.s.step + 1;
-        self.advance_inner(defer).map_err(|(own, reason)| (if own { step } else { step - 1 }, reason))
-    }
-
-    /// [`World::advance`]; Err's flag says whether the error is this step's (else it is the
-    /// pending second half-kick's, of the step before).
-    fn advance_inner(&mut self, defer: bool) -> std::result::Result<(), (bool, String)> {
+    /// One velocity-Verlet step without rollback. Err carries the guard's reason.
+    fn advance(&mut self) -> std::result::Result<(), String> {
         let dt = self.config.dt;
         let g = self.config.gravity;
         let mut sw = Stopwatch::start(self.config.timing);
 
-        // 1. Half-kick and drift, tracking the largest displacement since the last rebuild; the
-        // last step's second half-kick first, in the same pass, when it is pending.
+        // 1. Half-kick and drift, tracking the largest displacement since the last rebuild.
         let p = &mut self.s.particles;
         let half = 0.5 * dt;
         let tangential = self.tangential;
-        let pending = std::mem::take(&mut self.kick_pending);
-        let (finite, (max_disp2, max_step2, max_travel2)) = self.par.map_grains(
+        let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
             p.x.len(),
             (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
-            &|(x, v, w), (f, t, im, ii, r, xr)| {
-                let h = KickDrift { half, dt, g, tangential };
-                if pending {
-                    h.kick_drift::<true>(x, v, w, f, t, im, ii, r, xr)
-                } else {
-                    h.kick_drift::<false>(x, v, w, f, t, im, ii, r, xr)
-                }
-            },
-            (true, (0.0, 0.0, 0.0)),
-            &|a: (bool, (Real, Real, Real)), b: (bool, (Real, Real, Real))| {
-                let ((fa, a), (fb, b)) = (a, b);
-                (fa & fb, (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)))
-            },
+            &|(x, v, w), (f, t, im, ii, r, xr)| kick_drift(x, v, w, f, t, im, ii, r, xr, half, dt, g, tangential),
+            (0.0, 0.0, 0.0),
+            &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
         );
-        if !finite {
-            return Err((false, non_finite(p)));
-        }
         let travel_limit = self.config.guard.max_travel_ratio;
         if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
             let i = (0..p.x.len())
@@ -978,12 +937,10 @@ impl World {
                     ra.total_cmp(&rb)
                 })
                 .unwrap_or(0);
-            return Err((
-                true,
-                format!(
-                    "grain {i} travelled {:.3} of its radius in one step (guard limit {travel_limit}): contacts could be missed",
-                    (dt * p.v[i]).length() / p.radius[i]
-                ),
+            return Err(format!(
+                "grain {i} travelled {:.3} of its radius in one step (guard limit {travel_limit}): \
+                                contacts could be missed",
+                (dt * p.v[i]).length() / p.radius[i]
             ));
         }
         let mut wall_disp: Real = 0.0;
@@ -1014,32 +971,29 @@ impl World {
             l.pair_hist.clone_from(&self.s.pairs.hist);
             l.wall_hist.clone_from(&self.s.wall_pairs.hist);
         }
-        self.forces_pass(dt).map_err(|reason| (true, reason))?;
+        self.forces_pass(dt)?;
         if self.s.ledger.is_some() {
             self.audit(dt);
         }
 
-        // 5. Second half-kick, unless left to the next step's first pass.
-        self.s.time += dt;
-        self.s.step += 1;
-        if defer {
-            self.kick_pending = true;
-            return Ok(());
-        }
+        // 5. Second half-kick.
         let mut sw = Stopwatch::start(self.config.timing);
         let p = &mut self.s.particles;
-        let h = KickDrift { half, dt, g, tangential: self.tangential };
+        let tangential = self.tangential;
         let finite = self.par.map_grains(
             p.x.len(),
             (&mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..]),
-            &|(v, w), (f, t, im, ii)| h.kick(v, w, f, t, im, ii),
+            &|(v, w), (f, t, im, ii)| kick(v, w, f, t, im, ii, half, g, tangential),
             true,
             &|a: bool, b: bool| a & b,
         );
+        self.s.time += dt;
+        self.s.step += 1;
         self.timers.integration += sw.lap();
         if !finite {
-            return Err((true, non_finite(p)));
+            let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
+            return Err(format!("grain {i} reached a non-finite velocity"));
         }
         if self.s.ledger.is_some() {
             self.audit_finish(dt);
@@ -1437,103 +1391,62 @@ impl World {
     }
 }
 
-/// The guard's message for a velocity that is no longer finite, naming the first such grain.
-fn non_finite(p: &Particles) -> String {
-    let i = (0..p.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
-    format!("grain {i} reached a non-finite velocity")
-}
-
-/// The velocity-Verlet updates of a slice of grains (half-kicks v += ½Δt (f/m + g),
-/// ω += ½Δt τ/I, and the drift x += Δt v), each written once so that the fused pass does the very
-/// operations of the separate ones.
-#[derive(Clone, Copy)]
-struct KickDrift {
+/// First half-kick and drift of a slice of grains; returns the largest squared displacement since
+/// the last rebuild, squared step, and squared step over radius².
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn kick_drift(
+    x: &mut [Vec3],
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    f: &[Vec3],
+    t: &[Vec3],
+    im: &[Real],
+    ii: &[Real],
+    r: &[Real],
+    x_ref: &[glam::Vec3],
     half: Real,
     dt: Real,
     g: Vec3,
     tangential: bool,
+) -> (Real, Real, Real) {
+    let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
+    for i in 0..x.len() {
+        let vi = v[i] + half * (f[i] * im[i] + g);
+        v[i] = vi;
+        let dx = dt * vi;
+        let l2 = dx.length_squared();
+        step2 = step2.max(l2);
+        travel2 = travel2.max(l2 / (r[i] * r[i]));
+        x[i] += dx;
+        disp2 = disp2.max((x[i] - x_ref[i].as_dvec3()).length_squared());
+    }
+    if tangential {
+        for i in 0..x.len() {
+            w[i] += half * t[i] * ii[i];
+        }
+    }
+    (disp2, step2, travel2)
 }
 
-/// Largest squared displacement since the last rebuild, squared step, and squared step over R².
-type Travel = (Real, Real, Real);
-
-impl KickDrift {
-    #[inline(always)]
-    fn dv(&self, f: Vec3, im: Real) -> Vec3 {
-        self.half * (f * im + self.g)
+/// Second half-kick of a slice of grains; returns whether every velocity stayed finite.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn kick(v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real], half: Real, g: Vec3, tangential: bool) -> bool {
+    let mut finite = true;
+    for i in 0..v.len() {
+        let vi = v[i] + half * (f[i] * im[i] + g);
+        finite &= vi.is_finite();
+        v[i] = vi;
     }
-    #[inline(always)]
-    fn dw(&self, t: Vec3, ii: Real) -> Vec3 {
-        self.half * t * ii
-    }
-    /// Drifts grain i with velocity `vi` and folds its displacements into `tr`.
-    #[inline(always)]
-    fn drift(&self, x: &mut Vec3, x_ref: glam::Vec3, vi: Vec3, r: Real, tr: &mut Travel) {
-        let dx = self.dt * vi;
-        let l2 = dx.length_squared();
-        tr.1 = tr.1.max(l2);
-        tr.2 = tr.2.max(l2 / (r * r));
-        *x += dx;
-        tr.0 = tr.0.max((*x - x_ref.as_dvec3()).length_squared());
-    }
-
-    /// This step's first half-kick and drift; with `PENDING`, the last step's second half-kick
-    /// first, in the same pass over the grains (the very operations of [`KickDrift::kick`], then
-    /// of this without it). Returns whether every velocity was finite after that second
-    /// half-kick (always true without `PENDING`), and the travel.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn kick_drift<const PENDING: bool>(
-        &self,
-        x: &mut [Vec3],
-        v: &mut [Vec3],
-        w: &mut [Vec3],
-        f: &[Vec3],
-        t: &[Vec3],
-        im: &[Real],
-        ii: &[Real],
-        r: &[Real],
-        x_ref: &[glam::Vec3],
-    ) -> (bool, Travel) {
-        let mut finite = true;
-        let mut tr = (0.0, 0.0, 0.0);
-        for i in 0..x.len() {
-            let dv = self.dv(f[i], im[i]);
-            let dw = if self.tangential { self.dw(t[i], ii[i]) } else { Vec3::ZERO };
-            let (mut vi, mut wi) = (v[i], w[i]);
-            if PENDING {
-                vi += dv;
-                if self.tangential {
-                    wi += dw;
-                }
-                finite &= vi.is_finite() & wi.is_finite();
-            }
-            vi += dv;
-            v[i] = vi;
-            if self.tangential {
-                w[i] = wi + dw;
-            }
-            self.drift(&mut x[i], x_ref[i], vi, r[i], &mut tr);
-        }
-        (finite, tr)
-    }
-
-    /// Second half-kick; returns whether every velocity stayed finite.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn kick(&self, v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real]) -> bool {
-        let mut finite = true;
+    if tangential {
         for i in 0..v.len() {
-            let vi = v[i] + self.dv(f[i], im[i]);
-            v[i] = vi;
-            let wi = if self.tangential { w[i] + self.dw(t[i], ii[i]) } else { w[i] };
-            if self.tangential {
-                w[i] = wi;
-            }
-            finite &= vi.is_finite() & wi.is_finite();
+            let wi = w[i] + half * t[i] * ii[i];
+            finite &= wi.is_finite();
+            w[i] = wi;
         }
-        finite
     }
+    finite
 }
 
 /// Slices that can be cut into chunks at the same positions.
