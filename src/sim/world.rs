@@ -2097,6 +2097,9 @@ fn block_pass_lanes<L: Wide>(
     // Results of the round's touching pairs by their place in `list`; slot CHUNK stays zero, the
     // result of every pair that does not touch.
     let mut outs = [PairOut::default(); CHUNK + 1];
+    // Their new histories likewise; slot CHUNK stays +0, which drops the history of a pair that
+    // does not touch.
+    let mut new_hist = [Vec3::ZERO; CHUNK + 1];
     let mut list = [0u8; CHUNK];
     let mut slot = [0u8; CHUNK];
     let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
@@ -2125,11 +2128,6 @@ fn block_pass_lanes<L: Wide>(
             list[m] = (k - k0) as u8;
             slot[k - k0] = if t { m as u8 } else { CHUNK as u8 };
             m += t as usize;
-            // The history of a pair that does not touch is dropped (set to +0 bit by bit).
-            let keep = ((t | !inside) as u64).wrapping_neg();
-            let h = &mut hist[k - ks];
-            let z = |c: Real| Real::from_bits(c.to_bits() & keep);
-            *h = Vec3::new(z(h.x), z(h.y), z(h.z));
         }
         st.contacts += m;
         // 2. The touching pairs, four at a time (the last group repeats its last pair), in three
@@ -2156,12 +2154,11 @@ fn block_pass_lanes<L: Wide>(
             res[q] = pair_forces(law, &geo[q], pp, *tang, &mut hs[q], &mut NoObserver);
         }
         for q in 0..groups {
-            let c = lanes_of(q);
             let o = &res[q];
             let (h, force, ti, tj) = (L::vec_to(hs[q]), L::vec_to(o.force), L::vec_to(o.ti), L::vec_to(o.tj));
             let (normal, ratio, sliding) = (o.normal.to_array(), o.ratio.to_array(), L::bits(o.sliding));
             for l in 0..(m - 4 * q).min(4) {
-                hist[k0 + c[l] - ks] = h[l];
+                new_hist[4 * q + l] = h[l];
                 outs[4 * q + l] =
                     PairOut { force: force[l], ti: ti[l], tj: tj[l], normal: normal[l], ratio: ratio[l], sliding: sliding >> l & 1 != 0 };
             }
@@ -2190,6 +2187,7 @@ fn block_pass_lanes<L: Wide>(
                 if tangential {
                     torque[j - lo] -= o.tj;
                 }
+                hist[k - ks] = new_hist[slot[k - k0] as usize];
             }
             st.sliding += o.sliding as usize;
             if record {
