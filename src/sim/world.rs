@@ -1988,7 +1988,7 @@ pub(crate) type Ahead = Option<PairOut>;
 /// Pairs handled per round of a block pass (the touching ones are evaluated four at a time).
 const CHUNK: usize = 64;
 
-/// Which compilation of [`block_pass_lanes`] runs, chosen from the processor (once per pass; the
+/// Which compilation of [`block_pass_lanes`] and [`wall_pass_lanes`] runs, chosen from the processor (once per pass; the
 /// check is cached by the standard library).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kernel {
