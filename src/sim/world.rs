@@ -1988,8 +1988,8 @@ pub(crate) type Ahead = Option<PairOut>;
 /// Pairs handled per round of a block pass (the touching ones are evaluated four at a time).
 const CHUNK: usize = 64;
 
-/// Which compilation of [`block_pass_lanes`] and [`wall_pass_lanes`] runs, chosen from the processor (once per pass; the
-/// check is cached by the standard library).
+/// Which compilation of [`block_pass_lanes`] and [`wall_pass_lanes`] runs, chosen from the
+/// processor (once per pass; the check is cached by the standard library).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kernel {
     /// Four lanes in 256-bit registers, of which AVX-512 VL gives 32 instead of 16, so fewer of
