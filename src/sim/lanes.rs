@@ -198,6 +198,8 @@ pub trait Wide: Lane {
     fn vec_from(v: [Vec3; 4]) -> Self::V;
     /// Lane l to element l.
     fn vec_to(v: Self::V) -> [Vec3; 4];
+    /// The x, y and z components.
+    fn vec_components(v: Self::V) -> [Self; 3];
     /// Bit l set where lane l of `m` is true.
     fn bits(m: Self::Mask) -> u32;
     /// Lane l is `m[l]`.
@@ -326,6 +328,10 @@ impl Wide for F4 {
     #[inline(always)]
     fn vec_from(v: [Vec3; 4]) -> V4 {
         V4 { x: F4([v[0].x, v[1].x, v[2].x, v[3].x]), y: F4([v[0].y, v[1].y, v[2].y, v[3].y]), z: F4([v[0].z, v[1].z, v[2].z, v[3].z]) }
+    }
+    #[inline(always)]
+    fn vec_components(v: V4) -> [F4; 3] {
+        [v.x, v.y, v.z]
     }
     #[inline(always)]
     fn vec_to(v: V4) -> [Vec3; 4] {
@@ -544,6 +550,10 @@ mod avx {
                     z: A4(_mm256_set_pd(v[3].z, v[2].z, v[1].z, v[0].z)),
                 }
             }
+        }
+        #[inline(always)]
+        fn vec_components(v: VA4) -> [A4; 3] {
+            [v.x, v.y, v.z]
         }
         #[inline(always)]
         fn vec_to(v: VA4) -> [Vec3; 4] {

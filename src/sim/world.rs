@@ -1525,11 +1525,6 @@ pub(crate) struct PairOut {
     sliding: bool,
 }
 
-impl PairOut {
-    /// The contribution of a pair that does not touch.
-    const ZERO: PairOut = PairOut { force: Vec3::ZERO, ti: Vec3::ZERO, tj: Vec3::ZERO, normal: 0.0, ratio: 0.0, sliding: false };
-}
-
 /// The first grain of a pair, loaded once for all its pairs (the list is sorted by i).
 #[derive(Clone, Copy)]
 pub(crate) struct Grain {
@@ -2075,10 +2070,44 @@ wide_passes! {
     "avx2": block_pass_avx2, wall_pass_avx2;
 }
 
-/// The block pass, round by round of [`CHUNK`] pairs: find the touching pairs (dropping the
-/// history of the others), evaluate them four at a time with [`pair_geometry`] and
-/// [`pair_forces`] over the lanes `L` ([`A4`] or [`F4`]), then add every pair's force and torques
-/// to its grains in pair order, as one pair at a time would.
+/// The results of one round's touching pairs, by their rank among them, lane vectors stored
+/// whole (four at a time) and read back one pair at a time. `CHUNK + 4` leaves room for the last
+/// group's padding lanes.
+struct RoundOut {
+    force: [[Real; CHUNK + 4]; 3],
+    ti: [[Real; CHUNK + 4]; 3],
+    tj: [[Real; CHUNK + 4]; 3],
+    hist: [[Real; CHUNK + 4]; 3],
+    ratio: [Real; CHUNK + 4],
+    /// Normal force magnitudes, kept only when forces are recorded.
+    normal: [Real; CHUNK + 4],
+}
+
+impl RoundOut {
+    /// Stores group `q`'s lanes of `v` at ranks 4q..4q+4.
+    #[inline(always)]
+    fn put<L: Wide>(dst: &mut [[Real; CHUNK + 4]; 3], q: usize, v: L::V) {
+        let [x, y, z] = L::vec_components(v);
+        dst[0][4 * q..4 * q + 4].copy_from_slice(&x.to_array());
+        dst[1][4 * q..4 * q + 4].copy_from_slice(&y.to_array());
+        dst[2][4 * q..4 * q + 4].copy_from_slice(&z.to_array());
+    }
+    /// Rank `r`'s vector of `src`.
+    #[inline(always)]
+    fn get(src: &[[Real; CHUNK + 4]; 3], r: usize) -> Vec3 {
+        debug_assert!(r < CHUNK);
+        // SAFETY: r < CHUNK (a rank within one round).
+        unsafe { Vec3::new(*src[0].get_unchecked(r), *src[1].get_unchecked(r), *src[2].get_unchecked(r)) }
+    }
+}
+
+/// The block pass, round by round of [`CHUNK`] pairs:
+/// 1. find the touching pairs, and drop the history of the others;
+/// 2. evaluate the touching pairs four at a time with [`pair_geometry`] and [`pair_forces`] over
+///    the lanes `L` ([`A4`] or [`F4`]);
+/// 3. add each touching pair's force and torques to its grains in pair order, as one pair at a
+///    time would. A pair that does not touch is skipped: its contribution is +0, and adding +0 to
+///    a sum that started at +0 leaves every bit as it was (such a sum never becomes −0).
 #[inline(always)]
 fn block_pass_lanes<L: Wide>(
     kin: &Kin,
@@ -2094,40 +2123,58 @@ fn block_pass_lanes<L: Wide>(
     let tangential = law.tangential;
     let mut st = PassStats::default();
     let mut next_ahead = 0;
-    // Results of the round's touching pairs by their place in `list`; slot CHUNK stays zero, the
-    // result of every pair that does not touch.
-    let mut outs = [PairOut::default(); CHUNK + 1];
-    // Their new histories likewise; slot CHUNK stays +0, which drops the history of a pair that
-    // does not touch.
-    let mut new_hist = [Vec3::ZERO; CHUNK + 1];
+    assert!(ke <= a.len() && ke <= b.len() && ke - ks <= hist.len() && hi - lo <= force.len() && hi - lo <= torque.len());
+    assert!(!record || (ke - ks <= rec_force.len() && ke - ks <= rec_normal.len()));
+    let n = kin.x.len();
+    // Raw pointers for the per-pair loops: every index below is checked once by the asserts above
+    // or by the pair list's invariant (grain ids below the grain count, see `eval_pair_observed`),
+    // which the debug asserts recheck.
+    let (pa, pb, ph) = (a.as_ptr(), b.as_ptr(), hist.as_mut_ptr());
+    let (pf, pt) = (force.as_mut_ptr(), torque.as_mut_ptr());
+    // The touching pairs of the round (offsets from k0), and the pairs phase 3 adds: the touching
+    // ones and those evaluated ahead, in pair order.
     let mut list = [0u8; CHUNK];
-    let mut slot = [0u8; CHUNK];
+    let mut apply = [0u8; CHUNK];
+    let mut sink = Vec3::ZERO;
     let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
     let mut geo = [Geometry::<L>::default(); CHUNK / 4];
     let mut hs = [L::V::default(); CHUNK / 4];
-    let mut res = [PairLanes::<L>::default(); CHUNK / 4];
     let mut params = [(LawParams::<L>::default(), L::Mask::default()); CHUNK / 4];
+    let mut res = RoundOut {
+        force: [[0.0; CHUNK + 4]; 3],
+        ti: [[0.0; CHUNK + 4]; 3],
+        tj: [[0.0; CHUNK + 4]; 3],
+        hist: [[0.0; CHUNK + 4]; 3],
+        ratio: [0.0; CHUNK + 4],
+        normal: [0.0; CHUNK + 4],
+    };
     let mut k0 = ks;
     while k0 < ke {
         let k1 = (k0 + CHUNK).min(ke);
-        // 1. Which pairs touch. No branch on the answer (it is unpredictable): a pair that does
-        // not touch takes the zero slot, which adds nothing to the sums below (they start at +0,
-        // and a sum that starts at +0 never becomes −0, so adding ±0 leaves every bit as it was).
-        let mut m = 0;
+        // 1. Which pairs touch, without a branch on the answer (it is unpredictable). The history
+        // of a pair that does not touch is dropped here (a pair evaluated ahead keeps its own,
+        // and a touching pair's is rewritten in phase 3): the store goes to `sink` otherwise.
+        let (mut m, mut na) = (0, 0);
         for k in k0..k1 {
-            let (i, j) = (a[k] as usize, b[k] as usize);
-            debug_assert!(i < kin.x.len() && j < kin.x.len());
-            // SAFETY: pair lists hold grain ids below the grain count (see `eval_pair_observed`).
+            // SAFETY: k < ke ≤ a.len(), b.len() (asserted).
+            let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
+            debug_assert!(i < n && j < n && i >= lo && i < hi);
+            // SAFETY: grain ids are below the grain count.
             let (xi, xj, ri, rj) =
                 unsafe { (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j), *kin.radius.get_unchecked(i), *kin.radius.get_unchecked(j)) };
             let rs = ri + rj;
             let inside = j < hi;
             // Spelled as in `eval_pair_observed` (a NaN distance counts as touching there too).
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            let t = inside & !((xi - xj).length_squared() >= rs * rs);
-            list[m] = (k - k0) as u8;
-            slot[k - k0] = if t { m as u8 } else { CHUNK as u8 };
-            m += t as usize;
+            let touch = !((xi - xj).length_squared() >= rs * rs);
+            let kk = (k - k0) as u8;
+            list[m] = kk;
+            m += (inside & touch) as usize;
+            apply[na] = kk;
+            na += (touch | !inside) as usize;
+            // SAFETY: k − ks < hist.len() (asserted); `sink` is a local.
+            let dst = if inside & !touch { unsafe { ph.add(k - ks) } } else { &mut sink as *mut Vec3 };
+            unsafe { *dst = Vec3::ZERO };
         }
         st.contacts += m;
         // 2. The touching pairs, four at a time (the last group repeats its last pair), in three
@@ -2136,10 +2183,11 @@ fn block_pass_lanes<L: Wide>(
         let lanes_of = |q: usize| -> [usize; 4] { std::array::from_fn(|l| list[(4 * q + l).min(m - 1)] as usize) };
         for q in 0..groups {
             let c = lanes_of(q);
-            let ii: [usize; 4] = std::array::from_fn(|l| a[k0 + c[l]] as usize);
-            let jj: [usize; 4] = std::array::from_fn(|l| b[k0 + c[l]] as usize);
+            // SAFETY: k0 + c[l] < k1 ≤ ke (asserted against the slices' lengths).
+            let ii: [usize; 4] = std::array::from_fn(|l| unsafe { *pa.add(k0 + c[l]) } as usize);
+            let jj: [usize; 4] = std::array::from_fn(|l| unsafe { *pb.add(k0 + c[l]) } as usize);
             geo[q] = pair_geometry(&kin.lanes::<L>(ii, jj));
-            hs[q] = L::vec_from(std::array::from_fn(|l| hist[k0 + c[l] - ks]));
+            hs[q] = L::vec_from(std::array::from_fn(|l| unsafe { *ph.add(k0 + c[l] - ks) }));
             if uniform.is_none() {
                 let p: [&PairParams; 4] =
                     std::array::from_fn(|l| &law.params[kin.material[ii[l]] as usize * law.nm + kin.material[jj[l]] as usize]);
@@ -2151,49 +2199,75 @@ fn block_pass_lanes<L: Wide>(
                 Some(u) => u,
                 None => &params[q],
             };
-            res[q] = pair_forces(law, &geo[q], pp, *tang, &mut hs[q], &mut NoObserver);
-        }
-        for q in 0..groups {
-            let o = &res[q];
-            let (h, force, ti, tj) = (L::vec_to(hs[q]), L::vec_to(o.force), L::vec_to(o.ti), L::vec_to(o.tj));
-            let (normal, ratio, sliding) = (o.normal.to_array(), o.ratio.to_array(), L::bits(o.sliding));
-            for l in 0..(m - 4 * q).min(4) {
-                new_hist[4 * q + l] = h[l];
-                outs[4 * q + l] =
-                    PairOut { force: force[l], ti: ti[l], tj: tj[l], normal: normal[l], ratio: ratio[l], sliding: sliding >> l & 1 != 0 };
+            let o = pair_forces(law, &geo[q], pp, *tang, &mut hs[q], &mut NoObserver);
+            RoundOut::put::<L>(&mut res.force, q, o.force);
+            RoundOut::put::<L>(&mut res.ti, q, o.ti);
+            RoundOut::put::<L>(&mut res.tj, q, o.tj);
+            RoundOut::put::<L>(&mut res.hist, q, hs[q]);
+            res.ratio[4 * q..4 * q + 4].copy_from_slice(&o.ratio.to_array());
+            if record {
+                res.normal[4 * q..4 * q + 4].copy_from_slice(&o.normal.to_array());
             }
+            // The lanes past the last pair repeat it: not counted.
+            let valid = (1u32 << (m - 4 * q).min(4)) - 1;
+            st.sliding += (L::bits(o.sliding) & valid).count_ones() as usize;
         }
         // 3. Forces and torques to the grains, in pair order.
-        for k in k0..k1 {
-            let (i, j) = (a[k] as usize, b[k] as usize);
-            // By reference: the fields read below, not the whole result, are loaded.
-            let o = if j >= hi {
-                let o = &ahead[next_ahead];
+        if record {
+            for k in k0..k1 {
+                rec_force[k - ks] = Vec3::ZERO;
+                rec_normal[k - ks] = 0.0;
+            }
+        }
+        let mut r = 0;
+        for &kk in &apply[..na] {
+            let k = k0 + kk as usize;
+            // SAFETY: k < ke (as in phase 1).
+            let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
+            if j >= hi {
+                // Evaluated ahead (rare): its own history, no force on j here.
+                let o = ahead[next_ahead].as_ref();
                 next_ahead += 1;
-                st.contacts += o.is_some() as usize;
-                o.as_ref().unwrap_or(&PairOut::ZERO)
-            } else {
-                &outs[slot[k - k0] as usize]
-            };
-            if o.ratio > st.worst.0 {
-                st.worst = (o.ratio, i, j);
-            }
-            force[i - lo] += o.force;
-            if tangential {
-                torque[i - lo] -= o.ti;
-            }
-            if j < hi {
-                force[j - lo] -= o.force;
-                if tangential {
-                    torque[j - lo] -= o.tj;
+                if let Some(o) = o {
+                    st.contacts += 1;
+                    if o.ratio > st.worst.0 {
+                        st.worst = (o.ratio, i, j);
+                    }
+                    force[i - lo] += o.force;
+                    if tangential {
+                        torque[i - lo] -= o.ti;
+                    }
+                    st.sliding += o.sliding as usize;
+                    if record {
+                        rec_force[k - ks] = o.force;
+                        rec_normal[k - ks] = o.normal;
+                    }
                 }
-                hist[k - ks] = new_hist[slot[k - k0] as usize];
+                continue;
             }
-            st.sliding += o.sliding as usize;
+            debug_assert!(r < m);
+            // SAFETY: r < m ≤ CHUNK.
+            let ratio = unsafe { *res.ratio.get_unchecked(r) };
+            if ratio > st.worst.0 {
+                st.worst = (ratio, i, j);
+            }
+            let f = RoundOut::get(&res.force, r);
+            // SAFETY: lo ≤ i, j < hi (the range's grains) and hi − lo ≤ force.len(), torque.len()
+            // (asserted).
+            unsafe {
+                *pf.add(i - lo) += f;
+                *pf.add(j - lo) -= f;
+                if tangential {
+                    *pt.add(i - lo) -= RoundOut::get(&res.ti, r);
+                    *pt.add(j - lo) -= RoundOut::get(&res.tj, r);
+                    *ph.add(k - ks) = RoundOut::get(&res.hist, r);
+                }
+            }
             if record {
-                rec_force[k - ks] = o.force;
-                rec_normal[k - ks] = o.normal;
+                rec_force[k - ks] = f;
+                rec_normal[k - ks] = res.normal[r];
             }
+            r += 1;
         }
         k0 = k1;
     }
