@@ -920,11 +920,12 @@ impl World {
         let p = &mut self.s.particles;
         let half = 0.5 * dt;
         let tangential = self.tangential;
+        let wide = self.config.wide_lanes;
         let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
             p.x.len(),
             (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
-            &|(x, v, w), (f, t, im, ii, r, xr)| kick_drift(x, v, w, f, t, im, ii, r, xr, half, dt, g, tangential),
+            &|(x, v, w), (f, t, im, ii, r, xr)| kick_drift(x, v, w, f, t, im, ii, r, xr, half, dt, g, tangential, wide),
             (0.0, 0.0, 0.0),
             &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
         );
@@ -980,11 +981,12 @@ impl World {
         let mut sw = Stopwatch::start(self.config.timing);
         let p = &mut self.s.particles;
         let tangential = self.tangential;
+        let wide = self.config.wide_lanes;
         let finite = self.par.map_grains(
             p.x.len(),
             (&mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..]),
-            &|(v, w), (f, t, im, ii)| kick(v, w, f, t, im, ii, half, g, tangential),
+            &|(v, w), (f, t, im, ii)| kick(v, w, f, t, im, ii, half, g, tangential, wide),
             true,
             &|a: bool, b: bool| a & b,
         );
@@ -1391,8 +1393,18 @@ impl World {
     }
 }
 
+/// The larger of `acc` and `x`, ignoring a NaN `x`: `f64::max(acc, x)` for an `acc` that is
+/// never NaN (the integration's running maxima start at 0), in one compare.
+#[inline(always)]
+fn max_of(acc: Real, x: Real) -> Real {
+    if x > acc { x } else { acc }
+}
+
 /// First half-kick and drift of a slice of grains; returns the largest squared displacement since
 /// the last rebuild, squared step, and squared step over radius².
+///
+/// Runs [`kick_drift_grains`] compiled for AVX2 where the processor has it (see [`Kernel`]): the
+/// same scalar operations either way (no fused multiply–add), so the same bits.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn kick_drift(
@@ -1409,41 +1421,148 @@ fn kick_drift(
     dt: Real,
     g: Vec3,
     tangential: bool,
+    wide: bool,
+) -> (Real, Real, Real) {
+    match Kernel::for_cpu(wide) {
+        // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_drift_avx2(x, v, w, f, t, im, ii, r, x_ref, half, dt, g, tangential) },
+        Kernel::Baseline => kick_drift_grains(x, v, w, f, t, im, ii, r, x_ref, half, dt, g, tangential),
+    }
+}
+
+/// [`kick_drift`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kick_drift_avx2(
+    x: &mut [Vec3],
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    f: &[Vec3],
+    t: &[Vec3],
+    im: &[Real],
+    ii: &[Real],
+    r: &[Real],
+    x_ref: &[glam::Vec3],
+    half: Real,
+    dt: Real,
+    g: Vec3,
+    tangential: bool,
+) -> (Real, Real, Real) {
+    kick_drift_grains(x, v, w, f, t, im, ii, r, x_ref, half, dt, g, tangential)
+}
+
+/// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_drift_grains(
+    x: &mut [Vec3],
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    f: &[Vec3],
+    t: &[Vec3],
+    im: &[Real],
+    ii: &[Real],
+    r: &[Real],
+    x_ref: &[glam::Vec3],
+    half: Real,
+    dt: Real,
+    g: Vec3,
+    tangential: bool,
 ) -> (Real, Real, Real) {
     let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
-    for i in 0..x.len() {
-        let vi = v[i] + half * (f[i] * im[i] + g);
-        v[i] = vi;
+    let n = x.len();
+    let (v, f, im, r, x_ref) = (&mut v[..n], &f[..n], &im[..n], &r[..n], &x_ref[..n]);
+    for (((((x, v), f), im), r), xr) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im).zip(r).zip(x_ref) {
+        let vi = *v + half * (*f * *im + g);
+        *v = vi;
         let dx = dt * vi;
         let l2 = dx.length_squared();
-        step2 = step2.max(l2);
-        travel2 = travel2.max(l2 / (r[i] * r[i]));
-        x[i] += dx;
-        disp2 = disp2.max((x[i] - x_ref[i].as_dvec3()).length_squared());
+        step2 = max_of(step2, l2);
+        travel2 = max_of(travel2, l2 / (r * r));
+        let xi = *x + dx;
+        *x = xi;
+        disp2 = max_of(disp2, (xi - xr.as_dvec3()).length_squared());
     }
     if tangential {
-        for i in 0..x.len() {
-            w[i] += half * t[i] * ii[i];
+        let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
+        for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
+            *w += half * *t * *ii;
         }
     }
     (disp2, step2, travel2)
 }
 
-/// Second half-kick of a slice of grains; returns whether every velocity stayed finite.
+/// Second half-kick of a slice of grains; returns whether every velocity stayed finite. Compiled
+/// for AVX2 where the processor has it, as [`kick_drift`].
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn kick(v: &mut [Vec3], w: &mut [Vec3], f: &[Vec3], t: &[Vec3], im: &[Real], ii: &[Real], half: Real, g: Vec3, tangential: bool) -> bool {
+fn kick(
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    f: &[Vec3],
+    t: &[Vec3],
+    im: &[Real],
+    ii: &[Real],
+    half: Real,
+    g: Vec3,
+    tangential: bool,
+    wide: bool,
+) -> bool {
+    match Kernel::for_cpu(wide) {
+        // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_avx2(v, w, f, t, im, ii, half, g, tangential) },
+        Kernel::Baseline => kick_grains(v, w, f, t, im, ii, half, g, tangential),
+    }
+}
+
+/// [`kick`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kick_avx2(
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    f: &[Vec3],
+    t: &[Vec3],
+    im: &[Real],
+    ii: &[Real],
+    half: Real,
+    g: Vec3,
+    tangential: bool,
+) -> bool {
+    kick_grains(v, w, f, t, im, ii, half, g, tangential)
+}
+
+/// The loop of [`kick`]: v += ½Δt (f/m + g), ω += ½Δt τ/I.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_grains(
+    v: &mut [Vec3],
+    w: &mut [Vec3],
+    f: &[Vec3],
+    t: &[Vec3],
+    im: &[Real],
+    ii: &[Real],
+    half: Real,
+    g: Vec3,
+    tangential: bool,
+) -> bool {
     let mut finite = true;
-    for i in 0..v.len() {
-        let vi = v[i] + half * (f[i] * im[i] + g);
+    let (f, im) = (&f[..v.len()], &im[..v.len()]);
+    for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
+        let vi = *v + half * (*f * *im + g);
         finite &= vi.is_finite();
-        v[i] = vi;
+        *v = vi;
     }
     if tangential {
-        for i in 0..v.len() {
-            let wi = w[i] + half * t[i] * ii[i];
+        let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
+        for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
+            let wi = *w + half * *t * *ii;
             finite &= wi.is_finite();
-            w[i] = wi;
+            *w = wi;
         }
     }
     finite
