@@ -2241,6 +2241,10 @@ fn block_pass_lanes<L: Wide>(
     let record = !rec_force.is_empty();
     let tangential = law.tangential;
     let mut st = PassStats::default();
+    // The largest δ/min(R) so far and its pair's index (usize::MAX: none above 0), and the
+    // counters, in locals (`st` is the return slot, which would be written every pair).
+    let (mut worst, mut worst_k): (Real, usize) = (0.0, usize::MAX);
+    let (mut contacts, mut sliding) = (0, 0);
     let mut next_ahead = 0;
     assert!(ke <= a.len() && ke <= b.len() && ke - ks <= hist.len() && hi - lo <= force.len() && hi - lo <= torque.len());
     assert!(!record || (ke - ks <= rec_force.len() && ke - ks <= rec_normal.len()));
@@ -2287,15 +2291,18 @@ fn block_pass_lanes<L: Wide>(
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let touch = !((xi - xj).length_squared() >= rs * rs);
             let kk = (k - k0) as u8;
-            list[m] = kk;
+            // SAFETY: m ≤ na ≤ k − k0 < CHUNK.
+            unsafe {
+                *list.get_unchecked_mut(m) = kk;
+                *apply.get_unchecked_mut(na) = kk;
+            }
             m += (inside & touch) as usize;
-            apply[na] = kk;
             na += (touch | !inside) as usize;
             // SAFETY: k − ks < hist.len() (asserted); `sink` is a local.
             let dst = if inside & !touch { unsafe { ph.add(k - ks) } } else { &mut sink as *mut Vec3 };
             unsafe { *dst = Vec3::ZERO };
         }
-        st.contacts += m;
+        contacts += m;
         // 2. The touching pairs, four at a time (the last group repeats its last pair), in three
         // sweeps over the groups that each keep few vectors live: geometry, law, results out.
         let groups = m.div_ceil(4);
@@ -2329,7 +2336,7 @@ fn block_pass_lanes<L: Wide>(
             }
             // The lanes past the last pair repeat it: not counted.
             let valid = (1u32 << (m - 4 * q).min(4)) - 1;
-            st.sliding += (L::bits(o.sliding) & valid).count_ones() as usize;
+            sliding += (L::bits(o.sliding) & valid).count_ones() as usize;
         }
         // 3. Forces and torques to the grains, in pair order.
         if record {
@@ -2348,15 +2355,15 @@ fn block_pass_lanes<L: Wide>(
                 let o = ahead[next_ahead].as_ref();
                 next_ahead += 1;
                 if let Some(o) = o {
-                    st.contacts += 1;
-                    if o.ratio > st.worst.0 {
-                        st.worst = (o.ratio, i, j);
+                    contacts += 1;
+                    if o.ratio > worst {
+                        (worst, worst_k) = (o.ratio, k);
                     }
                     force[i - lo] += o.force;
                     if tangential {
                         torque[i - lo] -= o.ti;
                     }
-                    st.sliding += o.sliding as usize;
+                    sliding += o.sliding as usize;
                     if record {
                         rec_force[k - ks] = o.force;
                         rec_normal[k - ks] = o.normal;
@@ -2367,9 +2374,9 @@ fn block_pass_lanes<L: Wide>(
             debug_assert!(r < m);
             // SAFETY: r < m ≤ CHUNK.
             let ratio = unsafe { *res.ratio.get_unchecked(r) };
-            if ratio > st.worst.0 {
-                st.worst = (ratio, i, j);
-            }
+            // Branch-free: the worst pair so far (the first of equals), by its index.
+            worst_k = if ratio > worst { k } else { worst_k };
+            worst = max_of(worst, ratio);
             let f = RoundOut::get(&res.force, r);
             // SAFETY: lo ≤ i, j < hi (the range's grains) and hi − lo ≤ force.len(), torque.len()
             // (asserted).
@@ -2389,6 +2396,10 @@ fn block_pass_lanes<L: Wide>(
             r += 1;
         }
         k0 = k1;
+    }
+    (st.contacts, st.sliding) = (contacts, sliding);
+    if worst_k != usize::MAX {
+        st.worst = (worst, a[worst_k] as usize, b[worst_k] as usize);
     }
     st
 }
