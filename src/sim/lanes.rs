@@ -15,6 +15,9 @@
 use crate::math::{Real, Vec3};
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
 
+// The gathers read a `Vec3` as three consecutive `f64`s.
+const _: () = assert!(std::mem::size_of::<Vec3>() == 3 * std::mem::size_of::<Real>());
+
 /// The 3-vector over a lane type `$s` (mask `$m`), stored by component `x`, `y`, `z`: the
 /// operators and [`LaneVec`] in glam's operand orders.
 macro_rules! lane_vec {
@@ -200,10 +203,51 @@ pub trait Wide: Lane {
     fn vec_to(v: Self::V) -> [Vec3; 4];
     /// The x, y and z components.
     fn vec_components(v: Self::V) -> [Self; 3];
+    /// The vector of components x, y and z.
+    fn vec_of(x: Self, y: Self, z: Self) -> Self::V;
     /// Bit l set where lane l of `m` is true.
     fn bits(m: Self::Mask) -> u32;
     /// Lane l is `m[l]`.
     fn mask_from(m: [bool; 4]) -> Self::Mask;
+    /// Four 32-bit indices.
+    type I: Copy;
+    /// Indices `p[0..4]` (bytes, zero-extended).
+    ///
+    /// # Safety
+    /// `p..p + 4` is readable.
+    unsafe fn idx_bytes(p: *const u8) -> Self::I;
+    /// Lane l is `base[idx[l]]`.
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` is readable.
+    unsafe fn idx_gather(base: *const u32, idx: Self::I) -> Self::I;
+    /// Lane l is `3 idx[l] + c` (the element of component c of `Vec3` number `idx[l]`, counted in
+    /// `f64`s).
+    fn idx_vec3(idx: Self::I, c: u32) -> Self::I;
+    /// The indices as an array.
+    fn idx_array(idx: Self::I) -> [u32; 4];
+    /// Lane l is `base[idx[l]]`: the same values as four loads.
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` is readable, and every index is below 2³¹.
+    unsafe fn gather(base: *const Real, idx: Self::I) -> Self;
+    /// Lane l is `base[idx[l]]` for `Vec3`s.
+    ///
+    /// # Safety
+    /// As for [`Wide::gather`], for the three components of each element.
+    #[inline(always)]
+    unsafe fn gather_vec(base: *const Vec3, idx: Self::I) -> Self::V {
+        // `Vec3` is three `f64`s (x, y, z) without padding.
+        let b = base as *const Real;
+        // SAFETY: the caller's.
+        unsafe {
+            Self::vec_of(
+                Self::gather(b, Self::idx_vec3(idx, 0)),
+                Self::gather(b, Self::idx_vec3(idx, 1)),
+                Self::gather(b, Self::idx_vec3(idx, 2)),
+            )
+        }
+    }
 }
 
 /// Four `f64` lanes.
@@ -334,6 +378,10 @@ impl Wide for F4 {
         [v.x, v.y, v.z]
     }
     #[inline(always)]
+    fn vec_of(x: F4, y: F4, z: F4) -> V4 {
+        V4 { x, y, z }
+    }
+    #[inline(always)]
     fn vec_to(v: V4) -> [Vec3; 4] {
         std::array::from_fn(|l| v.get(l))
     }
@@ -345,6 +393,30 @@ impl Wide for F4 {
     #[inline(always)]
     fn mask_from(m: [bool; 4]) -> M4 {
         M4(m)
+    }
+    type I = [u32; 4];
+    #[inline(always)]
+    unsafe fn idx_bytes(p: *const u8) -> [u32; 4] {
+        // SAFETY: the caller's.
+        std::array::from_fn(|l| unsafe { *p.add(l) } as u32)
+    }
+    #[inline(always)]
+    unsafe fn idx_gather(base: *const u32, idx: [u32; 4]) -> [u32; 4] {
+        // SAFETY: the caller's.
+        std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) })
+    }
+    #[inline(always)]
+    fn idx_vec3(idx: [u32; 4], c: u32) -> [u32; 4] {
+        std::array::from_fn(|l| 3 * idx[l] + c)
+    }
+    #[inline(always)]
+    fn idx_array(idx: [u32; 4]) -> [u32; 4] {
+        idx
+    }
+    #[inline(always)]
+    unsafe fn gather(base: *const Real, idx: [u32; 4]) -> F4 {
+        // SAFETY: the caller's.
+        F4(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
     }
 }
 
@@ -556,6 +628,10 @@ mod avx {
             [v.x, v.y, v.z]
         }
         #[inline(always)]
+        fn vec_of(x: A4, y: A4, z: A4) -> VA4 {
+            VA4 { x, y, z }
+        }
+        #[inline(always)]
         fn vec_to(v: VA4) -> [Vec3; 4] {
             let (x, y, z) = (v.x.to_array(), v.y.to_array(), v.z.to_array());
             std::array::from_fn(|l| Vec3::new(x[l], y[l], z[l]))
@@ -568,6 +644,33 @@ mod avx {
         fn mask_from(m: [bool; 4]) -> MA4 {
             let b = |x: bool| -(x as i64);
             MA4(unsafe { _mm256_castsi256_pd(_mm256_set_epi64x(b(m[3]), b(m[2]), b(m[1]), b(m[0]))) })
+        }
+        // The gathers below are AVX2 instructions: the wide passes enable "avx2".
+        type I = __m128i;
+        #[inline(always)]
+        unsafe fn idx_bytes(p: *const u8) -> __m128i {
+            // SAFETY: the caller's (four readable bytes).
+            unsafe { _mm_cvtepu8_epi32(_mm_cvtsi32_si128((p as *const i32).read_unaligned())) }
+        }
+        #[inline(always)]
+        unsafe fn idx_gather(base: *const u32, idx: __m128i) -> __m128i {
+            // SAFETY: the caller's.
+            unsafe { _mm_i32gather_epi32::<4>(base as *const i32, idx) }
+        }
+        #[inline(always)]
+        fn idx_vec3(idx: __m128i, c: u32) -> __m128i {
+            unsafe { _mm_add_epi32(_mm_add_epi32(_mm_add_epi32(idx, idx), idx), _mm_set1_epi32(c as i32)) }
+        }
+        #[inline(always)]
+        fn idx_array(idx: __m128i) -> [u32; 4] {
+            let mut a = [0u32; 4];
+            unsafe { _mm_storeu_si128(a.as_mut_ptr() as *mut __m128i, idx) };
+            a
+        }
+        #[inline(always)]
+        unsafe fn gather(base: *const Real, idx: __m128i) -> A4 {
+            // SAFETY: the caller's (indices below 2³¹, so the signed offsets are the indices).
+            A4(unsafe { _mm256_i32gather_pd::<8>(base, idx) })
         }
     }
 

@@ -16,7 +16,7 @@ pub use material::{ContactModel, Damping, HistoryRotation, Material, PairParams,
 pub use particles::Particles;
 pub use timers::StageTimes;
 pub use walls::{Wall, open_box};
-pub use world::{CriticalStep, EnergyBalance, EnergyLedger, Guard, Skips, StepStats, World, WorldBuilder, WorldConfig};
+pub use world::{CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, Skips, StepStats, World, WorldBuilder, WorldConfig};
 
 #[doc(hidden)]
 pub use material::damping_beta as damping_beta_for_tests;

@@ -410,6 +410,18 @@ impl WorldBuilder {
     }
 }
 
+/// The most grains a world holds: the pair passes gather grain data by 32-bit signed element
+/// offsets, 3 per `Vec3` (see [`Wide::gather`]).
+pub const MAX_GRAINS: usize = i32::MAX as usize / 3;
+
+/// An error unless `n` ≤ [`MAX_GRAINS`].
+fn check_grain_count(n: usize) -> Result<()> {
+    if n > MAX_GRAINS {
+        return Err(Error::InvalidParameter { name: "grains".into(), value: n.to_string(), valid: format!("at most {MAX_GRAINS}") });
+    }
+    Ok(())
+}
+
 impl World {
     /// Builds a world, checking every parameter, the time step, the container and initial overlaps.
     pub fn new(config: WorldConfig, materials: Vec<Material>, mut particles: Particles, walls: Vec<Wall>) -> Result<World> {
@@ -429,6 +441,7 @@ impl World {
             config.guard.max_initial_overlap >= 0.0 && config.guard.max_initial_overlap < 1.0,
             "0 ≤ ratio < 1",
         )?;
+        check_grain_count(particles.len())?;
         if materials.is_empty() && !particles.is_empty() {
             return Err(Error::InvalidParameter { name: "materials".into(), value: "none".into(), valid: "at least one material".into() });
         }
@@ -812,6 +825,7 @@ impl World {
     /// fraction, inside every wall.
     pub fn add_grain(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, material: u32) -> Result<usize> {
         let n = self.s.particles.len();
+        check_grain_count(n + 1)?;
         check_positive(&format!("grain[{n}].radius"), radius, "m")?;
         check(
             &format!("grain[{n}].material"),
@@ -1656,23 +1670,26 @@ pub(crate) struct Grain {
 }
 
 impl Kin<'_> {
-    /// Pairs (ii[l], jj[l]) as lanes.
+    /// Pairs (vi[l], vj[l]) as lanes, by hardware gathers where the lanes have them: the same
+    /// values as loading them one by one.
+    ///
+    /// # Safety
+    /// Every index is a grain id (below the grain count, which is below 2³¹ / 3).
     #[inline(always)]
-    fn lanes<L: Wide>(&self, ii: [usize; 4], jj: [usize; 4]) -> PairInput<L> {
-        debug_assert!(ii.iter().chain(&jj).all(|&i| i < self.x.len()));
-        // SAFETY: pair lists hold grain ids below the grain count (see `eval_pair_observed`).
-        let at = |s: &[Real], idx: [usize; 4]| L::from_array(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
-        let vat = |s: &[Vec3], idx: [usize; 4]| L::vec_from(std::array::from_fn(|l| unsafe { *s.get_unchecked(idx[l]) }));
-        let diff = |s: &[Vec3]| L::vec_from(std::array::from_fn(|l| unsafe { *s.get_unchecked(ii[l]) - *s.get_unchecked(jj[l]) }));
-        PairInput {
-            d: diff(self.x),
-            dv: diff(self.v),
-            wi: vat(self.omega, ii),
-            wj: vat(self.omega, jj),
-            ri: at(self.radius, ii),
-            rj: at(self.radius, jj),
-            imi: at(self.inv_mass, ii),
-            imj: at(self.inv_mass, jj),
+    unsafe fn lanes_at<L: Wide>(&self, vi: L::I, vj: L::I) -> PairInput<L> {
+        let (x, v, w) = (self.x.as_ptr(), self.v.as_ptr(), self.omega.as_ptr());
+        // SAFETY: the caller's; every field slice has the grain count's length.
+        unsafe {
+            PairInput {
+                d: L::gather_vec(x, vi) - L::gather_vec(x, vj),
+                dv: L::gather_vec(v, vi) - L::gather_vec(v, vj),
+                wi: L::gather_vec(w, vi),
+                wj: L::gather_vec(w, vj),
+                ri: L::gather(self.radius.as_ptr(), vi),
+                rj: L::gather(self.radius.as_ptr(), vj),
+                imi: L::gather(self.inv_mass.as_ptr(), vi),
+                imj: L::gather(self.inv_mass.as_ptr(), vj),
+            }
         }
     }
     #[inline(always)]
@@ -2256,7 +2273,7 @@ fn block_pass_lanes<L: Wide>(
     let (pf, pt) = (force.as_mut_ptr(), torque.as_mut_ptr());
     // The touching pairs of the round (offsets from k0), and the pairs phase 3 adds: the touching
     // ones and those evaluated ahead, in pair order.
-    let mut list = [0u8; CHUNK];
+    let mut list = [0u8; CHUNK + 4];
     let mut apply = [0u8; CHUNK];
     let mut sink = Vec3::ZERO;
     let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
@@ -2306,17 +2323,27 @@ fn block_pass_lanes<L: Wide>(
         // 2. The touching pairs, four at a time (the last group repeats its last pair), in three
         // sweeps over the groups that each keep few vectors live: geometry, law, results out.
         let groups = m.div_ceil(4);
-        let lanes_of = |q: usize| -> [usize; 4] { std::array::from_fn(|l| list[(4 * q + l).min(m - 1)] as usize) };
+        // The last group's lanes past the last pair repeat it.
+        if m > 0 {
+            let last = list[m - 1];
+            list[m..m + 4].fill(last);
+        }
         for q in 0..groups {
-            let c = lanes_of(q);
-            // SAFETY: k0 + c[l] < k1 ≤ ke (asserted against the slices' lengths).
-            let ii: [usize; 4] = std::array::from_fn(|l| unsafe { *pa.add(k0 + c[l]) } as usize);
-            let jj: [usize; 4] = std::array::from_fn(|l| unsafe { *pb.add(k0 + c[l]) } as usize);
-            geo[q] = pair_geometry(&kin.lanes::<L>(ii, jj));
-            hs[q] = L::vec_from(std::array::from_fn(|l| unsafe { *ph.add(k0 + c[l] - ks) }));
+            // SAFETY: list[4q..4q + 4] lies within list (4q < m ≤ CHUNK, and list has CHUNK + 4
+            // entries); its entries are offsets c < k1 − k0 of touching pairs, so k0 + c < ke
+            // (asserted against the slices' lengths), and their grain ids are below the grain
+            // count, which is below 2³¹ / 3 (checked when the world is built).
+            let (vi, vj, h) = unsafe {
+                let c = L::idx_bytes(list.as_ptr().add(4 * q));
+                (L::idx_gather(pa.add(k0), c), L::idx_gather(pb.add(k0), c), L::gather_vec(ph.add(k0 - ks), c))
+            };
+            geo[q] = pair_geometry(&unsafe { kin.lanes_at::<L>(vi, vj) });
+            hs[q] = h;
             if uniform.is_none() {
-                let p: [&PairParams; 4] =
-                    std::array::from_fn(|l| &law.params[kin.material[ii[l]] as usize * law.nm + kin.material[jj[l]] as usize]);
+                let (ii, jj) = (L::idx_array(vi), L::idx_array(vj));
+                let p: [&PairParams; 4] = std::array::from_fn(|l| {
+                    &law.params[kin.material[ii[l] as usize] as usize * law.nm + kin.material[jj[l] as usize] as usize]
+                });
                 params[q] = (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))));
             }
         }
@@ -2785,6 +2812,17 @@ fn rename(e: Error, n: usize, k: usize) -> Error {
 
 #[cfg(test)]
 mod tests {
+    /// The gathers' 32-bit offsets bound the grain count; one more is refused, naming it.
+    #[test]
+    fn grain_count_is_bounded_for_the_gathers() {
+        use super::{MAX_GRAINS, check_grain_count};
+        assert!(check_grain_count(MAX_GRAINS).is_ok());
+        // The last component of the last grain is the largest offset a gather takes.
+        assert!(3 * (MAX_GRAINS - 1) + 2 <= i32::MAX as usize);
+        let e = check_grain_count(MAX_GRAINS + 1).unwrap_err().to_string();
+        assert!(e.contains("grains") && e.contains(&(MAX_GRAINS + 1).to_string()), "{e}");
+    }
+
     use super::*;
 
     /// The lane passes against one contact at a time: on a settled packing of two materials (one
