@@ -935,11 +935,12 @@ impl World {
         let half = 0.5 * dt;
         let tangential = self.tangential;
         let wide = self.config.wide_lanes;
+        let step = KickStep { half, dt, g, tangential };
         let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
             p.x.len(),
             (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
-            &|(x, v, w), (f, t, im, ii, r, xr)| kick_drift(x, v, w, f, t, im, ii, r, xr, half, dt, g, tangential, wide),
+            &|m, r| kick_drift((m, r), step, wide),
             (0.0, 0.0, 0.0),
             &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
         );
@@ -996,11 +997,12 @@ impl World {
         let p = &mut self.s.particles;
         let tangential = self.tangential;
         let wide = self.config.wide_lanes;
+        let step = KickStep { half, dt, g, tangential };
         let finite = self.par.map_grains(
             p.x.len(),
             (&mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..]),
-            &|(v, w), (f, t, im, ii)| kick(v, w, f, t, im, ii, half, g, tangential, wide),
+            &|m, r| kick((m, r), step, wide),
             true,
             &|a: bool, b: bool| a & b,
         );
@@ -1414,76 +1416,73 @@ fn max_of(acc: Real, x: Real) -> Real {
     if x > acc { x } else { acc }
 }
 
+/// A slice of grains as the first half-kick and drift see it: x, v, ω (changed), then f, τ, 1/m,
+/// 1/I, R and the positions at the last rebuild (read).
+type DriftGrains<'a> =
+    ((&'a mut [Vec3], &'a mut [Vec3], &'a mut [Vec3]), (&'a [Vec3], &'a [Vec3], &'a [Real], &'a [Real], &'a [Real], &'a [glam::Vec3]));
+
+/// A slice of grains as the second half-kick sees it: v, ω (changed), then f, τ, 1/m, 1/I (read).
+type KickGrains<'a> = ((&'a mut [Vec3], &'a mut [Vec3]), (&'a [Vec3], &'a [Vec3], &'a [Real], &'a [Real]));
+
+/// The constants of the kicks and the drift.
+#[derive(Clone, Copy)]
+struct KickStep {
+    /// ½Δt (s).
+    half: Real,
+    /// Δt (s).
+    dt: Real,
+    /// Gravity (m/s²).
+    g: Vec3,
+    /// Whether spins are integrated (any friction).
+    tangential: bool,
+}
+
 /// First half-kick and drift of a slice of grains; returns the largest squared displacement since
 /// the last rebuild, squared step, and squared step over radius².
 ///
 /// Runs [`kick_drift_grains`] compiled for AVX2 where the processor has it (see [`Kernel`]): the
 /// same scalar operations either way (no fused multiply–add), so the same bits.
-#[allow(clippy::too_many_arguments)]
 #[inline]
-fn kick_drift(
-    x: &mut [Vec3],
-    v: &mut [Vec3],
-    w: &mut [Vec3],
-    f: &[Vec3],
-    t: &[Vec3],
-    im: &[Real],
-    ii: &[Real],
-    r: &[Real],
-    x_ref: &[glam::Vec3],
-    half: Real,
-    dt: Real,
-    g: Vec3,
-    tangential: bool,
-    wide: bool,
-) -> (Real, Real, Real) {
+fn kick_drift(grains: DriftGrains, step: KickStep, wide: bool) -> (Real, Real, Real) {
     match Kernel::for_cpu(wide) {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_drift_avx2(x, v, w, f, t, im, ii, r, x_ref, half, dt, g, tangential) },
-        Kernel::Baseline => kick_drift_grains(x, v, w, f, t, im, ii, r, x_ref, half, dt, g, tangential),
+        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_drift_avx2(grains, step) },
+        Kernel::Baseline => kick_drift_grains(grains, step),
     }
 }
 
-/// [`kick_drift`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn kick_drift_avx2(
-    x: &mut [Vec3],
-    v: &mut [Vec3],
-    w: &mut [Vec3],
-    f: &[Vec3],
-    t: &[Vec3],
-    im: &[Real],
-    ii: &[Real],
-    r: &[Real],
-    x_ref: &[glam::Vec3],
-    half: Real,
-    dt: Real,
-    g: Vec3,
-    tangential: bool,
-) -> (Real, Real, Real) {
-    kick_drift_grains(x, v, w, f, t, im, ii, r, x_ref, half, dt, g, tangential)
+/// Second half-kick of a slice of grains; returns whether every velocity stayed finite. Compiled
+/// for AVX2 where the processor has it, as [`kick_drift`].
+#[inline]
+fn kick(grains: KickGrains, step: KickStep, wide: bool) -> bool {
+    match Kernel::for_cpu(wide) {
+        // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_avx2(grains, step) },
+        Kernel::Baseline => kick_grains(grains, step),
+    }
 }
 
+/// Compiles the function `$body` for AVX2 as `$name` (the caller checks for AVX2 at run time, see
+/// [`Kernel`]): the same operations, no FMA, so the same bits.
+macro_rules! avx2 {
+    ($name:ident, $body:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn $name($($arg: $ty),*) -> $ret {
+            $body($($arg),*)
+        }
+    };
+}
+avx2!(kick_drift_avx2, kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real));
+avx2!(kick_avx2, kick_grains(grains: KickGrains, step: KickStep) -> bool);
+
 /// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet).
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn kick_drift_grains(
-    x: &mut [Vec3],
-    v: &mut [Vec3],
-    w: &mut [Vec3],
-    f: &[Vec3],
-    t: &[Vec3],
-    im: &[Real],
-    ii: &[Real],
-    r: &[Real],
-    x_ref: &[glam::Vec3],
-    half: Real,
-    dt: Real,
-    g: Vec3,
-    tangential: bool,
+    ((x, v, w), (f, t, im, ii, r, x_ref)): DriftGrains,
+    KickStep { half, dt, g, tangential }: KickStep,
 ) -> (Real, Real, Real) {
     let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
     let n = x.len();
@@ -1508,62 +1507,9 @@ fn kick_drift_grains(
     (disp2, step2, travel2)
 }
 
-/// Second half-kick of a slice of grains; returns whether every velocity stayed finite. Compiled
-/// for AVX2 where the processor has it, as [`kick_drift`].
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn kick(
-    v: &mut [Vec3],
-    w: &mut [Vec3],
-    f: &[Vec3],
-    t: &[Vec3],
-    im: &[Real],
-    ii: &[Real],
-    half: Real,
-    g: Vec3,
-    tangential: bool,
-    wide: bool,
-) -> bool {
-    match Kernel::for_cpu(wide) {
-        // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_avx2(v, w, f, t, im, ii, half, g, tangential) },
-        Kernel::Baseline => kick_grains(v, w, f, t, im, ii, half, g, tangential),
-    }
-}
-
-/// [`kick`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn kick_avx2(
-    v: &mut [Vec3],
-    w: &mut [Vec3],
-    f: &[Vec3],
-    t: &[Vec3],
-    im: &[Real],
-    ii: &[Real],
-    half: Real,
-    g: Vec3,
-    tangential: bool,
-) -> bool {
-    kick_grains(v, w, f, t, im, ii, half, g, tangential)
-}
-
 /// The loop of [`kick`]: v += ½Δt (f/m + g), ω += ½Δt τ/I.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn kick_grains(
-    v: &mut [Vec3],
-    w: &mut [Vec3],
-    f: &[Vec3],
-    t: &[Vec3],
-    im: &[Real],
-    ii: &[Real],
-    half: Real,
-    g: Vec3,
-    tangential: bool,
-) -> bool {
+fn kick_grains(((v, w), (f, t, im, ii)): KickGrains, KickStep { half, g, tangential, .. }: KickStep) -> bool {
     let mut finite = true;
     let (f, im) = (&f[..v.len()], &im[..v.len()]);
     for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
