@@ -201,6 +201,27 @@ fn frictionless_world_skips_rotation() {
     let _ = Particles::default();
 }
 
+/// Friction turned off mid-run leaves no torque behind: every forces pass starts the torques at +0
+/// and, without friction, none writes them, so the last frictional step's torques are gone after
+/// one step and cannot reach the spins when friction is turned back on.
+#[test]
+fn friction_turned_off_live_leaves_no_torque() {
+    let config = WorldConfig { dt: 4e-6, ..Default::default() };
+    let mut w = gas_box(6, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 5).build().unwrap();
+    w.run(400).unwrap();
+    assert!(w.particles().torque.iter().any(|t| *t != Vec3::ZERO), "the frictional run builds torques");
+    w.set_grain_friction(0.0).unwrap();
+    w.set_wall_friction(0.0).unwrap();
+    assert!(!w.tangential_active());
+    w.run(1).unwrap();
+    let zero = |t: &Vec3| [t.x, t.y, t.z].iter().all(|c| c.to_bits() == 0);
+    assert!(w.particles().torque.iter().all(zero), "a frictionless step leaves every torque +0");
+    let spins = w.particles().omega.clone();
+    w.run(50).unwrap();
+    assert_eq!(w.particles().omega, spins, "no spin change without friction");
+    assert!(w.particles().force.iter().any(|f| *f != Vec3::ZERO), "the forces are still there");
+}
+
 /// The parallel pair pass sums each grain's pairs in the serial order: same bits for 1, 2 and 3
 /// threads, with grains poured in mid-run and forces recorded.
 #[test]

@@ -1598,6 +1598,8 @@ impl Law<'_> {
 pub(crate) struct PairOut {
     force: Vec3,
     ti: Vec3,
+    /// Read only for pairs evaluated ahead of their j's range (threads).
+    #[cfg_attr(not(all(feature = "parallel", not(target_arch = "wasm32"))), allow(dead_code))]
     tj: Vec3,
     normal: Real,
     ratio: Real,
