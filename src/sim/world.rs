@@ -2268,8 +2268,9 @@ fn block_pass_lanes<L: Wide>(
             unsafe { *dst = Vec3::ZERO };
         }
         contacts += m;
-        // 2. The touching pairs, four at a time (the last group repeats its last pair), in three
-        // sweeps over the groups that each keep few vectors live: geometry, law, results out.
+        // 2. The touching pairs, four at a time (the last group repeats its last pair), in two
+        // sweeps over the groups that each keep few vectors live: inputs and geometry, then the
+        // law and its results out.
         let groups = m.div_ceil(4);
         // The last group's lanes past the last pair repeat it.
         if m > 0 {
@@ -2302,9 +2303,12 @@ fn block_pass_lanes<L: Wide>(
             };
             let o = pair_forces(law, &geo[q], pp, *tang, &mut hs[q], &mut NoObserver);
             RoundOut::put::<L>(&mut res.force, q, o.force);
-            RoundOut::put::<L>(&mut res.ti, q, o.ti);
-            RoundOut::put::<L>(&mut res.tj, q, o.tj);
-            RoundOut::put::<L>(&mut res.hist, q, hs[q]);
+            // Without friction there are no torques, and phase 3 leaves the histories alone.
+            if tangential {
+                RoundOut::put::<L>(&mut res.ti, q, o.ti);
+                RoundOut::put::<L>(&mut res.tj, q, o.tj);
+                RoundOut::put::<L>(&mut res.hist, q, hs[q]);
+            }
             res.ratio[4 * q..4 * q + 4].copy_from_slice(&o.ratio.to_array());
             if record {
                 res.normal[4 * q..4 * q + 4].copy_from_slice(&o.normal.to_array());
@@ -2760,18 +2764,17 @@ fn rename(e: Error, n: usize, k: usize) -> Error {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     /// The gathers' 32-bit offsets bound the grain count; one more is refused, naming it.
     #[test]
     fn grain_count_is_bounded_for_the_gathers() {
-        use super::{MAX_GRAINS, check_grain_count};
         assert!(check_grain_count(MAX_GRAINS).is_ok());
         // The last component of the last grain is the largest offset a gather takes.
         assert!(3 * (MAX_GRAINS - 1) + 2 <= i32::MAX as usize);
         let e = check_grain_count(MAX_GRAINS + 1).unwrap_err().to_string();
         assert!(e.contains("grains") && e.contains(&(MAX_GRAINS + 1).to_string()), "{e}");
     }
-
-    use super::*;
 
     /// The lane passes against one contact at a time: on a settled packing of two materials (one
     /// frictionless, one stiffer) against five walls, with histories built up, the pair pass and
