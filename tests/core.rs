@@ -342,7 +342,8 @@ fn parallel_integration_gives_the_same_bits() {
 
 /// The pair pass evaluates touching pairs four at a time in vector lanes (AVX2 where the
 /// processor has it); every lane does the scalar operations in the scalar order, so turning the
-/// wide lanes off changes no bit. Checked on three scenes: one material; two materials, one of
+/// wide lanes off changes no bit, whether they load by hardware gathers or one load per lane.
+/// Checked on three scenes: one material; two materials, one of
 /// them frictionless (the per-lane parameter gather, and lanes with and without a tangential
 /// part in one group); and the other branches of the law (force history, rescaled rotation, no
 /// attraction, constant stiffness).
@@ -356,8 +357,8 @@ fn wide_lanes_change_no_bits() {
         tangential_stiffness: TangentialStiffness::Constant(2e3),
         ..Default::default()
     };
-    let run = |wide_lanes: bool, mixed: bool, model: ContactModel| {
-        let config = WorldConfig { dt: 4e-6, wide_lanes, record_forces: true, model, ..Default::default() };
+    let run = |wide_lanes: bool, hardware_gathers: Option<bool>, mixed: bool, model: ContactModel| {
+        let config = WorldConfig { dt: 4e-6, wide_lanes, hardware_gathers, record_forces: true, model, ..Default::default() };
         let mut b = gas_box(8, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 13);
         if mixed {
             b.materials.push(Material { friction: 0.0, youngs_modulus: 3e7, ..frictional() });
@@ -371,7 +372,9 @@ fn wide_lanes_change_no_bits() {
         (w.state_hash(), w.pairs().force.iter().map(|f| f.x.to_bits()).fold(0u64, |h, b| h.rotate_left(5) ^ b), sliding)
     };
     for (mixed, model) in [(false, ContactModel::default()), (true, ContactModel::default()), (true, other)] {
-        let wide = run(true, mixed, model);
-        assert_eq!(wide, run(false, mixed, model), "mixed = {mixed}, model = {model:?}");
+        let narrow = run(false, None, mixed, model);
+        for gathers in [false, true] {
+            assert_eq!(run(true, Some(gathers), mixed, model), narrow, "gathers = {gathers}, mixed = {mixed}, model = {model:?}");
+        }
     }
 }

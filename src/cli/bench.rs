@@ -20,6 +20,7 @@ pub fn bench(
     record: bool,
     no_skips: bool,
     no_wide: bool,
+    gathers: Option<bool>,
 ) -> Result<()> {
     let tiles = replicate
         .split_once('x')
@@ -54,6 +55,7 @@ pub fn bench(
     let mut config = p.config();
     config.record_forces = record;
     config.wide_lanes = !no_wide;
+    config.hardware_gathers = gathers;
     if no_skips {
         config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false };
     }
@@ -91,6 +93,7 @@ pub fn bench(
         "steps": steps,
         "threads": threads,
         "lanes": world.pair_lanes(),
+        "gathers": world.hardware_gathers(),
         "seconds": seconds,
         "particle_steps_per_s": n as f64 * steps as f64 / seconds,
         "contacts_per_particle": (2 * st.contacts + st.wall_contacts) as f64 / n as f64,

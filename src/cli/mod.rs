@@ -63,6 +63,10 @@ pub enum Command {
         /// to measure what they buy.
         #[arg(long)]
         no_wide: bool,
+        /// How the wide pair pass loads grain data: `on` by hardware gathers, `off` one load per
+        /// lane, `auto` whichever measures faster on this processor. The same results.
+        #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
+        gathers: String,
         /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
         #[arg(long, default_value = "1x1")]
         replicate: String,
@@ -149,8 +153,13 @@ pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
-        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips, no_wide } => {
-            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips, no_wide)
+        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips, no_wide, gathers } => {
+            let gathers = match gathers.as_str() {
+                "on" => Some(true),
+                "off" => Some(false),
+                _ => None,
+            };
+            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips, no_wide, gathers)
         }
         Command::Validate { json, only } => return validate_cmd(json, &only),
         #[cfg(feature = "app")]

@@ -209,6 +209,15 @@ pub trait Wide: Lane {
     fn bits(m: Self::Mask) -> u32;
     /// Lane l is `m[l]`.
     fn mask_from(m: [bool; 4]) -> Self::Mask;
+}
+
+/// How a pass loads the elements at four indices into lanes: by hardware gathers
+/// ([`HwGathers`], `vgatherdpd`) or by one load per lane ([`Loads`]). Both give the same values,
+/// so the same bits; which is faster depends on the processor (the gathers are several times
+/// slower than loads where the Gather Data Sampling microcode mitigation is on, as on many
+/// Skylake to Ice Lake servers), so the pass is compiled for both and the faster is chosen at run
+/// time (see [`gathers_pay`]).
+pub trait Gather<L: Wide> {
     /// Four 32-bit indices.
     type I: Copy;
     /// Indices `p[0..4]` (bytes, zero-extended).
@@ -221,32 +230,60 @@ pub trait Wide: Lane {
     /// # Safety
     /// Every `base + idx[l]` is readable.
     unsafe fn idx_gather(base: *const u32, idx: Self::I) -> Self::I;
-    /// Lane l is `3 idx[l] + c` (the element of component c of `Vec3` number `idx[l]`, counted in
-    /// `f64`s).
-    fn idx_vec3(idx: Self::I, c: u32) -> Self::I;
     /// The indices as an array.
     fn idx_array(idx: Self::I) -> [u32; 4];
-    /// Lane l is `base[idx[l]]`: the same values as four loads.
+    /// Lane l is `base[idx[l]]`.
     ///
     /// # Safety
-    /// Every `base + idx[l]` is readable, and every index is below 2³¹.
-    unsafe fn gather(base: *const Real, idx: Self::I) -> Self;
+    /// Every `base + idx[l]` is readable, and every index is below 2³¹ / 3.
+    unsafe fn gather(base: *const Real, idx: Self::I) -> L;
     /// Lane l is `base[idx[l]]` for `Vec3`s.
     ///
     /// # Safety
-    /// As for [`Wide::gather`], for the three components of each element.
+    /// As for [`Gather::gather`].
+    unsafe fn gather_vec(base: *const Vec3, idx: Self::I) -> L::V;
+}
+
+/// Whether the wide pair passes load by hardware gathers on this processor: [`hw_gathers_faster`],
+/// measured once per process (about a millisecond). `false` without AVX2.
+pub fn gathers_pay() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        static PAY: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        // SAFETY: the processor has AVX2.
+        return *PAY.get_or_init(|| unsafe { hw_gathers_faster() });
+    }
+    false
+}
+
+/// One load per lane, for any [`Wide`].
+pub struct Loads;
+
+impl<L: Wide> Gather<L> for Loads {
+    type I = [u32; 4];
     #[inline(always)]
-    unsafe fn gather_vec(base: *const Vec3, idx: Self::I) -> Self::V {
-        // `Vec3` is three `f64`s (x, y, z) without padding.
-        let b = base as *const Real;
+    unsafe fn idx_bytes(p: *const u8) -> [u32; 4] {
         // SAFETY: the caller's.
-        unsafe {
-            Self::vec_of(
-                Self::gather(b, Self::idx_vec3(idx, 0)),
-                Self::gather(b, Self::idx_vec3(idx, 1)),
-                Self::gather(b, Self::idx_vec3(idx, 2)),
-            )
-        }
+        std::array::from_fn(|l| unsafe { *p.add(l) } as u32)
+    }
+    #[inline(always)]
+    unsafe fn idx_gather(base: *const u32, idx: [u32; 4]) -> [u32; 4] {
+        // SAFETY: the caller's.
+        std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) })
+    }
+    #[inline(always)]
+    fn idx_array(idx: [u32; 4]) -> [u32; 4] {
+        idx
+    }
+    #[inline(always)]
+    unsafe fn gather(base: *const Real, idx: [u32; 4]) -> L {
+        // SAFETY: the caller's.
+        L::from_array(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
+    }
+    #[inline(always)]
+    unsafe fn gather_vec(base: *const Vec3, idx: [u32; 4]) -> L::V {
+        // SAFETY: the caller's.
+        L::vec_from(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
     }
 }
 
@@ -394,30 +431,6 @@ impl Wide for F4 {
     fn mask_from(m: [bool; 4]) -> M4 {
         M4(m)
     }
-    type I = [u32; 4];
-    #[inline(always)]
-    unsafe fn idx_bytes(p: *const u8) -> [u32; 4] {
-        // SAFETY: the caller's.
-        std::array::from_fn(|l| unsafe { *p.add(l) } as u32)
-    }
-    #[inline(always)]
-    unsafe fn idx_gather(base: *const u32, idx: [u32; 4]) -> [u32; 4] {
-        // SAFETY: the caller's.
-        std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) })
-    }
-    #[inline(always)]
-    fn idx_vec3(idx: [u32; 4], c: u32) -> [u32; 4] {
-        std::array::from_fn(|l| 3 * idx[l] + c)
-    }
-    #[inline(always)]
-    fn idx_array(idx: [u32; 4]) -> [u32; 4] {
-        idx
-    }
-    #[inline(always)]
-    unsafe fn gather(base: *const Real, idx: [u32; 4]) -> F4 {
-        // SAFETY: the caller's.
-        F4(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
-    }
 }
 
 /// Four 3-vectors, one per lane, stored by component.
@@ -478,7 +491,7 @@ mod tests {
 }
 
 #[cfg(target_arch = "x86_64")]
-pub use avx::{A4, VA4};
+pub use avx::{A4, HwGathers, VA4, hw_gathers_faster};
 
 /// Four lanes in one 256-bit AVX register. Every operation is an `#[inline(always)]` wrapper of an
 /// AVX intrinsic, so it must only run inside a function compiled with AVX enabled
@@ -486,7 +499,7 @@ pub use avx::{A4, VA4};
 /// wrappers and the intrinsics inline into straight vector code held in registers.
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::{Lane, LaneVec, Wide};
+    use super::{Gather, Lane, LaneVec, Wide};
     use crate::math::{Real, Vec3};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
@@ -605,7 +618,7 @@ mod avx {
     impl Wide for A4 {
         #[inline(always)]
         fn from_array(a: [Real; 4]) -> Self {
-            A4(unsafe { _mm256_loadu_pd(a.as_ptr()) })
+            A4(unsafe { _mm256_set_pd(a[3], a[2], a[1], a[0]) })
         }
         #[inline(always)]
         fn to_array(self) -> [Real; 4] {
@@ -645,7 +658,13 @@ mod avx {
             let b = |x: bool| -(x as i64);
             MA4(unsafe { _mm256_castsi256_pd(_mm256_set_epi64x(b(m[3]), b(m[2]), b(m[1]), b(m[0]))) })
         }
-        // The gathers below are AVX2 instructions: the wide passes enable "avx2".
+    }
+
+    /// Hardware gathers (AVX2 `vpgatherdd`, `vgatherdpd`). See [`Gather`](super::Gather).
+    pub struct HwGathers;
+
+    // The gathers are AVX2 instructions: the wide passes enable "avx2".
+    impl Gather<A4> for HwGathers {
         type I = __m128i;
         #[inline(always)]
         unsafe fn idx_bytes(p: *const u8) -> __m128i {
@@ -658,10 +677,6 @@ mod avx {
             unsafe { _mm_i32gather_epi32::<4>(base as *const i32, idx) }
         }
         #[inline(always)]
-        fn idx_vec3(idx: __m128i, c: u32) -> __m128i {
-            unsafe { _mm_add_epi32(_mm_add_epi32(_mm_add_epi32(idx, idx), idx), _mm_set1_epi32(c as i32)) }
-        }
-        #[inline(always)]
         fn idx_array(idx: __m128i) -> [u32; 4] {
             let mut a = [0u32; 4];
             unsafe { _mm_storeu_si128(a.as_mut_ptr() as *mut __m128i, idx) };
@@ -672,6 +687,62 @@ mod avx {
             // SAFETY: the caller's (indices below 2³¹, so the signed offsets are the indices).
             A4(unsafe { _mm256_i32gather_pd::<8>(base, idx) })
         }
+        #[inline(always)]
+        unsafe fn gather_vec(base: *const Vec3, idx: __m128i) -> VA4 {
+            // `Vec3` is three `f64`s (x, y, z) without padding: component c of element i is f64
+            // number 3i + c. Indices below 2³¹ / 3 keep the offsets below 2³¹.
+            let b = base as *const Real;
+            let i3 = unsafe { _mm_add_epi32(_mm_add_epi32(idx, idx), idx) };
+            let at = |c: i32| unsafe { _mm_add_epi32(i3, _mm_set1_epi32(c)) };
+            // SAFETY: the caller's.
+            unsafe { VA4 { x: Self::gather(b, at(0)), y: Self::gather(b, at(1)), z: Self::gather(b, at(2)) } }
+        }
+    }
+
+    /// Whether [`HwGathers`] load faster than [`Loads`](super::Loads) on this processor. Both run
+    /// the pair pass's loads (byte offsets into a list of grain ids, then the grains' `Vec3`s)
+    /// over a 48 KB table in a fixed pseudo-random order; best of five interleaved rounds each.
+    /// About a millisecond, once per process (see [`gathers_pay`](super::gathers_pay)).
+    ///
+    /// # Safety
+    /// The processor has AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn hw_gathers_faster() -> bool {
+        use super::Loads;
+        use std::hint::black_box;
+        const N: usize = 2048;
+        let table: Vec<Vec3> = (0..N).map(|k| Vec3::splat(k as Real)).collect();
+        let lcg = |k: u32, m: u32| k.wrapping_mul(1_103_515_245).wrapping_add(12_345) >> 8 & (m - 1);
+        let ids: Vec<u32> = (0..256).map(|k| lcg(k, N as u32)).collect();
+        let list: Vec<u8> = (0..4 * N as u32).map(|k| lcg(k ^ 0x5555, 256) as u8).collect();
+        let (mut hw, mut loads) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..5 {
+            // SAFETY: AVX2 (the caller's); the slices are as `time` needs.
+            unsafe {
+                hw = hw.min(time::<HwGathers>(&table, &ids, &list));
+                loads = loads.min(time::<Loads>(&table, &ids, &list));
+            }
+        }
+        black_box(hw < loads)
+    }
+
+    /// Seconds for [`hw_gathers_faster`]'s loads by `G`.
+    ///
+    /// # Safety
+    /// AVX2; `list`'s entries index `ids`, whose entries index `table`, and `list.len()` is a
+    /// multiple of 4.
+    #[target_feature(enable = "avx2")]
+    unsafe fn time<G: Gather<A4>>(table: &[Vec3], ids: &[u32], list: &[u8]) -> f64 {
+        let (t, ids, groups, list) = (std::hint::black_box(table.as_ptr()), ids.as_ptr(), list.len() / 4, list.as_ptr());
+        let start = std::time::Instant::now();
+        let mut acc = A4::splat(0.0);
+        for q in 0..groups {
+            // SAFETY: the caller's.
+            let v = unsafe { G::gather_vec(t, G::idx_gather(ids, G::idx_bytes(list.add(4 * q)))) };
+            acc = acc + v.x + v.y + v.z;
+        }
+        std::hint::black_box(acc.to_array());
+        start.elapsed().as_secs_f64()
     }
 
     /// Four 3-vectors by component (AVX).

@@ -14,8 +14,8 @@ use super::contact::{
     ContactForce, ContactTrace, LawParams, NoObserver, Observer, contact_arms, contact_force_observed, contact_law, hertz_energy,
 };
 #[cfg(target_arch = "x86_64")]
-use super::lanes::A4;
-use super::lanes::{F4, Lane, LaneVec, Wide};
+use super::lanes::{A4, HwGathers, gathers_pay};
+use super::lanes::{F4, Gather, Lane, LaneVec, Loads, Wide};
 use super::material::TangentialHistory;
 use super::material::{ContactModel, Material, PairParams};
 use super::neighbor::{Grid, PairList, build_wall_pairs};
@@ -81,6 +81,10 @@ pub struct WorldConfig {
     /// results are the same bits either way (see [`super::lanes`]); off is for measuring what they
     /// buy. Default: `true`.
     pub wide_lanes: bool,
+    /// Whether the wide pair pass loads grain data by hardware gathers (`vgatherdpd`) or by one
+    /// load per lane; `None` measures which is faster on this processor, once per process (see
+    /// [`super::lanes::Gather`]). The results are the same bits either way. Default: `None`.
+    pub hardware_gathers: Option<bool>,
 }
 
 impl Default for WorldConfig {
@@ -98,6 +102,7 @@ impl Default for WorldConfig {
             threads: 1,
             skips: Skips::default(),
             wide_lanes: true,
+            hardware_gathers: None,
         }
     }
 }
@@ -411,7 +416,7 @@ impl WorldBuilder {
 }
 
 /// The most grains a world holds: the pair passes gather grain data by 32-bit signed element
-/// offsets, 3 per `Vec3` (see [`Wide::gather`]).
+/// offsets, 3 per `Vec3` (see [`super::lanes::Gather::gather`]).
 pub const MAX_GRAINS: usize = i32::MAX as usize / 3;
 
 /// An error unless `n` ≤ [`MAX_GRAINS`].
@@ -583,13 +588,25 @@ impl World {
     /// The vector lanes of the pair pass: "avx512vl" or "avx2" (four f64 lanes in 32 or 16
     /// registers), or "baseline" (the target's own, e.g. SSE2 or wasm simd128).
     pub fn pair_lanes(&self) -> &'static str {
-        match Kernel::for_cpu(self.config.wide_lanes) {
+        match self.kernel() {
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512vl => "avx512vl",
+            Kernel::Avx512vl { .. } => "avx512vl",
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => "avx2",
+            Kernel::Avx2 { .. } => "avx2",
             Kernel::Baseline => "baseline",
         }
+    }
+    /// Whether the pair pass loads by hardware gathers (see [`WorldConfig::hardware_gathers`]).
+    pub fn hardware_gathers(&self) -> bool {
+        match self.kernel() {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512vl { gathers } | Kernel::Avx2 { gathers } => gathers,
+            Kernel::Baseline => false,
+        }
+    }
+    /// The compilation of the passes that runs (see [`Kernel`]).
+    fn kernel(&self) -> Kernel {
+        Kernel::of(&self.config)
     }
 
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
@@ -934,13 +951,13 @@ impl World {
         let p = &mut self.s.particles;
         let half = 0.5 * dt;
         let tangential = self.tangential;
-        let wide = self.config.wide_lanes;
+        let kernel = Kernel::of(&self.config);
         let step = KickStep { half, dt, g, tangential };
         let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
             p.x.len(),
             (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
-            &|m, r| kick_drift((m, r), step, wide),
+            &|m, r| kick_drift((m, r), step, kernel),
             (0.0, 0.0, 0.0),
             &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
         );
@@ -996,13 +1013,13 @@ impl World {
         let mut sw = Stopwatch::start(self.config.timing);
         let p = &mut self.s.particles;
         let tangential = self.tangential;
-        let wide = self.config.wide_lanes;
+        let kernel = Kernel::of(&self.config);
         let step = KickStep { half, dt, g, tangential };
         let finite = self.par.map_grains(
             p.x.len(),
             (&mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..]),
-            &|m, r| kick((m, r), step, wide),
+            &|m, r| kick((m, r), step, kernel),
             true,
             &|a: bool, b: bool| a & b,
         );
@@ -1050,7 +1067,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
-            wide: self.config.wide_lanes,
+            kernel: Kernel::of(&self.config),
         };
         let wp = &mut s.wall_pairs;
         let blocks = p.len().div_ceil(WALL_BLOCK);
@@ -1279,7 +1296,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
-            wide: self.config.wide_lanes,
+            kernel: Kernel::of(&self.config),
         };
         // The forces of the previous step got their second half-kick in this step's kick-drift.
         let mut pending = std::mem::take(&mut ledger.pending);
@@ -1443,11 +1460,11 @@ struct KickStep {
 /// Runs [`kick_drift_grains`] compiled for AVX2 where the processor has it (see [`Kernel`]): the
 /// same scalar operations either way (no fused multiply–add), so the same bits.
 #[inline]
-fn kick_drift(grains: DriftGrains, step: KickStep, wide: bool) -> (Real, Real, Real) {
-    match Kernel::for_cpu(wide) {
+fn kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> (Real, Real, Real) {
+    match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_drift_avx2(grains, step) },
+        Kernel::Avx512vl { .. } | Kernel::Avx2 { .. } => unsafe { kick_drift_avx2(grains, step) },
         Kernel::Baseline => kick_drift_grains(grains, step),
     }
 }
@@ -1455,11 +1472,11 @@ fn kick_drift(grains: DriftGrains, step: KickStep, wide: bool) -> (Real, Real, R
 /// Second half-kick of a slice of grains; returns whether every velocity stayed finite. Compiled
 /// for AVX2 where the processor has it, as [`kick_drift`].
 #[inline]
-fn kick(grains: KickGrains, step: KickStep, wide: bool) -> bool {
-    match Kernel::for_cpu(wide) {
+fn kick(grains: KickGrains, step: KickStep, kernel: Kernel) -> bool {
+    match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl | Kernel::Avx2 => unsafe { kick_avx2(grains, step) },
+        Kernel::Avx512vl { .. } | Kernel::Avx2 { .. } => unsafe { kick_avx2(grains, step) },
         Kernel::Baseline => kick_grains(grains, step),
     }
 }
@@ -1580,9 +1597,8 @@ pub(crate) struct Law<'a> {
     dt: Real,
     tangential: bool,
     skip_frictionless: bool,
-    /// Whether the pair pass may use the processor's wide vectors (see [`Kernel`]); same results
-    /// either way.
-    wide: bool,
+    /// The compilation of the passes that runs; same results whichever.
+    kernel: Kernel,
 }
 
 impl Law<'_> {
@@ -1618,25 +1634,24 @@ pub(crate) struct Grain {
 }
 
 impl Kin<'_> {
-    /// Pairs (vi[l], vj[l]) as lanes, by hardware gathers where the lanes have them: the same
-    /// values as loading them one by one.
+    /// Pairs (vi[l], vj[l]) as lanes, loaded by `G`.
     ///
     /// # Safety
     /// Every index is a grain id (below the grain count, which is below 2³¹ / 3).
     #[inline(always)]
-    unsafe fn lanes_at<L: Wide>(&self, vi: L::I, vj: L::I) -> PairInput<L> {
+    unsafe fn lanes_at<L: Wide, G: Gather<L>>(&self, vi: G::I, vj: G::I) -> PairInput<L> {
         let (x, v, w) = (self.x.as_ptr(), self.v.as_ptr(), self.omega.as_ptr());
         // SAFETY: the caller's; every field slice has the grain count's length.
         unsafe {
             PairInput {
-                d: L::gather_vec(x, vi) - L::gather_vec(x, vj),
-                dv: L::gather_vec(v, vi) - L::gather_vec(v, vj),
-                wi: L::gather_vec(w, vi),
-                wj: L::gather_vec(w, vj),
-                ri: L::gather(self.radius.as_ptr(), vi),
-                rj: L::gather(self.radius.as_ptr(), vj),
-                imi: L::gather(self.inv_mass.as_ptr(), vi),
-                imj: L::gather(self.inv_mass.as_ptr(), vj),
+                d: G::gather_vec(x, vi) - G::gather_vec(x, vj),
+                dv: G::gather_vec(v, vi) - G::gather_vec(v, vj),
+                wi: G::gather_vec(w, vi),
+                wj: G::gather_vec(w, vj),
+                ri: G::gather(self.radius.as_ptr(), vi),
+                rj: G::gather(self.radius.as_ptr(), vj),
+                imi: G::gather(self.inv_mass.as_ptr(), vi),
+                imj: G::gather(self.inv_mass.as_ptr(), vj),
             }
         }
     }
@@ -1918,11 +1933,11 @@ unsafe fn wall_pass(
 ) -> WallStats {
     // SAFETY: `for_cpu` found the features the wide compilations need; the rest is the caller's.
     unsafe {
-        match Kernel::for_cpu(law.wide) {
+        match law.kernel {
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512vl => wall_pass_avx512vl(kin, law, job, spans, lo, force, torque),
+            Kernel::Avx512vl { .. } => wall_pass_avx512vl(kin, law, job, spans, lo, force, torque),
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => wall_pass_avx2(kin, law, job, spans, lo, force, torque),
+            Kernel::Avx2 { .. } => wall_pass_avx2(kin, law, job, spans, lo, force, torque),
             Kernel::Baseline => wall_pass_lanes::<F4>(kin, law, job, spans, lo, force, torque),
         }
     }
@@ -2068,34 +2083,59 @@ pub(crate) type Ahead = Option<PairOut>;
 const CHUNK: usize = 64;
 
 /// Which compilation of [`block_pass_lanes`] and [`wall_pass_lanes`] runs, chosen from the
-/// processor (once per pass; the check is cached by the standard library).
+/// processor (the feature checks are cached by the standard library, the gathers' measurement
+/// by [`gathers_pay`]). Every kernel gives the same bits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kernel {
+pub(crate) enum Kernel {
     /// Four lanes in 256-bit registers, of which AVX-512 VL gives 32 instead of 16, so fewer of
     /// the pair law's inputs wait on the stack. (Measured: eight 512-bit lanes were slower here;
-    /// the gathers cost more than the wider math.)
+    /// the gathers cost more than the wider math.) `gathers`: whether grain data are loaded by
+    /// [`HwGathers`] or by [`Loads`].
     #[cfg(target_arch = "x86_64")]
-    Avx512vl,
+    Avx512vl { gathers: bool },
     /// Four lanes in AVX2's 16 registers.
     #[cfg(target_arch = "x86_64")]
-    Avx2,
-    /// The target's own vectors (SSE2, wasm simd128): [`F4`].
+    Avx2 { gathers: bool },
+    /// The target's own vectors (SSE2, wasm simd128): [`F4`], loading by [`Loads`].
     Baseline,
 }
 
 impl Kernel {
-    fn for_cpu(wide: bool) -> Kernel {
+    /// The kernel for `config`'s choices.
+    fn of(config: &WorldConfig) -> Kernel {
+        Kernel::for_cpu(config.wide_lanes, config.hardware_gathers)
+    }
+    /// The widest lanes the processor has (if `wide`), with hardware gathers if `gathers` says
+    /// so or, when it is `None`, if they measured faster here.
+    fn for_cpu(wide: bool, gathers: Option<bool>) -> Kernel {
         #[cfg(target_arch = "x86_64")]
         if wide {
+            let gathers = || gathers.unwrap_or_else(gathers_pay);
             if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
-                return Kernel::Avx512vl;
+                return Kernel::Avx512vl { gathers: gathers() };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
-                return Kernel::Avx2;
+                return Kernel::Avx2 { gathers: gathers() };
             }
         }
-        let _ = wide;
+        let _ = (wide, gathers);
         Kernel::Baseline
+    }
+
+    /// Every kernel this processor runs.
+    #[cfg(test)]
+    fn all() -> Vec<Kernel> {
+        let mut all = vec![Kernel::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                all.extend([Kernel::Avx2 { gathers: false }, Kernel::Avx2 { gathers: true }]);
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
+                all.extend([Kernel::Avx512vl { gathers: false }, Kernel::Avx512vl { gathers: true }]);
+            }
+        }
+        all
     }
 }
 
@@ -2115,43 +2155,50 @@ fn block_pass(
     out: RangeOut,
     ahead: &[Ahead],
 ) -> PassStats {
-    match Kernel::for_cpu(law.wide) {
+    match law.kernel {
         // SAFETY: `for_cpu` found the features these compilations need.
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl => unsafe { block_pass_avx512vl(kin, law, a, b, range, out, ahead) },
+        Kernel::Avx512vl { gathers: false } => unsafe { block_pass_avx512vl(kin, law, a, b, range, out, ahead) },
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 => unsafe { block_pass_avx2(kin, law, a, b, range, out, ahead) },
-        Kernel::Baseline => block_pass_lanes::<F4>(kin, law, a, b, range, out, ahead),
+        Kernel::Avx512vl { gathers: true } => unsafe { block_pass_avx512vl_gathers(kin, law, a, b, range, out, ahead) },
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 { gathers: false } => unsafe { block_pass_avx2(kin, law, a, b, range, out, ahead) },
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 { gathers: true } => unsafe { block_pass_avx2_gathers(kin, law, a, b, range, out, ahead) },
+        Kernel::Baseline => block_pass_lanes::<F4, Loads>(kin, law, a, b, range, out, ahead),
     }
 }
 
-/// Compiles the lane function `$lanes` over [`A4`] as `$name`, with the target features
-/// `$features` (the caller checks them at run time, see [`Kernel`]).
+/// Compiles the lane function `$lanes` over [`A4`] (and the loads `$g`, if given) as `$name`,
+/// with the target features `$features` (the caller checks them at run time, see [`Kernel`]).
 macro_rules! wide {
-    ($name:ident, $features:literal, $lanes:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+    ($name:ident, $features:literal, $lanes:ident::<$($g:ty)?>($($arg:ident: $ty:ty),*) -> $ret:ty) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         #[allow(clippy::too_many_arguments, unused_unsafe)]
         unsafe fn $name($($arg: $ty),*) -> $ret {
             // SAFETY: the caller's contract is that of `$lanes`.
-            unsafe { $lanes::<A4>($($arg),*) }
+            unsafe { $lanes::<A4 $(, $g)?>($($arg),*) }
         }
     };
 }
 /// The wide compilations of the pair pass and the wall pass.
 macro_rules! wide_passes {
-    ($($features:literal: $block:ident, $wall:ident;)*) => {$(
-        wide!($block, $features, block_pass_lanes(
+    ($($features:literal: $block:ident, $block_g:ident, $wall:ident;)*) => {$(
+        wide!($block, $features, block_pass_lanes::<Loads>(
             kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
         ) -> PassStats);
-        wide!($wall, $features, wall_pass_lanes(
+        wide!($block_g, $features, block_pass_lanes::<HwGathers>(
+            kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
+        ) -> PassStats);
+        wide!($wall, $features, wall_pass_lanes::<>(
             kin: &Kin, law: &Law, job: WallJob, spans: &[(u32, u32)], lo: usize, force: &mut [Vec3], torque: &mut [Vec3]
         ) -> WallStats);
     )*};
 }
 wide_passes! {
-    "avx2,avx512f,avx512vl,avx512dq": block_pass_avx512vl, wall_pass_avx512vl;
-    "avx2": block_pass_avx2, wall_pass_avx2;
+    "avx2,avx512f,avx512vl,avx512dq": block_pass_avx512vl, block_pass_avx512vl_gathers, wall_pass_avx512vl;
+    "avx2": block_pass_avx2, block_pass_avx2_gathers, wall_pass_avx2;
 }
 
 /// The results of one round's touching pairs, by their rank among them, lane vectors stored
@@ -2193,7 +2240,7 @@ impl RoundOut {
 ///    time would. A pair that does not touch is skipped: its contribution is +0, and adding +0 to
 ///    a sum that started at +0 leaves every bit as it was (such a sum never becomes −0).
 #[inline(always)]
-fn block_pass_lanes<L: Wide>(
+fn block_pass_lanes<L: Wide, G: Gather<L>>(
     kin: &Kin,
     law: &Law,
     a: &[u32],
@@ -2283,13 +2330,13 @@ fn block_pass_lanes<L: Wide>(
             // (asserted against the slices' lengths), and their grain ids are below the grain
             // count, which is below 2³¹ / 3 (checked when the world is built).
             let (vi, vj, h) = unsafe {
-                let c = L::idx_bytes(list.as_ptr().add(4 * q));
-                (L::idx_gather(pa.add(k0), c), L::idx_gather(pb.add(k0), c), L::gather_vec(ph.add(k0 - ks), c))
+                let c = G::idx_bytes(list.as_ptr().add(4 * q));
+                (G::idx_gather(pa.add(k0), c), G::idx_gather(pb.add(k0), c), G::gather_vec(ph.add(k0 - ks), c))
             };
-            geo[q] = pair_geometry(&unsafe { kin.lanes_at::<L>(vi, vj) });
+            geo[q] = pair_geometry(&unsafe { kin.lanes_at::<L, G>(vi, vj) });
             hs[q] = h;
             if uniform.is_none() {
-                let (ii, jj) = (L::idx_array(vi), L::idx_array(vj));
+                let (ii, jj) = (G::idx_array(vi), G::idx_array(vj));
                 let p: [&PairParams; 4] = std::array::from_fn(|l| {
                     &law.params[kin.material[ii[l] as usize] as usize * law.nm + kin.material[jj[l] as usize] as usize]
                 });
@@ -2799,19 +2846,19 @@ mod tests {
         let p = &w.s.particles;
         let n = p.len();
         let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
-        let law = |wide| Law {
+        let law = |kernel| Law {
             params: &w.pair_params,
             nm: w.materials.len(),
             model: &w.config.model,
             dt: w.config.dt,
             tangential: w.tangential,
             skip_frictionless: true,
-            wide,
+            kernel,
         };
         let (pairs, wp) = (&w.s.pairs, &w.s.wall_pairs);
         let blocks = n.div_ceil(WALL_BLOCK);
         // One contact at a time.
-        let scalar = law(false);
+        let scalar = law(Kernel::Baseline);
         let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
         let mut sums = vec![WallSum::default(); w.s.walls.len() * blocks];
         for (k, hk) in h.iter_mut().enumerate() {
@@ -2841,8 +2888,10 @@ mod tests {
             let bits = |v: &Vec3| [v.x, v.y, v.z].map(f64::to_bits);
             (0..a.len().max(b.len())).find(|&k| a.get(k).map(bits) != b.get(k).map(bits)).map(|k| (k, a.get(k).copied(), b.get(k).copied()))
         };
-        for wide in [false, true] {
-            let law = law(wide);
+        let kernels = Kernel::all();
+        assert!(kernels.len() >= 1 + 4 * cfg!(target_arch = "x86_64") as usize, "{kernels:?}");
+        for kernel in kernels {
+            let law = law(kernel);
             let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
             let mut lsums = vec![WallSum::default(); sums.len()];
             let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
@@ -2859,7 +2908,7 @@ mod tests {
             // list's and the sums' lengths.
             let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
             unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
-            let kernel = format!("{:?}", Kernel::for_cpu(wide));
+            let kernel = format!("{kernel:?}");
             assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
             assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
             assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
