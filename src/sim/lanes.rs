@@ -209,6 +209,16 @@ pub trait Wide: Lane {
     fn bits(m: Self::Mask) -> u32;
     /// Lane l is `m[l]`.
     fn mask_from(m: [bool; 4]) -> Self::Mask;
+    /// Lane l is `base[idx[l]]`: [`Wide::vec_from`] of the four elements, loaded as the lanes
+    /// load best.
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` is readable.
+    #[inline(always)]
+    unsafe fn load_vecs(base: *const Vec3, idx: [u32; 4]) -> Self::V {
+        // SAFETY: the caller's.
+        Self::vec_from(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
+    }
 }
 
 /// How a pass loads the elements at four indices into lanes: by hardware gathers
@@ -283,7 +293,7 @@ impl<L: Wide> Gather<L> for Loads {
     #[inline(always)]
     unsafe fn gather_vec(base: *const Vec3, idx: [u32; 4]) -> L::V {
         // SAFETY: the caller's.
-        L::vec_from(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
+        unsafe { L::load_vecs(base, idx) }
     }
 }
 
@@ -657,6 +667,27 @@ mod avx {
         fn mask_from(m: [bool; 4]) -> MA4 {
             let b = |x: bool| -(x as i64);
             MA4(unsafe { _mm256_castsi256_pd(_mm256_set_epi64x(b(m[3]), b(m[2]), b(m[1]), b(m[0]))) })
+        }
+        /// Each element in one masked 256-bit load (x, y, z and a zero; the mask keeps the load
+        /// inside the element, so the last element of a slice is safe), then a 4 × 3 transpose:
+        /// four loads and seven shuffles instead of twelve loads and nine shuffles.
+        #[inline(always)]
+        unsafe fn load_vecs(base: *const Vec3, idx: [u32; 4]) -> VA4 {
+            // SAFETY: the caller's (each element's three f64s are readable; the fourth lane is
+            // masked off, and a masked-off lane neither reads nor faults).
+            unsafe {
+                let xyz = _mm256_set_epi64x(0, -1, -1, -1);
+                let row = |l: usize| _mm256_maskload_pd(base.add(idx[l] as usize) as *const Real, xyz);
+                let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+                // [x0 x1 z0 z1], [y0 y1 0 0], [x2 x3 z2 z3], [y2 y3 0 0]
+                let (t0, t1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+                let (t2, t3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+                VA4 {
+                    x: A4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
+                    y: A4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
+                    z: A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
+                }
+            }
         }
     }
 
