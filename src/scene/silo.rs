@@ -405,8 +405,7 @@ impl Silo {
                     }
                 }
                 Phase::Settling | Phase::Relaxing => {
-                    self.world.step()?;
-                    done += 1;
+                    done += self.run_to_multiple(50, max_steps - done)?;
                     if self.world.steps() % 50 == 0 {
                         let n = self.world.particles().len().max(1) as Real;
                         let calm = self.world.particles().kinetic_energy() / n < self.params.settle_threshold();
@@ -430,8 +429,7 @@ impl Silo {
                     }
                 }
                 Phase::Loading => {
-                    self.world.step()?;
-                    done += 1;
+                    done += self.run_to_multiple(50, max_steps - done)?;
                     if self.world.steps() % 50 == 0 {
                         let l = self.lid.unwrap();
                         let target = self.params.top_pressure * self.params.length * self.params.width;
@@ -476,13 +474,23 @@ impl Silo {
                             break;
                         }
                     }
-                    self.world.step()?;
-                    done += 1;
+                    // On to the next sample (the same bits as one step at a time).
+                    let n = self.next_sample.saturating_sub(self.world.steps()).clamp(1, max_steps - done);
+                    self.world.run(n)?;
+                    done += n;
                 }
                 Phase::Done => break,
             }
         }
         Ok(self.phase)
+    }
+
+    /// Runs to the next step count that is a multiple of `every`, at most `left` steps (at least
+    /// one); returns the steps run. One [`World::run`] gives the same bits as single steps.
+    fn run_to_multiple(&mut self, every: u64, left: u64) -> Result<u64> {
+        let n = (every - self.world.steps() % every).min(left);
+        self.world.run(n)?;
+        Ok(n)
     }
 
     fn enter(&mut self, phase: Phase) {
