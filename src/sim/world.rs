@@ -2243,50 +2243,75 @@ fn block_pass(
     out: RangeOut,
     ahead: &[Ahead],
 ) -> PassStats {
+    // The last range (all of them on one thread) has every pair's second grain inside it.
+    block_pass_as(kin, law, a, b, range, out, ahead, range.1 == kin.x.len())
+}
+
+/// [`block_pass`], compiled for ranges whose pairs' second grains all lie inside if
+/// `all_inside` (which the caller checks), else for any range.
+#[allow(clippy::too_many_arguments)]
+fn block_pass_as(
+    kin: &Kin,
+    law: &Law,
+    a: &[u32],
+    b: &[u32],
+    range: (usize, usize, usize, usize),
+    out: RangeOut,
+    ahead: &[Ahead],
+    all_inside: bool,
+) -> PassStats {
+    macro_rules! pass {
+        ($f:ident::<$($g:ty),*>) => {
+            if all_inside { $f::<$($g,)* true>(kin, law, a, b, range, out, ahead) } else { $f::<$($g,)* false>(kin, law, a, b, range, out, ahead) }
+        };
+    }
     match law.kernel {
         // SAFETY: `for_cpu` found the features these compilations need.
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl { gathers: false } => unsafe { block_pass_avx512vl(kin, law, a, b, range, out, ahead) },
+        Kernel::Avx512vl { gathers: false } => unsafe { pass!(block_pass_avx512vl::<Loads>) },
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl { gathers: true } => unsafe { block_pass_avx512vl_gathers(kin, law, a, b, range, out, ahead) },
+        Kernel::Avx512vl { gathers: true } => unsafe { pass!(block_pass_avx512vl::<HwGathers>) },
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 { gathers: false } => unsafe { block_pass_avx2(kin, law, a, b, range, out, ahead) },
+        Kernel::Avx2 { gathers: false } => unsafe { pass!(block_pass_avx2::<Loads>) },
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 { gathers: true } => unsafe { block_pass_avx2_gathers(kin, law, a, b, range, out, ahead) },
-        Kernel::Baseline => block_pass_lanes::<F4, Loads>(kin, law, a, b, range, out, ahead),
+        Kernel::Avx2 { gathers: true } => unsafe { pass!(block_pass_avx2::<HwGathers>) },
+        Kernel::Baseline => pass!(block_pass_lanes::<F4, Loads>),
     }
 }
 
-/// Compiles the lane function `$lanes` over [`A4`] (and the loads `$g`, if given) as `$name`,
-/// with the target features `$features` (the caller checks them at run time, see [`Kernel`]).
+/// Compiles the lane function `$lanes` over [`A4`] as `$name`, with the target features
+/// `$features` (the caller checks them at run time, see [`Kernel`]).
 macro_rules! wide {
-    ($name:ident, $features:literal, $lanes:ident::<$($g:ty)?>($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+    ($name:ident, $features:literal, $lanes:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         #[allow(clippy::too_many_arguments, unused_unsafe)]
         unsafe fn $name($($arg: $ty),*) -> $ret {
             // SAFETY: the caller's contract is that of `$lanes`.
-            unsafe { $lanes::<A4 $(, $g)?>($($arg),*) }
+            unsafe { $lanes::<A4>($($arg),*) }
         }
     };
 }
 /// The wide compilations of the pair pass and the wall pass.
 macro_rules! wide_passes {
-    ($($features:literal: $block:ident, $block_g:ident, $wall:ident;)*) => {$(
-        wide!($block, $features, block_pass_lanes::<Loads>(
+    ($($features:literal: $block:ident, $wall:ident;)*) => {$(
+        /// [`block_pass_lanes`] over [`A4`], loading by `G`.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $block<G: Gather<A4>, const ALL_INSIDE: bool>(
             kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
-        ) -> PassStats);
-        wide!($block_g, $features, block_pass_lanes::<HwGathers>(
-            kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
-        ) -> PassStats);
-        wide!($wall, $features, wall_pass_lanes::<>(
+        ) -> PassStats {
+            block_pass_lanes::<A4, G, ALL_INSIDE>(kin, law, a, b, range, out, ahead)
+        }
+        wide!($wall, $features, wall_pass_lanes(
             kin: &Kin, law: &Law, job: WallJob, spans: &[(u32, u32)], lo: usize, force: &mut [Vec3], torque: &mut [Vec3]
         ) -> WallStats);
     )*};
 }
 wide_passes! {
-    "avx2,avx512f,avx512vl,avx512dq": block_pass_avx512vl, block_pass_avx512vl_gathers, wall_pass_avx512vl;
-    "avx2": block_pass_avx2, block_pass_avx2_gathers, wall_pass_avx2;
+    "avx2,avx512f,avx512vl,avx512dq": block_pass_avx512vl, wall_pass_avx512vl;
+    "avx2": block_pass_avx2, wall_pass_avx2;
 }
 
 /// The results of one round's touching pairs, by their rank among them, lane vectors stored
@@ -2328,7 +2353,7 @@ impl RoundOut {
 ///    time would. A pair that does not touch is skipped: its contribution is +0, and adding +0 to
 ///    a sum that started at +0 leaves every bit as it was (such a sum never becomes −0).
 #[inline(always)]
-fn block_pass_lanes<L: Wide, G: Gather<L>>(
+fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
     kin: &Kin,
     law: &Law,
     a: &[u32],
@@ -2386,7 +2411,7 @@ fn block_pass_lanes<L: Wide, G: Gather<L>>(
             let (xi, xj, ri, rj) =
                 unsafe { (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j), *kin.radius.get_unchecked(i), *kin.radius.get_unchecked(j)) };
             let rs = ri + rj;
-            let inside = j < hi;
+            let inside = ALL_INSIDE || j < hi;
             // Spelled as in `eval_pair_observed` (a NaN distance counts as touching there too).
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let touch = !((xi - xj).length_squared() >= rs * rs);
@@ -2394,10 +2419,14 @@ fn block_pass_lanes<L: Wide, G: Gather<L>>(
             // SAFETY: m ≤ na ≤ k − k0 < CHUNK.
             unsafe {
                 *list.get_unchecked_mut(m) = kk;
-                *apply.get_unchecked_mut(na) = kk;
+                if !ALL_INSIDE {
+                    *apply.get_unchecked_mut(na) = kk;
+                }
             }
             m += (inside & touch) as usize;
-            na += (touch | !inside) as usize;
+            if !ALL_INSIDE {
+                na += (touch | !inside) as usize;
+            }
             // SAFETY: k − ks < hist.len() (asserted); `sink` is a local.
             let dst = if inside & !touch { unsafe { ph.add(k - ks) } } else { &mut sink as *mut Vec3 };
             unsafe { *dst = Vec3::ZERO };
@@ -2460,11 +2489,13 @@ fn block_pass_lanes<L: Wide, G: Gather<L>>(
             }
         }
         let mut r = 0;
-        for &kk in &apply[..na] {
+        // With every pair inside, the pairs to add are the touching ones.
+        let apply = if ALL_INSIDE { &list[..m] } else { &apply[..na] };
+        for &kk in apply {
             let k = k0 + kk as usize;
             // SAFETY: k < ke (as in phase 1).
             let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
-            if j >= hi {
+            if !ALL_INSIDE && j >= hi {
                 // Evaluated ahead (rare): its own history, no force on j here.
                 let o = ahead[next_ahead].as_ref();
                 next_ahead += 1;
@@ -2914,7 +2945,9 @@ mod tests {
     /// The lane passes against one contact at a time: on a settled packing of two materials (one
     /// frictionless, one stiffer) against five walls, with histories built up, the pair pass and
     /// the wall pass give the forces, torques, histories and wall sums of [`eval_pair_observed`]
-    /// and [`eval_wall`] summed in list order, bit for bit, on every kernel this processor has.
+    /// and [`eval_wall`] summed in list order, bit for bit, on every kernel this processor has
+    /// (hardware gathers or loads) and in both compilations of the pair pass (for ranges with
+    /// every second grain inside, and for any range).
     #[test]
     fn lane_passes_equal_one_contact_at_a_time() {
         let grains = crate::scene::packing::parse_packing(include_str!("../../tests/data/packing-500.txt")).unwrap();
@@ -2978,12 +3011,12 @@ mod tests {
         };
         let kernels = Kernel::all();
         assert!(kernels.len() >= 1 + 4 * cfg!(target_arch = "x86_64") as usize, "{kernels:?}");
-        for kernel in kernels {
+        for (kernel, all_inside) in kernels.into_iter().flat_map(|k| [(k, true), (k, false)]) {
             let law = law(kernel);
             let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
             let mut lsums = vec![WallSum::default(); sums.len()];
             let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
-            block_pass(&kin, &law, &pairs.a, &pairs.b, (0, n, 0, pairs.len()), out, &[]);
+            block_pass_as(&kin, &law, &pairs.a, &pairs.b, (0, n, 0, pairs.len()), out, &[], all_inside);
             let out = WallOut {
                 hist: lwh.as_mut_ptr(),
                 rec_force: std::ptr::null_mut(),
@@ -2996,7 +3029,7 @@ mod tests {
             // list's and the sums' lengths.
             let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
             unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
-            let kernel = format!("{kernel:?}");
+            let kernel = format!("{kernel:?}, all inside: {all_inside}");
             assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
             assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
             assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
