@@ -2401,35 +2401,51 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
         let k1 = (k0 + CHUNK).min(ke);
         // 1. Which pairs touch, without a branch on the answer (it is unpredictable). The history
         // of a pair that does not touch is dropped here (a pair evaluated ahead keeps its own,
-        // and a touching pair's is rewritten in phase 3): the store goes to `sink` otherwise.
+        // and a touching pair's is rewritten in phase 3): the store goes to `sink` otherwise. With
+        // every pair inside and the touching pairs' histories rewritten in phase 3 (friction),
+        // the round's histories are cleared whole instead, once phase 2 has read them.
         let (mut m, mut na) = (0, 0);
-        for k in k0..k1 {
-            // SAFETY: k < ke ≤ a.len(), b.len() (asserted).
-            let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
-            debug_assert!(i < n && j < n && i >= lo && i < hi);
-            // SAFETY: grain ids are below the grain count.
-            let (xi, xj, ri, rj) =
-                unsafe { (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j), *kin.radius.get_unchecked(i), *kin.radius.get_unchecked(j)) };
-            let rs = ri + rj;
-            let inside = ALL_INSIDE || j < hi;
-            // Spelled as in `eval_pair_observed` (a NaN distance counts as touching there too).
-            #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            let touch = !((xi - xj).length_squared() >= rs * rs);
-            let kk = (k - k0) as u8;
-            // SAFETY: m ≤ na ≤ k − k0 < CHUNK.
-            unsafe {
-                *list.get_unchecked_mut(m) = kk;
-                if !ALL_INSIDE {
-                    *apply.get_unchecked_mut(na) = kk;
+        let clear_round = ALL_INSIDE && tangential;
+        // The loop compiled twice, with and without the per-pair clearing.
+        macro_rules! touch_test {
+            ($clear:expr) => {
+                for k in k0..k1 {
+                    // SAFETY: k < ke ≤ a.len(), b.len() (asserted).
+                    let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
+                    debug_assert!(i < n && j < n && i >= lo && i < hi);
+                    // SAFETY: grain ids are below the grain count.
+                    let (xi, xj, ri, rj) = unsafe {
+                        (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j), *kin.radius.get_unchecked(i), *kin.radius.get_unchecked(j))
+                    };
+                    let rs = ri + rj;
+                    let inside = ALL_INSIDE || j < hi;
+                    // Spelled as in `eval_pair_observed` (a NaN distance counts as touching there too).
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                    let touch = !((xi - xj).length_squared() >= rs * rs);
+                    let kk = (k - k0) as u8;
+                    // SAFETY: m ≤ na ≤ k − k0 < CHUNK.
+                    unsafe {
+                        *list.get_unchecked_mut(m) = kk;
+                        if !ALL_INSIDE {
+                            *apply.get_unchecked_mut(na) = kk;
+                        }
+                    }
+                    m += (inside & touch) as usize;
+                    if !ALL_INSIDE {
+                        na += (touch | !inside) as usize;
+                    }
+                    if !$clear {
+                        // SAFETY: k − ks < hist.len() (asserted); `sink` is a local.
+                        let dst = if inside & !touch { unsafe { ph.add(k - ks) } } else { &mut sink as *mut Vec3 };
+                        unsafe { *dst = Vec3::ZERO };
+                    }
                 }
-            }
-            m += (inside & touch) as usize;
-            if !ALL_INSIDE {
-                na += (touch | !inside) as usize;
-            }
-            // SAFETY: k − ks < hist.len() (asserted); `sink` is a local.
-            let dst = if inside & !touch { unsafe { ph.add(k - ks) } } else { &mut sink as *mut Vec3 };
-            unsafe { *dst = Vec3::ZERO };
+            };
+        }
+        if clear_round {
+            touch_test!(true)
+        } else {
+            touch_test!(false)
         }
         contacts += m;
         // 2. The touching pairs, four at a time (the last group repeats its last pair), in two
@@ -2459,6 +2475,10 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                 });
                 params[q] = (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))));
             }
+        }
+        if clear_round {
+            // SAFETY: [k0 − ks, k1 − ks) lies within hist (asserted); all-zero bits are +0.0.
+            unsafe { std::ptr::write_bytes(ph.add(k0 - ks), 0, k1 - k0) };
         }
         for q in 0..groups {
             let (pp, tang) = match &uniform {
