@@ -1140,7 +1140,7 @@ impl World {
                 rec_force: if record { &mut pairs.force[..] } else { &mut [] },
                 rec_normal: if record { &mut pairs.normal[..] } else { &mut [] },
             };
-            let st = block_pass(&kin, &law, &pairs.a, &pairs.b, (0, kin.x.len(), 0, np), out, &[]);
+            let st = block_pass(&kin, &law, &pairs.a, &pairs.b, (0, kin.x.len(), 0, np), out, &[], np);
             self.timers.contacts += sw.lap();
             let nw = walls.list.0.len() as u32;
             // SAFETY: one pass over the whole list and every block; `wall_out` points into the
@@ -2155,6 +2155,15 @@ pub(crate) struct PassStats {
     worst: (Real, usize, usize),
 }
 
+impl PassStats {
+    /// These counters followed by a later pass's, as one pass over both would count (the worst
+    /// pair is the first of equals).
+    fn then(self, later: PassStats) -> PassStats {
+        let worst = if later.worst.0 > self.worst.0 { later.worst } else { self.worst };
+        PassStats { contacts: self.contacts + later.contacts, sliding: self.sliding + later.sliding, worst }
+    }
+}
+
 /// The slices a range of grains and its pairs write.
 pub(crate) struct RangeOut<'a> {
     force: &'a mut [Vec3],
@@ -2230,21 +2239,39 @@ impl Kernel {
 /// The pair pass over the grains [lo, hi) and their pairs [ks, ke) (the list is sorted by i, and
 /// every pair's i lies in [lo, hi)). Pairs whose j lies at or beyond `hi` were evaluated ahead,
 /// in pair order, into `ahead`; their result is added here, at their place in the order.
-/// `out` holds the range's slices (offset by lo and ks).
+/// `out` holds the range's slices (offset by lo and ks). `first_outside`: the first pair whose j
+/// lies at or beyond `hi` (`ke` if none).
 ///
 /// Runs [`block_pass_lanes`] compiled for the processor's widest registers (see [`Kernel`]): the
 /// same operations on every path, so the same bits.
+#[allow(clippy::too_many_arguments)]
 fn block_pass(
     kin: &Kin,
     law: &Law,
     a: &[u32],
     b: &[u32],
-    range: (usize, usize, usize, usize),
+    (lo, hi, ks, ke): (usize, usize, usize, usize),
     out: RangeOut,
     ahead: &[Ahead],
+    first_outside: usize,
 ) -> PassStats {
-    // The last range (all of them on one thread) has every pair's second grain inside it.
-    block_pass_as(kin, law, a, b, range, out, ahead, range.1 == kin.x.len())
+    // The pairs before the first whose second grain lies beyond hi (all of them on one thread;
+    // on more, all but a few at the range's end, near the cut) take the compilation for pairs
+    // inside; the rest the general one. The same pairs in the same order either way: the same
+    // bits.
+    let split = first_outside.clamp(ks, ke);
+    if split == ke {
+        return block_pass_as(kin, law, a, b, (lo, hi, ks, ke), out, ahead, true);
+    }
+    let RangeOut { force, torque, hist, rec_force, rec_normal } = out;
+    let record = !rec_force.is_empty();
+    let (h0, h1) = hist.split_at_mut(split - ks);
+    let (rf0, rf1) = if record { rec_force.split_at_mut(split - ks) } else { (&mut [][..], &mut [][..]) };
+    let (rn0, rn1) = if record { rec_normal.split_at_mut(split - ks) } else { (&mut [][..], &mut [][..]) };
+    let head = RangeOut { force: &mut *force, torque: &mut *torque, hist: h0, rec_force: rf0, rec_normal: rn0 };
+    let first = block_pass_as(kin, law, a, b, (lo, hi, ks, split), head, &[], true);
+    let tail = RangeOut { force, torque, hist: h1, rec_force: rf1, rec_normal: rn1 };
+    first.then(block_pass_as(kin, law, a, b, (lo, hi, split, ke), tail, ahead, false))
 }
 
 /// [`block_pass`], compiled for ranges whose pairs' second grains all lie inside if
@@ -2845,7 +2872,8 @@ impl Parallel {
                     rec_force: &mut *out.rec_force,
                     rec_normal: &mut *out.rec_normal,
                 };
-                let st = block_pass(kin, law, a, b, ranges[r], reborrow, &mine);
+                let first_outside = ahead_pairs[r].first().map_or(ranges[r].3, |&k| k as usize);
+                let st = block_pass(kin, law, a, b, ranges[r], reborrow, &mine, first_outside);
                 // Then the range's wall contacts, after its pair forces (as in the serial pass).
                 let mut sw = Stopwatch::start(timing && r == 0);
                 // SAFETY: range r's wall spans and its grains' blocks are its own (ranges are cut
@@ -2860,11 +2888,7 @@ impl Parallel {
             let mut wall_total = WallStats::default();
             for st in stats {
                 let (st, ws) = *st.lock().unwrap_or_else(|e| e.into_inner());
-                total.contacts += st.contacts;
-                total.sliding += st.sliding;
-                if st.worst.0 > total.worst.0 {
-                    total.worst = st.worst;
-                }
+                total = total.then(st);
                 wall_total = wall_total.merge(ws);
             }
             let wall_seconds = *wall_time.lock().unwrap_or_else(|e| e.into_inner());
@@ -2966,8 +2990,8 @@ mod tests {
     /// frictionless, one stiffer) against five walls, with histories built up, the pair pass and
     /// the wall pass give the forces, torques, histories and wall sums of [`eval_pair_observed`]
     /// and [`eval_wall`] summed in list order, bit for bit, on every kernel this processor has
-    /// (hardware gathers or loads) and in both compilations of the pair pass (for ranges with
-    /// every second grain inside, and for any range).
+    /// (hardware gathers or loads), in both compilations of the pair pass (for ranges with every
+    /// second grain inside, and for any range) and with the list split between them.
     #[test]
     fn lane_passes_equal_one_contact_at_a_time() {
         let grains = crate::scene::packing::parse_packing(include_str!("../../tests/data/packing-500.txt")).unwrap();
@@ -3031,12 +3055,18 @@ mod tests {
         };
         let kernels = Kernel::all();
         assert!(kernels.len() >= 1 + 4 * cfg!(target_arch = "x86_64") as usize, "{kernels:?}");
-        for (kernel, all_inside) in kernels.into_iter().flat_map(|k| [(k, true), (k, false)]) {
+        // Each kernel three ways: the compilation for pairs inside, the general one, and the
+        // list split between them at its middle.
+        for (kernel, way) in kernels.into_iter().flat_map(|k| [(k, 0), (k, 1), (k, 2)]) {
             let law = law(kernel);
             let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
             let mut lsums = vec![WallSum::default(); sums.len()];
             let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
-            block_pass_as(&kin, &law, &pairs.a, &pairs.b, (0, n, 0, pairs.len()), out, &[], all_inside);
+            let range = (0, n, 0, pairs.len());
+            match way {
+                0 | 1 => _ = block_pass_as(&kin, &law, &pairs.a, &pairs.b, range, out, &[], way == 0),
+                _ => _ = block_pass(&kin, &law, &pairs.a, &pairs.b, range, out, &[], pairs.len() / 2),
+            }
             let out = WallOut {
                 hist: lwh.as_mut_ptr(),
                 rec_force: std::ptr::null_mut(),
@@ -3049,7 +3079,7 @@ mod tests {
             // list's and the sums' lengths.
             let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
             unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
-            let kernel = format!("{kernel:?}, all inside: {all_inside}");
+            let kernel = format!("{kernel:?}, way {way}");
             assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
             assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
             assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
