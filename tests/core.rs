@@ -185,44 +185,6 @@ fn unstable_run_stops_and_keeps_the_last_good_state() {
     assert!(w.step().is_err(), "the failing step fails again");
 }
 
-/// `run(n)` leaves each step's second half-kick to the next step's first (one pass over the grains
-/// for both) but must give the bits of `n` single steps: across rollback checkpoints (every 64
-/// steps here, where the kick is not left over) and across `run` calls of any length. A run that
-/// goes unstable fails at the same step, with the same reason, keeping the same state.
-#[test]
-fn run_gives_the_bits_of_single_steps() {
-    let config = WorldConfig { dt: 4e-6, checkpoint_interval: 64, ..Default::default() };
-    let make = || gas_box(8, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config.clone(), 5).build().unwrap();
-    let (mut one, mut runs) = (make(), make());
-    for _ in 0..700 {
-        one.step().unwrap();
-    }
-    for n in [1, 2, 63, 64, 65, 200, 305] {
-        runs.run(n).unwrap();
-    }
-    assert_eq!(runs.steps(), 700);
-    assert_eq!(runs.state_hash(), one.state_hash());
-    assert_eq!(runs.time().to_bits(), one.time().to_bits());
-
-    let mut config = WorldConfig {
-        dt: 1.5e-4,
-        guard: Guard { check_time_step: false, ..Default::default() },
-        checkpoint_interval: 64,
-        ..Default::default()
-    };
-    config.gravity = Vec3::ZERO;
-    let make = || gas_box(5, 1e-3, 2.02e-3, 2.0, 0.0, frictional(), config.clone(), 9).build().unwrap();
-    let (mut one, mut run) = (make(), make());
-    let stepped = (0..100_000).find_map(|_| one.step().err()).expect("the guard fired");
-    let ran = run.run(100_000).expect_err("the guard fired");
-    let (Error::Unstable { step: a, reason: ra }, Error::Unstable { step: b, reason: rb }) = (&stepped, &ran) else {
-        panic!("{stepped} / {ran}")
-    };
-    assert_eq!((a, ra), (b, rb));
-    assert_eq!(run.steps(), a - 1);
-    assert_eq!(run.state_hash(), one.state_hash(), "kept state is the state after step {}", a - 1);
-}
-
 #[test]
 fn frictionless_world_skips_rotation() {
     let m = Material { friction: 0.0, ..Default::default() };

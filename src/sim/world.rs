@@ -364,10 +364,6 @@ pub struct World {
     par: Parallel,
     /// Per (wall, block of grains), this step's sums of the wall's contacts (see [`WallSum`]).
     wall_sums: Vec<WallSum>,
-    /// Whether the last step's second half-kick is still to do: [`World::run`] leaves it to the
-    /// next step's first half-kick, which does both in one pass over the grains (the same
-    /// operations, so the same bits). Never set outside `run`.
-    kick_pending: bool,
 }
 
 /// Builds a world; every parameter is checked in [`WorldBuilder::build`].
@@ -513,7 +509,6 @@ impl World {
                 ledger: None,
             },
             checkpoint: None,
-            kick_pending: false,
             timers: StageTimes::default(),
             par: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter {
                 name: "threads".into(),
@@ -897,40 +892,31 @@ impl World {
     /// Advances one time step. On a guard failure the world is rolled back to the state after the
     /// last good step and [`Error::Unstable`] is returned.
     pub fn step(&mut self) -> Result<()> {
-        self.step_with(false)
-    }
-
-    /// Advances `n` steps, stopping at the first error (rolled back as [`World::step`]). The same
-    /// bits as `n` calls of `step`, a little faster: each step's second half-kick is done in the
-    /// same pass over the grains as the next step's first.
-    pub fn run(&mut self, n: u64) -> Result<()> {
-        for k in 0..n {
-            self.step_with(k + 1 < n)?;
+        if self.config.checkpoint_interval > 0 {
+            let due = match &self.checkpoint {
+                Some(c) => self.s.step - c.step >= self.config.checkpoint_interval,
+                None => true,
+            };
+            if due {
+                self.take_checkpoint();
+            }
         }
-        Ok(())
-    }
-
-    /// [`World::step`]; `another`: whether a step follows in the same [`World::run`], which may
-    /// then do this step's second half-kick.
-    fn step_with(&mut self, another: bool) -> Result<()> {
-        let interval = self.config.checkpoint_interval;
-        let due = |w: &World, step: u64| interval > 0 && w.checkpoint.as_ref().is_none_or(|c| step - c.step >= interval);
-        if due(self, self.s.step) {
-            // Never with a kick pending: the step before would have done it (below).
-            debug_assert!(!self.kick_pending);
-            self.take_checkpoint();
-        }
-        // The next step may take over this one's second half-kick unless it starts with a
-        // checkpoint (which must hold whole steps) or the energy ledger audits this one.
-        let defer = another && !due(self, self.s.step + 1) && self.s.ledger.is_none();
-        match self.advance(defer) {
+        let failing = self.s.step + 1;
+        match self.advance() {
             Ok(()) => Ok(()),
-            Err((failing, reason)) => {
-                self.kick_pending = false;
+            Err(reason) => {
                 self.rollback_to(failing - 1);
                 Err(Error::Unstable { step: failing, reason })
             }
         }
+    }
+
+    /// Advances `n` steps, stopping at the first error.
+    pub fn run(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
     }
 
     fn take_checkpoint(&mut self) {
@@ -948,28 +934,15 @@ impl World {
             self.s.clone_from(c);
             self.par.rebuild(self.s.particles.len(), &self.s.pairs, &self.s.wall_pairs);
             while self.s.step < target {
-                if self.advance(false).is_err() {
+                if self.advance().is_err() {
                     break; // cannot happen: these steps succeeded before
                 }
             }
         }
     }
 
-    /// One velocity-Verlet step without rollback; with `defer`, the second half-kick is left
-    /// pending (see [`World::kick_pending`]). Err carries the failing step and the guard's reason.
-    fn advance(&mut self, defer: bool) -> std::result::Result<(), (u64, String)> {
-        let step = self.s.step;
-        let pending = std::mem::take(&mut self.kick_pending);
-        // A pending kick belongs to the last step: its failure is that step's.
-        let drifted = self.drift(pending).map_err(|reason| (if pending { step } else { step + 1 }, reason))?;
-        self.after_drift(drifted, defer).map_err(|reason| (step + 1, reason))
-    }
-
-    /// Half-kick and drift (step 1 of [`World::advance`]), after the last step's pending second
-    /// half-kick if `kick_first`; returns the largest squared displacement since the last
-    /// rebuild, squared step, and squared step over radius². Err: a non-finite velocity from that
-    /// kick.
-    fn drift(&mut self, kick_first: bool) -> std::result::Result<(Real, Real, Real), String> {
+    /// One velocity-Verlet step without rollback. Err carries the guard's reason.
+    fn advance(&mut self) -> std::result::Result<(), String> {
         let dt = self.config.dt;
         let g = self.config.gravity;
         let mut sw = Stopwatch::start(self.config.timing);
@@ -980,29 +953,14 @@ impl World {
         let tangential = self.tangential;
         let kernel = Kernel::of(&self.config);
         let step = KickStep { half, dt, g, tangential };
-        let (max_disp2, max_step2, max_travel2, finite) = self.par.map_grains(
+        let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
             p.x.len(),
             (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
             (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
-            &|m, r| kick_drift((m, r), step, kernel, kick_first),
-            (0.0, 0.0, 0.0, true),
-            &|a: Drifted, b: Drifted| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2), a.3 & b.3),
+            &|m, r| kick_drift((m, r), step, kernel),
+            (0.0, 0.0, 0.0),
+            &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
         );
-        if !finite {
-            self.timers.integration += sw.lap();
-            return Err(non_finite(p));
-        }
-        self.timers.integration += sw.lap();
-        Ok((max_disp2, max_step2, max_travel2))
-    }
-
-    /// Steps 2–5 of [`World::advance`], after [`World::drift`].
-    fn after_drift(&mut self, (max_disp2, max_step2, max_travel2): (Real, Real, Real), defer: bool) -> std::result::Result<(), String> {
-        let dt = self.config.dt;
-        let g = self.config.gravity;
-        let half = 0.5 * dt;
-        let mut sw = Stopwatch::start(self.config.timing);
-        let p = &mut self.s.particles;
         let travel_limit = self.config.guard.max_travel_ratio;
         if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
             let i = (0..p.x.len())
@@ -1051,13 +1009,7 @@ impl World {
             self.audit(dt);
         }
 
-        // 5. Second half-kick, unless the next step does it.
-        if defer {
-            self.s.time += dt;
-            self.s.step += 1;
-            self.kick_pending = true;
-            return Ok(());
-        }
+        // 5. Second half-kick.
         let mut sw = Stopwatch::start(self.config.timing);
         let p = &mut self.s.particles;
         let tangential = self.tangential;
@@ -1075,7 +1027,8 @@ impl World {
         self.s.step += 1;
         self.timers.integration += sw.lap();
         if !finite {
-            return Err(non_finite(p));
+            let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
+            return Err(format!("grain {i} reached a non-finite velocity"));
         }
         if self.s.ledger.is_some() {
             self.audit_finish(dt);
@@ -1501,33 +1454,19 @@ struct KickStep {
     tangential: bool,
 }
 
-/// What [`kick_drift`] returns: the largest squared displacement since the last rebuild (m²),
-/// squared step (m²), and squared step over radius², and whether the pending kick's velocities
-/// were finite.
-type Drifted = (Real, Real, Real, bool);
-
-/// First half-kick and drift of a slice of grains, after the last step's second half-kick if
-/// `kick_first` (see [`World::kick_pending`]).
+/// First half-kick and drift of a slice of grains; returns the largest squared displacement since
+/// the last rebuild, squared step, and squared step over radius².
 ///
 /// Runs [`kick_drift_grains`] compiled for AVX2 where the processor has it (see [`Kernel`]): the
 /// same scalar operations either way (no fused multiply–add), so the same bits.
 #[inline]
-fn kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel, kick_first: bool) -> Drifted {
-    match (kernel, kick_first) {
+fn kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> (Real, Real, Real) {
+    match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
-        (Kernel::Avx512vl { .. } | Kernel::Avx2 { .. }, false) => unsafe { kick_drift_avx2(grains, step) },
-        #[cfg(target_arch = "x86_64")]
-        (Kernel::Avx512vl { .. } | Kernel::Avx2 { .. }, true) => unsafe { kick_kick_drift_avx2(grains, step) },
-        (Kernel::Baseline, false) => kick_drift_grains::<false>(grains, step),
-        (Kernel::Baseline, true) => kick_drift_grains::<true>(grains, step),
+        Kernel::Avx512vl { .. } | Kernel::Avx2 { .. } => unsafe { kick_drift_avx2(grains, step) },
+        Kernel::Baseline => kick_drift_grains(grains, step),
     }
-}
-
-/// The message for a non-finite velocity or spin, naming the first grain with one.
-fn non_finite(p: &Particles) -> String {
-    let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
-    format!("grain {i} reached a non-finite velocity")
 }
 
 /// Second half-kick of a slice of grains; returns whether every velocity stayed finite. Compiled
@@ -1553,41 +1492,20 @@ macro_rules! avx2 {
         }
     };
 }
-avx2!(kick_drift_avx2, kick_drift_only(grains: DriftGrains, step: KickStep) -> Drifted);
-avx2!(kick_kick_drift_avx2, kick_kick_drift(grains: DriftGrains, step: KickStep) -> Drifted);
-
-/// [`kick_drift_grains`] without a pending kick.
-#[inline(always)]
-fn kick_drift_only(grains: DriftGrains, step: KickStep) -> Drifted {
-    kick_drift_grains::<false>(grains, step)
-}
-/// [`kick_drift_grains`] after the pending kick.
-#[inline(always)]
-fn kick_kick_drift(grains: DriftGrains, step: KickStep) -> Drifted {
-    kick_drift_grains::<true>(grains, step)
-}
+avx2!(kick_drift_avx2, kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real));
 avx2!(kick_avx2, kick_grains(grains: KickGrains, step: KickStep) -> bool);
 
-/// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet),
-/// each kick done twice if `KICK` (the last step's second half-kick, then this step's first:
-/// the same forces, so the same increment, added twice as two separate kicks would).
+/// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet).
 #[inline(always)]
-fn kick_drift_grains<const KICK: bool>(
+fn kick_drift_grains(
     ((x, v, w), (f, t, im, ii, r, x_ref)): DriftGrains,
     KickStep { half, dt, g, tangential }: KickStep,
-) -> Drifted {
+) -> (Real, Real, Real) {
     let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
-    let mut finite = true;
     let n = x.len();
     let (v, f, im, r, x_ref) = (&mut v[..n], &f[..n], &im[..n], &r[..n], &x_ref[..n]);
     for (((((x, v), f), im), r), xr) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im).zip(r).zip(x_ref) {
-        let kick = half * (*f * *im + g);
-        let mut vi = *v;
-        if KICK {
-            vi = vi + kick;
-            finite &= vi.is_finite();
-        }
-        let vi = vi + kick;
+        let vi = *v + half * (*f * *im + g);
         *v = vi;
         let dx = dt * vi;
         let l2 = dx.length_squared();
@@ -1600,16 +1518,10 @@ fn kick_drift_grains<const KICK: bool>(
     if tangential {
         let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
         for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-            let spin = half * *t * *ii;
-            let mut wi = *w;
-            if KICK {
-                wi = wi + spin;
-                finite &= wi.is_finite();
-            }
-            *w = wi + spin;
+            *w += half * *t * *ii;
         }
     }
-    (disp2, step2, travel2, finite)
+    (disp2, step2, travel2)
 }
 
 /// The loop of [`kick`]: v += ½Δt (f/m + g), ω += ½Δt τ/I.
