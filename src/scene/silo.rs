@@ -474,7 +474,7 @@ impl Silo {
                             break;
                         }
                     }
-                    // On to the next sample (the same bits as one step at a time).
+                    // On to the next sample.
                     let n = self.next_sample.saturating_sub(self.world.steps()).clamp(1, max_steps - done);
                     self.world.run(n)?;
                     done += n;
@@ -486,7 +486,7 @@ impl Silo {
     }
 
     /// Runs to the next step count that is a multiple of `every`, at most `left` steps (at least
-    /// one); returns the steps run. One [`World::run`] gives the same bits as single steps.
+    /// one); returns the steps run.
     fn run_to_multiple(&mut self, every: u64, left: u64) -> Result<u64> {
         let n = (every - self.world.steps() % every).min(left);
         self.world.run(n)?;
