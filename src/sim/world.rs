@@ -2287,10 +2287,13 @@ impl RoundOut {
 /// The block pass, round by round of [`CHUNK`] pairs:
 /// 1. find the touching pairs, and drop the history of the others;
 /// 2. evaluate the touching pairs four at a time with [`pair_geometry`] and [`pair_forces`] over
-///    the lanes `L` ([`A4`] or [`F4`]);
+///    the lanes `L` ([`A4`] or [`F4`]), loading them by `G` ([`Gather`]);
 /// 3. add each touching pair's force and torques to its grains in pair order, as one pair at a
 ///    time would. A pair that does not touch is skipped: its contribution is +0, and adding +0 to
 ///    a sum that started at +0 leaves every bit as it was (such a sum never becomes −0).
+///
+/// `ALL_INSIDE`: the caller promises every pair's j lies below `hi` (no pair evaluated ahead),
+/// which drops the outside test and the second list.
 #[inline(always)]
 fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
     kin: &Kin,
