@@ -364,6 +364,8 @@ pub struct World {
     par: Parallel,
     /// Per (wall, block of grains), this step's sums of the wall's contacts (see [`WallSum`]).
     wall_sums: Vec<WallSum>,
+    /// The compilation of the passes, chosen once from the configuration and the processor.
+    kernel: Kernel,
 }
 
 /// Builds a world; every parameter is checked in [`WorldBuilder::build`].
@@ -509,6 +511,7 @@ impl World {
                 ledger: None,
             },
             checkpoint: None,
+            kernel: Kernel::of(&config),
             timers: StageTimes::default(),
             par: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter {
                 name: "threads".into(),
@@ -606,7 +609,7 @@ impl World {
     }
     /// The compilation of the passes that runs (see [`Kernel`]).
     fn kernel(&self) -> Kernel {
-        Kernel::of(&self.config)
+        self.kernel
     }
 
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
@@ -951,7 +954,7 @@ impl World {
         let p = &mut self.s.particles;
         let half = 0.5 * dt;
         let tangential = self.tangential;
-        let kernel = Kernel::of(&self.config);
+        let kernel = self.kernel;
         let step = KickStep { half, dt, g, tangential };
         let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
             p.x.len(),
@@ -1013,7 +1016,7 @@ impl World {
         let mut sw = Stopwatch::start(self.config.timing);
         let p = &mut self.s.particles;
         let tangential = self.tangential;
-        let kernel = Kernel::of(&self.config);
+        let kernel = self.kernel;
         let step = KickStep { half, dt, g, tangential };
         let finite = self.par.map_grains(
             p.x.len(),
@@ -1067,7 +1070,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
-            kernel: Kernel::of(&self.config),
+            kernel: self.kernel,
         };
         let wp = &mut s.wall_pairs;
         let blocks = p.len().div_ceil(WALL_BLOCK);
@@ -1296,7 +1299,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
-            kernel: Kernel::of(&self.config),
+            kernel: self.kernel,
         };
         // The forces of the previous step got their second half-kick in this step's kick-drift.
         let mut pending = std::mem::take(&mut ledger.pending);
