@@ -340,6 +340,87 @@ fn parallel_integration_gives_the_same_bits() {
     assert_eq!(one, run(3));
 }
 
+/// Between two steps of a `World::run`, the force pass integrates each chunk of grains as soon as
+/// its forces are complete (this step's second half-kick, the next one's first half-kick and
+/// drift); `World::step` never does. The two give the same bits: on 1, 2 and 3 threads, with
+/// checkpoints falling mid-run (every 256 steps, and every 37), with neighbour rebuilds, and
+/// after live changes between runs (friction, a moving wall).
+#[test]
+fn run_gives_the_bits_of_single_steps() {
+    let state = |w: &World| {
+        let walls: Vec<u64> = w
+            .walls()
+            .iter()
+            .flat_map(|w| [w.force.x, w.force.y, w.force.z, w.normal_force_sum, w.tangential_force_sum])
+            .map(f64::to_bits)
+            .collect();
+        let forces: Vec<u64> = w
+            .pairs()
+            .force
+            .iter()
+            .chain(&w.particles().force)
+            .chain(&w.particles().torque)
+            .map(|f| f.x.to_bits() ^ f.y.to_bits().rotate_left(21) ^ f.z.to_bits().rotate_left(42))
+            .collect();
+        (w.state_hash(), walls, forces, *w.stats(), w.steps(), w.time().to_bits())
+    };
+    for threads in [1, 2, 3] {
+        for checkpoint_interval in [256, 37] {
+            let config = WorldConfig { dt: 4e-6, threads, checkpoint_interval, record_forces: true, ..Default::default() };
+            let make = || gas_box(13, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config.clone(), 3).build().unwrap();
+            let (mut by_run, mut by_step) = (make(), make());
+            assert!(by_run.particles().len() > 2000, "several chunks of grains");
+            for n in [1, 2, 299, 300] {
+                by_run.run(n).unwrap();
+                for _ in 0..n {
+                    by_step.step().unwrap();
+                }
+                assert_eq!(
+                    state(&by_run),
+                    state(&by_step),
+                    "{threads} threads, checkpoints every {checkpoint_interval}, after {} steps",
+                    by_run.steps()
+                );
+            }
+            assert!(by_run.stats().rebuilds > 1, "the runs rebuilt the neighbour list");
+            // Live changes, as the app makes them: grain friction, and the lid moving down.
+            for w in [&mut by_run, &mut by_step] {
+                w.set_grain_friction(0.3).unwrap();
+                w.set_wall_velocity(1, Vec3::new(0.0, -0.05, 0.0)).unwrap();
+            }
+            by_run.run(200).unwrap();
+            for _ in 0..200 {
+                by_step.step().unwrap();
+            }
+            assert_eq!(state(&by_run), state(&by_step), "{threads} threads, after live changes");
+        }
+    }
+}
+
+/// A run that goes unstable stops at the same step, with the same error and the same kept state,
+/// whether it ran by `run` (fused kicks) or step by step.
+#[test]
+fn failed_run_rolls_back_as_steps_do() {
+    for threads in [1, 2] {
+        let mut config = WorldConfig {
+            dt: 1.5e-4,
+            guard: Guard { check_time_step: false, ..Default::default() },
+            checkpoint_interval: 64,
+            threads,
+            ..Default::default()
+        };
+        config.gravity = Vec3::ZERO;
+        let make = || gas_box(5, 1e-3, 2.02e-3, 2.0, 0.0, frictional(), config.clone(), 9).build().unwrap();
+        let mut by_step = make();
+        let step_error = (0..100_000).find_map(|_| by_step.step().err()).expect("the guard fired");
+        let mut by_run = make();
+        let run_error = by_run.run(100_000).expect_err("the guard fired");
+        assert_eq!(run_error.to_string(), step_error.to_string());
+        assert_eq!(by_run.steps(), by_step.steps());
+        assert_eq!(by_run.state_hash(), by_step.state_hash(), "{threads} threads: the kept state");
+    }
+}
+
 /// The pair pass evaluates touching pairs four at a time in vector lanes (AVX2 where the
 /// processor has it); every lane does the scalar operations in the scalar order, so turning the
 /// wide lanes off changes no bit, whether they load by hardware gathers or one load per lane.

@@ -7,6 +7,11 @@
 //! 4. guard: overlap/radius and finiteness checks;
 //! 5. second half-kick.
 //!
+//! Inside [`World::run`], between two of its steps, 3–5 and the next step's 1 run as one pass
+//! over chunks of grains: each chunk is kicked, kicked and drifted as soon as its forces are
+//! complete, while it is still in cache ([`Fuse`]). The same operations on each grain, so the
+//! same bits as stepping one step at a time.
+//!
 //! A failed guard rolls the world back to the state after the last good step (from a checkpoint
 //! and a deterministic replay) and returns [`Error::Unstable`].
 
@@ -360,6 +365,9 @@ pub struct World {
     grid: Grid,
     s: State,
     checkpoint: Option<Box<State>>,
+    /// What the last force pass's fused drift found, when it ran the next step's first half-kick
+    /// and drift (inside [`World::run`] only; see `advance`).
+    pending: Option<(Real, Real, Real)>,
     timers: StageTimes,
     par: Parallel,
     /// Per (wall, block of grains), this step's sums of the wall's contacts (see [`WallSum`]).
@@ -511,6 +519,7 @@ impl World {
                 ledger: None,
             },
             checkpoint: None,
+            pending: None,
             kernel: Kernel::of(&config),
             timers: StageTimes::default(),
             par: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter {
@@ -827,7 +836,7 @@ impl World {
                 self.s.particles.torque.clone(),
                 self.s.stats,
             );
-            let _ = self.forces_pass(0.0);
+            let _ = self.forces_pass(0.0, false, false);
             self.s.pairs.hist = saved.0;
             self.s.wall_pairs.hist = saved.1;
             self.s.particles.force = saved.2;
@@ -895,31 +904,52 @@ impl World {
     /// Advances one time step. On a guard failure the world is rolled back to the state after the
     /// last good step and [`Error::Unstable`] is returned.
     pub fn step(&mut self) -> Result<()> {
-        if self.config.checkpoint_interval > 0 {
-            let due = match &self.checkpoint {
-                Some(c) => self.s.step - c.step >= self.config.checkpoint_interval,
+        self.step_as(false)
+    }
+
+    /// Advances `n` steps, stopping at the first error (the world is then rolled back as by
+    /// [`World::step`]). The same results, bit for bit, as `n` calls of `step`: but between two
+    /// steps of the run, where no checkpoint falls, each chunk of grains is integrated within the
+    /// force pass, as soon as its forces are complete and while it is still in cache (see
+    /// [`Fuse`]).
+    pub fn run(&mut self, n: u64) -> Result<()> {
+        for k in 0..n {
+            let fuse = k + 1 < n && self.fusable() && !self.checkpoint_due(self.s.step + 1);
+            self.step_as(fuse)?;
+        }
+        Ok(())
+    }
+
+    /// Whether a step may run the next one's first half-kick and drift inside its force pass:
+    /// with checkpoints on (a failed guard then rolls back and replays), and without the energy
+    /// ledger (its audit reads the state between the pass and the kick).
+    fn fusable(&self) -> bool {
+        self.config.checkpoint_interval > 0 && self.s.ledger.is_none()
+    }
+
+    /// Whether a checkpoint is taken at the start of step `step` + 1.
+    fn checkpoint_due(&self, step: u64) -> bool {
+        self.config.checkpoint_interval > 0
+            && match &self.checkpoint {
+                Some(c) => step - c.step >= self.config.checkpoint_interval,
                 None => true,
-            };
-            if due {
-                self.take_checkpoint();
             }
+    }
+
+    /// [`World::step`], with `fuse_next` as in [`World::advance`].
+    fn step_as(&mut self, fuse_next: bool) -> Result<()> {
+        if self.checkpoint_due(self.s.step) {
+            debug_assert!(self.pending.is_none(), "a checkpoint between a fused pass and its step");
+            self.take_checkpoint();
         }
         let failing = self.s.step + 1;
-        match self.advance() {
+        match self.advance(fuse_next) {
             Ok(()) => Ok(()),
             Err(reason) => {
                 self.rollback_to(failing - 1);
                 Err(Error::Unstable { step: failing, reason })
             }
         }
-    }
-
-    /// Advances `n` steps, stopping at the first error.
-    pub fn run(&mut self, n: u64) -> Result<()> {
-        for _ in 0..n {
-            self.step()?;
-        }
-        Ok(())
     }
 
     fn take_checkpoint(&mut self) {
@@ -935,9 +965,10 @@ impl World {
     fn rollback_to(&mut self, target: u64) {
         if let Some(c) = &self.checkpoint {
             self.s.clone_from(c);
+            self.pending = None;
             self.par.rebuild(self.s.particles.len(), &self.s.pairs, &self.s.wall_pairs);
             while self.s.step < target {
-                if self.advance().is_err() {
+                if self.advance(false).is_err() {
                     break; // cannot happen: these steps succeeded before
                 }
             }
@@ -945,25 +976,36 @@ impl World {
     }
 
     /// One velocity-Verlet step without rollback. Err carries the guard's reason.
-    fn advance(&mut self) -> std::result::Result<(), String> {
+    ///
+    /// `fuse_next`: the force pass also runs this step's second half-kick and the next step's
+    /// first half-kick and drift, chunk by chunk (see [`Fuse`]); the next `advance` then starts
+    /// from what that drift found (`pending`). Only [`World::run`] asks for it, never for its last
+    /// step, so between calls the world is always at the end of a whole step.
+    fn advance(&mut self, fuse_next: bool) -> std::result::Result<(), String> {
         let dt = self.config.dt;
         let g = self.config.gravity;
         let mut sw = Stopwatch::start(self.config.timing);
 
-        // 1. Half-kick and drift, tracking the largest displacement since the last rebuild.
+        // 1. Half-kick and drift, tracking the largest displacement since the last rebuild
+        // (done already, chunk by chunk, when the last pass fused them).
         let p = &mut self.s.particles;
         let half = 0.5 * dt;
         let tangential = self.tangential;
         let kernel = self.kernel;
         let step = KickStep { half, dt, g, tangential };
-        let (max_disp2, max_step2, max_travel2) = self.par.map_grains(
-            p.x.len(),
-            (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
-            (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
-            &|m, r| kick_drift((m, r), step, kernel),
-            (0.0, 0.0, 0.0),
-            &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
-        );
+        let pending = self.pending.take();
+        let zeroed = pending.is_some() && !self.par.active();
+        let (max_disp2, max_step2, max_travel2) = match pending {
+            Some(max) => max,
+            None => self.par.map_grains(
+                p.x.len(),
+                (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
+                (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.s.x_ref[..]),
+                &|m, r| kick_drift((m, r), step, kernel),
+                (0.0, 0.0, 0.0),
+                &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
+            ),
+        };
         let travel_limit = self.config.guard.max_travel_ratio;
         if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
             let i = (0..p.x.len())
@@ -1007,9 +1049,21 @@ impl World {
             l.pair_hist.clone_from(&self.s.pairs.hist);
             l.wall_hist.clone_from(&self.s.wall_pairs.hist);
         }
-        self.forces_pass(dt)?;
+        let drifted = self.forces_pass(dt, fuse_next, zeroed)?;
         if self.s.ledger.is_some() {
             self.audit(dt);
+        }
+        if let Some(d) = drifted {
+            // 5. and the next step's 1. ran in the pass.
+            self.s.time += dt;
+            self.s.step += 1;
+            if !d.finite {
+                let p = &self.s.particles;
+                let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
+                return Err(format!("grain {i} reached a non-finite velocity"));
+            }
+            self.pending = Some(d.max);
+            return Ok(());
         }
 
         // 5. Second half-kick.
@@ -1039,9 +1093,13 @@ impl World {
         Ok(())
     }
 
-    /// Evaluates every contact (advancing histories by `dt`) and applies the overlap guard.
-    fn forces_pass(&mut self, dt: Real) -> std::result::Result<(), String> {
-        let mut sw = Stopwatch::start(self.config.timing);
+    /// Evaluates every contact (advancing histories by `dt`) and applies the overlap guard. With
+    /// `fuse`, each chunk of grains is also integrated once its forces are complete (see [`Fuse`]),
+    /// and what the drift found is returned. `zeroed`: the forces and torques are zero already
+    /// (the last pass fused on one thread).
+    fn forces_pass(&mut self, dt: Real, fuse: bool, zeroed: bool) -> std::result::Result<Option<Drifted>, String> {
+        let timing = self.config.timing;
+        let mut sw = Stopwatch::start(timing);
         let model = self.config.model;
         let record = self.config.record_forces;
         let tangential = self.tangential;
@@ -1051,7 +1109,7 @@ impl World {
         if self.par.stale(p.len(), &s.pairs, &s.wall_pairs) {
             self.par.rebuild(p.len(), &s.pairs, &s.wall_pairs);
         }
-        if !self.par.active() {
+        if !self.par.active() && !zeroed {
             for f in p.force.iter_mut() {
                 *f = Vec3::ZERO;
             }
@@ -1062,7 +1120,24 @@ impl World {
         let mut worst = (0.0, 0usize, 0usize, false);
 
         let pairs = &mut s.pairs;
-        let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
+        let n = p.x.len();
+        let fuse = fuse.then_some(Fuse {
+            step: KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential },
+            kernel: self.kernel,
+            inv_mass: &p.inv_mass,
+            inv_inertia: &p.inv_inertia,
+            radius: &p.radius,
+            x_ref: &s.x_ref,
+            zero: !self.par.active(),
+        });
+        let kin = Kin {
+            x: GrainField::new(&mut p.x),
+            v: GrainField::new(&mut p.v),
+            omega: GrainField::new(&mut p.omega),
+            radius: &p.radius,
+            inv_mass: &p.inv_mass,
+            material: &p.material,
+        };
         let law = Law {
             params: &self.pair_params,
             nm,
@@ -1073,7 +1148,7 @@ impl World {
             kernel: self.kernel,
         };
         let wp = &mut s.wall_pairs;
-        let blocks = p.len().div_ceil(WALL_BLOCK);
+        let blocks = kin.x.len().div_ceil(WALL_BLOCK);
         super::clear_for(&mut self.wall_sums, s.walls.len() * blocks);
         self.wall_sums.resize(s.walls.len() * blocks, WallSum::default());
         let wall_out = WallOut {
@@ -1085,8 +1160,8 @@ impl World {
             blocks,
         };
         let walls = WallJob { walls: &s.walls, params: &self.wall_params, list: (&wp.a, &wp.b), out: wall_out };
-        let (stats, wall_stats, wall_seconds) = if self.par.active() {
-            self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record, walls, self.config.timing)
+        let (stats, wall_stats, drifted, part0) = if self.par.active() {
+            self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record, walls, fuse.as_ref(), timing)
         } else {
             let np = pairs.a.len();
             let out = RangeOut {
@@ -1096,14 +1171,18 @@ impl World {
                 rec_force: if record { &mut pairs.force[..] } else { &mut [] },
                 rec_normal: if record { &mut pairs.normal[..] } else { &mut [] },
             };
-            let st = block_pass(&kin, &law, &pairs.a, &pairs.b, (0, kin.x.len(), 0, np), out, &[], np);
-            self.timers.contacts += sw.lap();
             let nw = walls.list.0.len() as u32;
             // SAFETY: one pass over the whole list and every block; `wall_out` points into the
-            // wall list's history and records and into `wall_sums`, all alive and sized.
-            let ws = unsafe { wall_pass(&kin, &law, walls, &[(0, nw)], 0, &mut p.force, &mut p.torque) };
-            self.timers.walls += sw.lap();
-            (st, ws, 0.0)
+            // wall list's history and records and into `wall_sums`, all alive and sized; one
+            // thread, and `kin` was made with `GrainField::new`.
+            let (st, ws, dr, tm) = unsafe {
+                range_pass(&kin, &law, (&pairs.a, &pairs.b), (0, n, 0, np), out, &[], np, walls, &[(0, nw)], fuse.as_ref(), timing)
+            };
+            self.timers.contacts += tm.contacts;
+            self.timers.walls += tm.walls;
+            self.timers.integration += tm.integration;
+            sw.lap();
+            (st, ws, dr, PassTimes::default())
         };
         let contacts = stats.contacts;
         let mut sliding = stats.sliding;
@@ -1111,10 +1190,11 @@ impl World {
             worst = (stats.worst.0, stats.worst.1, stats.worst.2, false);
         }
         if self.par.active() {
-            // One job ran both passes: its walls are the time part 0 spent on them.
+            // One job ran the pairs, the walls and the integration: their shares are part 0's.
             let lap = sw.lap();
-            self.timers.contacts += (lap - wall_seconds).max(0.0);
-            self.timers.walls += wall_seconds;
+            self.timers.contacts += (lap - part0.walls - part0.integration).max(0.0);
+            self.timers.walls += part0.walls;
+            self.timers.integration += part0.integration;
         }
 
         // The walls' totals: their blocks' sums, in block order.
@@ -1148,7 +1228,7 @@ impl World {
             };
             return Err(format!("{what} (guard limit {})", self.config.guard.max_overlap_ratio));
         }
-        Ok(())
+        Ok(fuse.is_some().then_some(drifted))
     }
 
     /// Computes the forces of the current state without advancing histories (used at set-up and
@@ -1158,7 +1238,7 @@ impl World {
             self.rebuild();
         }
         let step = self.s.step;
-        self.forces_pass(0.0).map_err(|reason| Error::Unstable { step, reason })
+        self.forces_pass(0.0, false, false).map(|_| ()).map_err(|reason| Error::Unstable { step, reason })
     }
 
     fn rebuild(&mut self) {
@@ -1291,7 +1371,7 @@ impl World {
         let nm = self.materials.len();
         let tangential = self.tangential;
         let p = &self.s.particles;
-        let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
+        let kin = Kin::read(p);
         let law = Law {
             params: &self.pair_params,
             nm,
@@ -1582,11 +1662,76 @@ tuple_chunks!(A 0, B 1, C 2);
 tuple_chunks!(A 0, B 1, C 2, D 3);
 tuple_chunks!(A 0, B 1, C 2, D 3, E 4, F 5);
 
-/// Read-only grain data of a force pass.
+/// A grain field that every thread of a pass reads and that the thread owning a range of grains
+/// writes, in the fused integration, once no other thread reads that range any more (see
+/// [`Fuse`]). A raw view: a shared slice would promise that nothing writes the field while the
+/// pass lives.
+#[derive(Clone, Copy)]
+pub(crate) struct GrainField<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _life: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: a field is read by many threads and written only through `range_mut`, whose callers
+// own the range written and order their writes after every other thread's reads of it.
+unsafe impl<T: Send + Sync> Send for GrainField<'_, T> {}
+unsafe impl<T: Send + Sync> Sync for GrainField<'_, T> {}
+
+impl<'a, T> GrainField<'a, T> {
+    /// A field the pass may write (through [`GrainField::range_mut`]).
+    fn new(s: &'a mut [T]) -> Self {
+        GrainField { ptr: s.as_mut_ptr(), len: s.len(), _life: std::marker::PhantomData }
+    }
+    /// A field the pass only reads: `range_mut` must never be called on it.
+    fn read(s: &'a [T]) -> Self {
+        GrainField { ptr: s.as_ptr() as *mut T, len: s.len(), _life: std::marker::PhantomData }
+    }
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.len
+    }
+    #[inline(always)]
+    fn as_ptr(&self) -> *const T {
+        self.ptr
+    }
+    /// # Safety
+    /// `i` is below the length, and no thread writes element i meanwhile.
+    #[inline(always)]
+    unsafe fn get_unchecked(&self, i: usize) -> &T {
+        // SAFETY: the caller's.
+        unsafe { &*self.ptr.add(i) }
+    }
+    /// Elements [lo, hi) to write.
+    ///
+    /// # Safety
+    /// The field was made by [`GrainField::new`], lo ≤ hi ≤ len, and while the slice lives no
+    /// other reference to these elements is used, by this thread or another.
+    #[inline(always)]
+    unsafe fn range_mut(&self, lo: usize, hi: usize) -> &'a mut [T] {
+        debug_assert!(lo <= hi && hi <= self.len);
+        // SAFETY: the caller's.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(lo), hi - lo) }
+    }
+}
+
+impl<T> std::ops::Index<usize> for GrainField<'_, T> {
+    type Output = T;
+    #[inline(always)]
+    fn index(&self, i: usize) -> &T {
+        assert!(i < self.len, "grain {i} of {}", self.len);
+        // SAFETY: in bounds; writes to a field happen only through `range_mut`, on a range no
+        // other thread reads meanwhile.
+        unsafe { &*self.ptr.add(i) }
+    }
+}
+
+/// Grain data of a force pass: positions, velocities and spins as [`GrainField`]s (written only
+/// by the fused integration), the rest read-only.
 pub(crate) struct Kin<'a> {
-    x: &'a [Vec3],
-    v: &'a [Vec3],
-    omega: &'a [Vec3],
+    x: GrainField<'a, Vec3>,
+    v: GrainField<'a, Vec3>,
+    omega: GrainField<'a, Vec3>,
     radius: &'a [Real],
     inv_mass: &'a [Real],
     material: &'a [u32],
@@ -1636,7 +1781,19 @@ pub(crate) struct Grain {
     material: usize,
 }
 
-impl Kin<'_> {
+impl<'a> Kin<'a> {
+    /// A pass that only reads the grains.
+    fn read(p: &'a Particles) -> Kin<'a> {
+        Kin {
+            x: GrainField::read(&p.x),
+            v: GrainField::read(&p.v),
+            omega: GrainField::read(&p.omega),
+            radius: &p.radius,
+            inv_mass: &p.inv_mass,
+            material: &p.material,
+        }
+    }
+
     /// Pairs (vi[l], vj[l]) as lanes, loaded by `G`.
     ///
     /// # Safety
@@ -2151,6 +2308,169 @@ impl Kernel {
     }
 }
 
+/// Grains per chunk of a [`range_pass`] (a multiple of [`WALL_BLOCK`]): few enough that a chunk's
+/// grains are still in cache when its wall contacts and its integration run.
+const PASS_CHUNK: usize = 512;
+
+/// The integration a pass runs on each chunk of grains as soon as the chunk's forces are complete
+/// (inside [`World::run`], see `World::advance`): this step's second half-kick ([`kick`]), then
+/// the next step's first half-kick and drift ([`kick_drift`]). The same loops, on the same grains
+/// in the same order, as the separate passes over all grains: the same bits.
+#[derive(Clone, Copy)]
+pub(crate) struct Fuse<'a> {
+    step: KickStep,
+    kernel: Kernel,
+    inv_mass: &'a [Real],
+    inv_inertia: &'a [Real],
+    radius: &'a [Real],
+    x_ref: &'a [glam::Vec3],
+    /// Whether the chunk's forces and torques are zeroed after (one thread: the next pass then
+    /// adds into them without a fill of its own).
+    zero: bool,
+}
+
+/// What a fused integration found: the drift's maxima, as [`kick_drift`] returns them, and
+/// whether the kick's velocities all stayed finite, as [`kick`] returns it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Drifted {
+    max: (Real, Real, Real),
+    finite: bool,
+}
+
+impl Default for Drifted {
+    fn default() -> Self {
+        Drifted { max: (0.0, 0.0, 0.0), finite: true }
+    }
+}
+
+impl Drifted {
+    /// Both chunks' (the maxima and the and do not depend on the order).
+    fn merge(self, o: Drifted) -> Drifted {
+        let (a, b) = (self.max, o.max);
+        Drifted { max: (max_of(a.0, b.0), max_of(a.1, b.1), max_of(a.2, b.2)), finite: self.finite & o.finite }
+    }
+}
+
+/// Seconds a [`range_pass`] spent in each stage (zero unless timed).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PassTimes {
+    contacts: Real,
+    walls: Real,
+    integration: Real,
+}
+
+/// The pass over one range of grains [lo, hi) and their pairs [ks, ke), chunk by chunk of
+/// [`PASS_CHUNK`] grains: the chunk's pairs ([`block_pass`]), then its wall contacts
+/// ([`wall_pass`], `spans` holding the range's part of the wall list), then, with `fuse`, its
+/// integration. A chunk's forces are complete once its pairs and walls are done: the list is
+/// sorted by i with i < j, so no later pair adds to the chunk's grains or reads them. Every grain
+/// receives its contributions in the order of one pass over all pairs, then all walls: the same
+/// bits as that, and whatever the chunking. The chunk holding the range's first pair across the
+/// cut (`first_outside`, see [`block_pass`]) runs to the end of the range.
+///
+/// # Safety
+/// As for [`wall_pass`] (the list entries in `spans` and the blocks of [lo, hi) are this call's
+/// alone). With `fuse`: `kin`'s x, v and ω were made by [`GrainField::new`], and no other thread
+/// reads grains [lo, hi) of them from the start of this call to the end of the pass (the ranges
+/// before have evaluated their pairs into this one ahead, and the pair pass then reads no grain
+/// of a later range: see [`block_pass_lanes`]).
+#[allow(clippy::too_many_arguments)]
+unsafe fn range_pass(
+    kin: &Kin,
+    law: &Law,
+    (a, b): (&[u32], &[u32]),
+    (lo, hi, ks, ke): (usize, usize, usize, usize),
+    out: RangeOut,
+    ahead: &[Ahead],
+    first_outside: usize,
+    walls: WallJob,
+    spans: &[(u32, u32)],
+    fuse: Option<&Fuse>,
+    timing: bool,
+) -> (PassStats, WallStats, Drifted, PassTimes) {
+    let RangeOut { force, torque, hist, rec_force, rec_normal } = out;
+    let record = !rec_force.is_empty();
+    let (wa, wb) = walls.list;
+    let mut sw = Stopwatch::start(timing);
+    let (mut st, mut ws, mut dr, mut tm) = (PassStats::default(), WallStats::default(), Drifted::default(), PassTimes::default());
+    let (mut c0, mut k0) = (lo, ks);
+    while c0 < hi {
+        let mut c1 = (c0 + PASS_CHUNK).min(hi);
+        let mut k1 = k0 + a[k0..ke].partition_point(|&i| (i as usize) < c1);
+        if k1 > first_outside {
+            (c1, k1) = (hi, ke);
+        }
+        let (h, r) = (k0 - ks, k1 - ks);
+        let o = RangeOut {
+            force: &mut force[c0 - lo..],
+            torque: &mut torque[c0 - lo..],
+            hist: &mut hist[h..r],
+            rec_force: if record { &mut rec_force[h..r] } else { &mut [] },
+            rec_normal: if record { &mut rec_normal[h..r] } else { &mut [] },
+        };
+        let ahead = if k1 > first_outside { ahead } else { &[] };
+        st = st.then(block_pass(kin, law, a, b, (c0, hi, k0, k1), o, ahead, first_outside.clamp(k0, k1)));
+        tm.contacts += sw.lap();
+
+        // The chunk's part of each wall's run, a few walls per call.
+        let mut buf = [(0u32, 0u32); 8];
+        let mut nb = 0;
+        let (fc, tc) = (&mut force[c0 - lo..c1 - lo], &mut torque[c0 - lo..c1 - lo]);
+        for &(s0, e0) in spans {
+            let (mut s, e0) = (s0 as usize, e0 as usize);
+            while s < e0 {
+                let w = wa[s];
+                let e = s + wa[s..e0].partition_point(|&x| x <= w);
+                let run = &wb[s..e];
+                let cs = s + run.partition_point(|&g| (g as usize) < c0);
+                let ce = s + run.partition_point(|&g| (g as usize) < c1);
+                if ce > cs {
+                    buf[nb] = (cs as u32, ce as u32);
+                    nb += 1;
+                }
+                if nb == buf.len() {
+                    // SAFETY: the caller's; the entries lie in `spans` and hold grains of the chunk.
+                    ws = ws.merge(unsafe { wall_pass(kin, law, walls, &buf[..nb], c0, fc, tc) });
+                    nb = 0;
+                }
+                s = e;
+            }
+        }
+        if nb > 0 {
+            // SAFETY: as above.
+            ws = ws.merge(unsafe { wall_pass(kin, law, walls, &buf[..nb], c0, fc, tc) });
+        }
+        tm.walls += sw.lap();
+
+        if let Some(f) = fuse {
+            // SAFETY: the caller's: the chunk's grains are read by no one else now, and no later
+            // pair of this pass reads them.
+            dr = dr.merge(unsafe { integrate_chunk(kin, f, c0, c1, fc, tc) });
+            tm.integration += sw.lap();
+        }
+        (c0, k0) = (c1, k1);
+    }
+    (st, ws, dr, tm)
+}
+
+/// The fused integration of grains [c0, c1) (see [`Fuse`]); `force`, `torque` are theirs.
+///
+/// # Safety
+/// `kin`'s x, v and ω were made by [`GrainField::new`], and no other reference to their elements
+/// [c0, c1) is used during the call.
+unsafe fn integrate_chunk(kin: &Kin, f: &Fuse, c0: usize, c1: usize, force: &mut [Vec3], torque: &mut [Vec3]) -> Drifted {
+    // SAFETY: the caller's.
+    let (x, v, w) = unsafe { (kin.x.range_mut(c0, c1), kin.v.range_mut(c0, c1), kin.omega.range_mut(c0, c1)) };
+    let (im, ii) = (&f.inv_mass[c0..c1], &f.inv_inertia[c0..c1]);
+    let finite = kick(((&mut *v, &mut *w), (&*force, &*torque, im, ii)), f.step, f.kernel);
+    let max = kick_drift(((x, v, w), (&*force, &*torque, im, ii, &f.radius[c0..c1], &f.x_ref[c0..c1])), f.step, f.kernel);
+    if f.zero {
+        force.fill(Vec3::ZERO);
+        torque.fill(Vec3::ZERO);
+    }
+    Drifted { max, finite }
+}
+
 /// The pair pass over the grains [lo, hi) and their pairs [ks, ke) (the list is sorted by i, and
 /// every pair's i lies in [lo, hi)). Pairs whose j lies at or beyond `hi` were evaluated ahead,
 /// in pair order, into `ahead`; their result is added here, at their place in the order.
@@ -2358,12 +2678,16 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                     // SAFETY: k < ke ≤ a.len(), b.len() (asserted).
                     let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
                     debug_assert!(i < n && j < n && i >= lo && i < hi);
+                    let inside = ALL_INSIDE || j < hi;
+                    // A pair across the cut reads grain i twice instead of j: the range that owns
+                    // j may be integrating it by now (see `range_pass`), and such a pair's
+                    // result comes from `ahead` whatever its distance.
+                    let j = if inside { j } else { i };
                     // SAFETY: grain ids are below the grain count.
                     let (xi, xj, ri, rj) = unsafe {
                         (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j), *kin.radius.get_unchecked(i), *kin.radius.get_unchecked(j))
                     };
                     let rs = ri + rj;
-                    let inside = ALL_INSIDE || j < hi;
                     // Spelled as in `eval_pair_observed` (a NaN distance counts as touching there too).
                     #[allow(clippy::neg_cmp_op_on_partial_ord)]
                     let touch = !((xi - xj).length_squared() >= rs * rs);
@@ -2542,8 +2866,8 @@ pub(crate) struct Parallel {
     ahead: Vec<std::sync::RwLock<Vec<Ahead>>>,
     /// Per range, set when its pairs across the cut are evaluated (reset every pass).
     ready: Vec<std::sync::atomic::AtomicBool>,
-    /// Per range, the counters of its pass (pairs, walls).
-    stats: Vec<std::sync::Mutex<(PassStats, WallStats)>>,
+    /// Per range, the counters of its pass (pairs, walls) and what its fused drift found.
+    stats: Vec<std::sync::Mutex<(PassStats, WallStats, Drifted)>>,
     /// Per range, the spans of the wall list holding its grains (one per wall that has any).
     wall_spans: Vec<Vec<(u32, u32)>>,
     nwp: usize,
@@ -2711,8 +3035,9 @@ impl Parallel {
         torque: &mut [Vec3],
         record: bool,
         walls: WallJob,
+        fuse: Option<&Fuse>,
         timing: bool,
-    ) -> (PassStats, WallStats, Real) {
+    ) -> (PassStats, WallStats, Drifted, PassTimes) {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
         {
             use std::sync::Mutex;
@@ -2752,7 +3077,7 @@ impl Parallel {
                 flag.store(false, Ordering::Relaxed);
             }
             let (ahead, ahead_pairs, incoming, wall_spans) = (&self.ahead, &self.ahead_pairs, &self.incoming, &self.wall_spans);
-            let wall_time = Mutex::new(0.0);
+            let part0 = Mutex::new(PassTimes::default());
             let tangential = law.tangential;
             // One job: part r evaluates its pairs across the cut ahead, says so, waits until the
             // earlier parts have done the same (their results reach r's grains), then starts its
@@ -2791,26 +3116,29 @@ impl Parallel {
                     rec_normal: &mut *out.rec_normal,
                 };
                 let first_outside = ahead_pairs[r].first().map_or(ranges[r].3, |&k| k as usize);
-                let st = block_pass(kin, law, a, b, ranges[r], reborrow, &mine, first_outside);
-                // Then the range's wall contacts, after its pair forces (as in the serial pass).
-                let mut sw = Stopwatch::start(timing && r == 0);
                 // SAFETY: range r's wall spans and its grains' blocks are its own (ranges are cut
-                // at multiples of WALL_BLOCK; spans hold only the range's grains).
-                let ws = unsafe { wall_pass(kin, law, walls, &wall_spans[r], lo, out.force, out.torque) };
+                // at multiples of WALL_BLOCK; spans hold only the range's grains). With `fuse`:
+                // the earlier ranges have evaluated their pairs into this one (waited for above),
+                // later ranges read none of its grains, and `kin` was made with `GrainField::new`.
+                let (st, ws, dr, tm) = unsafe {
+                    range_pass(kin, law, (a, b), ranges[r], reborrow, &mine, first_outside, walls, &wall_spans[r], fuse, timing && r == 0)
+                };
                 if r == 0 {
-                    *wall_time.lock().unwrap_or_else(|e| e.into_inner()) = sw.lap();
+                    *part0.lock().unwrap_or_else(|e| e.into_inner()) = tm;
                 }
-                *stats[r].lock().unwrap_or_else(|e| e.into_inner()) = (st, ws);
+                *stats[r].lock().unwrap_or_else(|e| e.into_inner()) = (st, ws, dr);
             });
             let mut total = PassStats::default();
             let mut wall_total = WallStats::default();
+            let mut drifted = Drifted::default();
             for st in stats {
-                let (st, ws) = *st.lock().unwrap_or_else(|e| e.into_inner());
+                let (st, ws, dr) = *st.lock().unwrap_or_else(|e| e.into_inner());
                 total = total.then(st);
                 wall_total = wall_total.merge(ws);
+                drifted = drifted.merge(dr);
             }
-            let wall_seconds = *wall_time.lock().unwrap_or_else(|e| e.into_inner());
-            (total, wall_total, wall_seconds)
+            let part0 = *part0.lock().unwrap_or_else(|e| e.into_inner());
+            (total, wall_total, drifted, part0)
         }
         #[cfg(not(all(feature = "parallel", not(target_arch = "wasm32"))))]
         {
@@ -2928,7 +3256,7 @@ mod tests {
 
         let p = &w.s.particles;
         let n = p.len();
-        let kin = Kin { x: &p.x, v: &p.v, omega: &p.omega, radius: &p.radius, inv_mass: &p.inv_mass, material: &p.material };
+        let kin = Kin::read(p);
         let law = |kernel| Law {
             params: &w.pair_params,
             nm: w.materials.len(),
