@@ -1564,6 +1564,19 @@ fn kick(grains: KickGrains, step: KickStep, kernel: Kernel) -> bool {
     }
 }
 
+/// The fused integration of a slice of grains ([`Fuse`]): [`kick`], then [`kick_drift`], in one
+/// sweep. Returns whether the kick's velocities stayed finite, and the drift's maxima. Compiled
+/// for AVX2 where the processor has it, as [`kick_drift`].
+#[inline]
+fn kick_kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> (bool, (Real, Real, Real)) {
+    match kernel {
+        // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512vl { .. } | Kernel::Avx2 { .. } => unsafe { kick_kick_drift_avx2(grains, step) },
+        Kernel::Baseline => kick_kick_drift_grains(grains, step),
+    }
+}
+
 /// Compiles the function `$body` for AVX2 as `$name` (the caller checks for AVX2 at run time, see
 /// [`Kernel`]): the same operations, no FMA, so the same bits.
 macro_rules! avx2 {
@@ -1577,6 +1590,7 @@ macro_rules! avx2 {
 }
 avx2!(kick_drift_avx2, kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real));
 avx2!(kick_avx2, kick_grains(grains: KickGrains, step: KickStep) -> bool);
+avx2!(kick_kick_drift_avx2, kick_kick_drift_grains(grains: DriftGrains, step: KickStep) -> (bool, (Real, Real, Real)));
 
 /// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet).
 #[inline(always)]
@@ -1626,6 +1640,45 @@ fn kick_grains(((v, w), (f, t, im, ii)): KickGrains, KickStep { half, g, tangent
         }
     }
     finite
+}
+
+/// The loop of [`kick_kick_drift`]: each grain's [`kick_grains`] and then its
+/// [`kick_drift_grains`]. Both kicks add the same increment ½Δt (f/m + g) (and ½Δt τ/I), so it is
+/// computed once and added twice: the same operations on the same values, so the same bits as the
+/// two loops.
+#[inline(always)]
+fn kick_kick_drift_grains(
+    ((x, v, w), (f, t, im, ii, r, x_ref)): DriftGrains,
+    KickStep { half, dt, g, tangential }: KickStep,
+) -> (bool, (Real, Real, Real)) {
+    let mut finite = true;
+    let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
+    let n = x.len();
+    let (v, f, im, r, x_ref) = (&mut v[..n], &f[..n], &im[..n], &r[..n], &x_ref[..n]);
+    for (((((x, v), f), im), r), xr) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im).zip(r).zip(x_ref) {
+        let dv = half * (*f * *im + g);
+        let v1 = *v + dv;
+        finite &= v1.is_finite();
+        let vi = v1 + dv;
+        *v = vi;
+        let dx = dt * vi;
+        let l2 = dx.length_squared();
+        step2 = max_of(step2, l2);
+        travel2 = max_of(travel2, l2 / (r * r));
+        let xi = *x + dx;
+        *x = xi;
+        disp2 = max_of(disp2, (xi - xr.as_dvec3()).length_squared());
+    }
+    if tangential {
+        let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
+        for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
+            let dw = half * *t * *ii;
+            let w1 = *w + dw;
+            finite &= w1.is_finite();
+            *w = w1 + dw;
+        }
+    }
+    (finite, (disp2, step2, travel2))
 }
 
 /// Slices that can be cut into chunks at the same positions.
@@ -2314,8 +2367,8 @@ const PASS_CHUNK: usize = 512;
 
 /// The integration a pass runs on each chunk of grains as soon as the chunk's forces are complete
 /// (inside [`World::run`], see `World::advance`): this step's second half-kick ([`kick`]), then
-/// the next step's first half-kick and drift ([`kick_drift`]). The same loops, on the same grains
-/// in the same order, as the separate passes over all grains: the same bits.
+/// the next step's first half-kick and drift ([`kick_drift`]), in one sweep ([`kick_kick_drift`]).
+/// The same operations on each grain as the separate passes over all grains: the same bits.
 #[derive(Clone, Copy)]
 pub(crate) struct Fuse<'a> {
     step: KickStep,
@@ -2462,8 +2515,7 @@ unsafe fn integrate_chunk(kin: &Kin, f: &Fuse, c0: usize, c1: usize, force: &mut
     // SAFETY: the caller's.
     let (x, v, w) = unsafe { (kin.x.range_mut(c0, c1), kin.v.range_mut(c0, c1), kin.omega.range_mut(c0, c1)) };
     let (im, ii) = (&f.inv_mass[c0..c1], &f.inv_inertia[c0..c1]);
-    let finite = kick(((&mut *v, &mut *w), (&*force, &*torque, im, ii)), f.step, f.kernel);
-    let max = kick_drift(((x, v, w), (&*force, &*torque, im, ii, &f.radius[c0..c1], &f.x_ref[c0..c1])), f.step, f.kernel);
+    let (finite, max) = kick_kick_drift(((x, v, w), (&*force, &*torque, im, ii, &f.radius[c0..c1], &f.x_ref[c0..c1])), f.step, f.kernel);
     if f.zero {
         force.fill(Vec3::ZERO);
         torque.fill(Vec3::ZERO);
