@@ -219,6 +219,18 @@ pub trait Wide: Lane {
         // SAFETY: the caller's.
         Self::vec_from(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
     }
+    /// Stores lane l of `v` to `base[idx[l]]`, for l = 0 to 3 in turn, each element's three
+    /// components and nothing else.
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` is writable, and no reference to those elements is alive.
+    #[inline(always)]
+    unsafe fn store_vecs(base: *mut Vec3, idx: [u32; 4], v: Self::V) {
+        for (l, e) in Self::vec_to(v).into_iter().enumerate() {
+            // SAFETY: the caller's.
+            unsafe { *base.add(idx[l] as usize) = e };
+        }
+    }
 }
 
 /// How a pass loads the elements at four indices into lanes: by hardware gathers
@@ -686,6 +698,27 @@ mod avx {
                     x: A4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
                     y: A4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
                     z: A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
+                }
+            }
+        }
+        #[inline(always)]
+        unsafe fn store_vecs(base: *mut Vec3, idx: [u32; 4], v: VA4) {
+            // SAFETY: the caller's (each element's three f64s are writable; the fourth lane is
+            // masked off, and a masked-off lane neither writes nor faults).
+            unsafe {
+                let xyz = _mm256_set_epi64x(0, -1, -1, -1);
+                // [x0 y0 x2 y2], [x1 y1 x3 y3], [z1 z1 z3 z3]
+                let (t0, t1) = (_mm256_unpacklo_pd(v.x.0, v.y.0), _mm256_unpackhi_pd(v.x.0, v.y.0));
+                let t3 = _mm256_unpackhi_pd(v.z.0, v.z.0);
+                // Row l is [x_l y_l z_l ·].
+                let rows = [
+                    _mm256_permute2f128_pd::<0x20>(t0, v.z.0),
+                    _mm256_permute2f128_pd::<0x20>(t1, t3),
+                    _mm256_permute2f128_pd::<0x31>(t0, v.z.0),
+                    _mm256_permute2f128_pd::<0x31>(t1, t3),
+                ];
+                for (l, r) in rows.into_iter().enumerate() {
+                    _mm256_maskstore_pd(base.add(idx[l] as usize) as *mut Real, xyz, r);
                 }
             }
         }

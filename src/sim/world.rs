@@ -2812,7 +2812,16 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
             if tangential {
                 RoundOut::put::<L>(&mut res.ti, q, o.ti);
                 RoundOut::put::<L>(&mut res.tj, q, o.tj);
-                RoundOut::put::<L>(&mut res.hist, q, hs[q]);
+                if clear_round {
+                    // Every pair inside: the new histories go straight to their pairs (the
+                    // round's were cleared above; the padding lanes repeat the last pair, and
+                    // store the same value again).
+                    let c = std::array::from_fn(|l| list[4 * q + l] as u32);
+                    // SAFETY: each offset c < k1 − k0, so k0 + c < ke, within hist (asserted).
+                    unsafe { L::store_vecs(ph.add(k0 - ks), c, hs[q]) };
+                } else {
+                    RoundOut::put::<L>(&mut res.hist, q, hs[q]);
+                }
             }
             res.ratio[4 * q..4 * q + 4].copy_from_slice(&o.ratio.to_array());
             if record {
@@ -2872,7 +2881,9 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                 if tangential {
                     *pt.add(i - lo) -= RoundOut::get(&res.ti, r);
                     *pt.add(j - lo) -= RoundOut::get(&res.tj, r);
-                    *ph.add(k - ks) = RoundOut::get(&res.hist, r);
+                    if !clear_round {
+                        *ph.add(k - ks) = RoundOut::get(&res.hist, r);
+                    }
                 }
             }
             if record {
