@@ -219,6 +219,15 @@ pub trait Wide: Lane {
         // SAFETY: the caller's.
         Self::vec_from(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
     }
+    /// Lane l is `p[l]` (a byte) as a real.
+    ///
+    /// # Safety
+    /// `p..p + 4` is readable.
+    #[inline(always)]
+    unsafe fn offsets(p: *const u8) -> Self {
+        // SAFETY: the caller's.
+        Self::from_array(std::array::from_fn(|l| unsafe { *p.add(l) } as Real))
+    }
     /// Stores lane l of `v` to `base[idx[l]]`, for l = 0 to 3 in turn, each element's three
     /// components and nothing else.
     ///
@@ -700,6 +709,11 @@ mod avx {
                     z: A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
                 }
             }
+        }
+        #[inline(always)]
+        unsafe fn offsets(p: *const u8) -> A4 {
+            // SAFETY: the caller's (four readable bytes).
+            A4(unsafe { _mm256_cvtepi32_pd(_mm_cvtepu8_epi32(_mm_cvtsi32_si128((p as *const i32).read_unaligned()))) })
         }
         #[inline(always)]
         unsafe fn store_vecs(base: *mut Vec3, idx: [u32; 4], v: VA4) {

@@ -2636,7 +2636,6 @@ struct RoundOut {
     ti: [[Real; CHUNK + 4]; 3],
     tj: [[Real; CHUNK + 4]; 3],
     hist: [[Real; CHUNK + 4]; 3],
-    ratio: [Real; CHUNK + 4],
     /// Normal force magnitudes, kept only when forces are recorded.
     normal: [Real; CHUNK + 4],
 }
@@ -2683,9 +2682,13 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
     let record = !rec_force.is_empty();
     let tangential = law.tangential;
     let mut st = PassStats::default();
-    // The largest δ/min(R) so far and its pair's index (usize::MAX: none above 0), and the
-    // counters, in locals (`st` is the return slot, which would be written every pair).
+    // The largest δ/min(R) so far and its pair's index (usize::MAX: none above 0) among the
+    // pairs evaluated ahead, and the counters, in locals (`st` is the return slot, which would be
+    // written every pair).
     let (mut worst, mut worst_k): (Real, usize) = (0.0, usize::MAX);
+    // Among the touching pairs evaluated here, lane by lane: each lane's largest δ/min(R) and
+    // the index of its first pair with it (as a real: exact below 2⁵³).
+    let mut best = (L::splat(0.0), L::splat(0.0));
     let (mut contacts, mut sliding) = (0, 0);
     let mut next_ahead = 0;
     assert!(ke <= a.len() && ke <= b.len() && ke - ks <= hist.len() && hi - lo <= force.len() && hi - lo <= torque.len());
@@ -2710,7 +2713,6 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
         ti: [[0.0; CHUNK + 4]; 3],
         tj: [[0.0; CHUNK + 4]; 3],
         hist: [[0.0; CHUNK + 4]; 3],
-        ratio: [0.0; CHUNK + 4],
         normal: [0.0; CHUNK + 4],
     };
     let mut k0 = ks;
@@ -2773,6 +2775,7 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
         // sweeps over the groups that each keep few vectors live: inputs and geometry, then the
         // law and its results out.
         let groups = m.div_ceil(4);
+        let round_base = L::splat(k0 as Real);
         // The last group's lanes past the last pair repeat it.
         if m > 0 {
             let last = list[m - 1];
@@ -2823,7 +2826,11 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                     RoundOut::put::<L>(&mut res.hist, q, hs[q]);
                 }
             }
-            res.ratio[4 * q..4 * q + 4].copy_from_slice(&o.ratio.to_array());
+            // The worst overlap, lane by lane (see `best`).
+            // SAFETY: list[4q..4q + 4] lies within list (see above).
+            let kv = unsafe { L::offsets(list.as_ptr().add(4 * q)) } + round_base;
+            let gt = o.ratio.gt(best.0);
+            best = (L::select(gt, o.ratio, best.0), L::select(gt, kv, best.1));
             if record {
                 res.normal[4 * q..4 * q + 4].copy_from_slice(&o.normal.to_array());
             }
@@ -2868,10 +2875,6 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
             }
             debug_assert!(r < m);
             // SAFETY: r < m ≤ CHUNK.
-            let ratio = unsafe { *res.ratio.get_unchecked(r) };
-            // Branch-free: the worst pair so far (the first of equals), by its index.
-            worst_k = if ratio > worst { k } else { worst_k };
-            worst = max_of(worst, ratio);
             let f = RoundOut::get(&res.force, r);
             // SAFETY: lo ≤ i, j < hi (the range's grains) and hi − lo ≤ force.len(), torque.len()
             // (asserted).
@@ -2895,6 +2898,13 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
         k0 = k1;
     }
     (st.contacts, st.sliding) = (contacts, sliding);
+    // The worst pair of all, the first of equals: each lane kept the first of its equals, and
+    // every pair ran in some lane (a padding lane repeats a pair of its group).
+    for (r, k) in best.0.to_array().into_iter().zip(best.1.to_array()) {
+        if r > worst || (r == worst && r > 0.0 && (k as usize) < worst_k) {
+            (worst, worst_k) = (r, k as usize);
+        }
+    }
     if worst_k != usize::MAX {
         st.worst = (worst, a[worst_k] as usize, b[worst_k] as usize);
     }
@@ -3335,9 +3345,17 @@ mod tests {
         let scalar = law(Kernel::Baseline);
         let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
         let mut sums = vec![WallSum::default(); w.s.walls.len() * blocks];
+        // The pass's counters: touching pairs, sliding ones, and the worst overlap (the first
+        // pair of equals).
+        let mut stats = PassStats::default();
         for (k, hk) in h.iter_mut().enumerate() {
             let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
             if let Some(o) = eval_pair_observed(&kin, &scalar, &kin.grain(i), j, hk, &mut NoObserver) {
+                stats.contacts += 1;
+                stats.sliding += o.sliding as usize;
+                if o.ratio > stats.worst.0 {
+                    stats.worst = (o.ratio, i, j);
+                }
                 f[i] += o.force;
                 t[i] -= o.ti;
                 f[j] -= o.force;
@@ -3372,10 +3390,10 @@ mod tests {
             let mut lsums = vec![WallSum::default(); sums.len()];
             let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
             let range = (0, n, 0, pairs.len());
-            match way {
-                0 | 1 => _ = block_pass_as(&kin, &law, &pairs.a, &pairs.b, range, out, &[], way == 0),
-                _ => _ = block_pass(&kin, &law, &pairs.a, &pairs.b, range, out, &[], pairs.len() / 2),
-            }
+            let lstats = match way {
+                0 | 1 => block_pass_as(&kin, &law, &pairs.a, &pairs.b, range, out, &[], way == 0),
+                _ => block_pass(&kin, &law, &pairs.a, &pairs.b, range, out, &[], pairs.len() / 2),
+            };
             let out = WallOut {
                 hist: lwh.as_mut_ptr(),
                 rec_force: std::ptr::null_mut(),
@@ -3394,6 +3412,12 @@ mod tests {
             assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
             assert_eq!(differ(&lwh, &wh), None, "wall histories, {kernel}");
             assert_eq!(lsums, sums, "wall sums, {kernel}");
+            assert_eq!(
+                (lstats.contacts, lstats.sliding, lstats.worst.0.to_bits(), lstats.worst.1, lstats.worst.2),
+                (stats.contacts, stats.sliding, stats.worst.0.to_bits(), stats.worst.1, stats.worst.2),
+                "pass counters, {kernel}"
+            );
         }
+        assert!(stats.sliding > 0 && stats.worst.0 > 0.0, "the scene has sliding contacts and overlaps");
     }
 }
