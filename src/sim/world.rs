@@ -29,6 +29,7 @@ use super::timers::{StageTimes, Stopwatch};
 use super::walls::Wall;
 use crate::error::{Error, Result, check, check_positive};
 use crate::math::{Real, Vec3, pow};
+use std::mem::MaybeUninit;
 
 /// Standard gravity (m/s²).
 pub const STANDARD_GRAVITY: Real = 9.81;
@@ -2628,33 +2629,53 @@ wide_passes! {
     "avx2": block_pass_avx2, wall_pass_avx2;
 }
 
+/// One round's values of a real, by rank; written before read, so left uninitialised (no fill
+/// per pass).
+type Ranks = [MaybeUninit<Real>; CHUNK + 4];
+
 /// The results of one round's touching pairs, by their rank among them, lane vectors stored
 /// whole (four at a time) and read back one pair at a time. `CHUNK + 4` leaves room for the last
-/// group's padding lanes.
+/// group's padding lanes. A round reads only the ranks it wrote.
 struct RoundOut {
-    force: [[Real; CHUNK + 4]; 3],
-    ti: [[Real; CHUNK + 4]; 3],
-    tj: [[Real; CHUNK + 4]; 3],
-    hist: [[Real; CHUNK + 4]; 3],
+    force: [Ranks; 3],
+    ti: [Ranks; 3],
+    tj: [Ranks; 3],
+    hist: [Ranks; 3],
     /// Normal force magnitudes, kept only when forces are recorded.
-    normal: [Real; CHUNK + 4],
+    normal: Ranks,
 }
 
 impl RoundOut {
+    fn new() -> RoundOut {
+        let u = [MaybeUninit::uninit(); CHUNK + 4];
+        RoundOut { force: [u; 3], ti: [u; 3], tj: [u; 3], hist: [u; 3], normal: u }
+    }
+    /// Stores `v`'s lanes at ranks 4q..4q+4.
+    #[inline(always)]
+    fn put_lanes<L: Wide>(dst: &mut Ranks, q: usize, v: L) {
+        for (d, x) in dst[4 * q..4 * q + 4].iter_mut().zip(v.to_array()) {
+            *d = MaybeUninit::new(x);
+        }
+    }
     /// Stores group `q`'s lanes of `v` at ranks 4q..4q+4.
     #[inline(always)]
-    fn put<L: Wide>(dst: &mut [[Real; CHUNK + 4]; 3], q: usize, v: L::V) {
+    fn put<L: Wide>(dst: &mut [Ranks; 3], q: usize, v: L::V) {
         let [x, y, z] = L::vec_components(v);
-        dst[0][4 * q..4 * q + 4].copy_from_slice(&x.to_array());
-        dst[1][4 * q..4 * q + 4].copy_from_slice(&y.to_array());
-        dst[2][4 * q..4 * q + 4].copy_from_slice(&z.to_array());
+        Self::put_lanes(&mut dst[0], q, x);
+        Self::put_lanes(&mut dst[1], q, y);
+        Self::put_lanes(&mut dst[2], q, z);
     }
     /// Rank `r`'s vector of `src`.
+    ///
+    /// # Safety
+    /// Rank r of `src` was written this round (r < CHUNK + 4).
     #[inline(always)]
-    fn get(src: &[[Real; CHUNK + 4]; 3], r: usize) -> Vec3 {
+    unsafe fn get(src: &[Ranks; 3], r: usize) -> Vec3 {
         debug_assert!(r < CHUNK);
-        // SAFETY: r < CHUNK (a rank within one round).
-        unsafe { Vec3::new(*src[0].get_unchecked(r), *src[1].get_unchecked(r), *src[2].get_unchecked(r)) }
+        // SAFETY: the caller's.
+        unsafe {
+            Vec3::new(src[0].get_unchecked(r).assume_init(), src[1].get_unchecked(r).assume_init(), src[2].get_unchecked(r).assume_init())
+        }
     }
 }
 
@@ -2705,16 +2726,12 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
     let mut apply = [0u8; CHUNK];
     let mut sink = Vec3::ZERO;
     let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
-    let mut geo = [Geometry::<L>::default(); CHUNK / 4];
-    let mut hs = [L::V::default(); CHUNK / 4];
-    let mut params = [(LawParams::<L>::default(), L::Mask::default()); CHUNK / 4];
-    let mut res = RoundOut {
-        force: [[0.0; CHUNK + 4]; 3],
-        ti: [[0.0; CHUNK + 4]; 3],
-        tj: [[0.0; CHUNK + 4]; 3],
-        hist: [[0.0; CHUNK + 4]; 3],
-        normal: [0.0; CHUNK + 4],
-    };
+    // Per group of the round, written by the geometry sweep and read by the law sweep after it
+    // (`params` only without `uniform`): no fill per pass.
+    let mut geo = [const { MaybeUninit::<Geometry<L>>::uninit() }; CHUNK / 4];
+    let mut hs = [const { MaybeUninit::<L::V>::uninit() }; CHUNK / 4];
+    let mut params = [const { MaybeUninit::<(LawParams<L>, L::Mask)>::uninit() }; CHUNK / 4];
+    let mut res = RoundOut::new();
     let mut k0 = ks;
     while k0 < ke {
         let k1 = (k0 + CHUNK).min(ke);
@@ -2790,14 +2807,14 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                 let c = G::idx_bytes(list.as_ptr().add(4 * q));
                 (G::idx_gather(pa.add(k0), c), G::idx_gather(pb.add(k0), c), G::gather_vec(ph.add(k0 - ks), c))
             };
-            geo[q] = pair_geometry(&unsafe { kin.lanes_at::<L, G>(vi, vj) });
-            hs[q] = h;
+            geo[q].write(pair_geometry(&unsafe { kin.lanes_at::<L, G>(vi, vj) }));
+            hs[q].write(h);
             if uniform.is_none() {
                 let (ii, jj) = (G::idx_array(vi), G::idx_array(vj));
                 let p: [&PairParams; 4] = std::array::from_fn(|l| {
                     &law.params[kin.material[ii[l] as usize] as usize * law.nm + kin.material[jj[l] as usize] as usize]
                 });
-                params[q] = (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))));
+                params[q].write((LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l])))));
             }
         }
         if clear_round {
@@ -2807,9 +2824,12 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
         for q in 0..groups {
             let (pp, tang) = match &uniform {
                 Some(u) => u,
-                None => &params[q],
+                // SAFETY: written above for every group of this round (no `uniform`).
+                None => unsafe { params[q].assume_init_ref() },
             };
-            let o = pair_forces(law, &geo[q], pp, *tang, &mut hs[q], &mut NoObserver);
+            // SAFETY: the geometry sweep wrote every group of this round.
+            let (g, hq) = unsafe { (geo[q].assume_init_ref(), hs[q].assume_init_mut()) };
+            let o = pair_forces(law, g, pp, *tang, hq, &mut NoObserver);
             RoundOut::put::<L>(&mut res.force, q, o.force);
             // Without friction there are no torques, and phase 3 leaves the histories alone.
             if tangential {
@@ -2821,9 +2841,9 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                     // store the same value again).
                     let c = std::array::from_fn(|l| list[4 * q + l] as u32);
                     // SAFETY: each offset c < k1 − k0, so k0 + c < ke, within hist (asserted).
-                    unsafe { L::store_vecs(ph.add(k0 - ks), c, hs[q]) };
+                    unsafe { L::store_vecs(ph.add(k0 - ks), c, *hq) };
                 } else {
-                    RoundOut::put::<L>(&mut res.hist, q, hs[q]);
+                    RoundOut::put::<L>(&mut res.hist, q, *hq);
                 }
             }
             // The worst overlap, lane by lane (see `best`).
@@ -2832,7 +2852,7 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
             let gt = o.ratio.gt(best.0);
             best = (L::select(gt, o.ratio, best.0), L::select(gt, kv, best.1));
             if record {
-                res.normal[4 * q..4 * q + 4].copy_from_slice(&o.normal.to_array());
+                RoundOut::put_lanes(&mut res.normal, q, o.normal);
             }
             // The lanes past the last pair repeat it: not counted.
             let valid = (1u32 << (m - 4 * q).min(4)) - 1;
@@ -2875,7 +2895,8 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
             }
             debug_assert!(r < m);
             // SAFETY: r < m ≤ CHUNK.
-            let f = RoundOut::get(&res.force, r);
+            // SAFETY (the gets below too): r < m, and phase 2 wrote ranks 0..m of this round.
+            let f = unsafe { RoundOut::get(&res.force, r) };
             // SAFETY: lo ≤ i, j < hi (the range's grains) and hi − lo ≤ force.len(), torque.len()
             // (asserted).
             unsafe {
@@ -2891,7 +2912,8 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
             }
             if record {
                 rec_force[k - ks] = f;
-                rec_normal[k - ks] = res.normal[r];
+                // SAFETY: written with the record on (see above).
+                rec_normal[k - ks] = unsafe { res.normal[r].assume_init() };
             }
             r += 1;
         }
