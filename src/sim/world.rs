@@ -1595,15 +1595,31 @@ avx2!(kick_kick_drift_avx2, kick_kick_drift_grains(grains: DriftGrains, step: Ki
 
 /// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet).
 #[inline(always)]
-fn kick_drift_grains(
+fn kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real) {
+    kick_drift_loop::<false>(grains, step).1
+}
+
+/// The loops of [`kick_drift_grains`] and, with `TWICE`, of [`kick_kick_drift`]: each grain's
+/// [`kick_grains`] first, then its [`kick_drift_grains`]. Both kicks add the same increment
+/// ½Δt (f/m + g) (and ½Δt τ/I), so it is computed once and added twice: the same operations on the
+/// same values, so the same bits as the two loops. Returns whether the first kick's velocities
+/// stayed finite (`true` without `TWICE`) and the drift's maxima.
+#[inline(always)]
+fn kick_drift_loop<const TWICE: bool>(
     ((x, v, w), (f, t, im, ii, r, x_ref)): DriftGrains,
     KickStep { half, dt, g, tangential }: KickStep,
-) -> (Real, Real, Real) {
+) -> (bool, (Real, Real, Real)) {
+    let mut finite = true;
     let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
     let n = x.len();
     let (v, f, im, r, x_ref) = (&mut v[..n], &f[..n], &im[..n], &r[..n], &x_ref[..n]);
     for (((((x, v), f), im), r), xr) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im).zip(r).zip(x_ref) {
-        let vi = *v + half * (*f * *im + g);
+        let dv = half * (*f * *im + g);
+        let mut vi = *v + dv;
+        if TWICE {
+            finite &= vi.is_finite();
+            vi += dv;
+        }
         *v = vi;
         let dx = dt * vi;
         let l2 = dx.length_squared();
@@ -1616,10 +1632,22 @@ fn kick_drift_grains(
     if tangential {
         let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
         for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-            *w += half * *t * *ii;
+            let dw = half * *t * *ii;
+            let mut wi = *w + dw;
+            if TWICE {
+                finite &= wi.is_finite();
+                wi += dw;
+            }
+            *w = wi;
         }
     }
-    (disp2, step2, travel2)
+    (finite, (disp2, step2, travel2))
+}
+
+/// [`kick_drift_loop`] with both kicks.
+#[inline(always)]
+fn kick_kick_drift_grains(grains: DriftGrains, step: KickStep) -> (bool, (Real, Real, Real)) {
+    kick_drift_loop::<true>(grains, step)
 }
 
 /// The loop of [`kick`]: v += ½Δt (f/m + g), ω += ½Δt τ/I.
@@ -1641,45 +1669,6 @@ fn kick_grains(((v, w), (f, t, im, ii)): KickGrains, KickStep { half, g, tangent
         }
     }
     finite
-}
-
-/// The loop of [`kick_kick_drift`]: each grain's [`kick_grains`] and then its
-/// [`kick_drift_grains`]. Both kicks add the same increment ½Δt (f/m + g) (and ½Δt τ/I), so it is
-/// computed once and added twice: the same operations on the same values, so the same bits as the
-/// two loops.
-#[inline(always)]
-fn kick_kick_drift_grains(
-    ((x, v, w), (f, t, im, ii, r, x_ref)): DriftGrains,
-    KickStep { half, dt, g, tangential }: KickStep,
-) -> (bool, (Real, Real, Real)) {
-    let mut finite = true;
-    let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
-    let n = x.len();
-    let (v, f, im, r, x_ref) = (&mut v[..n], &f[..n], &im[..n], &r[..n], &x_ref[..n]);
-    for (((((x, v), f), im), r), xr) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im).zip(r).zip(x_ref) {
-        let dv = half * (*f * *im + g);
-        let v1 = *v + dv;
-        finite &= v1.is_finite();
-        let vi = v1 + dv;
-        *v = vi;
-        let dx = dt * vi;
-        let l2 = dx.length_squared();
-        step2 = max_of(step2, l2);
-        travel2 = max_of(travel2, l2 / (r * r));
-        let xi = *x + dx;
-        *x = xi;
-        disp2 = max_of(disp2, (xi - xr.as_dvec3()).length_squared());
-    }
-    if tangential {
-        let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
-        for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-            let dw = half * *t * *ii;
-            let w1 = *w + dw;
-            finite &= w1.is_finite();
-            *w = w1 + dw;
-        }
-    }
-    (finite, (disp2, step2, travel2))
 }
 
 /// Slices that can be cut into chunks at the same positions.
