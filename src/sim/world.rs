@@ -2168,9 +2168,10 @@ unsafe fn wall_pass_lanes<L: Wide>(
     let nm = law.nm;
     let params = |w: usize, i: usize| &wall_params[w * nm + kin.material[i] as usize];
     // The round's touching contacts, their list indices, and their results.
-    let mut touch = [WallTouch::default(); CHUNK];
-    let mut at = [0usize; CHUNK];
-    let mut res = [ContactForce::default(); CHUNK];
+    // (Each entry written before it is read, in the round: no fill per call.)
+    let mut touch = [const { MaybeUninit::<WallTouch>::uninit() }; CHUNK];
+    let mut at = [const { MaybeUninit::<usize>::uninit() }; CHUNK];
+    let mut res = [const { MaybeUninit::<ContactForce>::uninit() }; CHUNK];
     // Each span cut into runs of one wall (the list is sorted by wall).
     let runs = spans.iter().flat_map(|&(s, e)| {
         let mut s = s as usize;
@@ -2194,7 +2195,8 @@ unsafe fn wall_pass_lanes<L: Wide>(
             let mut m = 0;
             for k in k0..k1 {
                 if let Some(t) = wall_touch(wall, wp.1[k] as usize, kin) {
-                    (touch[m], at[m]) = (t, k);
+                    touch[m].write(t);
+                    at[m].write(k);
                     m += 1;
                 } else {
                     // SAFETY: k is this call's alone (the caller's contract), and below the list length.
@@ -2207,6 +2209,8 @@ unsafe fn wall_pass_lanes<L: Wide>(
                     }
                 }
             }
+            // SAFETY: entries 0..m of `touch` and `at` were written just above.
+            let (touch, at) = unsafe { (touch[..m].assume_init_ref(), at[..m].assume_init_ref()) };
             // Four at a time; the last group repeats its last contact (its result is not kept).
             for q in 0..m.div_ceil(4) {
                 let c: [usize; 4] = std::array::from_fn(|l| (4 * q + l).min(m - 1));
@@ -2228,10 +2232,17 @@ unsafe fn wall_pass_lanes<L: Wide>(
                 for l in 0..(m - 4 * q).min(4) {
                     // SAFETY: as above.
                     unsafe { *out.hist.add(at[4 * q + l]) = h[l] };
-                    res[4 * q + l] = ContactForce { force: fo[l], tangential: ft[l], normal: normal[l], sliding: sliding >> l & 1 != 0 };
+                    res[4 * q + l].write(ContactForce {
+                        force: fo[l],
+                        tangential: ft[l],
+                        normal: normal[l],
+                        sliding: sliding >> l & 1 != 0,
+                    });
                 }
             }
-            for ((t, &k), c) in touch.iter().zip(&at).zip(&res).take(m) {
+            // SAFETY: the groups wrote entries 0..m of `res`.
+            let res = unsafe { res[..m].assume_init_ref() };
+            for ((t, &k), c) in touch.iter().zip(at).zip(res) {
                 let i = wp.1[k] as usize;
                 let ratio = t.delta / t.r;
                 if ratio > st.worst.0 {
