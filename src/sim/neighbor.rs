@@ -25,9 +25,10 @@ pub struct PairList {
     pub force: Vec<Vec3>,
     /// Signed normal force of the last step (N); recorded like `force`.
     pub normal: Vec<Real>,
-    // Rebuild scratch, kept to avoid allocation: the pairs with a history (the touching ones,
-    // about two thirds of the candidates in a packing), carried over to the new list.
-    carry: Vec<(u32, u32, Vec3)>,
+    // Rebuild scratch, kept to avoid allocation: the keys (a, b) of the pairs with a history (the
+    // touching ones, about two thirds of the candidates in a packing), whose histories wait at
+    // the front of `hist` during a rebuild (see [`PairList::finish`]).
+    carry: Vec<(u32, u32)>,
 }
 
 super::clone_by_field!(PairList { a, b, hist, force, normal; carry });
@@ -42,15 +43,21 @@ impl PairList {
         self.a.is_empty()
     }
 
-    /// Starts a rebuild: keeps the pairs that carry a history, then empties the list for the
+    /// Starts a rebuild: keeps the pairs that carry a history (their keys in `carry`, their
+    /// histories moved to the front of `hist`, in list order), then empties the list for the
     /// candidates, pushed with [`PairList::push_candidate`] in sorted order.
     fn begin(&mut self) {
         self.carry.clear();
+        let mut m = 0;
         for k in 0..self.a.len() {
             if self.hist[k] != Vec3::ZERO {
-                super::push_slack(&mut self.carry, (self.a[k], self.b[k], self.hist[k]));
+                super::push_slack(&mut self.carry, (self.a[k], self.b[k]));
+                // m ≤ k: the front is compacted in place.
+                self.hist[m] = self.hist[k];
+                m += 1;
             }
         }
+        self.hist.truncate(m);
         self.a.clear();
         self.b.clear();
     }
@@ -61,20 +68,46 @@ impl PairList {
         super::push_slack(&mut self.b, b);
     }
 
-    /// Finishes a rebuild: merges the carried histories into the new list (both sorted by pair).
+    /// Finishes a rebuild: merges the carried histories into the new list (both sorted by pair),
+    /// in place, without a copy of the old list.
+    ///
+    /// 1. The carried pairs missing from the new list are dropped (a grain moved more than the
+    ///    skin in one step; the pair is no longer a candidate, so it does not touch), keeping the
+    ///    order, front to back: the slot written is never after the slot read.
+    /// 2. The histories are spread to their new places, back to front. Carried pair c goes to
+    ///    new index idx_c ≥ c (the carried pairs are all in the new list now, in the same order),
+    ///    so the slot idx written is after every carried pair not yet moved: nothing is
+    ///    overwritten before it is read.
     fn finish(&mut self, record: bool) {
-        super::clear_for(&mut self.hist, self.a.len());
-        let mut k = 0usize;
-        let n_old = self.carry.len();
-        for idx in 0..self.a.len() {
-            let key = (self.a[idx], self.b[idx]);
-            while k < n_old && (self.carry[k].0, self.carry[k].1) < key {
-                k += 1;
-            }
-            let h = if k < n_old && (self.carry[k].0, self.carry[k].1) == key { self.carry[k].2 } else { Vec3::ZERO };
-            self.hist.push(h);
-        }
         let n = self.a.len();
+        let key = |l: &PairList, idx: usize| (l.a[idx], l.b[idx]);
+        let (mut w, mut idx) = (0, 0);
+        for c in 0..self.carry.len() {
+            while idx < n && key(self, idx) < self.carry[c] {
+                idx += 1;
+            }
+            if idx < n && key(self, idx) == self.carry[c] {
+                self.carry[w] = self.carry[c];
+                self.hist[w] = self.hist[c];
+                w += 1;
+            }
+        }
+        self.carry.truncate(w);
+        self.hist.truncate(w);
+        if self.hist.capacity() < n {
+            self.hist.reserve_exact(n + n / 8 - self.hist.len());
+        }
+        self.hist.resize(n, Vec3::ZERO);
+        let mut c = w;
+        for idx in (0..n).rev() {
+            self.hist[idx] = if c > 0 && self.carry[c - 1] == key(self, idx) {
+                c -= 1;
+                self.hist[c]
+            } else {
+                Vec3::ZERO
+            };
+        }
+        debug_assert_eq!(c, 0, "every carried pair is in the new list");
         if record {
             super::clear_for(&mut self.force, n);
             self.force.resize(n, Vec3::ZERO);
@@ -99,7 +132,7 @@ impl PairList {
         (self.a.capacity() + self.b.capacity()) * 4
             + (self.hist.capacity() + self.force.capacity()) * v3
             + self.normal.capacity() * 8
-            + self.carry.capacity() * std::mem::size_of::<(u32, u32, Vec3)>()
+            + self.carry.capacity() * std::mem::size_of::<(u32, u32)>()
     }
 }
 
@@ -229,4 +262,54 @@ pub fn build_wall_pairs(x: &[Vec3], radius: &[Real], walls: &[super::walls::Wall
         }
     }
     pairs.finish(record);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+    use std::collections::BTreeMap;
+
+    /// The in-place merge of a rebuild against a map from pair to history: every pair of the new
+    /// list gets the history it had in the old one (zero if it had none), whatever the lists'
+    /// overlap, including carried pairs missing from the new list (dropped) and new lists shorter
+    /// or longer than the old.
+    #[test]
+    fn rebuild_merge_keeps_each_pairs_history() {
+        let mut rng = Rng::new(7);
+        let mut list = PairList::default();
+        for round in 0..200 {
+            // A random sorted set of pairs (i < j) over a few grains, about half with a history.
+            let grains = 2 + (rng.next_u64() % 40) as u32;
+            let density = rng.uniform();
+            let mut set = Vec::new();
+            for i in 0..grains {
+                for j in i + 1..grains {
+                    if rng.uniform() < density * 0.3 {
+                        set.push((i, j));
+                    }
+                }
+            }
+            // The old list is what the last round left; give each pair a fresh history or none.
+            let old: BTreeMap<(u32, u32), Vec3> = (0..list.len())
+                .map(|k| {
+                    let h = if rng.uniform() < 0.5 { Vec3::ZERO } else { Vec3::new(rng.uniform(), -rng.uniform(), round as Real) };
+                    list.hist[k] = h;
+                    ((list.a[k], list.b[k]), h)
+                })
+                .collect();
+            list.begin();
+            for &(i, j) in &set {
+                list.push_candidate(i, j);
+            }
+            list.finish(round % 3 == 0);
+            assert_eq!((list.a.len(), list.b.len(), list.hist.len()), (set.len(), set.len(), set.len()));
+            for (k, &key) in set.iter().enumerate() {
+                assert_eq!((list.a[k], list.b[k]), key);
+                let want = old.get(&key).copied().unwrap_or(Vec3::ZERO);
+                assert_eq!(list.hist[k].to_array().map(f64::to_bits), want.to_array().map(f64::to_bits), "round {round}, pair {key:?}");
+            }
+            assert_eq!(list.force.len(), if round % 3 == 0 { set.len() } else { 0 });
+        }
+    }
 }
