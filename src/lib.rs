@@ -41,4 +41,4 @@ pub mod app;
 pub mod cli;
 
 pub use error::{Error, Result};
-pub use math::{Real, Vec3};
+pub use math::{Real, Vec3, Vec3A};

@@ -62,3 +62,82 @@ pub fn hash_reals<I: IntoIterator<Item = Real>>(values: I) -> u64 {
     }
     h
 }
+
+/// A [`Vec3`] padded to 32 bytes and aligned to them: x, y, z and a fourth lane that stays +0.
+/// One 256-bit register loads or stores it whole, which is why the force and torque sums are kept
+/// in it (the pair pass adds each contact's force to both grains four lanes at a time). It reads
+/// as the `Vec3` it holds (`Deref`); `+=` and `-=` take a `Vec3`, component by component, as on a
+/// `Vec3`, so the sums are the same bits.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub struct Vec3A {
+    v: Vec3,
+    /// Always +0.0 (no operation writes another value), so lane-wise adds of whole rows keep it +0.
+    pad: Real,
+}
+
+impl Vec3A {
+    /// The zero vector.
+    pub const ZERO: Vec3A = Vec3A { v: Vec3::ZERO, pad: 0.0 };
+    /// The padded copy of `v`.
+    #[inline(always)]
+    pub const fn new(v: Vec3) -> Vec3A {
+        Vec3A { v, pad: 0.0 }
+    }
+    /// The vector held.
+    #[inline(always)]
+    pub const fn get(self) -> Vec3 {
+        self.v
+    }
+}
+
+impl From<Vec3> for Vec3A {
+    #[inline(always)]
+    fn from(v: Vec3) -> Vec3A {
+        Vec3A::new(v)
+    }
+}
+
+impl From<Vec3A> for Vec3 {
+    #[inline(always)]
+    fn from(v: Vec3A) -> Vec3 {
+        v.v
+    }
+}
+
+impl std::ops::Deref for Vec3A {
+    type Target = Vec3;
+    #[inline(always)]
+    fn deref(&self) -> &Vec3 {
+        &self.v
+    }
+}
+
+impl std::ops::DerefMut for Vec3A {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut Vec3 {
+        &mut self.v
+    }
+}
+
+impl std::ops::AddAssign<Vec3> for Vec3A {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Vec3) {
+        self.v += o;
+    }
+}
+
+impl std::ops::SubAssign<Vec3> for Vec3A {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: Vec3) {
+        self.v -= o;
+    }
+}
+
+/// Equal when the vectors are (the padding is always +0).
+impl PartialEq for Vec3A {
+    #[inline]
+    fn eq(&self, o: &Vec3A) -> bool {
+        self.v == o.v
+    }
+}

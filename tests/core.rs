@@ -3,11 +3,11 @@
 
 mod common;
 use common::gas_box;
-use grainlab::Vec3;
 use grainlab::error::Error;
 use grainlab::scene::SceneParams;
 use grainlab::scene::impact::ImpactParams;
 use grainlab::sim::{Guard, Material, Particles, Wall, World, WorldBuilder, WorldConfig};
+use grainlab::{Vec3, Vec3A};
 
 fn frictional() -> Material {
     Material { restitution: 0.5, friction: 0.5, ..Default::default() }
@@ -209,17 +209,17 @@ fn friction_turned_off_live_leaves_no_torque() {
     let config = WorldConfig { dt: 4e-6, ..Default::default() };
     let mut w = gas_box(6, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 5).build().unwrap();
     w.run(400).unwrap();
-    assert!(w.particles().torque.iter().any(|t| *t != Vec3::ZERO), "the frictional run builds torques");
+    assert!(w.particles().torque.iter().any(|t| t.get() != Vec3::ZERO), "the frictional run builds torques");
     w.set_grain_friction(0.0).unwrap();
     w.set_wall_friction(0.0).unwrap();
     assert!(!w.tangential_active());
     w.run(1).unwrap();
-    let zero = |t: &Vec3| [t.x, t.y, t.z].iter().all(|c| c.to_bits() == 0);
+    let zero = |t: &Vec3A| [t.x, t.y, t.z].iter().all(|c| c.to_bits() == 0);
     assert!(w.particles().torque.iter().all(zero), "a frictionless step leaves every torque +0");
     let spins = w.particles().omega.clone();
     w.run(50).unwrap();
     assert_eq!(w.particles().omega, spins, "no spin change without friction");
-    assert!(w.particles().force.iter().any(|f| *f != Vec3::ZERO), "the forces are still there");
+    assert!(w.particles().force.iter().any(|f| f.get() != Vec3::ZERO), "the forces are still there");
 }
 
 /// The parallel pair pass sums each grain's pairs in the serial order: same bits for 1, 2 and 3
@@ -358,8 +358,9 @@ fn run_gives_the_bits_of_single_steps() {
             .pairs()
             .force
             .iter()
-            .chain(&w.particles().force)
-            .chain(&w.particles().torque)
+            .copied()
+            .chain(w.particles().force.iter().map(|f| f.get()))
+            .chain(w.particles().torque.iter().map(|f| f.get()))
             .map(|f| f.x.to_bits() ^ f.y.to_bits().rotate_left(21) ^ f.z.to_bits().rotate_left(42))
             .collect();
         (w.state_hash(), walls, forces, *w.stats(), w.steps(), w.time().to_bits())

@@ -15,7 +15,7 @@ use proptest::prelude::*;
 
 fn finite(w: &World) -> bool {
     let p = w.particles();
-    p.x.iter().chain(&p.v).chain(&p.omega).chain(&p.force).all(|v| v.is_finite())
+    p.x.iter().chain(&p.v).chain(&p.omega).all(|v| v.is_finite()) && p.force.iter().chain(&p.torque).all(|v| v.is_finite())
 }
 
 fn packing_world(dt_factor: Real, check: bool) -> grainlab::Result<World> {

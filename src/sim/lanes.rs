@@ -12,7 +12,7 @@
 //! a function compiled with AVX2 (see `world::block_pass`), and into two 128-bit ones on SSE2 or
 //! wasm's simd128.
 
-use crate::math::{Real, Vec3};
+use crate::math::{Real, Vec3, Vec3A};
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
 
 // The gathers read a `Vec3` as three consecutive `f64`s.
@@ -239,6 +239,35 @@ pub trait Wide: Lane {
             // SAFETY: the caller's.
             unsafe { *base.add(idx[l] as usize) = e };
         }
+    }
+    /// Stores lane l of `v` as row `dst[l]`, for l = 0 to 3 (x, y, z and the +0 padding).
+    ///
+    /// # Safety
+    /// `dst..dst + 4` is writable.
+    #[inline(always)]
+    unsafe fn store_rows(dst: *mut Vec3A, v: Self::V) {
+        for (l, e) in Self::vec_to(v).into_iter().enumerate() {
+            // SAFETY: the caller's.
+            unsafe { dst.add(l).write(Vec3A::new(e)) };
+        }
+    }
+    /// `*dst += *src`, component by component (the padding stays +0).
+    ///
+    /// # Safety
+    /// Both point to live, aligned `Vec3A`s; no reference to `*dst` is alive.
+    #[inline(always)]
+    unsafe fn row_add(dst: *mut Vec3A, src: *const Vec3A) {
+        // SAFETY: the caller's.
+        unsafe { *dst += (*src).get() };
+    }
+    /// `*dst -= *src`, component by component (the padding stays +0).
+    ///
+    /// # Safety
+    /// As for [`Wide::row_add`].
+    #[inline(always)]
+    unsafe fn row_sub(dst: *mut Vec3A, src: *const Vec3A) {
+        // SAFETY: the caller's.
+        unsafe { *dst -= (*src).get() };
     }
 }
 
@@ -531,7 +560,7 @@ pub use avx::{A4, HwGathers, VA4, hw_gathers_faster};
 #[cfg(target_arch = "x86_64")]
 mod avx {
     use super::{Gather, Lane, LaneVec, Wide};
-    use crate::math::{Real, Vec3};
+    use crate::math::{Real, Vec3, Vec3A};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
 
@@ -734,6 +763,39 @@ mod avx {
                 for (l, r) in rows.into_iter().enumerate() {
                     _mm256_maskstore_pd(base.add(idx[l] as usize) as *mut Real, xyz, r);
                 }
+            }
+        }
+        /// A 4 × 4 transpose of (x, y, z, +0): eight shuffles and four aligned stores.
+        #[inline(always)]
+        unsafe fn store_rows(dst: *mut Vec3A, v: VA4) {
+            // SAFETY: the caller's (four writable, 32-byte aligned rows).
+            unsafe {
+                let zero = _mm256_setzero_pd();
+                // [x0 y0 x2 y2], [x1 y1 x3 y3], [z0 0 z2 0], [z1 0 z3 0]
+                let (t0, t1) = (_mm256_unpacklo_pd(v.x.0, v.y.0), _mm256_unpackhi_pd(v.x.0, v.y.0));
+                let (t2, t3) = (_mm256_unpacklo_pd(v.z.0, zero), _mm256_unpackhi_pd(v.z.0, zero));
+                let d = dst as *mut Real;
+                _mm256_store_pd(d, _mm256_permute2f128_pd::<0x20>(t0, t2));
+                _mm256_store_pd(d.add(4), _mm256_permute2f128_pd::<0x20>(t1, t3));
+                _mm256_store_pd(d.add(8), _mm256_permute2f128_pd::<0x31>(t0, t2));
+                _mm256_store_pd(d.add(12), _mm256_permute2f128_pd::<0x31>(t1, t3));
+            }
+        }
+        /// One 256-bit load, add and store: the same lane-wise IEEE adds.
+        #[inline(always)]
+        unsafe fn row_add(dst: *mut Vec3A, src: *const Vec3A) {
+            // SAFETY: the caller's (aligned rows).
+            unsafe {
+                let (d, s) = (dst as *mut Real, src as *const Real);
+                _mm256_store_pd(d, _mm256_add_pd(_mm256_load_pd(d), _mm256_load_pd(s)));
+            }
+        }
+        #[inline(always)]
+        unsafe fn row_sub(dst: *mut Vec3A, src: *const Vec3A) {
+            // SAFETY: the caller's (aligned rows).
+            unsafe {
+                let (d, s) = (dst as *mut Real, src as *const Real);
+                _mm256_store_pd(d, _mm256_sub_pd(_mm256_load_pd(d), _mm256_load_pd(s)));
             }
         }
     }

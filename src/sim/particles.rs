@@ -1,7 +1,7 @@
 //! Grain state, one `Vec` per field (structure of arrays). Index = grain id; ids never change
 //! (grains are only appended), so contact-history keys stay valid.
 
-use crate::math::{Real, Vec3};
+use crate::math::{Real, Vec3, Vec3A};
 
 /// The grains of a world.
 #[derive(Debug, Default, PartialEq)]
@@ -13,9 +13,9 @@ pub struct Particles {
     /// Angular velocities ω (rad/s).
     pub omega: Vec<Vec3>,
     /// Contact force Σf on each grain from the last force evaluation (N); gravity is not included.
-    pub force: Vec<Vec3>,
+    pub force: Vec<Vec3A>,
     /// Contact torque Σ r × f about each centre (N·m).
-    pub torque: Vec<Vec3>,
+    pub torque: Vec<Vec3A>,
     /// Radii R (m).
     pub radius: Vec<Real>,
     /// 1/m (1/kg), m = ρ (4/3) π R³.
@@ -43,8 +43,8 @@ impl Particles {
         push_slack(&mut self.x, x);
         push_slack(&mut self.v, v);
         push_slack(&mut self.omega, omega);
-        push_slack(&mut self.force, Vec3::ZERO);
-        push_slack(&mut self.torque, Vec3::ZERO);
+        push_slack(&mut self.force, Vec3A::ZERO);
+        push_slack(&mut self.torque, Vec3A::ZERO);
         push_slack(&mut self.radius, radius);
         push_slack(&mut self.inv_mass, 1.0 / mass);
         push_slack(&mut self.inv_inertia, 1.0 / (0.4 * mass * radius * radius));
@@ -92,7 +92,8 @@ impl Particles {
     pub fn heap_bytes(&self) -> usize {
         let v3 = std::mem::size_of::<Vec3>();
         let r = std::mem::size_of::<Real>();
-        (self.x.capacity() + self.v.capacity() + self.omega.capacity() + self.force.capacity() + self.torque.capacity()) * v3
+        (self.x.capacity() + self.v.capacity() + self.omega.capacity()) * v3
+            + (self.force.capacity() + self.torque.capacity()) * std::mem::size_of::<Vec3A>()
             + (self.radius.capacity() + self.inv_mass.capacity() + self.inv_inertia.capacity()) * r
             + self.material.capacity() * 4
     }

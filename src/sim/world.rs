@@ -28,7 +28,7 @@ use super::particles::Particles;
 use super::timers::{StageTimes, Stopwatch};
 use super::walls::Wall;
 use crate::error::{Error, Result, check, check_positive};
-use crate::math::{Real, Vec3, pow};
+use crate::math::{Real, Vec3, Vec3A, pow};
 use std::mem::MaybeUninit;
 
 /// Standard gravity (m/s²).
@@ -491,7 +491,10 @@ impl World {
         }
         let n_walls = walls.len();
         let mut particles = particles;
-        for v in [&mut particles.x, &mut particles.v, &mut particles.omega, &mut particles.force, &mut particles.torque] {
+        for v in [&mut particles.x, &mut particles.v, &mut particles.omega] {
+            v.shrink_to_fit();
+        }
+        for v in [&mut particles.force, &mut particles.torque] {
             v.shrink_to_fit();
         }
         for v in [&mut particles.radius, &mut particles.inv_mass, &mut particles.inv_inertia] {
@@ -1112,10 +1115,10 @@ impl World {
         }
         if !self.par.active() && !zeroed {
             for f in p.force.iter_mut() {
-                *f = Vec3::ZERO;
+                *f = Vec3A::ZERO;
             }
             for t in p.torque.iter_mut() {
-                *t = Vec3::ZERO;
+                *t = Vec3A::ZERO;
             }
         }
         let mut worst = (0.0, 0usize, 0usize, false);
@@ -1520,10 +1523,10 @@ fn max_of(acc: Real, x: Real) -> Real {
 /// A slice of grains as the first half-kick and drift see it: x, v, ω (changed), then f, τ, 1/m,
 /// 1/I, R and the positions at the last rebuild (read).
 type DriftGrains<'a> =
-    ((&'a mut [Vec3], &'a mut [Vec3], &'a mut [Vec3]), (&'a [Vec3], &'a [Vec3], &'a [Real], &'a [Real], &'a [Real], &'a [glam::Vec3]));
+    ((&'a mut [Vec3], &'a mut [Vec3], &'a mut [Vec3]), (&'a [Vec3A], &'a [Vec3A], &'a [Real], &'a [Real], &'a [Real], &'a [glam::Vec3]));
 
 /// A slice of grains as the second half-kick sees it: v, ω (changed), then f, τ, 1/m, 1/I (read).
-type KickGrains<'a> = ((&'a mut [Vec3], &'a mut [Vec3]), (&'a [Vec3], &'a [Vec3], &'a [Real], &'a [Real]));
+type KickGrains<'a> = ((&'a mut [Vec3], &'a mut [Vec3]), (&'a [Vec3A], &'a [Vec3A], &'a [Real], &'a [Real]));
 
 /// The constants of the kicks and the drift.
 #[derive(Clone, Copy)]
@@ -1614,7 +1617,7 @@ fn kick_drift_loop<const TWICE: bool>(
     let n = x.len();
     let (v, f, im, r, x_ref) = (&mut v[..n], &f[..n], &im[..n], &r[..n], &x_ref[..n]);
     for (((((x, v), f), im), r), xr) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im).zip(r).zip(x_ref) {
-        let dv = half * (*f * *im + g);
+        let dv = half * (f.get() * *im + g);
         let mut vi = *v + dv;
         if TWICE {
             finite &= vi.is_finite();
@@ -1632,7 +1635,7 @@ fn kick_drift_loop<const TWICE: bool>(
     if tangential {
         let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
         for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-            let dw = half * *t * *ii;
+            let dw = half * t.get() * *ii;
             let mut wi = *w + dw;
             if TWICE {
                 finite &= wi.is_finite();
@@ -1656,14 +1659,14 @@ fn kick_grains(((v, w), (f, t, im, ii)): KickGrains, KickStep { half, g, tangent
     let mut finite = true;
     let (f, im) = (&f[..v.len()], &im[..v.len()]);
     for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
-        let vi = *v + half * (*f * *im + g);
+        let vi = *v + half * (f.get() * *im + g);
         finite &= vi.is_finite();
         *v = vi;
     }
     if tangential {
         let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
         for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-            let wi = *w + half * *t * *ii;
+            let wi = *w + half * t.get() * *ii;
             finite &= wi.is_finite();
             *w = wi;
         }
@@ -2131,8 +2134,8 @@ unsafe fn wall_pass(
     job: WallJob,
     spans: &[(u32, u32)],
     lo: usize,
-    force: &mut [Vec3],
-    torque: &mut [Vec3],
+    force: &mut [Vec3A],
+    torque: &mut [Vec3A],
 ) -> WallStats {
     // SAFETY: `for_cpu` found the features the wide compilations need; the rest is the caller's.
     unsafe {
@@ -2160,8 +2163,8 @@ unsafe fn wall_pass_lanes<L: Wide>(
     job: WallJob,
     spans: &[(u32, u32)],
     lo: usize,
-    force: &mut [Vec3],
-    torque: &mut [Vec3],
+    force: &mut [Vec3A],
+    torque: &mut [Vec3A],
 ) -> WallStats {
     let WallJob { walls, params: wall_params, list: wp, out } = job;
     let mut st = WallStats::default();
@@ -2292,8 +2295,8 @@ impl PassStats {
 
 /// The slices a range of grains and its pairs write.
 pub(crate) struct RangeOut<'a> {
-    force: &'a mut [Vec3],
-    torque: &'a mut [Vec3],
+    force: &'a mut [Vec3A],
+    torque: &'a mut [Vec3A],
     hist: &'a mut [Vec3],
     rec_force: &'a mut [Vec3],
     rec_normal: &'a mut [Real],
@@ -2512,14 +2515,14 @@ unsafe fn range_pass(
 /// # Safety
 /// `kin`'s x, v and ω were made by [`GrainField::new`], and no other reference to their elements
 /// [c0, c1) is used during the call.
-unsafe fn integrate_chunk(kin: &Kin, f: &Fuse, c0: usize, c1: usize, force: &mut [Vec3], torque: &mut [Vec3]) -> Drifted {
+unsafe fn integrate_chunk(kin: &Kin, f: &Fuse, c0: usize, c1: usize, force: &mut [Vec3A], torque: &mut [Vec3A]) -> Drifted {
     // SAFETY: the caller's.
     let (x, v, w) = unsafe { (kin.x.range_mut(c0, c1), kin.v.range_mut(c0, c1), kin.omega.range_mut(c0, c1)) };
     let (im, ii) = (&f.inv_mass[c0..c1], &f.inv_inertia[c0..c1]);
     let (finite, max) = kick_kick_drift(((x, v, w), (&*force, &*torque, im, ii, &f.radius[c0..c1], &f.x_ref[c0..c1])), f.step, f.kernel);
     if f.zero {
-        force.fill(Vec3::ZERO);
-        torque.fill(Vec3::ZERO);
+        force.fill(Vec3A::ZERO);
+        torque.fill(Vec3A::ZERO);
     }
     Drifted { max, finite }
 }
@@ -2620,7 +2623,7 @@ macro_rules! wide_passes {
             block_pass_lanes::<A4, G, ALL_INSIDE>(kin, law, a, b, range, out, ahead)
         }
         wide!($wall, $features, wall_pass_lanes(
-            kin: &Kin, law: &Law, job: WallJob, spans: &[(u32, u32)], lo: usize, force: &mut [Vec3], torque: &mut [Vec3]
+            kin: &Kin, law: &Law, job: WallJob, spans: &[(u32, u32)], lo: usize, force: &mut [Vec3A], torque: &mut [Vec3A]
         ) -> WallStats);
     )*};
 }
@@ -2633,13 +2636,18 @@ wide_passes! {
 /// per pass).
 type Ranks = [MaybeUninit<Real>; CHUNK + 4];
 
+/// One round's vectors by rank, as padded rows (x, y, z, +0) that one 256-bit register adds to a
+/// grain's sum whole; written before read, so left uninitialised.
+type Rows = [MaybeUninit<Vec3A>; CHUNK + 4];
+
 /// The results of one round's touching pairs, by their rank among them, lane vectors stored
 /// whole (four at a time) and read back one pair at a time. `CHUNK + 4` leaves room for the last
 /// group's padding lanes. A round reads only the ranks it wrote.
 struct RoundOut {
-    force: [Ranks; 3],
-    ti: [Ranks; 3],
-    tj: [Ranks; 3],
+    /// The force on i and the torques on i and j, as rows for phase 3's adds.
+    force: Rows,
+    ti: Rows,
+    tj: Rows,
     hist: [Ranks; 3],
     /// Normal force magnitudes, kept only when forces are recorded.
     normal: Ranks,
@@ -2648,7 +2656,25 @@ struct RoundOut {
 impl RoundOut {
     fn new() -> RoundOut {
         let u = [MaybeUninit::uninit(); CHUNK + 4];
-        RoundOut { force: [u; 3], ti: [u; 3], tj: [u; 3], hist: [u; 3], normal: u }
+        let rows = [MaybeUninit::uninit(); CHUNK + 4];
+        RoundOut { force: rows, ti: rows, tj: rows, hist: [u; 3], normal: u }
+    }
+    /// Stores group `q`'s lanes of `v` as rows 4q..4q+4.
+    #[inline(always)]
+    fn put_rows<L: Wide>(dst: &mut Rows, q: usize, v: L::V) {
+        let d = &mut dst[4 * q..4 * q + 4];
+        // SAFETY: `d` holds four rows (aligned, as every `Vec3A`).
+        unsafe { L::store_rows(d.as_mut_ptr() as *mut Vec3A, v) };
+    }
+    /// Rank `r`'s row of `src`.
+    ///
+    /// # Safety
+    /// Rank r of `src` was written this round (r < CHUNK + 4).
+    #[inline(always)]
+    unsafe fn row(src: &Rows, r: usize) -> *const Vec3A {
+        debug_assert!(r < CHUNK);
+        // SAFETY: the caller's.
+        unsafe { src.get_unchecked(r).as_ptr() }
     }
     /// Stores `v`'s lanes at ranks 4q..4q+4.
     #[inline(always)]
@@ -2830,11 +2856,11 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
             // SAFETY: the geometry sweep wrote every group of this round.
             let (g, hq) = unsafe { (geo[q].assume_init_ref(), hs[q].assume_init_mut()) };
             let o = pair_forces(law, g, pp, *tang, hq, &mut NoObserver);
-            RoundOut::put::<L>(&mut res.force, q, o.force);
+            RoundOut::put_rows::<L>(&mut res.force, q, o.force);
             // Without friction there are no torques, and phase 3 leaves the histories alone.
             if tangential {
-                RoundOut::put::<L>(&mut res.ti, q, o.ti);
-                RoundOut::put::<L>(&mut res.tj, q, o.tj);
+                RoundOut::put_rows::<L>(&mut res.ti, q, o.ti);
+                RoundOut::put_rows::<L>(&mut res.tj, q, o.tj);
                 if clear_round {
                     // Every pair inside: the new histories go straight to their pairs (the
                     // round's were cleared above; the padding lanes repeat the last pair, and
@@ -2896,22 +2922,23 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
             debug_assert!(r < m);
             // SAFETY: r < m ≤ CHUNK.
             // SAFETY (the gets below too): r < m, and phase 2 wrote ranks 0..m of this round.
-            let f = unsafe { RoundOut::get(&res.force, r) };
+            let f = unsafe { RoundOut::row(&res.force, r) };
             // SAFETY: lo ≤ i, j < hi (the range's grains) and hi − lo ≤ force.len(), torque.len()
-            // (asserted).
+            // (asserted); the rows were written this round.
             unsafe {
-                *pf.add(i - lo) += f;
-                *pf.add(j - lo) -= f;
+                L::row_add(pf.add(i - lo), f);
+                L::row_sub(pf.add(j - lo), f);
                 if tangential {
-                    *pt.add(i - lo) -= RoundOut::get(&res.ti, r);
-                    *pt.add(j - lo) -= RoundOut::get(&res.tj, r);
+                    L::row_sub(pt.add(i - lo), RoundOut::row(&res.ti, r));
+                    L::row_sub(pt.add(j - lo), RoundOut::row(&res.tj, r));
                     if !clear_round {
                         *ph.add(k - ks) = RoundOut::get(&res.hist, r);
                     }
                 }
             }
             if record {
-                rec_force[k - ks] = f;
+                // SAFETY: written this round (see above).
+                rec_force[k - ks] = unsafe { (*f).get() };
                 // SAFETY: written with the record on (see above).
                 rec_normal[k - ks] = unsafe { res.normal[r].assume_init() };
             }
@@ -3126,8 +3153,8 @@ impl Parallel {
         kin: &Kin,
         law: &Law,
         pairs: &mut PairList,
-        force: &mut [Vec3],
-        torque: &mut [Vec3],
+        force: &mut [Vec3A],
+        torque: &mut [Vec3A],
         record: bool,
         walls: WallJob,
         fuse: Option<&Fuse>,
@@ -3191,8 +3218,8 @@ impl Parallel {
                 for earlier in &ready[..r] {
                     super::team::wait_until(team.yields(), || earlier.load(Ordering::Acquire));
                 }
-                out.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
-                out.torque.iter_mut().for_each(|t| *t = Vec3::ZERO);
+                out.force.iter_mut().for_each(|f| *f = Vec3A::ZERO);
+                out.torque.iter_mut().for_each(|t| *t = Vec3A::ZERO);
                 for &(q, src, c) in &incoming[r] {
                     let src = ahead[src as usize].read().unwrap_or_else(|e| e.into_inner());
                     if let Some(o) = src[c as usize] {
@@ -3408,7 +3435,7 @@ mod tests {
         // list split between them at its middle.
         for (kernel, way) in kernels.into_iter().flat_map(|k| [(k, 0), (k, 1), (k, 2)]) {
             let law = law(kernel);
-            let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
+            let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3A::ZERO; n], vec![Vec3A::ZERO; n], pairs.hist.clone(), wp.hist.clone());
             let mut lsums = vec![WallSum::default(); sums.len()];
             let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
             let range = (0, n, 0, pairs.len());
@@ -3429,6 +3456,7 @@ mod tests {
             let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
             unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
             let kernel = format!("{kernel:?}, way {way}");
+            let (lf, lt): (Vec<Vec3>, Vec<Vec3>) = (lf.iter().map(|v| v.get()).collect(), lt.iter().map(|v| v.get()).collect());
             assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
             assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
             assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
