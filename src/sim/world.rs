@@ -2894,55 +2894,69 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
         let mut r = 0;
         // With every pair inside, the pairs to add are the touching ones.
         let apply = if ALL_INSIDE { &list[..m] } else { &apply[..na] };
-        for &kk in apply {
-            let k = k0 + kk as usize;
-            // SAFETY: k < ke (as in phase 1).
-            let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
-            if !ALL_INSIDE && j >= hi {
-                // Evaluated ahead (rare): its own history, no force on j here.
-                let o = ahead[next_ahead].as_ref();
-                next_ahead += 1;
-                if let Some(o) = o {
-                    contacts += 1;
-                    if o.ratio > worst {
-                        (worst, worst_k) = (o.ratio, k);
+        // The grains' sums from grain 0 (wrapping: only ever offset back into the range).
+        let (pf0, pt0) = (pf.wrapping_sub(lo), pt.wrapping_sub(lo));
+        // The loop compiled for each of the pass's settings, which hold for the whole pass.
+        macro_rules! scatter {
+            ($tangential:expr, $record:expr) => {{
+                let (tangential, record): (bool, bool) = ($tangential, $record);
+                let clear_round = ALL_INSIDE && tangential;
+                for &kk in apply {
+                    let k = k0 + kk as usize;
+                    // SAFETY: k < ke (as in phase 1).
+                    let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
+                    if !ALL_INSIDE && j >= hi {
+                        // Evaluated ahead (rare): its own history, no force on j here.
+                        let o = ahead[next_ahead].as_ref();
+                        next_ahead += 1;
+                        if let Some(o) = o {
+                            contacts += 1;
+                            if o.ratio > worst {
+                                (worst, worst_k) = (o.ratio, k);
+                            }
+                            force[i - lo] += o.force;
+                            if tangential {
+                                torque[i - lo] -= o.ti;
+                            }
+                            sliding += o.sliding as usize;
+                            if record {
+                                rec_force[k - ks] = o.force;
+                                rec_normal[k - ks] = o.normal;
+                            }
+                        }
+                        continue;
                     }
-                    force[i - lo] += o.force;
-                    if tangential {
-                        torque[i - lo] -= o.ti;
+                    debug_assert!(r < m);
+                    // SAFETY: r < m ≤ CHUNK.
+                    // SAFETY (the gets below too): r < m, and phase 2 wrote ranks 0..m of this round.
+                    let f = unsafe { RoundOut::row(&res.force, r) };
+                    // SAFETY: lo ≤ i, j < hi (the range's grains) and hi − lo ≤ force.len(), torque.len()
+                    // (asserted); the rows were written this round.
+                    unsafe {
+                        L::row_add(pf0.wrapping_add(i), f);
+                        L::row_sub(pf0.wrapping_add(j), f);
+                        if tangential {
+                            L::row_sub(pt0.wrapping_add(i), RoundOut::row(&res.ti, r));
+                            L::row_sub(pt0.wrapping_add(j), RoundOut::row(&res.tj, r));
+                            if !clear_round {
+                                *ph.add(k - ks) = RoundOut::get(&res.hist, r);
+                            }
+                        }
                     }
-                    sliding += o.sliding as usize;
                     if record {
-                        rec_force[k - ks] = o.force;
-                        rec_normal[k - ks] = o.normal;
+                        // SAFETY: written this round (see above).
+                        rec_force[k - ks] = unsafe { (*f).get() };
+                        // SAFETY: written with the record on (see above).
+                        rec_normal[k - ks] = unsafe { res.normal[r].assume_init() };
                     }
+                    r += 1;
                 }
-                continue;
-            }
-            debug_assert!(r < m);
-            // SAFETY: r < m ≤ CHUNK.
-            // SAFETY (the gets below too): r < m, and phase 2 wrote ranks 0..m of this round.
-            let f = unsafe { RoundOut::row(&res.force, r) };
-            // SAFETY: lo ≤ i, j < hi (the range's grains) and hi − lo ≤ force.len(), torque.len()
-            // (asserted); the rows were written this round.
-            unsafe {
-                L::row_add(pf.add(i - lo), f);
-                L::row_sub(pf.add(j - lo), f);
-                if tangential {
-                    L::row_sub(pt.add(i - lo), RoundOut::row(&res.ti, r));
-                    L::row_sub(pt.add(j - lo), RoundOut::row(&res.tj, r));
-                    if !clear_round {
-                        *ph.add(k - ks) = RoundOut::get(&res.hist, r);
-                    }
-                }
-            }
-            if record {
-                // SAFETY: written this round (see above).
-                rec_force[k - ks] = unsafe { (*f).get() };
-                // SAFETY: written with the record on (see above).
-                rec_normal[k - ks] = unsafe { res.normal[r].assume_init() };
-            }
-            r += 1;
+            }};
+        }
+        match (tangential, record) {
+            (true, false) => scatter!(true, false),
+            (false, false) => scatter!(false, false),
+            (t, true) => scatter!(t, true),
         }
         k0 = k1;
     }
