@@ -278,6 +278,28 @@ fn skipped_stages_change_no_bits() {
     assert!(n_every > 10 * n_skin, "{n_every} vs {n_skin} rebuilds");
     // No stress accumulation unless asked for.
     assert_eq!(run(frictional(), on, false).0, run(frictional(), on, true).0);
+    // One radius and mass taken as constants (the box's grains are all alike) against loaded.
+    let loaded = grainlab::sim::Skips { uniform_grains: false, ..on };
+    assert_eq!(run(frictional(), on, false).0, run(frictional(), loaded, false).0);
+    assert_eq!(run(frictional(), on, true).0, run(frictional(), loaded, true).0);
+}
+
+/// The uniform-grain skip is taken only when every grain has the same radius and mass, and is
+/// dropped when a different grain is poured in.
+#[test]
+fn uniform_grains_are_found_and_lost() {
+    let config = WorldConfig { dt: 4e-6, ..Default::default() };
+    // Grains 4 mm apart: a smaller one fits between them.
+    let mut w = gas_box(3, 1e-3, 4e-3, 0.3, 0.0, frictional(), config.clone(), 3).build().unwrap();
+    let (r, im) = w.uniform_grains().expect("a box of equal grains");
+    assert_eq!((r, im), (w.particles().radius[0], w.particles().inv_mass[0]));
+    w.run(10).unwrap();
+    assert!(w.uniform_grains().is_some());
+    w.add_grain(Vec3::splat(4e-3), Vec3::ZERO, Vec3::ZERO, 0.8e-3, 0).unwrap();
+    w.run(1).unwrap();
+    assert_eq!(w.uniform_grains(), None, "a smaller grain poured in");
+    let off = WorldConfig { skips: grainlab::sim::Skips { uniform_grains: false, ..Default::default() }, ..config };
+    assert_eq!(gas_box(3, 1e-3, 4e-3, 0.3, 0.0, frictional(), off, 3).build().unwrap().uniform_grains(), None);
 }
 
 /// Memory target of issue 4: at most 400 bytes per grain, contact lists and rebuild scratch

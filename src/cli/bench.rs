@@ -57,7 +57,7 @@ pub fn bench(
     config.wide_lanes = !no_wide;
     config.hardware_gathers = gathers;
     if no_skips {
-        config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false };
+        config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false, uniform_grains: false };
     }
     let mut walls = crate::sim::open_box(p.length, p.width, p.wall_friction);
     for w in &mut walls {

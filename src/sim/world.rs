@@ -122,11 +122,15 @@ pub struct Skips {
     /// Neighbour lists rebuilt only when something moved half the skin (`false`: every step).
     /// Default: `true`.
     pub rebuild_on_skin: bool,
+    /// When every grain has the same radius and mass (a monodisperse packing, one material), the
+    /// pair pass takes them as constants instead of loading them for each pair: the same values,
+    /// so the same bits. Default: `true`.
+    pub uniform_grains: bool,
 }
 
 impl Default for Skips {
     fn default() -> Self {
-        Skips { frictionless_tangential: true, rebuild_on_skin: true }
+        Skips { frictionless_tangential: true, rebuild_on_skin: true, uniform_grains: true }
     }
 }
 
@@ -363,6 +367,9 @@ pub struct World {
     wall_params: Vec<PairParams>,
     skin: Real,
     tangential: bool,
+    /// The radius (m) and 1/mass (1/kg) of every grain, when all have the same (and the skip is
+    /// on); found at each neighbour rebuild, which follows every change of the grains.
+    uniform: Option<(Real, Real)>,
     grid: Grid,
     s: State,
     checkpoint: Option<Box<State>>,
@@ -503,6 +510,7 @@ impl World {
         particles.material.shrink_to_fit();
         let mut world = World {
             tangential: false,
+            uniform: None,
             pair_params: Vec::new(),
             wall_params: Vec::new(),
             wall_sums: Vec::new(),
@@ -628,6 +636,12 @@ impl World {
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
     pub fn tangential_active(&self) -> bool {
         self.tangential
+    }
+    /// The radius (m) and 1/mass (1/kg) every grain shares, which the pair pass then takes as
+    /// constants (see [`Skips::uniform_grains`]); `None` when they differ or the skip is off.
+    /// Found at the last neighbour rebuild.
+    pub fn uniform_grains(&self) -> Option<(Real, Real)> {
+        self.uniform
     }
     /// Mixed parameters of a grain–grain pair of materials `a`, `b`.
     pub fn pair_params(&self, a: u32, b: u32) -> &PairParams {
@@ -1149,6 +1163,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
+            uniform: self.uniform,
             kernel: self.kernel,
         };
         let wp = &mut s.wall_pairs;
@@ -1259,6 +1274,14 @@ impl World {
         s.wall_ref.extend(s.walls.iter().map(|w| w.point));
         s.needs_rebuild = false;
         s.stats.rebuilds += 1;
+        let p = &s.particles;
+        let same = |r: Real, im: Real| {
+            p.radius.iter().all(|&x| x.to_bits() == r.to_bits()) && p.inv_mass.iter().all(|&x| x.to_bits() == im.to_bits())
+        };
+        self.uniform = match (p.radius.first(), p.inv_mass.first()) {
+            (Some(&r), Some(&im)) if self.config.skips.uniform_grains && same(r, im) => Some((r, im)),
+            _ => None,
+        };
         self.par.rebuild(s.particles.len(), &s.pairs, &s.wall_pairs);
     }
 
@@ -1383,6 +1406,7 @@ impl World {
             dt,
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
+            uniform: self.uniform,
             kernel: self.kernel,
         };
         // The forces of the previous step got their second half-kick in this step's kick-drift.
@@ -1791,6 +1815,8 @@ pub(crate) struct Law<'a> {
     dt: Real,
     tangential: bool,
     skip_frictionless: bool,
+    /// The grains' common radius and 1/mass, if they have one (see [`Skips::uniform_grains`]).
+    uniform: Option<(Real, Real)>,
     /// The compilation of the passes that runs; same results whichever.
     kernel: Kernel,
 }
@@ -1845,19 +1871,27 @@ impl<'a> Kin<'a> {
     /// # Safety
     /// Every index is a grain id (below the grain count, which is below 2³¹ / 3).
     #[inline(always)]
-    unsafe fn lanes_at<L: Wide, G: Gather<L>>(&self, vi: G::I, vj: G::I) -> PairInput<L> {
+    /// With `UNIFORM`, every grain's radius and 1/mass are `uniform` (not loaded).
+    unsafe fn lanes_at<L: Wide, G: Gather<L>, const UNIFORM: bool>(&self, vi: G::I, vj: G::I, uniform: (Real, Real)) -> PairInput<L> {
         let (x, v, w) = (self.x.as_ptr(), self.v.as_ptr(), self.omega.as_ptr());
         // SAFETY: the caller's; every field slice has the grain count's length.
         unsafe {
+            let (ri, rj, imi, imj) = if UNIFORM {
+                let (r, im) = (L::splat(uniform.0), L::splat(uniform.1));
+                (r, r, im, im)
+            } else {
+                let (r, im) = (self.radius.as_ptr(), self.inv_mass.as_ptr());
+                (G::gather(r, vi), G::gather(r, vj), G::gather(im, vi), G::gather(im, vj))
+            };
             PairInput {
                 d: G::gather_vec(x, vi) - G::gather_vec(x, vj),
                 dv: G::gather_vec(v, vi) - G::gather_vec(v, vj),
                 wi: G::gather_vec(w, vi),
                 wj: G::gather_vec(w, vj),
-                ri: G::gather(self.radius.as_ptr(), vi),
-                rj: G::gather(self.radius.as_ptr(), vj),
-                imi: G::gather(self.inv_mass.as_ptr(), vi),
-                imj: G::gather(self.inv_mass.as_ptr(), vj),
+                ri,
+                rj,
+                imi,
+                imj,
             }
         }
     }
@@ -2580,7 +2614,12 @@ fn block_pass_as(
 ) -> PassStats {
     macro_rules! pass {
         ($f:ident::<$($g:ty),*>) => {
-            if all_inside { $f::<$($g,)* true>(kin, law, a, b, range, out, ahead) } else { $f::<$($g,)* false>(kin, law, a, b, range, out, ahead) }
+            match (all_inside, law.uniform.is_some()) {
+                (true, true) => $f::<$($g,)* true, true>(kin, law, a, b, range, out, ahead),
+                (true, false) => $f::<$($g,)* true, false>(kin, law, a, b, range, out, ahead),
+                (false, true) => $f::<$($g,)* false, true>(kin, law, a, b, range, out, ahead),
+                (false, false) => $f::<$($g,)* false, false>(kin, law, a, b, range, out, ahead),
+            }
         };
     }
     match law.kernel {
@@ -2617,10 +2656,10 @@ macro_rules! wide_passes {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         #[allow(clippy::too_many_arguments)]
-        unsafe fn $block<G: Gather<A4>, const ALL_INSIDE: bool>(
+        unsafe fn $block<G: Gather<A4>, const ALL_INSIDE: bool, const UNIFORM: bool>(
             kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
         ) -> PassStats {
-            block_pass_lanes::<A4, G, ALL_INSIDE>(kin, law, a, b, range, out, ahead)
+            block_pass_lanes::<A4, G, ALL_INSIDE, UNIFORM>(kin, law, a, b, range, out, ahead)
         }
         wide!($wall, $features, wall_pass_lanes(
             kin: &Kin, law: &Law, job: WallJob, spans: &[(u32, u32)], lo: usize, force: &mut [Vec3A], torque: &mut [Vec3A]
@@ -2716,7 +2755,7 @@ impl RoundOut {
 /// `ALL_INSIDE`: the caller promises every pair's j lies below `hi` (no pair evaluated ahead),
 /// which drops the outside test and the second list.
 #[inline(always)]
-fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
+fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM: bool>(
     kin: &Kin,
     law: &Law,
     a: &[u32],
@@ -2751,6 +2790,8 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
     let mut list = [0u8; CHUNK + 4];
     let mut apply = [0u8; CHUNK];
     let mut sink = Vec3::ZERO;
+    // The grains' common radius and 1/mass (with `UNIFORM`; see [`Skips::uniform_grains`]).
+    let one_grain = law.uniform.unwrap_or_default();
     let uniform = if law.nm == 1 { Some((LawParams::<L>::splat(&law.params[0]), L::mask(law.tangent_for(&law.params[0])))) } else { None };
     // Per group of the round, written by the geometry sweep and read by the law sweep after it
     // (`params` only without `uniform`): no fill per pass.
@@ -2781,10 +2822,13 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                     // result comes from `ahead` whatever its distance.
                     let j = if inside { j } else { i };
                     // SAFETY: grain ids are below the grain count.
-                    let (xi, xj, ri, rj) = unsafe {
-                        (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j), *kin.radius.get_unchecked(i), *kin.radius.get_unchecked(j))
+                    let (xi, xj) = unsafe { (*kin.x.get_unchecked(i), *kin.x.get_unchecked(j)) };
+                    // SAFETY: as above.
+                    let rs = if UNIFORM {
+                        one_grain.0 + one_grain.0
+                    } else {
+                        unsafe { *kin.radius.get_unchecked(i) + *kin.radius.get_unchecked(j) }
                     };
-                    let rs = ri + rj;
                     // Spelled as in `eval_pair_observed` (a NaN distance counts as touching there too).
                     #[allow(clippy::neg_cmp_op_on_partial_ord)]
                     let touch = !((xi - xj).length_squared() >= rs * rs);
@@ -2833,7 +2877,7 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool>(
                 let c = G::idx_bytes(list.as_ptr().add(4 * q));
                 (G::idx_gather(pa.add(k0), c), G::idx_gather(pb.add(k0), c), G::gather_vec(ph.add(k0 - ks), c))
             };
-            geo[q].write(pair_geometry(&unsafe { kin.lanes_at::<L, G>(vi, vj) }));
+            geo[q].write(pair_geometry(&unsafe { kin.lanes_at::<L, G, UNIFORM>(vi, vj, one_grain) }));
             hs[q].write(h);
             if uniform.is_none() {
                 let (ii, jj) = (G::idx_array(vi), G::idx_array(vj));
@@ -3393,19 +3437,22 @@ mod tests {
         let p = &w.s.particles;
         let n = p.len();
         let kin = Kin::read(p);
-        let law = |kernel| Law {
+        // One radius and one density: the pass also runs compiled for uniform grains.
+        assert!(w.uniform.is_some());
+        let law = |kernel, uniform| Law {
             params: &w.pair_params,
             nm: w.materials.len(),
             model: &w.config.model,
             dt: w.config.dt,
             tangential: w.tangential,
             skip_frictionless: true,
+            uniform,
             kernel,
         };
         let (pairs, wp) = (&w.s.pairs, &w.s.wall_pairs);
         let blocks = n.div_ceil(WALL_BLOCK);
         // One contact at a time.
-        let scalar = law(Kernel::Baseline);
+        let scalar = law(Kernel::Baseline, None);
         let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
         let mut sums = vec![WallSum::default(); w.s.walls.len() * blocks];
         // The pass's counters: touching pairs, sliding ones, and the worst overlap (the first
@@ -3446,9 +3493,11 @@ mod tests {
         let kernels = Kernel::all();
         assert!(kernels.len() >= 1 + 4 * cfg!(target_arch = "x86_64") as usize, "{kernels:?}");
         // Each kernel three ways: the compilation for pairs inside, the general one, and the
-        // list split between them at its middle.
-        for (kernel, way) in kernels.into_iter().flat_map(|k| [(k, 0), (k, 1), (k, 2)]) {
-            let law = law(kernel);
+        // list split between them at its middle; each with the radii and masses loaded and taken
+        // as the grains' common ones.
+        let ways = kernels.into_iter().flat_map(|k| [(k, 0), (k, 1), (k, 2)]).flat_map(|(k, way)| [(k, way, None), (k, way, w.uniform)]);
+        for (kernel, way, uniform) in ways {
+            let law = law(kernel, uniform);
             let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3A::ZERO; n], vec![Vec3A::ZERO; n], pairs.hist.clone(), wp.hist.clone());
             let mut lsums = vec![WallSum::default(); sums.len()];
             let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
@@ -3469,7 +3518,7 @@ mod tests {
             // list's and the sums' lengths.
             let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
             unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
-            let kernel = format!("{kernel:?}, way {way}");
+            let kernel = format!("{kernel:?}, way {way}, uniform {uniform:?}");
             let (lf, lt): (Vec<Vec3>, Vec<Vec3>) = (lf.iter().map(|v| v.get()).collect(), lt.iter().map(|v| v.get()).collect());
             assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
             assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
