@@ -1164,6 +1164,7 @@ impl World {
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
             uniform: self.uniform,
+            prefetch: n >= PREFETCH_MIN_GRAINS,
             kernel: self.kernel,
         };
         let wp = &mut s.wall_pairs;
@@ -1407,6 +1408,7 @@ impl World {
             tangential,
             skip_frictionless: self.config.skips.frictionless_tangential,
             uniform: self.uniform,
+            prefetch: p.len() >= PREFETCH_MIN_GRAINS,
             kernel: self.kernel,
         };
         // The forces of the previous step got their second half-kick in this step's kick-drift.
@@ -1817,6 +1819,8 @@ pub(crate) struct Law<'a> {
     skip_frictionless: bool,
     /// The grains' common radius and 1/mass, if they have one (see [`Skips::uniform_grains`]).
     uniform: Option<(Real, Real)>,
+    /// Whether the pair pass prefetches its second grains (see [`PREFETCH_MIN_GRAINS`]).
+    prefetch: bool,
     /// The compilation of the passes that runs; same results whichever.
     kernel: Kernel,
 }
@@ -2339,6 +2343,28 @@ pub(crate) struct RangeOut<'a> {
 /// A pair evaluated ahead (its second grain belongs to a later range): `None` when not touching.
 pub(crate) type Ahead = Option<PairOut>;
 
+/// Grain count from which the pair pass prefetches the next round's second grains (position,
+/// velocity, spin, force and torque), one round ahead. A pair's second grain j > i is often met
+/// before the pass's sweep reaches it (the grains are in space-filling order, whose jumps put
+/// some neighbours far ahead in memory); once the state outgrows the caches (about 300 bytes
+/// per grain) each such first meeting is a wait on memory. Measured on silo packings, 1 thread,
+/// 4 interleaved runs each: at 160,000 grains the contacts stage 209–268 → 167–200 ns per
+/// particle-step; at 2,000 and 10,000 grains, where the state is in cache, no gain and about
+/// 3 % more instructions, hence the threshold.
+const PREFETCH_MIN_GRAINS: usize = 20_000;
+
+/// Asks the cache for the line at `p` (a hint: never faults, whatever the address).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing and cannot fault; SSE is part of x86_64.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 /// Pairs handled per round of a block pass (the touching ones are evaluated four at a time).
 const CHUNK: usize = 64;
 
@@ -2799,6 +2825,7 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
     let mut hs = [const { MaybeUninit::<L::V>::uninit() }; CHUNK / 4];
     let mut params = [const { MaybeUninit::<(LawParams<L>, L::Mask)>::uninit() }; CHUNK / 4];
     let mut res = RoundOut::new();
+    let far = law.prefetch;
     let mut k0 = ks;
     while k0 < ke {
         let k1 = (k0 + CHUNK).min(ke);
@@ -2813,6 +2840,17 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
         macro_rules! touch_test {
             ($clear:expr) => {
                 for k in k0..k1 {
+                    // The next round's second grains, ahead of the hardware's prefetch (see
+                    // `PREFETCH_MIN_GRAINS`).
+                    if far && k + CHUNK < ke {
+                        // SAFETY: k + CHUNK < ke ≤ b.len() (asserted).
+                        let jp = unsafe { *pb.add(k + CHUNK) as usize };
+                        prefetch(kin.x.as_ptr().wrapping_add(jp));
+                        prefetch(kin.v.as_ptr().wrapping_add(jp));
+                        prefetch(kin.omega.as_ptr().wrapping_add(jp));
+                        prefetch(pf.wrapping_sub(lo).wrapping_add(jp));
+                        prefetch(pt.wrapping_sub(lo).wrapping_add(jp));
+                    }
                     // SAFETY: k < ke ≤ a.len(), b.len() (asserted).
                     let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
                     debug_assert!(i < n && j < n && i >= lo && i < hi);
@@ -3439,7 +3477,7 @@ mod tests {
         let kin = Kin::read(p);
         // One radius and one density: the pass also runs compiled for uniform grains.
         assert!(w.uniform.is_some());
-        let law = |kernel, uniform| Law {
+        let law = |kernel, uniform: Option<(Real, Real)>| Law {
             params: &w.pair_params,
             nm: w.materials.len(),
             model: &w.config.model,
@@ -3447,6 +3485,8 @@ mod tests {
             tangential: w.tangential,
             skip_frictionless: true,
             uniform,
+            // With the uniform grains, also the prefetches of the large worlds.
+            prefetch: uniform.is_some(),
             kernel,
         };
         let (pairs, wp) = (&w.s.pairs, &w.s.wall_pairs);
