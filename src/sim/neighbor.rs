@@ -211,16 +211,17 @@ impl Grid {
             let ri = radius[i];
             let c = self.cell_coords(xi);
             self.cand.clear();
+            // The three cells of a row (x, then y, then z) are consecutive ids, so their grains
+            // are one run of `items`: nine runs instead of 27 cells.
+            let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(nx - 1));
             for cz in c[2].saturating_sub(1)..=(c[2] + 1).min(nz - 1) {
                 for cy in c[1].saturating_sub(1)..=(c[1] + 1).min(ny - 1) {
-                    for cx in c[0].saturating_sub(1)..=(c[0] + 1).min(nx - 1) {
-                        let id = (cz * ny + cy) * nx + cx;
-                        for &j in &self.items[self.cell_start[id] as usize..self.cell_start[id + 1] as usize] {
-                            if (j as usize) > i {
-                                let cut = ri + radius[j as usize] + skin;
-                                if (x[j as usize] - xi).length_squared() < cut * cut {
-                                    self.cand.push(j);
-                                }
+                    let row = (cz * ny + cy) * nx;
+                    for &j in &self.items[self.cell_start[row + x0] as usize..self.cell_start[row + x1 + 1] as usize] {
+                        if (j as usize) > i {
+                            let cut = ri + radius[j as usize] + skin;
+                            if (x[j as usize] - xi).length_squared() < cut * cut {
+                                self.cand.push(j);
                             }
                         }
                     }
