@@ -1872,10 +1872,11 @@ impl<'a> Kin<'a> {
 
     /// Pairs (vi[l], vj[l]) as lanes, loaded by `G`.
     ///
+    /// With `UNIFORM`, every grain's radius and 1/mass are `uniform` (not loaded).
+    ///
     /// # Safety
     /// Every index is a grain id (below the grain count, which is below 2³¹ / 3).
     #[inline(always)]
-    /// With `UNIFORM`, every grain's radius and 1/mass are `uniform` (not loaded).
     unsafe fn lanes_at<L: Wide, G: Gather<L>, const UNIFORM: bool>(&self, vi: G::I, vj: G::I, uniform: (Real, Real)) -> PairInput<L> {
         let (x, v, w) = (self.x.as_ptr(), self.v.as_ptr(), self.omega.as_ptr());
         // SAFETY: the caller's; every field slice has the grain count's length.
@@ -2826,6 +2827,9 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
     let mut params = [const { MaybeUninit::<(LawParams<L>, L::Mask)>::uninit() }; CHUNK / 4];
     let mut res = RoundOut::new();
     let far = law.prefetch;
+    // The grains' sums from grain 0 (wrapping: only ever offset back into the range, or handed
+    // to a prefetch, which reads nothing).
+    let (pf0, pt0) = (pf.wrapping_sub(lo), pt.wrapping_sub(lo));
     let mut k0 = ks;
     while k0 < ke {
         let k1 = (k0 + CHUNK).min(ke);
@@ -2848,8 +2852,8 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
                         prefetch(kin.x.as_ptr().wrapping_add(jp));
                         prefetch(kin.v.as_ptr().wrapping_add(jp));
                         prefetch(kin.omega.as_ptr().wrapping_add(jp));
-                        prefetch(pf.wrapping_sub(lo).wrapping_add(jp));
-                        prefetch(pt.wrapping_sub(lo).wrapping_add(jp));
+                        prefetch(pf0.wrapping_add(jp));
+                        prefetch(pt0.wrapping_add(jp));
                     }
                     // SAFETY: k < ke ≤ a.len(), b.len() (asserted).
                     let (i, j) = unsafe { (*pa.add(k) as usize, *pb.add(k) as usize) };
@@ -2976,12 +2980,11 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
         let mut r = 0;
         // With every pair inside, the pairs to add are the touching ones.
         let apply = if ALL_INSIDE { &list[..m] } else { &apply[..na] };
-        // The grains' sums from grain 0 (wrapping: only ever offset back into the range).
-        let (pf0, pt0) = (pf.wrapping_sub(lo), pt.wrapping_sub(lo));
         // The loop compiled for each of the pass's settings, which hold for the whole pass.
         macro_rules! scatter {
             ($tangential:expr, $record:expr) => {{
                 let (tangential, record): (bool, bool) = ($tangential, $record);
+                // Rederived from the constant, so that it is one in this copy too.
                 let clear_round = ALL_INSIDE && tangential;
                 for &kk in apply {
                     let k = k0 + kk as usize;
