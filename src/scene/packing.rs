@@ -39,28 +39,67 @@ pub fn format_packing(grains: impl IntoIterator<Item = (Vec3, Real)>, header: &s
     s
 }
 
-/// Puts grains in spatial order: by the Morton (Z-order) code of their cell on a grid of one
-/// largest diameter over the bounding box, so that grains close in space are close in memory
-/// (the pair pass then finds its neighbours in cache). LAMMPS and LIGGGHTS sort atoms the same
-/// way by default (`atom_modify sort`). The order of grains within a cell is kept.
+/// Puts grains in spatial order: by their cell on a grid of one largest diameter over the
+/// bounding box, the cells in layers (y, vertical, slowest), each layer in rows along x (z, then
+/// x fastest), so that grains close in space are close in memory. The pair pass then reads each
+/// grain's later neighbours as a few forward streams (its row, the next row, the next layer),
+/// which the processor's prefetchers follow. LAMMPS and LIGGGHTS bin atoms the same way
+/// (`atom_modify sort`, z vertical there). The order of grains within a cell is kept.
+///
+/// Measured against the Morton (Z-order) code of the same cells, which this replaced
+/// (2026-12-16, `grainlab bench`, 1 thread pinned to one core, 5 interleaved runs each): the
+/// contacts stage at 160,000 grains (silo-10000 tiled 4×4) 222–227 → 208–211 ns per
+/// particle-step, at 40,000 (2×2) 213–221 → 193–201 ns.
 pub fn spatial_order(grains: &mut [(Vec3, Real)]) {
     if grains.len() < 2 {
         return;
     }
     let d = 2.0 * grains.iter().map(|g| g.1).fold(0.0, Real::max);
     let lo = grains.iter().fold(grains[0].0, |m, g| m.min(g.0));
-    // Spread the low 21 bits of v so that two zero bits separate each.
-    fn spread(v: u64) -> u64 {
-        let mut x = v & 0x1f_ffff;
-        x = (x | x << 32) & 0x1f00000000ffff;
-        x = (x | x << 16) & 0x1f0000ff0000ff;
-        x = (x | x << 8) & 0x100f00f00f00f00f;
-        x = (x | x << 4) & 0x10c30c30c30c30c3;
-        (x | x << 2) & 0x1249249249249249
-    }
-    let key = |x: Vec3| {
+    let hi = grains.iter().fold(grains[0].0, |m, g| m.max(g.0));
+    let cells = |x: Vec3| {
         let c = ((x - lo) / d).max(Vec3::ZERO);
-        spread(c.x as u64) | spread(c.y as u64) << 1 | spread(c.z as u64) << 2
+        (c.x as u64, c.y as u64, c.z as u64)
+    };
+    let (nx, _, nz) = cells(hi);
+    let (nx, nz) = (nx + 1, nz + 1);
+    let key = |x: Vec3| {
+        let (cx, cy, cz) = cells(x);
+        (cy * nz + cz) * nx + cx
     };
     grains.sort_by_cached_key(|g| key(g.0));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The order against a walk over the cells, layer by layer (y), row by row (z), cell by cell
+    /// (x), taking each cell's grains in their first order: the same permutation.
+    #[test]
+    fn spatial_order_walks_layers_then_rows_then_cells() {
+        let d = 2e-3;
+        // A pseudo-random cloud over 7 × 5 × 3 cells (grains of radius 1 mm, diameter d).
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as Real / (1u64 << 53) as Real
+        };
+        let mut grains: Vec<(Vec3, Real)> = (0..400).map(|_| (Vec3::new(7.0 * next(), 5.0 * next(), 3.0 * next()) * d, 1e-3)).collect();
+        // Pin the bounding box to the grid's corners, so the cells are those of the walk below.
+        grains.push((Vec3::ZERO, 1e-3));
+        grains.push((Vec3::new(6.5, 4.5, 2.5) * d, 1e-3));
+        let cell = |x: Vec3| ((x.x / d) as usize, (x.y / d) as usize, (x.z / d) as usize);
+        let mut expect = Vec::new();
+        for cy in 0..5 {
+            for cz in 0..3 {
+                for cx in 0..7 {
+                    expect.extend(grains.iter().filter(|g| cell(g.0) == (cx, cy, cz)).copied());
+                }
+            }
+        }
+        assert_eq!(expect.len(), grains.len());
+        spatial_order(&mut grains);
+        assert_eq!(grains, expect);
+    }
 }
