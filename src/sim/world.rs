@@ -2059,7 +2059,7 @@ fn eval_wall<O: Observer>(
     tangential: bool,
     obs: &mut O,
 ) -> Option<(ContactForce, Real, Real)> {
-    let Some(t) = wall_touch(wall, i, p) else {
+    let Some(t) = wall_touch(wall, i, p, None) else {
         *hist = Vec3::ZERO;
         return None;
     };
@@ -2082,17 +2082,20 @@ struct WallTouch {
     u: Vec3,
 }
 
-/// Grain i against `wall`: `None` when they do not touch.
+/// Grain i against `wall`: `None` when they do not touch. `uniform`: every grain's radius and
+/// mass, if they share them (see [`Skips::uniform_grains`]), which saves loading them and a
+/// division per contact: the same values.
 #[inline(always)]
-fn wall_touch(wall: &Wall, i: usize, p: &Kin) -> Option<WallTouch> {
-    let ri = p.radius[i];
+fn wall_touch(wall: &Wall, i: usize, p: &Kin, uniform: Option<(Real, Real)>) -> Option<WallTouch> {
+    let ri = uniform.map_or_else(|| p.radius[i], |u| u.0);
     let dist = wall.distance(p.x[i]);
     let delta = ri - dist;
     if delta <= 0.0 {
         return None;
     }
     let u = p.v[i] - wall.velocity - dist * p.omega[i].cross(wall.normal);
-    Some(WallTouch { dist, delta, r: ri, m: 1.0 / p.inv_mass[i], u })
+    let m = uniform.map_or_else(|| 1.0 / p.inv_mass[i], |u| u.1);
+    Some(WallTouch { dist, delta, r: ri, m, u })
 }
 
 /// Grains per block of the wall sums (see [`WallSum`]); the threads' ranges are cut at multiples
@@ -2189,9 +2192,13 @@ unsafe fn wall_pass(
 }
 
 /// [`wall_pass`] over the lanes `L`, round by round of [`CHUNK`] list entries: find the touching
-/// contacts (dropping the history of the others), evaluate them four at a time with
-/// [`contact_law`], then add them to their grains and walls in list order, as one contact at a
-/// time would.
+/// contacts (dropping the history of the others) and write what the law reads of them into
+/// columns, one per quantity; then evaluate them four at a time with [`contact_law`], loading
+/// each quantity of four contacts at once, and add each group's contacts to their grains and
+/// walls in list order, as one contact at a time would.
+///
+/// A wall's sum over one block of grains is held in registers while the run goes through the
+/// block, and stored when it leaves it: the same additions in the same order.
 ///
 /// # Safety
 /// As for [`wall_pass`].
@@ -2209,11 +2216,12 @@ unsafe fn wall_pass_lanes<L: Wide>(
     let mut st = WallStats::default();
     let nm = law.nm;
     let params = |w: usize, i: usize| &wall_params[w * nm + kin.material[i] as usize];
-    // The round's touching contacts, their list indices, and their results.
+    // The round's touching contacts by column (the distance to the wall, the overlap, R, the
+    // mass, the contact velocity), padded to whole groups of four, and their list indices.
     // (Each entry written before it is read, in the round: no fill per call.)
-    let mut touch = [const { MaybeUninit::<WallTouch>::uninit() }; CHUNK];
-    let mut at = [const { MaybeUninit::<usize>::uninit() }; CHUNK];
-    let mut res = [const { MaybeUninit::<ContactForce>::uninit() }; CHUNK];
+    let mut col = [[MaybeUninit::<Real>::uninit(); CHUNK + 4]; 7];
+    let mut at = [MaybeUninit::<usize>::uninit(); CHUNK + 4];
+    let uniform_grains = law.uniform.map(|(r, im)| (r, 1.0 / im));
     // Each span cut into runs of one wall (the list is sorted by wall).
     let runs = spans.iter().flat_map(|&(s, e)| {
         let mut s = s as usize;
@@ -2231,13 +2239,17 @@ unsafe fn wall_pass_lanes<L: Wide>(
         let wall = &walls[w];
         let n = L::vec_from([wall.normal; 4]);
         let uniform = (nm == 1).then(|| (LawParams::<L>::splat(&wall_params[w]), L::mask(law.tangent_for(&wall_params[w]))));
+        // The (block, sum) the run is in, held here until it moves to the next block.
+        let mut held: Option<(usize, WallSum)> = None;
         let mut k0 = s;
         while k0 < e {
             let k1 = (k0 + CHUNK).min(e);
             let mut m = 0;
             for k in k0..k1 {
-                if let Some(t) = wall_touch(wall, wp.1[k] as usize, kin) {
-                    touch[m].write(t);
+                if let Some(t) = wall_touch(wall, wp.1[k] as usize, kin, uniform_grains) {
+                    for (c, v) in col.iter_mut().zip([t.dist, t.delta, t.r, t.m, t.u.x, t.u.y, t.u.z]) {
+                        c[m].write(v);
+                    }
                     at[m].write(k);
                     m += 1;
                 } else {
@@ -2251,65 +2263,84 @@ unsafe fn wall_pass_lanes<L: Wide>(
                     }
                 }
             }
-            // SAFETY: entries 0..m of `touch` and `at` were written just above.
-            let (touch, at) = unsafe { (touch[..m].assume_init_ref(), at[..m].assume_init_ref()) };
-            // Four at a time; the last group repeats its last contact (its result is not kept).
+            if m == 0 {
+                k0 = k1;
+                continue;
+            }
+            // The last group repeats its last contact (its result is not kept).
+            for l in m..m.next_multiple_of(4) {
+                for c in col.iter_mut() {
+                    c[l] = c[m - 1];
+                }
+                at[l] = at[m - 1];
+            }
+            // SAFETY: entries 0..m were written in the touch loop, the rest of the last group
+            // just above.
+            let n4 = m.next_multiple_of(4);
+            let part = |c: usize| unsafe { col[c][..n4].assume_init_ref() };
+            let (cd, cx, cr, cm, cu) = (part(0), part(1), part(2), part(3), [part(4), part(5), part(6)]);
+            let at = unsafe { at[..n4].assume_init_ref() };
             for q in 0..m.div_ceil(4) {
-                let c: [usize; 4] = std::array::from_fn(|l| (4 * q + l).min(m - 1));
-                let lanes = |f: fn(&WallTouch) -> Real| L::from_array(std::array::from_fn(|l| f(&touch[c[l]])));
+                let g = 4 * q;
+                let ld = |c: &[Real]| L::from_array([c[g], c[g + 1], c[g + 2], c[g + 3]]);
+                let (dist, delta, r, mass) = (ld(cd), ld(cx), ld(cr), ld(cm));
+                let (ux, uy, uz) = (ld(cu[0]), ld(cu[1]), ld(cu[2]));
                 let (pp, tang) = match &uniform {
                     Some(u) => *u,
                     None => {
-                        let p: [&PairParams; 4] = std::array::from_fn(|l| params(w, wp.1[at[c[l]]] as usize));
+                        let p: [&PairParams; 4] = std::array::from_fn(|l| params(w, wp.1[at[g + l]] as usize));
                         (LawParams::<L>::gather(p), L::mask_from(std::array::from_fn(|l| law.tangent_for(p[l]))))
                     }
                 };
                 // SAFETY: as above.
-                let mut h = L::vec_from(std::array::from_fn(|l| unsafe { *out.hist.add(at[c[l]]) }));
-                let u = L::vec_from(std::array::from_fn(|l| touch[c[l]].u));
-                let (delta, r, mass) = (lanes(|t| t.delta), lanes(|t| t.r), lanes(|t| t.m));
-                let f = contact_law(&pp, law.model, n, delta, r, mass, u, L::splat(law.dt), &mut h, tang, &mut NoObserver);
+                let mut h = L::vec_from(std::array::from_fn(|l| unsafe { *out.hist.add(at[g + l]) }));
+                let f =
+                    contact_law(&pp, law.model, n, delta, r, mass, L::vec_of(ux, uy, uz), L::splat(law.dt), &mut h, tang, &mut NoObserver);
                 let (h, fo, ft, normal, sliding) =
                     (L::vec_to(h), L::vec_to(f.force), L::vec_to(f.tangential), f.normal.to_array(), L::bits(f.sliding));
-                for l in 0..(m - 4 * q).min(4) {
-                    // SAFETY: as above.
-                    unsafe { *out.hist.add(at[4 * q + l]) = h[l] };
-                    res[4 * q + l].write(ContactForce {
-                        force: fo[l],
-                        tangential: ft[l],
-                        normal: normal[l],
-                        sliding: sliding >> l & 1 != 0,
-                    });
-                }
-            }
-            // SAFETY: the groups wrote entries 0..m of `res`.
-            let res = unsafe { res[..m].assume_init_ref() };
-            for ((t, &k), c) in touch.iter().zip(at).zip(res) {
-                let i = wp.1[k] as usize;
-                let ratio = t.delta / t.r;
-                if ratio > st.worst.0 {
-                    st.worst = (ratio, k, i, w);
-                }
-                force[i - lo] += c.force;
-                if law.tangential {
-                    torque[i - lo] -= t.dist * wall.normal.cross(c.tangential);
-                }
-                // SAFETY: block i / WALL_BLOCK of grain i in [lo, hi) is this call's alone.
-                let sum = unsafe { &mut *out.sums.add(w * out.blocks + i / WALL_BLOCK) };
-                sum.force -= c.force;
-                sum.normal += c.normal;
-                sum.tangential += c.tangential.length();
-                st.contacts += 1;
-                st.sliding += c.sliding as usize;
-                if out.record {
+                let (ratio, ft_len, dist) = ((delta / r).to_array(), f.tangential.dot(f.tangential).sqrt().to_array(), dist.to_array());
+                for l in 0..(m - g).min(4) {
+                    let k = at[g + l];
+                    let i = wp.1[k] as usize;
+                    if ratio[l] > st.worst.0 {
+                        st.worst = (ratio[l], k, i, w);
+                    }
+                    force[i - lo] += fo[l];
+                    if law.tangential {
+                        torque[i - lo] -= dist[l] * wall.normal.cross(ft[l]);
+                    }
+                    let b = i / WALL_BLOCK;
+                    let sum = match &mut held {
+                        Some((hb, sum)) if *hb == b => sum,
+                        _ => {
+                            if let Some((hb, sum)) = held {
+                                // SAFETY: block hb of grains in [lo, hi) is this call's alone.
+                                unsafe { *out.sums.add(w * out.blocks + hb) = sum };
+                            }
+                            // SAFETY: as above, for block b.
+                            &mut held.insert((b, unsafe { *out.sums.add(w * out.blocks + b) })).1
+                        }
+                    };
+                    sum.force -= fo[l];
+                    sum.normal += normal[l];
+                    sum.tangential += ft_len[l];
+                    st.contacts += 1;
+                    st.sliding += (sliding >> l & 1) as usize;
                     // SAFETY: as for the history.
                     unsafe {
-                        *out.rec_force.add(k) = c.force;
-                        *out.rec_normal.add(k) = c.normal;
+                        *out.hist.add(k) = h[l];
+                        if out.record {
+                            *out.rec_force.add(k) = fo[l];
+                            *out.rec_normal.add(k) = normal[l];
+                        }
                     }
                 }
             }
             k0 = k1;
+        }
+        if let Some((hb, sum)) = held {
+            // SAFETY: as above.
+            unsafe { *out.sums.add(w * out.blocks + hb) = sum };
         }
     }
     st
