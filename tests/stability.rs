@@ -148,7 +148,7 @@ fn tunnelling_is_caught_by_the_travel_guard() {
         guard: grainlab::sim::Guard { check_time_step: false, ..Default::default() },
         ..Default::default()
     };
-    let mut b = grainlab::sim::WorldBuilder::new(config);
+    let mut b = grainlab::sim::WorldBuilder::new(config.clone());
     let m = b.material(Material::default());
     b.grain_moving(Vec3::ZERO, Vec3::new(600.0, 0.0, 0.0), Vec3::ZERO, 1e-3, m);
     b.grain(Vec3::new(5e-3, 0.0, 0.0), 1e-3, m);
@@ -156,6 +156,23 @@ fn tunnelling_is_caught_by_the_travel_guard() {
     let e = w.step().unwrap_err();
     assert!(e.to_string().contains("travelled") && e.to_string().contains("missed"), "{e}");
     assert_eq!(w.steps(), 0);
+    // The same guard mid-run (inside the fused integration of `run`), with the grains' common
+    // radius taken as a constant and loaded per grain: the same step, the same words. A strong
+    // pull along x brings the pair past half a radius per step within a few steps.
+    let pulled = |uniform_grains: bool| {
+        let skips = grainlab::sim::Skips { uniform_grains, ..Default::default() };
+        let mut b = grainlab::sim::WorldBuilder::new(WorldConfig { gravity: Vec3::new(1e8, 0.0, 0.0), skips, ..config.clone() });
+        let m = b.material(Material::default());
+        b.grain(Vec3::ZERO, 1e-3, m);
+        b.grain(Vec3::new(5e-3, 0.0, 0.0), 1e-3, m);
+        let mut w = b.build().unwrap();
+        assert_eq!(w.uniform_grains().is_some(), uniform_grains);
+        let e = w.run(20).unwrap_err();
+        (e.to_string(), w.steps())
+    };
+    let (e, steps) = pulled(true);
+    assert!(e.contains("travelled") && steps > 2, "{e} after {steps} steps");
+    assert_eq!((e, steps), pulled(false));
     // A safe run reports its travel: the settled packing moves a tiny fraction of the skin per step.
     let mut s = packing_world(0.2, true).unwrap();
     s.run(500).unwrap();

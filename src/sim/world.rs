@@ -1010,7 +1010,8 @@ impl World {
         let half = 0.5 * dt;
         let tangential = self.tangential;
         let kernel = self.kernel;
-        let step = KickStep { half, dt, g, tangential };
+        let uniform = if self.s.needs_rebuild { None } else { self.uniform };
+        let step = KickStep { half, dt, g, tangential, uniform };
         let pending = self.pending.take();
         let zeroed = pending.is_some() && !self.par.active();
         let (max_disp2, max_step2, max_travel2) = match pending {
@@ -1089,7 +1090,7 @@ impl World {
         let p = &mut self.s.particles;
         let tangential = self.tangential;
         let kernel = self.kernel;
-        let step = KickStep { half, dt, g, tangential };
+        let step = KickStep { half, dt, g, tangential, uniform: self.uniform };
         let finite = self.par.map_grains(
             p.x.len(),
             (&mut p.v[..], &mut p.omega[..]),
@@ -1140,7 +1141,7 @@ impl World {
         let pairs = &mut s.pairs;
         let n = p.x.len();
         let fuse = fuse.then_some(Fuse {
-            step: KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential },
+            step: KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential, uniform: self.uniform },
             kernel: self.kernel,
             inv_mass: &p.inv_mass,
             inv_inertia: &p.inv_inertia,
@@ -1565,6 +1566,12 @@ struct KickStep {
     g: Vec3,
     /// Whether spins are integrated (any friction).
     tangential: bool,
+    /// The grains' common radius and 1/mass, if they have one and the grains have not changed
+    /// since the rebuild that found it (see [`Skips::uniform_grains`]): the loops then take them
+    /// as constants, and the largest step over radius² is the largest step over R², one
+    /// division instead of one per grain (dividing by a positive constant keeps the order, so
+    /// the maximum of the quotients is the quotient of the maximum: the same bits).
+    uniform: Option<(Real, Real)>,
 }
 
 /// First half-kick and drift of a slice of grains; returns the largest squared displacement since
@@ -1625,7 +1632,10 @@ avx2!(kick_kick_drift_avx2, kick_kick_drift_grains(grains: DriftGrains, step: Ki
 /// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet).
 #[inline(always)]
 fn kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real) {
-    kick_drift_loop::<false>(grains, step).1
+    match step.uniform {
+        Some(u) => kick_drift_loop::<false, true>(grains, step, u).1,
+        None => kick_drift_loop::<false, false>(grains, step, (0.0, 0.0)).1,
+    }
 }
 
 /// The loops of [`kick_drift_grains`] and, with `TWICE`, of [`kick_kick_drift`]: each grain's
@@ -1634,16 +1644,17 @@ fn kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real) 
 /// same values, so the same bits as the two loops. Returns whether the first kick's velocities
 /// stayed finite (`true` without `TWICE`) and the drift's maxima.
 #[inline(always)]
-fn kick_drift_loop<const TWICE: bool>(
+fn kick_drift_loop<const TWICE: bool, const UNIFORM: bool>(
     ((x, v, w), (f, t, im, ii, r, x_ref)): DriftGrains,
-    KickStep { half, dt, g, tangential }: KickStep,
+    KickStep { half, dt, g, tangential, .. }: KickStep,
+    (r_u, im_u): (Real, Real),
 ) -> (bool, (Real, Real, Real)) {
     let mut finite = true;
     let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
     let n = x.len();
     let (v, f, im, r, x_ref) = (&mut v[..n], &f[..n], &im[..n], &r[..n], &x_ref[..n]);
     for (((((x, v), f), im), r), xr) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im).zip(r).zip(x_ref) {
-        let dv = half * (f.get() * *im + g);
+        let dv = half * (f.get() * if UNIFORM { im_u } else { *im } + g);
         let mut vi = *v + dv;
         if TWICE {
             finite &= vi.is_finite();
@@ -1653,10 +1664,15 @@ fn kick_drift_loop<const TWICE: bool>(
         let dx = dt * vi;
         let l2 = dx.length_squared();
         step2 = max_of(step2, l2);
-        travel2 = max_of(travel2, l2 / (r * r));
+        if !UNIFORM {
+            travel2 = max_of(travel2, l2 / (r * r));
+        }
         let xi = *x + dx;
         *x = xi;
         disp2 = max_of(disp2, (xi - xr.as_dvec3()).length_squared());
+    }
+    if UNIFORM && n > 0 {
+        travel2 = max_of(travel2, step2 / (r_u * r_u));
     }
     if tangential {
         let (t, ii) = (&t[..w.len()], &ii[..w.len()]);
@@ -1676,7 +1692,10 @@ fn kick_drift_loop<const TWICE: bool>(
 /// [`kick_drift_loop`] with both kicks.
 #[inline(always)]
 fn kick_kick_drift_grains(grains: DriftGrains, step: KickStep) -> (bool, (Real, Real, Real)) {
-    kick_drift_loop::<true>(grains, step)
+    match step.uniform {
+        Some(u) => kick_drift_loop::<true, true>(grains, step, u),
+        None => kick_drift_loop::<true, false>(grains, step, (0.0, 0.0)),
+    }
 }
 
 /// The loop of [`kick`]: v += ½Δt (f/m + g), ω += ½Δt τ/I.
@@ -2545,7 +2564,7 @@ unsafe fn range_pass(
     let (mut c0, mut k0) = (lo, ks);
     while c0 < hi {
         let mut c1 = (c0 + PASS_CHUNK).min(hi);
-        let mut k1 = k0 + a[k0..ke].partition_point(|&i| (i as usize) < c1);
+        let mut k1 = first_from(a, k0, ke, c1);
         if k1 > first_outside {
             (c1, k1) = (hi, ke);
         }
@@ -2600,6 +2619,23 @@ unsafe fn range_pass(
         (c0, k0) = (c1, k1);
     }
     (st, ws, dr, tm)
+}
+
+/// The first index k in [k0, ke] with `a[k]` ≥ `c` (`a[k0..ke]` sorted): the same as a binary
+/// search of `a[k0..ke]`, but probing forward from k0 by doubling steps, so its reads lie near k0
+/// (where the pass reads next) instead of across the list.
+#[inline]
+fn first_from(a: &[u32], k0: usize, ke: usize, c: usize) -> usize {
+    let (mut lo, mut step) = (k0, 1);
+    let hi = loop {
+        let hi = (lo + step).min(ke);
+        if hi == ke || a[hi] as usize >= c {
+            break hi;
+        }
+        lo = hi;
+        step *= 2;
+    };
+    lo + a[lo..hi].partition_point(|&i| (i as usize) < c)
 }
 
 /// The fused integration of grains [c0, c1) (see [`Fuse`]); `force`, `torque` are theirs.
@@ -3482,6 +3518,29 @@ mod tests {
         assert!(3 * (MAX_GRAINS - 1) + 2 <= i32::MAX as usize);
         let e = check_grain_count(MAX_GRAINS + 1).unwrap_err().to_string();
         assert!(e.contains("grains") && e.contains(&(MAX_GRAINS + 1).to_string()), "{e}");
+    }
+
+    /// The forward search of a chunk's end against a binary search of the whole rest, on sorted
+    /// lists with runs of equal grains, from every start and for every bound.
+    #[test]
+    fn first_from_is_the_binary_search() {
+        let mut seed = 7u64;
+        for len in [0usize, 1, 2, 3, 17, 200] {
+            let mut a = Vec::with_capacity(len);
+            let mut g = 0u32;
+            for _ in 0..len {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                g += (seed >> 62) as u32; // steps of 0 to 3: runs and gaps
+                a.push(g);
+            }
+            for ke in [len, len / 2] {
+                for k0 in 0..=ke {
+                    for c in 0..=g as usize + 2 {
+                        assert_eq!(first_from(&a, k0, ke, c), k0 + a[k0..ke].partition_point(|&i| (i as usize) < c), "{a:?} {k0} {ke} {c}");
+                    }
+                }
+            }
+        }
     }
 
     /// The lane passes against one contact at a time: on a settled packing of two materials (one
