@@ -1013,7 +1013,7 @@ impl World {
         let uniform = if self.s.needs_rebuild { None } else { self.uniform };
         let step = KickStep { half, dt, g, tangential, uniform };
         let pending = self.pending.take();
-        let zeroed = pending.is_some() && !self.par.active();
+        let zeroed = pending.is_some();
         let (max_disp2, max_step2, max_travel2) = match pending {
             Some(max) => max,
             None => self.par.map_grains(
@@ -1115,7 +1115,7 @@ impl World {
     /// Evaluates every contact (advancing histories by `dt`) and applies the overlap guard. With
     /// `fuse`, each chunk of grains is also integrated once its forces are complete (see [`Fuse`]),
     /// and what the drift found is returned. `zeroed`: the forces and torques are zero already
-    /// (the last pass fused on one thread).
+    /// (the last pass fused).
     fn forces_pass(&mut self, dt: Real, fuse: bool, zeroed: bool) -> std::result::Result<Option<Drifted>, String> {
         let timing = self.config.timing;
         let mut sw = Stopwatch::start(timing);
@@ -1147,7 +1147,6 @@ impl World {
             inv_inertia: &p.inv_inertia,
             radius: &p.radius,
             x_ref: &s.x_ref,
-            zero: !self.par.active(),
         });
         let kin = Kin {
             x: GrainField::new(&mut p.x),
@@ -1182,7 +1181,7 @@ impl World {
         };
         let walls = WallJob { walls: &s.walls, params: &self.wall_params, list: (&wp.a, &wp.b), out: wall_out };
         let (stats, wall_stats, drifted, part0) = if self.par.active() {
-            self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record, walls, fuse.as_ref(), timing)
+            self.par.pair_pass(&kin, &law, pairs, &mut p.force, &mut p.torque, record, walls, fuse.as_ref(), zeroed, timing)
         } else {
             let np = pairs.a.len();
             let out = RangeOut {
@@ -2492,9 +2491,6 @@ pub(crate) struct Fuse<'a> {
     inv_inertia: &'a [Real],
     radius: &'a [Real],
     x_ref: &'a [glam::Vec3],
-    /// Whether the chunk's forces and torques are zeroed after (one thread: the next pass then
-    /// adds into them without a fill of its own).
-    zero: bool,
 }
 
 /// What a fused integration found: the drift's maxima, as [`kick_drift`] returns them, and
@@ -2648,10 +2644,9 @@ unsafe fn integrate_chunk(kin: &Kin, f: &Fuse, c0: usize, c1: usize, force: &mut
     let (x, v, w) = unsafe { (kin.x.range_mut(c0, c1), kin.v.range_mut(c0, c1), kin.omega.range_mut(c0, c1)) };
     let (im, ii) = (&f.inv_mass[c0..c1], &f.inv_inertia[c0..c1]);
     let (finite, max) = kick_kick_drift(((x, v, w), (&*force, &*torque, im, ii, &f.radius[c0..c1], &f.x_ref[c0..c1])), f.step, f.kernel);
-    if f.zero {
-        force.fill(Vec3A::ZERO);
-        torque.fill(Vec3A::ZERO);
-    }
+    // Zeroed while in cache: the next pass adds into them without a sweep of its own.
+    force.fill(Vec3A::ZERO);
+    torque.fill(Vec3A::ZERO);
     Drifted { max, finite }
 }
 
@@ -3138,7 +3133,8 @@ const PARALLEL_INTEGRATION_MIN: usize = 4096;
 /// helpers spin between the step's hand-overs. The grains are cut into contiguous ranges, one per
 /// thread, holding about equal numbers of pairs. In one job, each range first evaluates the pairs
 /// whose second grain lies in a later range (few: the pairs across a cut), then waits for the
-/// earlier ranges to have done the same, zeroes its grains, adds the contributions of such pairs
+/// earlier ranges to have done the same, zeroes its grains (unless the last pass's fused
+/// integration left them zero), adds the contributions of such pairs
 /// from earlier ranges (all earlier in pair order), and runs the serial block pass. Every grain therefore sums its pairs in
 /// exactly the serial order: the results are bit-identical whatever the thread count.
 #[derive(Default)]
@@ -3324,6 +3320,7 @@ impl Parallel {
         record: bool,
         walls: WallJob,
         fuse: Option<&Fuse>,
+        zeroed: bool,
         timing: bool,
     ) -> (PassStats, WallStats, Drifted, PassTimes) {
         #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
@@ -3384,8 +3381,10 @@ impl Parallel {
                 for earlier in &ready[..r] {
                     super::team::wait_until(team.yields(), || earlier.load(Ordering::Acquire));
                 }
-                out.force.iter_mut().for_each(|f| *f = Vec3A::ZERO);
-                out.torque.iter_mut().for_each(|t| *t = Vec3A::ZERO);
+                if !zeroed {
+                    out.force.iter_mut().for_each(|f| *f = Vec3A::ZERO);
+                    out.torque.iter_mut().for_each(|t| *t = Vec3A::ZERO);
+                }
                 for &(q, src, c) in &incoming[r] {
                     let src = ahead[src as usize].read().unwrap_or_else(|e| e.into_inner());
                     if let Some(o) = src[c as usize] {
