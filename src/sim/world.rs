@@ -2400,7 +2400,11 @@ pub(crate) type Ahead = Option<PairOut>;
 /// per grain) each such first meeting is a wait on memory. Measured on silo packings, 1 thread,
 /// 4 interleaved runs each: at 160,000 grains the contacts stage 209–268 → 167–200 ns per
 /// particle-step; at 2,000 and 10,000 grains, where the state is in cache, no gain and about
-/// 3 % more instructions, hence the threshold.
+/// 3 % more instructions, hence the threshold. That was with the bench's packings in Morton
+/// order; in the row order that replaced it (see `scene::packing::spatial_order`) the later
+/// neighbours come as forward streams the hardware follows, and the prefetch measured neutral
+/// (160,000 grains, 5 interleaved runs pinned to one core: contacts stage 188.3/195.7 with it,
+/// 189.5/193.8 ns without, fastest/median). It stays, as a hint for less regular orders.
 const PREFETCH_MIN_GRAINS: usize = 20_000;
 
 /// Asks the cache for the line at `p` (a hint: never faults, whatever the address).
