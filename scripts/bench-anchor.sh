@@ -4,8 +4,10 @@
 #   scripts/bench-anchor.sh [STEPS] [ROUNDS]
 # Runs ROUNDS rounds (default 3). Each round runs every case once, back to back, so the ratios of
 # one round are measured under the same load; on a shared machine the load changes from round to
-# round. Prints every JSON line (grainlab) and ANCHOR line (LIGGGHTS) as it comes, then a summary:
-# each round's ratios, and the best (least disturbed) round's figures.
+# round. Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
+# 2,000-grain case 5 × STEPS), so that each is timed over the same span. Prints every JSON line
+# (grainlab) and ANCHOR line (LIGGGHTS) as it comes, then a summary: each round's ratios, which
+# of issue 4's throughput targets each round meets, and the least disturbed round.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=${1:-2000}
@@ -20,7 +22,7 @@ for r in $(seq "$rounds"); do
   "$shared/anchors/bench.sh" liggghts "$p10" "$steps" 1 | tag "$r liggghts"
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1"
   gl --packing "$p10" --steps "$steps" --threads 2 | tag "$r 10k-2"
-  gl --packing "$shared/packings/silo-2000.txt" --steps "$steps" --threads 1 | tag "$r 2k-1"
+  gl --packing "$shared/packings/silo-2000.txt" --steps $((steps * 5)) --threads 1 | tag "$r 2k-1"
   gl --packing "$p10" --steps $((steps / 4)) --threads 1 --replicate 2x2 | tag "$r 40k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 1 --replicate 4x4 | tag "$r 160k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 2 --replicate 4x4 | tag "$r 160k-2"
@@ -41,6 +43,14 @@ for r, c in sorted(runs.items()):
     print(f"{r} | {c['liggghts']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1']:.2f}) | "
           f"{ns(c['2k-1']):.0f} / {ns(c['10k-1']):.0f} / {ns(c['40k-1']):.0f} / {ns(c['160k-1']):.0f} ({c['2k-1'] / c['160k-1']:.2f}) | "
           f"{c['160k-2']:.3g} ({c['160k-2'] / c['160k-1']:.2f})")
+targets = [
+    ("1 thread >= 3 x LIGGGHTS", lambda c: c["10k-1"] / c["liggghts"] >= 3.0),
+    ("2 threads >= 1.8 x 1 thread", lambda c: c["10k-2"] / c["10k-1"] >= 1.8),
+    ("160k cost within 25 % of 2k", lambda c: c["2k-1"] / c["160k-1"] <= 1.25),
+]
+for name, met in targets:
+    ok = [r for r, c in sorted(runs.items()) if met(c)]
+    print(f"{name}: met in {len(ok)} of {len(runs)} rounds {ok}")
 best = max(runs, key=lambda r: runs[r]["liggghts"])
 print(f"least disturbed round (fastest LIGGGHTS): {best}")
 PY
