@@ -296,6 +296,7 @@ fn uniform_grains_are_found_and_lost() {
     w.run(10).unwrap();
     assert!(w.uniform_grains().is_some());
     w.add_grain(Vec3::splat(4e-3), Vec3::ZERO, Vec3::ZERO, 0.8e-3, 0).unwrap();
+    assert_eq!(w.uniform_grains(), None, "dropped as the grain is added, before any rebuild");
     w.run(1).unwrap();
     assert_eq!(w.uniform_grains(), None, "a smaller grain poured in");
     let off = WorldConfig { skips: grainlab::sim::Skips { uniform_grains: false, ..Default::default() }, ..config };

@@ -639,7 +639,7 @@ impl World {
     }
     /// The radius (m) and 1/mass (1/kg) every grain shares, which the pair pass then takes as
     /// constants (see [`Skips::uniform_grains`]); `None` when they differ or the skip is off.
-    /// Found at the last neighbour rebuild.
+    /// Found at each neighbour rebuild, and dropped at once when a grain unlike them is added.
     pub fn uniform_grains(&self) -> Option<(Real, Real)> {
         self.uniform
     }
@@ -903,6 +903,12 @@ impl World {
         }
         let density = self.materials[material as usize].density;
         self.s.particles.push(x, v, omega, radius, density, material);
+        // A grain unlike the others ends the uniform-grain skip at once, so that no stage takes
+        // the old constants for it before the next rebuild (which derives them from all grains).
+        let im = self.s.particles.inv_mass[n];
+        if self.uniform.is_some_and(|(r, m)| r.to_bits() != radius.to_bits() || m.to_bits() != im.to_bits()) {
+            self.uniform = None;
+        }
         if let Some(l) = &mut self.s.ledger {
             // The new grain brings its kinetic and potential energy into the books.
             let p = &self.s.particles;
@@ -1010,8 +1016,7 @@ impl World {
         let half = 0.5 * dt;
         let tangential = self.tangential;
         let kernel = self.kernel;
-        let uniform = if self.s.needs_rebuild { None } else { self.uniform };
-        let step = KickStep { half, dt, g, tangential, uniform };
+        let step = KickStep { half, dt, g, tangential, uniform: self.uniform };
         let pending = self.pending.take();
         let zeroed = pending.is_some();
         let (max_disp2, max_step2, max_travel2) = match pending {
@@ -1565,8 +1570,8 @@ struct KickStep {
     g: Vec3,
     /// Whether spins are integrated (any friction).
     tangential: bool,
-    /// The grains' common radius and 1/mass, if they have one and the grains have not changed
-    /// since the rebuild that found it (see [`Skips::uniform_grains`]): the loops then take them
+    /// The grains' common radius and 1/mass, if they have one (see [`Skips::uniform_grains`] and
+    /// [`World::uniform_grains`]): the loops then take them
     /// as constants, and the largest step over radius² is the largest step over R², one
     /// division instead of one per grain (dividing by a positive constant keeps the order, so
     /// the maximum of the quotients is the quotient of the maximum: the same bits).
