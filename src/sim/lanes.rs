@@ -219,6 +219,17 @@ pub trait Wide: Lane {
         // SAFETY: the caller's.
         Self::vec_from(std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) }))
     }
+    /// Lane l is `base[i[l]] − base[j[l]]`, component by component: the same IEEE
+    /// subtractions as [`Wide::load_vecs`] of each and a lane-wise difference, so the same bits,
+    /// done as the lanes do them best.
+    ///
+    /// # Safety
+    /// Every `base + i[l]` and `base + j[l]` is readable.
+    #[inline(always)]
+    unsafe fn load_diff(base: *const Vec3, i: [u32; 4], j: [u32; 4]) -> Self::V {
+        // SAFETY: the caller's.
+        unsafe { Self::load_vecs(base, i) - Self::load_vecs(base, j) }
+    }
     /// Lane l is `p[l]` (a byte) as a real.
     ///
     /// # Safety
@@ -302,6 +313,16 @@ pub trait Gather<L: Wide> {
     /// # Safety
     /// As for [`Gather::gather`].
     unsafe fn gather_vec(base: *const Vec3, idx: Self::I) -> L::V;
+    /// Lane l is `base[i[l]] − base[j[l]]` for `Vec3`s: the same bits as the difference of two
+    /// [`Gather::gather_vec`]s.
+    ///
+    /// # Safety
+    /// As for [`Gather::gather`], for both index sets.
+    #[inline(always)]
+    unsafe fn gather_diff(base: *const Vec3, i: Self::I, j: Self::I) -> L::V {
+        // SAFETY: the caller's.
+        unsafe { Self::gather_vec(base, i) - Self::gather_vec(base, j) }
+    }
 }
 
 /// Whether the wide pair passes load by hardware gathers on this processor: [`hw_gathers_faster`],
@@ -344,6 +365,11 @@ impl<L: Wide> Gather<L> for Loads {
     unsafe fn gather_vec(base: *const Vec3, idx: [u32; 4]) -> L::V {
         // SAFETY: the caller's.
         unsafe { L::load_vecs(base, idx) }
+    }
+    #[inline(always)]
+    unsafe fn gather_diff(base: *const Vec3, i: [u32; 4], j: [u32; 4]) -> L::V {
+        // SAFETY: the caller's.
+        unsafe { L::load_diff(base, i, j) }
     }
 }
 
@@ -730,6 +756,27 @@ mod avx {
                 let row = |l: usize| _mm256_maskload_pd(base.add(idx[l] as usize) as *const Real, xyz);
                 let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
                 // [x0 x1 z0 z1], [y0 y1 0 0], [x2 x3 z2 z3], [y2 y3 0 0]
+                let (t0, t1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+                let (t2, t3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+                VA4 {
+                    x: A4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
+                    y: A4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
+                    z: A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
+                }
+            }
+        }
+        /// The rows' differences before one transpose (four subtractions for seven shuffles):
+        /// each lane's component is the same IEEE subtraction as after the transposes.
+        #[inline(always)]
+        unsafe fn load_diff(base: *const Vec3, i: [u32; 4], j: [u32; 4]) -> VA4 {
+            // SAFETY: the caller's (as in `load_vecs`).
+            unsafe {
+                let xyz = _mm256_set_epi64x(0, -1, -1, -1);
+                let row = |l: usize| {
+                    let a = _mm256_maskload_pd(base.add(i[l] as usize) as *const Real, xyz);
+                    _mm256_sub_pd(a, _mm256_maskload_pd(base.add(j[l] as usize) as *const Real, xyz))
+                };
+                let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
                 let (t0, t1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
                 let (t2, t3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
                 VA4 {

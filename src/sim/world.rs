@@ -1912,8 +1912,8 @@ impl<'a> Kin<'a> {
                 (G::gather(r, vi), G::gather(r, vj), G::gather(im, vi), G::gather(im, vj))
             };
             PairInput {
-                d: G::gather_vec(x, vi) - G::gather_vec(x, vj),
-                dv: G::gather_vec(v, vi) - G::gather_vec(v, vj),
+                d: G::gather_diff(x, vi, vj),
+                dv: G::gather_diff(v, vi, vj),
                 wi: G::gather_vec(w, vi),
                 wj: G::gather_vec(w, vj),
                 ri,
@@ -1999,7 +1999,7 @@ fn pair_law<S: Lane, O: Observer<S>>(
     hist: &mut S::V,
     obs: &mut O,
 ) -> PairLanes<S> {
-    pair_forces(law, &pair_geometry(g), pp, tangential, hist, obs)
+    pair_forces(law, &pair_geometry::<S, false>(g), pp, tangential, hist, obs)
 }
 
 /// The geometry and kinematics of a touching pair (the first half of [`pair_law`]).
@@ -2019,8 +2019,15 @@ struct Geometry<S: Lane> {
 }
 
 /// The first half of [`pair_law`]: normal, overlap, arms, contact velocity, effective radius and mass.
+///
+/// `EQUAL`: the caller promises r_i = r_j (the same value in every lane, as with
+/// [`Skips::uniform_grains`]). Then both arms are d/2: [`contact_arms`] gives
+/// d_i = (d + (r² − r²)/d)/2 = (d + 0)/2 = d/2 exactly, and d_j = d − d/2 = d/2 exactly (Sterbenz),
+/// for every distance d whose inverse is finite (d > 2⁻¹⁰²⁴ m). Closer centres overlap by nearly
+/// 2r, far beyond the overlap guard, so no step that is kept differs by a bit. The arms being
+/// one value, the two torques are one too ([`pair_forces`] computes it once).
 #[inline(always)]
-fn pair_geometry<S: Lane>(g: &PairInput<S>) -> Geometry<S> {
+fn pair_geometry<S: Lane, const EQUAL: bool>(g: &PairInput<S>) -> Geometry<S> {
     let (ri, rj, d) = (g.ri, g.rj, g.d);
     let rs = ri + rj;
     let dist = d.dot(d).sqrt();
@@ -2028,7 +2035,12 @@ fn pair_geometry<S: Lane>(g: &PairInput<S>) -> Geometry<S> {
     let n = d.scale(inv);
     let delta = rs - dist;
     // Distances from the centres to the plane of the contact circle.
-    let (di, dj) = contact_arms(dist, inv, ri, rj);
+    let (di, dj) = if EQUAL {
+        let half = S::splat(0.5) * dist;
+        (half, half)
+    } else {
+        contact_arms(dist, inv, ri, rj)
+    };
     let u = relative_contact_velocity(g.dv, g.wi, di, g.wj, dj, n);
     let m_star = S::splat(1.0) / (g.imi + g.imj);
     Geometry { n, u, delta, di, dj, r_star: ri * rj / rs, m_star, ratio: delta / ri.min(rj) }
@@ -2990,7 +3002,7 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
                 let c = G::idx_bytes(list.as_ptr().add(4 * q));
                 (G::idx_gather(pa.add(k0), c), G::idx_gather(pb.add(k0), c), G::gather_vec(ph.add(k0 - ks), c))
             };
-            geo[q].write(pair_geometry(&unsafe { kin.lanes_at::<L, G, UNIFORM>(vi, vj, one_grain) }));
+            geo[q].write(pair_geometry::<L, UNIFORM>(&unsafe { kin.lanes_at::<L, G, UNIFORM>(vi, vj, one_grain) }));
             hs[q].write(h);
             if uniform.is_none() {
                 let (ii, jj) = (G::idx_array(vi), G::idx_array(vj));
@@ -3017,7 +3029,10 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
             // Without friction there are no torques, and phase 3 leaves the histories alone.
             if tangential {
                 RoundOut::put_rows::<L>(&mut res.ti, q, o.ti);
-                RoundOut::put_rows::<L>(&mut res.tj, q, o.tj);
+                // Equal grains: the torques on i and j are one value (see `pair_geometry`).
+                if !UNIFORM {
+                    RoundOut::put_rows::<L>(&mut res.tj, q, o.tj);
+                }
                 if clear_round {
                     // Every pair inside: the new histories go straight to their pairs (the
                     // round's were cleared above; the padding lanes repeat the last pair, and
@@ -3093,7 +3108,7 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
                         L::row_sub(pf0.wrapping_add(j), f);
                         if tangential {
                             L::row_sub(pt0.wrapping_add(i), RoundOut::row(&res.ti, r));
-                            L::row_sub(pt0.wrapping_add(j), RoundOut::row(&res.tj, r));
+                            L::row_sub(pt0.wrapping_add(j), RoundOut::row(if UNIFORM { &res.ti } else { &res.tj }, r));
                             if !clear_round {
                                 *ph.add(k - ks) = RoundOut::get(&res.hist, r);
                             }
