@@ -147,16 +147,21 @@ pub struct ContactModel {
     pub tangential_damping: bool,
 }
 
+impl ContactModel {
+    /// The default sub-models (see each field).
+    pub const DEFAULT: ContactModel = ContactModel {
+        damping: Damping::Restitution,
+        tangential_stiffness: TangentialStiffness::Mindlin,
+        history_rotation: HistoryRotation::Project,
+        tangential_history: TangentialHistory::Displacement,
+        allow_attraction: true,
+        tangential_damping: true,
+    };
+}
+
 impl Default for ContactModel {
     fn default() -> Self {
-        ContactModel {
-            damping: Damping::Restitution,
-            tangential_stiffness: TangentialStiffness::Mindlin,
-            history_rotation: HistoryRotation::Project,
-            tangential_history: TangentialHistory::Displacement,
-            allow_attraction: true,
-            tangential_damping: true,
-        }
+        ContactModel::DEFAULT
     }
 }
 

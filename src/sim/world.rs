@@ -1833,6 +1833,7 @@ pub(crate) struct Kin<'a> {
 }
 
 /// The contact law's inputs shared by all pairs of a pass.
+#[derive(Clone, Copy)]
 pub(crate) struct Law<'a> {
     params: &'a [PairParams],
     nm: usize,
@@ -2722,13 +2723,18 @@ fn block_pass_as(
     ahead: &[Ahead],
     all_inside: bool,
 ) -> PassStats {
+    let default_model = *law.model == ContactModel::DEFAULT;
     macro_rules! pass {
         ($f:ident::<$($g:ty),*>) => {
-            match (all_inside, law.uniform.is_some()) {
-                (true, true) => $f::<$($g,)* true, true>(kin, law, a, b, range, out, ahead),
-                (true, false) => $f::<$($g,)* true, false>(kin, law, a, b, range, out, ahead),
-                (false, true) => $f::<$($g,)* false, true>(kin, law, a, b, range, out, ahead),
-                (false, false) => $f::<$($g,)* false, false>(kin, law, a, b, range, out, ahead),
+            match (all_inside, law.uniform.is_some(), default_model) {
+                (true, true, true) => $f::<$($g,)* true, true, true>(kin, law, a, b, range, out, ahead),
+                (true, true, false) => $f::<$($g,)* true, true, false>(kin, law, a, b, range, out, ahead),
+                (true, false, true) => $f::<$($g,)* true, false, true>(kin, law, a, b, range, out, ahead),
+                (true, false, false) => $f::<$($g,)* true, false, false>(kin, law, a, b, range, out, ahead),
+                (false, true, true) => $f::<$($g,)* false, true, true>(kin, law, a, b, range, out, ahead),
+                (false, true, false) => $f::<$($g,)* false, true, false>(kin, law, a, b, range, out, ahead),
+                (false, false, true) => $f::<$($g,)* false, false, true>(kin, law, a, b, range, out, ahead),
+                (false, false, false) => $f::<$($g,)* false, false, false>(kin, law, a, b, range, out, ahead),
             }
         };
     }
@@ -2766,10 +2772,10 @@ macro_rules! wide_passes {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         #[allow(clippy::too_many_arguments)]
-        unsafe fn $block<G: Gather<A4>, const ALL_INSIDE: bool, const UNIFORM: bool>(
+        unsafe fn $block<G: Gather<A4>, const ALL_INSIDE: bool, const UNIFORM: bool, const DEFAULT_MODEL: bool>(
             kin: &Kin, law: &Law, a: &[u32], b: &[u32], range: (usize, usize, usize, usize), out: RangeOut, ahead: &[Ahead]
         ) -> PassStats {
-            block_pass_lanes::<A4, G, ALL_INSIDE, UNIFORM>(kin, law, a, b, range, out, ahead)
+            block_pass_lanes::<A4, G, ALL_INSIDE, UNIFORM, DEFAULT_MODEL>(kin, law, a, b, range, out, ahead)
         }
         wide!($wall, $features, wall_pass_lanes(
             kin: &Kin, law: &Law, job: WallJob, spans: &[(u32, u32)], lo: usize, force: &mut [Vec3A], torque: &mut [Vec3A]
@@ -2865,7 +2871,7 @@ impl RoundOut {
 /// `ALL_INSIDE`: the caller promises every pair's j lies below `hi` (no pair evaluated ahead),
 /// which drops the outside test and the second list.
 #[inline(always)]
-fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM: bool>(
+fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM: bool, const DEFAULT_MODEL: bool>(
     kin: &Kin,
     law: &Law,
     a: &[u32],
@@ -2874,6 +2880,17 @@ fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, const UNIFORM
     out: RangeOut,
     ahead: &[Ahead],
 ) -> PassStats {
+    // With `DEFAULT_MODEL` (the caller checks that the world's model is the default), the law
+    // reads the model from a constant: its choices are then known where it is compiled, and their
+    // branches, and the values kept across them, go. The same operations: the same bits.
+    let with_default;
+    let law = if DEFAULT_MODEL {
+        debug_assert!(*law.model == ContactModel::DEFAULT);
+        with_default = Law { model: &ContactModel::DEFAULT, ..*law };
+        &with_default
+    } else {
+        law
+    };
     let RangeOut { force, torque, hist, rec_force, rec_normal } = out;
     let record = !rec_force.is_empty();
     let tangential = law.tangential;
@@ -3593,10 +3610,10 @@ mod tests {
         let kin = Kin::read(p);
         // One radius and one density: the pass also runs compiled for uniform grains.
         assert!(w.uniform.is_some());
-        let law = |kernel, uniform: Option<(Real, Real)>| Law {
+        let law = |kernel, uniform: Option<(Real, Real)>, model| Law {
             params: &w.pair_params,
             nm: w.materials.len(),
-            model: &w.config.model,
+            model,
             dt: w.config.dt,
             tangential: w.tangential,
             skip_frictionless: true,
@@ -3607,86 +3624,105 @@ mod tests {
         };
         let (pairs, wp) = (&w.s.pairs, &w.s.wall_pairs);
         let blocks = n.div_ceil(WALL_BLOCK);
-        // One contact at a time.
-        let scalar = law(Kernel::Baseline, None);
-        let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
-        let mut sums = vec![WallSum::default(); w.s.walls.len() * blocks];
-        // The pass's counters: touching pairs, sliding ones, and the worst overlap (the first
-        // pair of equals).
-        let mut stats = PassStats::default();
-        for (k, hk) in h.iter_mut().enumerate() {
-            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
-            if let Some(o) = eval_pair_observed(&kin, &scalar, &kin.grain(i), j, hk, &mut NoObserver) {
-                stats.contacts += 1;
-                stats.sliding += o.sliding as usize;
-                if o.ratio > stats.worst.0 {
-                    stats.worst = (o.ratio, i, j);
-                }
-                f[i] += o.force;
-                t[i] -= o.ti;
-                f[j] -= o.force;
-                t[j] -= o.tj;
-            }
-        }
-        for (k, hk) in wh.iter_mut().enumerate() {
-            let (wi, i) = (wp.a[k] as usize, wp.b[k] as usize);
-            let (wall, pp) = (&w.s.walls[wi], &w.wall_params[wi * w.materials.len() + p.material[i] as usize]);
-            if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, scalar.model, scalar.dt, hk, scalar.tangent_for(pp), &mut NoObserver) {
-                f[i] += c.force;
-                t[i] -= dist * wall.normal.cross(c.tangential);
-                let s = &mut sums[wi * blocks + i / WALL_BLOCK];
-                s.force -= c.force;
-                s.normal += c.normal;
-                s.tangential += c.tangential.length();
-            }
-        }
-        // The passes, on each kernel.
-        // The first entry whose bits differ, if any.
-        let differ = |a: &[Vec3], b: &[Vec3]| {
-            let bits = |v: &Vec3| [v.x, v.y, v.z].map(f64::to_bits);
-            (0..a.len().max(b.len())).find(|&k| a.get(k).map(bits) != b.get(k).map(bits)).map(|k| (k, a.get(k).copied(), b.get(k).copied()))
+        use crate::sim::material::{Damping, HistoryRotation, TangentialStiffness};
+        // The default model (which the pair pass compiles with its choices known) and one that
+        // differs in every choice.
+        let other = ContactModel {
+            damping: Damping::Constant { gamma_n: 1e-3, gamma_t: 5e-4 },
+            tangential_stiffness: TangentialStiffness::Constant(2e4),
+            history_rotation: HistoryRotation::ProjectRescale,
+            tangential_history: TangentialHistory::Force,
+            allow_attraction: false,
+            tangential_damping: false,
         };
-        let kernels = Kernel::all();
-        assert!(kernels.len() >= 1 + 4 * cfg!(target_arch = "x86_64") as usize, "{kernels:?}");
-        // Each kernel three ways: the compilation for pairs inside, the general one, and the
-        // list split between them at its middle; each with the radii and masses loaded and taken
-        // as the grains' common ones.
-        let ways = kernels.into_iter().flat_map(|k| [(k, 0), (k, 1), (k, 2)]).flat_map(|(k, way)| [(k, way, None), (k, way, w.uniform)]);
-        for (kernel, way, uniform) in ways {
-            let law = law(kernel, uniform);
-            let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3A::ZERO; n], vec![Vec3A::ZERO; n], pairs.hist.clone(), wp.hist.clone());
-            let mut lsums = vec![WallSum::default(); sums.len()];
-            let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
-            let range = (0, n, 0, pairs.len());
-            let lstats = match way {
-                0 | 1 => block_pass_as(&kin, &law, &pairs.a, &pairs.b, range, out, &[], way == 0),
-                _ => block_pass(&kin, &law, &pairs.a, &pairs.b, range, out, &[], pairs.len() / 2),
+        assert_eq!(w.config.model, ContactModel::DEFAULT);
+        for model in [&ContactModel::DEFAULT, &other] {
+            // One contact at a time.
+            let scalar = law(Kernel::Baseline, None, model);
+            let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
+            let mut sums = vec![WallSum::default(); w.s.walls.len() * blocks];
+            // The pass's counters: touching pairs, sliding ones, and the worst overlap (the first
+            // pair of equals).
+            let mut stats = PassStats::default();
+            for (k, hk) in h.iter_mut().enumerate() {
+                let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+                if let Some(o) = eval_pair_observed(&kin, &scalar, &kin.grain(i), j, hk, &mut NoObserver) {
+                    stats.contacts += 1;
+                    stats.sliding += o.sliding as usize;
+                    if o.ratio > stats.worst.0 {
+                        stats.worst = (o.ratio, i, j);
+                    }
+                    f[i] += o.force;
+                    t[i] -= o.ti;
+                    f[j] -= o.force;
+                    t[j] -= o.tj;
+                }
+            }
+            for (k, hk) in wh.iter_mut().enumerate() {
+                let (wi, i) = (wp.a[k] as usize, wp.b[k] as usize);
+                let (wall, pp) = (&w.s.walls[wi], &w.wall_params[wi * w.materials.len() + p.material[i] as usize]);
+                if let Some((c, dist, _)) =
+                    eval_wall(wall, i, &kin, pp, scalar.model, scalar.dt, hk, scalar.tangent_for(pp), &mut NoObserver)
+                {
+                    f[i] += c.force;
+                    t[i] -= dist * wall.normal.cross(c.tangential);
+                    let s = &mut sums[wi * blocks + i / WALL_BLOCK];
+                    s.force -= c.force;
+                    s.normal += c.normal;
+                    s.tangential += c.tangential.length();
+                }
+            }
+            // The passes, on each kernel.
+            // The first entry whose bits differ, if any.
+            let differ = |a: &[Vec3], b: &[Vec3]| {
+                let bits = |v: &Vec3| [v.x, v.y, v.z].map(f64::to_bits);
+                (0..a.len().max(b.len()))
+                    .find(|&k| a.get(k).map(bits) != b.get(k).map(bits))
+                    .map(|k| (k, a.get(k).copied(), b.get(k).copied()))
             };
-            let out = WallOut {
-                hist: lwh.as_mut_ptr(),
-                rec_force: std::ptr::null_mut(),
-                rec_normal: std::ptr::null_mut(),
-                record: false,
-                sums: lsums.as_mut_ptr(),
-                blocks,
-            };
-            // SAFETY: one call over the whole list; the pointers are into live vectors of the
-            // list's and the sums' lengths.
-            let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
-            unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
-            let kernel = format!("{kernel:?}, way {way}, uniform {uniform:?}");
-            let (lf, lt): (Vec<Vec3>, Vec<Vec3>) = (lf.iter().map(|v| v.get()).collect(), lt.iter().map(|v| v.get()).collect());
-            assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
-            assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
-            assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
-            assert_eq!(differ(&lwh, &wh), None, "wall histories, {kernel}");
-            assert_eq!(lsums, sums, "wall sums, {kernel}");
-            assert_eq!(
-                (lstats.contacts, lstats.sliding, lstats.worst.0.to_bits(), lstats.worst.1, lstats.worst.2),
-                (stats.contacts, stats.sliding, stats.worst.0.to_bits(), stats.worst.1, stats.worst.2),
-                "pass counters, {kernel}"
-            );
+            let kernels = Kernel::all();
+            assert!(kernels.len() >= 1 + 4 * cfg!(target_arch = "x86_64") as usize, "{kernels:?}");
+            // Each kernel three ways: the compilation for pairs inside, the general one, and the
+            // list split between them at its middle; each with the radii and masses loaded and taken
+            // as the grains' common ones.
+            let ways =
+                kernels.into_iter().flat_map(|k| [(k, 0), (k, 1), (k, 2)]).flat_map(|(k, way)| [(k, way, None), (k, way, w.uniform)]);
+            for (kernel, way, uniform) in ways {
+                let law = law(kernel, uniform, model);
+                let (mut lf, mut lt, mut lh, mut lwh) = (vec![Vec3A::ZERO; n], vec![Vec3A::ZERO; n], pairs.hist.clone(), wp.hist.clone());
+                let mut lsums = vec![WallSum::default(); sums.len()];
+                let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
+                let range = (0, n, 0, pairs.len());
+                let lstats = match way {
+                    0 | 1 => block_pass_as(&kin, &law, &pairs.a, &pairs.b, range, out, &[], way == 0),
+                    _ => block_pass(&kin, &law, &pairs.a, &pairs.b, range, out, &[], pairs.len() / 2),
+                };
+                let out = WallOut {
+                    hist: lwh.as_mut_ptr(),
+                    rec_force: std::ptr::null_mut(),
+                    rec_normal: std::ptr::null_mut(),
+                    record: false,
+                    sums: lsums.as_mut_ptr(),
+                    blocks,
+                };
+                // SAFETY: one call over the whole list; the pointers are into live vectors of the
+                // list's and the sums' lengths.
+                let job = WallJob { walls: &w.s.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
+                unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
+                let kernel = format!("{kernel:?}, way {way}, uniform {uniform:?}, {model:?}");
+                let (lf, lt): (Vec<Vec3>, Vec<Vec3>) = (lf.iter().map(|v| v.get()).collect(), lt.iter().map(|v| v.get()).collect());
+                assert_eq!(differ(&lf, &f), None, "forces, {kernel}");
+                assert_eq!(differ(&lt, &t), None, "torques, {kernel}");
+                assert_eq!(differ(&lh, &h), None, "pair histories, {kernel}");
+                assert_eq!(differ(&lwh, &wh), None, "wall histories, {kernel}");
+                assert_eq!(lsums, sums, "wall sums, {kernel}");
+                assert_eq!(
+                    (lstats.contacts, lstats.sliding, lstats.worst.0.to_bits(), lstats.worst.1, lstats.worst.2),
+                    (stats.contacts, stats.sliding, stats.worst.0.to_bits(), stats.worst.1, stats.worst.2),
+                    "pass counters, {kernel}"
+                );
+            }
+            assert!(stats.sliding > 0 && stats.worst.0 > 0.0, "the scene has sliding contacts and overlaps");
         }
-        assert!(stats.sliding > 0 && stats.worst.0 > 0.0, "the scene has sliding contacts and overlaps");
     }
 }
