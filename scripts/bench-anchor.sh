@@ -4,7 +4,9 @@
 #   scripts/bench-anchor.sh [STEPS] [ROUNDS]
 # Runs ROUNDS rounds (default 3). Each round runs every case once, back to back, so the ratios of
 # one round are measured under the same load; on a shared machine the load changes from round to
-# round. Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
+# round, and within one. So grainlab's 1-thread case runs twice, just before and just after
+# LIGGGHTS, and the round's 1-thread figure is the mean of the two: a load that drifts during
+# the round then weighs on both codes alike. (Both runs are printed.) Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
 # 2,000-grain case 5 × STEPS), so that each is timed over the same span. Prints every JSON line
 # (grainlab) and ANCHOR line (LIGGGHTS) as it comes, then a summary: each round's ratios, which
 # of issue 4's throughput targets each round meets, and the least disturbed round.
@@ -19,8 +21,9 @@ tag() { sed "s/^/$1 /" | tee -a "$out"; }
 gl() { ./target/release/grainlab bench "$@"; }
 p10=$shared/packings/silo-10000.txt
 for r in $(seq "$rounds"); do
+  gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1a"
   "$shared/anchors/bench.sh" liggghts "$p10" "$steps" 1 | tag "$r liggghts"
-  gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1"
+  gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1b"
   gl --packing "$p10" --steps "$steps" --threads 2 | tag "$r 10k-2"
   gl --packing "$shared/packings/silo-2000.txt" --steps $((steps * 5)) --threads 1 | tag "$r 2k-1"
   gl --packing "$p10" --steps $((steps / 4)) --threads 1 --replicate 2x2 | tag "$r 40k-1"
@@ -37,10 +40,12 @@ for line in open(sys.argv[1]):
     else:
         psps = json.loads(rest)["particle_steps_per_s"]
     runs.setdefault(int(r), {})[case] = psps
+for c in runs.values():
+    c["10k-1"] = (c["10k-1a"] + c["10k-1b"]) / 2
 ns = lambda psps: 1e9 / psps
-print("\nround | LIGGGHTS psps | grainlab 1 thread (x LIGGGHTS) | 2 threads (x 1 thread) | ns per particle-step 2k / 10k / 40k / 160k (160k/2k) | 160k 2 threads (x 1 thread)")
+print("\nround | LIGGGHTS psps | grainlab 1 thread, before / after LIGGGHTS | mean (x LIGGGHTS) | 2 threads (x 1 thread) | ns per particle-step 2k / 10k / 40k / 160k (160k/2k) | 160k 2 threads (x 1 thread)")
 for r, c in sorted(runs.items()):
-    print(f"{r} | {c['liggghts']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1']:.2f}) | "
+    print(f"{r} | {c['liggghts']:.3g} | {c['10k-1a']:.3g} / {c['10k-1b']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1']:.2f}) | "
           f"{ns(c['2k-1']):.0f} / {ns(c['10k-1']):.0f} / {ns(c['40k-1']):.0f} / {ns(c['160k-1']):.0f} ({c['2k-1'] / c['160k-1']:.2f}) | "
           f"{c['160k-2']:.3g} ({c['160k-2'] / c['160k-1']:.2f})")
 targets = [
