@@ -2332,18 +2332,33 @@ unsafe fn wall_pass_lanes<L: Wide>(
                 let mut h = L::vec_from(std::array::from_fn(|l| unsafe { *out.hist.add(at[g + l]) }));
                 let f =
                     contact_law(&pp, law.model, n, delta, r, mass, L::vec_of(ux, uy, uz), L::splat(law.dt), &mut h, tang, &mut NoObserver);
-                let (h, fo, ft, normal, sliding) =
-                    (L::vec_to(h), L::vec_to(f.force), L::vec_to(f.tangential), f.normal.to_array(), L::bits(f.sliding));
-                let (ratio, ft_len, dist) = ((delta / r).to_array(), f.tangential.dot(f.tangential).sqrt().to_array(), dist.to_array());
+                // The force and (with friction) the torque −d n × f_t as rows, for one 256-bit add
+                // each to the grain's sums.
+                let mut rows = [MaybeUninit::<Vec3A>::uninit(); 8];
+                let (fr, tr) = (rows.as_mut_ptr() as *mut Vec3A, rows[4..].as_mut_ptr() as *mut Vec3A);
+                // SAFETY: `rows` holds eight aligned rows.
+                unsafe {
+                    L::store_rows(fr, f.force);
+                    if law.tangential {
+                        L::store_rows(tr, n.cross(f.tangential).scale(dist));
+                    }
+                }
+                let (h, normal, sliding) = (L::vec_to(h), f.normal.to_array(), L::bits(f.sliding));
+                let (ratio, ft_len) = ((delta / r).to_array(), f.tangential.dot(f.tangential).sqrt().to_array());
                 for l in 0..(m - g).min(4) {
                     let k = at[g + l];
                     let i = wp.1[k] as usize;
                     if ratio[l] > st.worst.0 {
                         st.worst = (ratio[l], k, i, w);
                     }
-                    force[i - lo] += fo[l];
-                    if law.tangential {
-                        torque[i - lo] -= dist[l] * wall.normal.cross(ft[l]);
+                    // SAFETY: rows l (and 4 + l with friction) were stored above.
+                    let fo = unsafe { (*fr.add(l)).get() };
+                    // SAFETY: the rows as above; the sums' elements are checked indices.
+                    unsafe {
+                        L::row_add(&mut force[i - lo], fr.add(l));
+                        if law.tangential {
+                            L::row_sub(&mut torque[i - lo], tr.add(l));
+                        }
                     }
                     let b = i / WALL_BLOCK;
                     let sum = match &mut held {
@@ -2357,7 +2372,7 @@ unsafe fn wall_pass_lanes<L: Wide>(
                             &mut held.insert((b, unsafe { *out.sums.add(w * out.blocks + b) })).1
                         }
                     };
-                    sum.force -= fo[l];
+                    sum.force -= fo;
                     sum.normal += normal[l];
                     sum.tangential += ft_len[l];
                     st.contacts += 1;
@@ -2366,7 +2381,7 @@ unsafe fn wall_pass_lanes<L: Wide>(
                     unsafe {
                         *out.hist.add(k) = h[l];
                         if out.record {
-                            *out.rec_force.add(k) = fo[l];
+                            *out.rec_force.add(k) = fo;
                             *out.rec_normal.add(k) = normal[l];
                         }
                     }
