@@ -749,42 +749,17 @@ mod avx {
         /// four loads and seven shuffles instead of twelve loads and nine shuffles.
         #[inline(always)]
         unsafe fn load_vecs(base: *const Vec3, idx: [u32; 4]) -> VA4 {
-            // SAFETY: the caller's (each element's three f64s are readable; the fourth lane is
-            // masked off, and a masked-off lane neither reads nor faults).
-            unsafe {
-                let xyz = _mm256_set_epi64x(0, -1, -1, -1);
-                let row = |l: usize| _mm256_maskload_pd(base.add(idx[l] as usize) as *const Real, xyz);
-                let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
-                // [x0 x1 z0 z1], [y0 y1 0 0], [x2 x3 z2 z3], [y2 y3 0 0]
-                let (t0, t1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
-                let (t2, t3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
-                VA4 {
-                    x: A4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
-                    y: A4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
-                    z: A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
-                }
-            }
+            // SAFETY: the caller's.
+            let row = |l: usize| unsafe { row3(base.add(idx[l] as usize)) };
+            transpose_rows([row(0), row(1), row(2), row(3)])
         }
         /// The rows' differences before one transpose (four subtractions for seven shuffles):
         /// each lane's component is the same IEEE subtraction as after the transposes.
         #[inline(always)]
         unsafe fn load_diff(base: *const Vec3, i: [u32; 4], j: [u32; 4]) -> VA4 {
-            // SAFETY: the caller's (as in `load_vecs`).
-            unsafe {
-                let xyz = _mm256_set_epi64x(0, -1, -1, -1);
-                let row = |l: usize| {
-                    let a = _mm256_maskload_pd(base.add(i[l] as usize) as *const Real, xyz);
-                    _mm256_sub_pd(a, _mm256_maskload_pd(base.add(j[l] as usize) as *const Real, xyz))
-                };
-                let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
-                let (t0, t1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
-                let (t2, t3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
-                VA4 {
-                    x: A4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
-                    y: A4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
-                    z: A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
-                }
-            }
+            // SAFETY: the caller's.
+            let row = |l: usize| unsafe { _mm256_sub_pd(row3(base.add(i[l] as usize)), row3(base.add(j[l] as usize))) };
+            transpose_rows([row(0), row(1), row(2), row(3)])
         }
         #[inline(always)]
         unsafe fn offsets(p: *const u8) -> A4 {
@@ -843,6 +818,33 @@ mod avx {
             unsafe {
                 let (d, s) = (dst as *mut Real, src as *const Real);
                 _mm256_store_pd(d, _mm256_sub_pd(_mm256_load_pd(d), _mm256_load_pd(s)));
+            }
+        }
+    }
+
+    /// A `Vec3` as the row (x, y, z, +0), in one masked 256-bit load: the mask keeps the load
+    /// inside the element (a masked-off lane neither reads nor faults).
+    ///
+    /// # Safety
+    /// `p`'s three f64s are readable.
+    #[inline(always)]
+    unsafe fn row3(p: *const Vec3) -> __m256d {
+        // SAFETY: the caller's.
+        unsafe { _mm256_maskload_pd(p as *const Real, _mm256_set_epi64x(0, -1, -1, -1)) }
+    }
+
+    /// Four rows (x, y, z, ·) as lanes: a 4 × 3 transpose in seven shuffles.
+    #[inline(always)]
+    fn transpose_rows([r0, r1, r2, r3]: [__m256d; 4]) -> VA4 {
+        // SAFETY: AVX, as everywhere in this module.
+        unsafe {
+            // [x0 x1 z0 z1], [y0 y1 ·0 ·1], [x2 x3 z2 z3], [y2 y3 ·2 ·3]
+            let (t0, t1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+            let (t2, t3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+            VA4 {
+                x: A4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
+                y: A4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
+                z: A4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
             }
         }
     }
