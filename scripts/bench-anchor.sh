@@ -5,10 +5,13 @@
 # Runs ROUNDS rounds (default 3). Each round runs every case once, back to back, so the ratios of
 # one round are measured under the same load; on a shared machine the load changes from round to
 # round, and within one. So each ratio compares runs next to each other in time: grainlab's
-# 1-thread case runs just before and just after LIGGGHTS, and again after the 2-thread case, and
-# each ratio takes the mean of the two 1-thread runs around the other code's or the other
-# thread count's (a load that drifts during the round then weighs on both alike; every run is
-# printed); the 2,000- and 160,000-grain cases run one after the other. Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
+# 1-thread case runs just before and just after LIGGGHTS, and the 1-thread figure against
+# LIGGGHTS is the mean of the two (a load that drifts during the round then weighs on both codes
+# alike; both runs are printed); the 2-thread case runs right after, against the 1-thread run
+# just before it; the 2,000- and 160,000-grain cases run one after the other. (A third 1-thread
+# run after the 2-thread one came out faster than the one before it in 9 of 12 rounds, by up
+# to 1.33 ×, on 2026-12-16: the machine runs fast for a while after both cores were busy, so
+# that run is not used.) Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
 # 2,000-grain case 5 × STEPS), so that each is timed over the same span. Prints every JSON line
 # (grainlab) and ANCHOR line (LIGGGHTS) as it comes, then a summary: each round's ratios, which
 # of issue 4's throughput targets each round meets, and the least disturbed round.
@@ -27,7 +30,6 @@ for r in $(seq "$rounds"); do
   "$shared/anchors/bench.sh" liggghts "$p10" "$steps" 1 | tag "$r liggghts"
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1b"
   gl --packing "$p10" --steps "$steps" --threads 2 | tag "$r 10k-2"
-  gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1c"
   gl --packing "$shared/packings/silo-2000.txt" --steps $((steps * 5)) --threads 1 | tag "$r 2k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 1 --replicate 4x4 | tag "$r 160k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 2 --replicate 4x4 | tag "$r 160k-2"
@@ -44,13 +46,13 @@ for line in open(sys.argv[1]):
         psps = json.loads(rest)["particle_steps_per_s"]
     runs.setdefault(int(r), {})[case] = psps
 for c in runs.values():
-    # Around LIGGGHTS, and around the 2-thread run.
+    # Around LIGGGHTS; and just before the 2-thread run.
     c["10k-1"] = (c["10k-1a"] + c["10k-1b"]) / 2
-    c["10k-1t"] = (c["10k-1b"] + c["10k-1c"]) / 2
+    c["10k-1t"] = c["10k-1b"]
 ns = lambda psps: 1e9 / psps
-print("\nround | LIGGGHTS psps | grainlab 1 thread, before / after LIGGGHTS / after 2 threads | mean around LIGGGHTS (x LIGGGHTS) | 2 threads (x mean around it) | ns per particle-step 2k / 10k / 40k / 160k (160k/2k) | 160k 2 threads (x 1 thread)")
+print("\nround | LIGGGHTS psps | grainlab 1 thread, before / after LIGGGHTS | mean (x LIGGGHTS) | 2 threads (x the 1-thread run before it) | ns per particle-step 2k / 10k / 40k / 160k (160k/2k) | 160k 2 threads (x 1 thread)")
 for r, c in sorted(runs.items()):
-    print(f"{r} | {c['liggghts']:.3g} | {c['10k-1a']:.3g} / {c['10k-1b']:.3g} / {c['10k-1c']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1t']:.2f}) | "
+    print(f"{r} | {c['liggghts']:.3g} | {c['10k-1a']:.3g} / {c['10k-1b']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1t']:.2f}) | "
           f"{ns(c['2k-1']):.0f} / {ns(c['10k-1']):.0f} / {ns(c['40k-1']):.0f} / {ns(c['160k-1']):.0f} ({c['2k-1'] / c['160k-1']:.2f}) | "
           f"{c['160k-2']:.3g} ({c['160k-2'] / c['160k-1']:.2f})")
 targets = [
