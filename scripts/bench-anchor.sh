@@ -10,8 +10,8 @@
 # alike; both runs are printed); the 2-thread case runs right after, against the 1-thread run
 # just before it; the 2,000- and 160,000-grain cases run one after the other. (A third 1-thread
 # run after the 2-thread one came out faster than the one before it in 9 of 12 rounds, by up
-# to 1.33 ×, on 2026-12-16: the machine runs fast for a while after both cores were busy, so
-# that run is not used.) Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
+# to 1.33 ×, on 2026-12-16, as if the machine ran faster for a while after both cores were
+# busy; so that run is not made.) Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
 # 2,000-grain case 5 × STEPS), so that each is timed over the same span. Prints every JSON line
 # (grainlab) and ANCHOR line (LIGGGHTS) as it comes, then a summary: each round's ratios, which
 # of issue 4's throughput targets each round meets, and the least disturbed round.
