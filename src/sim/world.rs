@@ -2024,8 +2024,8 @@ struct Geometry<S: Lane> {
 /// `EQUAL`: the caller promises r_i = r_j (the same value in every lane, as with
 /// [`Skips::uniform_grains`]). Then both arms are d/2: [`contact_arms`] gives
 /// d_i = (d + (r² − r²)/d)/2 = (d + 0)/2 = d/2 exactly, and d_j = d − d/2 = d/2 exactly (Sterbenz),
-/// for every distance d whose inverse is finite (d > 2⁻¹⁰²⁴ m). Closer centres overlap by nearly
-/// 2r, far beyond the overlap guard, so no step that is kept differs by a bit. The arms being
+/// for every distance d ≥ 2⁻¹⁰²¹ m (then 1/d is finite and d/2 a normal number). Closer centres
+/// overlap by nearly 2r, far beyond the overlap guard, so no step that is kept differs by a bit. The arms being
 /// one value, the two torques are one too ([`pair_forces`] computes it once).
 #[inline(always)]
 fn pair_geometry<S: Lane, const EQUAL: bool>(g: &PairInput<S>) -> Geometry<S> {
