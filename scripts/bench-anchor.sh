@@ -2,19 +2,18 @@
 # Side-by-side throughput: LIGGGHTS (Debian package, via ../shared/anchors/bench.sh) and grainlab
 # on the same settled packing, then grainlab's scaling from 2,000 to 160,000 grains.
 #   scripts/bench-anchor.sh [STEPS] [ROUNDS]
-# Runs ROUNDS rounds (default 3). Each round runs every case once, back to back, so the ratios of
-# one round are measured under the same load; on a shared machine the load changes from round to
-# round, and within one. So each ratio compares runs next to each other in time: grainlab's
-# 1-thread case runs just before and just after LIGGGHTS, and the 1-thread figure against
-# LIGGGHTS is the mean of the two (a load that drifts during the round then weighs on both codes
-# alike; both runs are printed); the 2-thread case runs right after, against the 1-thread run
-# just before it; the 2,000- and 160,000-grain cases run one after the other. (A third 1-thread
-# run after the 2-thread one came out faster than the one before it in 9 of 12 rounds, by up
-# to 1.33 ×, on 2026-12-16, as if the machine ran faster for a while after both cores were
-# busy; so that run is not made.) Every grainlab case runs the same number of particle-steps (10,000 grains × STEPS; the
-# 2,000-grain case 5 × STEPS), so that each is timed over the same span. Prints every JSON line
-# (grainlab) and ANCHOR line (LIGGGHTS) as it comes, then a summary: each round's ratios, which
-# of issue 4's throughput targets each round meets, and the least disturbed round.
+# Runs ROUNDS rounds (default 3). Each round runs every case once, back to back: on a shared
+# machine the load changes from round to round, and within one, so each ratio compares runs next
+# to each other in time. grainlab's 1-thread case runs just before and just after LIGGGHTS, and
+# the figure against LIGGGHTS is the mean of the two (both are printed); the 2-thread case runs
+# right after, against the 1-thread run just before it; the 2,000- and 160,000-grain cases run one
+# after the other. (A third 1-thread run after the 2-thread one came out faster than the one
+# before it in 9 of 12 rounds, by up to 1.33 ×, on 2026-12-16, as if the machine ran faster for a
+# while after both cores were busy; so that run is not made.) Every grainlab case runs the same
+# number of particle-steps (10,000 grains × STEPS; the 2,000-grain case 5 × STEPS), so that each
+# is timed over the same span. Prints every JSON line (grainlab) and ANCHOR line (LIGGGHTS) as it
+# comes, then a summary: each round's ratios, which of issue 4's throughput targets each round
+# meets, their medians over the rounds, and the least disturbed round.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=${1:-2000}
@@ -36,7 +35,7 @@ for r in $(seq "$rounds"); do
   gl --packing "$p10" --steps $((steps / 4)) --threads 1 --replicate 2x2 | tag "$r 40k-1"
 done
 python3 - "$out" <<'PY'
-import json, sys
+import json, statistics, sys
 runs = {}
 for line in open(sys.argv[1]):
     r, case, rest = line.split(" ", 2)
@@ -46,27 +45,25 @@ for line in open(sys.argv[1]):
         psps = json.loads(rest)["particle_steps_per_s"]
     runs.setdefault(int(r), {})[case] = psps
 for c in runs.values():
-    # Around LIGGGHTS; and just before the 2-thread run.
+    # The mean of the runs around LIGGGHTS (the 2-thread case compares with 10k-1b, just before it).
     c["10k-1"] = (c["10k-1a"] + c["10k-1b"]) / 2
-    c["10k-1t"] = c["10k-1b"]
 ns = lambda psps: 1e9 / psps
 print("\nround | LIGGGHTS psps | grainlab 1 thread, before / after LIGGGHTS | mean (x LIGGGHTS) | 2 threads (x the 1-thread run before it) | ns per particle-step 2k / 10k / 40k / 160k (160k/2k) | 160k 2 threads (x 1 thread)")
 for r, c in sorted(runs.items()):
-    print(f"{r} | {c['liggghts']:.3g} | {c['10k-1a']:.3g} / {c['10k-1b']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1t']:.2f}) | "
+    print(f"{r} | {c['liggghts']:.3g} | {c['10k-1a']:.3g} / {c['10k-1b']:.3g} | {c['10k-1']:.3g} ({c['10k-1'] / c['liggghts']:.2f}) | {c['10k-2']:.3g} ({c['10k-2'] / c['10k-1b']:.2f}) | "
           f"{ns(c['2k-1']):.0f} / {ns(c['10k-1']):.0f} / {ns(c['40k-1']):.0f} / {ns(c['160k-1']):.0f} ({c['2k-1'] / c['160k-1']:.2f}) | "
           f"{c['160k-2']:.3g} ({c['160k-2'] / c['160k-1']:.2f})")
 targets = [
     ("1 thread >= 3 x LIGGGHTS", lambda c: c["10k-1"] / c["liggghts"] >= 3.0),
-    ("2 threads >= 1.8 x 1 thread", lambda c: c["10k-2"] / c["10k-1t"] >= 1.8),
+    ("2 threads >= 1.8 x 1 thread", lambda c: c["10k-2"] / c["10k-1b"] >= 1.8),
     ("160k cost within 25 % of 2k", lambda c: c["2k-1"] / c["160k-1"] <= 1.25),
 ]
 for name, met in targets:
     ok = [r for r, c in sorted(runs.items()) if met(c)]
     print(f"{name}: met in {len(ok)} of {len(runs)} rounds {ok}")
-import statistics
 med = lambda f: statistics.median(f(c) for c in runs.values())
 print(f"medians over the rounds: 1 thread {med(lambda c: c['10k-1'] / c['liggghts']):.2f} x LIGGGHTS, "
-      f"2 threads {med(lambda c: c['10k-2'] / c['10k-1t']):.2f} x 1 thread, 160k/2k cost {med(lambda c: c['2k-1'] / c['160k-1']):.2f}")
+      f"2 threads {med(lambda c: c['10k-2'] / c['10k-1b']):.2f} x 1 thread, 160k/2k cost {med(lambda c: c['2k-1'] / c['160k-1']):.2f}")
 best = max(runs, key=lambda r: runs[r]["liggghts"])
 print(f"least disturbed round (fastest LIGGGHTS): {best}")
 PY
