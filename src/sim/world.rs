@@ -2572,9 +2572,9 @@ pub(crate) struct PassTimes {
 /// # Safety
 /// As for [`wall_pass`] (the list entries in `spans` and the blocks of [lo, hi) are this call's
 /// alone). With `fuse`: `kin`'s x, v and ω were made by [`GrainField::new`], and no other thread
-/// reads grains [lo, hi) of them from the start of this call to the end of the pass (the ranges
-/// before have evaluated their pairs into this one ahead, and the pair pass then reads no grain
-/// of a later range: see [`block_pass_lanes`]).
+/// reads grains [lo, hi) of them from the start of this call to the end of the pass (the pairs
+/// across the cuts, which read two ranges' grains, were all evaluated before any range's call,
+/// and the pair pass then reads no grain of a later range: see [`block_pass_lanes`]).
 #[allow(clippy::too_many_arguments)]
 unsafe fn range_pass(
     kin: &Kin,
@@ -3187,12 +3187,13 @@ const PARALLEL_INTEGRATION_MIN: usize = 4096;
 
 /// Threads of the step (feature `parallel`, native only), run by a [`super::team::Team`] whose
 /// helpers spin between the step's hand-overs. The grains are cut into contiguous ranges, one per
-/// thread, holding about equal numbers of pairs. In one job, each range first evaluates the pairs
-/// whose second grain lies in a later range (few: the pairs across a cut), then waits for the
-/// earlier ranges to have done the same, zeroes its grains (unless the last pass's fused
-/// integration left them zero), adds the contributions of such pairs
-/// from earlier ranges (all earlier in pair order), and runs the serial block pass. Every grain therefore sums its pairs in
-/// exactly the serial order: the results are bit-identical whatever the thread count.
+/// thread, holding about equal numbers of pairs. In one job, the parts first share out the pairs
+/// whose second grain lies in a later range than their first (few: the pairs across a cut),
+/// evaluate them, and wait for each other. Then each range zeroes its grains (unless the last
+/// pass's fused integration left them zero), adds the contributions of such pairs from earlier
+/// ranges (all earlier in pair order), and runs the serial block pass, which takes its own such
+/// pairs' results at their place in the order. Every grain therefore sums its pairs in exactly the
+/// serial order: the results are bit-identical whatever the thread count.
 #[derive(Default)]
 pub(crate) struct Parallel {
     threads: usize,
@@ -3200,19 +3201,23 @@ pub(crate) struct Parallel {
     team: Option<std::sync::Arc<super::team::Team>>,
     /// (lo, hi, ks, ke) of each range.
     ranges: Vec<(usize, usize, usize, usize)>,
-    /// Per range, the pairs it evaluates ahead (in pair order).
-    ahead_pairs: Vec<Vec<u32>>,
-    /// Per range, their results (written by the range's part, then read by later ranges).
-    ahead: Vec<std::sync::RwLock<Vec<Ahead>>>,
-    /// Per range, set when its pairs across the cut are evaluated (reset every pass).
-    ready: Vec<std::sync::atomic::AtomicBool>,
+    /// The pairs across a cut (whose second grain lies in a later range than the first), range by
+    /// range, each range's in pair order; range r's are `ahead_pairs[ahead_start[r]..ahead_start[r + 1]]`.
+    ahead_pairs: Vec<u32>,
+    ahead_start: Vec<u32>,
+    /// Their results, evaluated ahead of the block passes, part p taking the p-th of t equal
+    /// shares of the list whatever the ranges (see [`Parallel::pair_pass`]).
+    ahead: Vec<Ahead>,
+    /// The parts that have evaluated their share of `ahead` this pass (reset every pass).
+    arrived: std::sync::atomic::AtomicUsize,
     /// Per range, the counters of its pass (pairs, walls) and what its fused drift found.
     stats: Vec<std::sync::Mutex<(PassStats, WallStats, Drifted)>>,
     /// Per range, the spans of the wall list holding its grains (one per wall that has any).
     wall_spans: Vec<Vec<(u32, u32)>>,
     nwp: usize,
-    /// Per range, (grain, source range, index in that range's `ahead`), sorted by grain then pair.
-    incoming: Vec<Vec<(u32, u32, u32)>>,
+    /// Per range, the pairs across a cut into its grains: (grain, index in `ahead`), sorted by
+    /// grain, then pair (`ahead` lists them in pair order).
+    incoming: Vec<Vec<(u32, u32)>>,
     n: usize,
     np: usize,
 }
@@ -3225,9 +3230,10 @@ impl Clone for Parallel {
             team: self.team.clone(),
             ranges: self.ranges.clone(),
             ahead_pairs: self.ahead_pairs.clone(),
-            ahead: self.ahead.iter().map(|a| std::sync::RwLock::new(a.read().unwrap_or_else(|e| e.into_inner()).clone())).collect(),
+            ahead_start: self.ahead_start.clone(),
+            ahead: self.ahead.clone(),
+            arrived: Default::default(),
             incoming: self.incoming.clone(),
-            ready: self.ready.iter().map(|_| Default::default()).collect(),
             stats: self.stats.iter().map(|_| Default::default()).collect(),
             wall_spans: self.wall_spans.clone(),
             nwp: self.nwp,
@@ -3304,39 +3310,36 @@ impl Parallel {
             lo = hi;
             ks = ke;
         }
-        self.ahead_pairs.resize(t, Vec::new());
-        self.ahead.resize_with(t, Default::default);
-        self.ready.resize_with(t, Default::default);
         self.stats.resize_with(t, Default::default);
         self.incoming.resize(t, Vec::new());
-        for r in 0..t {
-            self.ahead_pairs[r].clear();
-            self.incoming[r].clear();
+        for inc in &mut self.incoming {
+            inc.clear();
         }
-        for (r, &(_, hi, ks, ke)) in self.ranges.iter().enumerate() {
+        self.ahead_pairs.clear();
+        super::clear_for(&mut self.ahead_start, t + 1);
+        self.ahead_start.push(0);
+        for &(_, hi, ks, ke) in &self.ranges {
             for k in ks..ke {
                 if pairs.b[k] as usize >= hi {
-                    super::push_slack(&mut self.ahead_pairs[r], k as u32);
+                    super::push_slack(&mut self.ahead_pairs, k as u32);
                 }
             }
+            self.ahead_start.push(self.ahead_pairs.len() as u32);
         }
-        for r in 0..t {
-            for (c, &k) in self.ahead_pairs[r].iter().enumerate() {
-                let q = pairs.b[k as usize] as usize;
-                let dest = self.ranges.iter().position(|&(lo, hi, _, _)| q >= lo && q < hi).unwrap_or(t - 1);
-                super::push_slack(&mut self.incoming[dest], (q as u32, r as u32, c as u32));
-            }
+        for (c, &k) in self.ahead_pairs.iter().enumerate() {
+            let q = pairs.b[k as usize] as usize;
+            let dest = self.ranges.iter().position(|&(lo, hi, _, _)| q >= lo && q < hi).unwrap_or(t - 1);
+            super::push_slack(&mut self.incoming[dest], (q as u32, c as u32));
         }
-        // By grain; for one grain, by pair (sources in range order, each in pair order).
+        // By grain; for one grain, by pair (`ahead` lists the pairs range by range, each range's
+        // in pair order, and ranges hold ascending first grains). The keys are distinct, so the
+        // unstable sort (which allocates nothing) gives the one order.
         for inc in &mut self.incoming {
-            inc.sort_by_key(|&(q, r, c)| (q, r, c));
+            inc.sort_unstable();
         }
-        for r in 0..t {
-            let m = self.ahead_pairs[r].len();
-            let a = self.ahead[r].get_mut().unwrap_or_else(|e| e.into_inner());
-            super::clear_for(a, m);
-            a.resize(m, None);
-        }
+        let m = self.ahead_pairs.len();
+        super::clear_for(&mut self.ahead, m);
+        self.ahead.resize(m, None);
         // Each range's spans of the wall list (sorted by wall, then grain).
         self.wall_spans.resize(t, Vec::new());
         for spans in &mut self.wall_spans {
@@ -3387,20 +3390,23 @@ impl Parallel {
             let (a, b) = (&pairs.a[..], &pairs.b[..]);
             let ranges = &self.ranges;
             debug_assert_eq!(ranges.len(), team.parts());
-            // Each part's slices: its grains' force and torque, its pairs' history and records.
+            // Each part's slices: its grains' force and torque, its pairs' records (the histories
+            // come after the pairs across the cuts, see below).
             // On the stack (no allocation in the step): one slot per part, at most MAX_THREADS.
             let outs: [Mutex<Option<RangeOut>>; MAX_THREADS] = std::array::from_fn(|_| Mutex::new(None));
             let (mut f_rest, mut t_rest) = (force, torque);
-            let mut h_rest = &mut pairs.hist[..];
+            // The histories, and the results of the pairs across the cuts, as raw views: a pair
+            // across a cut may be evaluated by another part than its range's, before any part
+            // takes its range's slice of them.
+            let hist = GrainField::new(&mut pairs.hist[..]);
+            let ahead = GrainField::new(&mut self.ahead[..]);
             let mut rf_rest: &mut [Vec3] = if record { &mut pairs.force[..] } else { &mut [] };
             let mut rn_rest: &mut [Real] = if record { &mut pairs.normal[..] } else { &mut [] };
             for (slot, &(lo, hi, ks, ke)) in outs.iter().zip(ranges.iter()) {
                 let (f, fr) = std::mem::take(&mut f_rest).split_at_mut(hi - lo);
                 let (t, tr) = std::mem::take(&mut t_rest).split_at_mut(hi - lo);
-                let (h, hr) = std::mem::take(&mut h_rest).split_at_mut(ke - ks);
                 f_rest = fr;
                 t_rest = tr;
-                h_rest = hr;
                 let (rf, rn) = if record {
                     let (rf, rfr) = std::mem::take(&mut rf_rest).split_at_mut(ke - ks);
                     let (rn, rnr) = std::mem::take(&mut rn_rest).split_at_mut(ke - ks);
@@ -3411,46 +3417,48 @@ impl Parallel {
                     (&mut [][..], &mut [][..])
                 };
                 *slot.lock().unwrap_or_else(|e| e.into_inner()) =
-                    Some(RangeOut { force: f, torque: t, hist: h, rec_force: rf, rec_normal: rn });
+                    Some(RangeOut { force: f, torque: t, hist: &mut [], rec_force: rf, rec_normal: rn });
             }
-            let (ready, stats) = (&self.ready, &self.stats);
-            for flag in ready {
-                flag.store(false, Ordering::Relaxed);
-            }
-            let (ahead, ahead_pairs, incoming, wall_spans) = (&self.ahead, &self.ahead_pairs, &self.incoming, &self.wall_spans);
+            let (arrived, stats) = (&self.arrived, &self.stats);
+            arrived.store(0, Ordering::Relaxed);
+            let (ahead_pairs, ahead_start, incoming, wall_spans) = (&self.ahead_pairs, &self.ahead_start, &self.incoming, &self.wall_spans);
+            let (parts, m) = (team.parts(), ahead_pairs.len());
             let part0 = Mutex::new(PassTimes::default());
             let tangential = law.tangential;
-            // One job: part r evaluates its pairs across the cut ahead, says so, waits until the
-            // earlier parts have done the same (their results reach r's grains), then starts its
-            // grains with those contributions and runs the serial block pass.
+            // One job. Part r evaluates the r-th share of the pairs across the cuts (whichever
+            // ranges they belong to) and waits for every part to have done the same. Then it
+            // starts its range's grains with the contributions of the earlier ranges' pairs and
+            // runs the serial block pass.
             team.run(&|r| {
-                let out = outs[r].lock().unwrap_or_else(|e| e.into_inner()).take().expect("one part per range");
-                let (lo, _, ks, _) = ranges[r];
-                {
-                    let mut mine = ahead[r].write().unwrap_or_else(|e| e.into_inner());
-                    for (slot, &k) in mine.iter_mut().zip(&ahead_pairs[r]) {
-                        let k = k as usize;
-                        *slot = eval_pair(kin, law, &kin.grain(a[k] as usize), b[k] as usize, &mut out.hist[k - ks]);
-                    }
+                let mut out = outs[r].lock().unwrap_or_else(|e| e.into_inner()).take().expect("one part per range");
+                let (lo, _, ks, ke) = ranges[r];
+                for c in r * m / parts..(r + 1) * m / parts {
+                    let k = ahead_pairs[c] as usize;
+                    // SAFETY: the shares are disjoint, so pair k's history and result are this
+                    // part's alone here; no range's slice of the histories exists before every
+                    // part has passed the wait below, and `ahead` is read only after it.
+                    let (h, o) = unsafe { (&mut hist.range_mut(k, k + 1)[0], &mut ahead.range_mut(c, c + 1)[0]) };
+                    *o = eval_pair(kin, law, &kin.grain(a[k] as usize), b[k] as usize, h);
                 }
-                ready[r].store(true, Ordering::Release);
-                for earlier in &ready[..r] {
-                    super::team::wait_until(team.yields(), || earlier.load(Ordering::Acquire));
-                }
+                arrived.fetch_add(1, Ordering::AcqRel);
+                super::team::wait_until(team.yields(), || arrived.load(Ordering::Acquire) == parts);
+                // SAFETY: every part has passed the wait: no one writes `ahead` or the histories
+                // of other ranges' pairs any more, and range r's pairs [ks, ke) are its own.
+                let (all, h) = unsafe { (std::slice::from_raw_parts(ahead.as_ptr(), m), hist.range_mut(ks, ke)) };
+                out.hist = h;
                 if !zeroed {
                     out.force.iter_mut().for_each(|f| *f = Vec3A::ZERO);
                     out.torque.iter_mut().for_each(|t| *t = Vec3A::ZERO);
                 }
-                for &(q, src, c) in &incoming[r] {
-                    let src = ahead[src as usize].read().unwrap_or_else(|e| e.into_inner());
-                    if let Some(o) = src[c as usize] {
+                for &(q, c) in &incoming[r] {
+                    if let Some(o) = all[c as usize] {
                         out.force[q as usize - lo] -= o.force;
                         if tangential {
                             out.torque[q as usize - lo] -= o.tj;
                         }
                     }
                 }
-                let mine = ahead[r].read().unwrap_or_else(|e| e.into_inner());
+                let mine = &all[ahead_start[r] as usize..ahead_start[r + 1] as usize];
                 let reborrow = RangeOut {
                     force: &mut *out.force,
                     torque: &mut *out.torque,
@@ -3458,13 +3466,13 @@ impl Parallel {
                     rec_force: &mut *out.rec_force,
                     rec_normal: &mut *out.rec_normal,
                 };
-                let first_outside = ahead_pairs[r].first().map_or(ranges[r].3, |&k| k as usize);
+                let first_outside = mine.first().map_or(ke, |_| ahead_pairs[ahead_start[r] as usize] as usize);
                 // SAFETY: range r's wall spans and its grains' blocks are its own (ranges are cut
                 // at multiples of WALL_BLOCK; spans hold only the range's grains). With `fuse`:
-                // the earlier ranges have evaluated their pairs into this one (waited for above),
-                // later ranges read none of its grains, and `kin` was made with `GrainField::new`.
+                // every pair across a cut has been evaluated (waited for above), later ranges
+                // read none of its grains, and `kin` was made with `GrainField::new`.
                 let (st, ws, dr, tm) = unsafe {
-                    range_pass(kin, law, (a, b), ranges[r], reborrow, &mine, first_outside, walls, &wall_spans[r], fuse, timing && r == 0)
+                    range_pass(kin, law, (a, b), ranges[r], reborrow, mine, first_outside, walls, &wall_spans[r], fuse, timing && r == 0)
                 };
                 if r == 0 {
                     *part0.lock().unwrap_or_else(|e| e.into_inner()) = tm;
@@ -3544,9 +3552,10 @@ impl Parallel {
     }
 
     fn heap_bytes(&self) -> usize {
-        self.ahead_pairs.iter().map(|v| v.capacity() * 4).sum::<usize>()
-            + self.ahead.iter().map(|v| v.read().map_or(0, |v| v.capacity()) * std::mem::size_of::<Ahead>()).sum::<usize>()
-            + self.incoming.iter().map(|v| v.capacity() * 12).sum::<usize>()
+        self.ahead_pairs.capacity() * 4
+            + self.ahead_start.capacity() * 4
+            + self.ahead.capacity() * std::mem::size_of::<Ahead>()
+            + self.incoming.iter().map(|v| v.capacity() * 8).sum::<usize>()
             + self.wall_spans.iter().map(|v| v.capacity() * 8).sum::<usize>()
     }
 }
