@@ -107,5 +107,5 @@ pub fn check(name: &str, value: f64, ok: bool, valid: &str) -> Result<()> {
 
 /// Checks value > 0 (and finite).
 pub fn check_positive(name: &str, value: f64, unit: &str) -> Result<()> {
-    check(name, value, value > 0.0, &format!("> 0 {unit}").trim_end().to_string())
+    check(name, value, value > 0.0, format!("> 0 {unit}").trim_end())
 }

@@ -376,13 +376,13 @@ impl ProfileAccumulator {
                     *t += c * (overlap / (hi - lo));
                 }
             }
-            if let Some(w) = b.wall {
-                if (1..=4).contains(&w) {
-                    let k = (((b.end.y - floor) / h).floor().max(0.0) as usize).min(n - 1);
-                    wall_fn[k] += b.normal;
-                    wall_fty[k] += b.force.y;
-                    wall_mu_fn[k] += world.walls()[w].friction * b.normal;
-                }
+            if let Some(w) = b.wall
+                && (1..=4).contains(&w)
+            {
+                let k = (((b.end.y - floor) / h).floor().max(0.0) as usize).min(n - 1);
+                wall_fn[k] += b.normal;
+                wall_fty[k] += b.force.y;
+                wall_mu_fn[k] += world.walls()[w].friction * b.normal;
             }
         });
         let mut vol = 0.0;

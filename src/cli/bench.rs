@@ -31,8 +31,7 @@ pub fn bench(
             value: replicate.into(),
             valid: "NXxNZ with NX, NZ ≥ 1, e.g. 4x4".into(),
         })?;
-    let mut p = SiloParams::default();
-    p.threads = threads;
+    let mut p = SiloParams { threads, ..Default::default() };
     for s in set {
         let (k, v) = split_assignment(s)?;
         p.set(k, v)?;

@@ -406,7 +406,7 @@ impl Silo {
                 }
                 Phase::Settling | Phase::Relaxing => {
                     done += self.run_to_multiple(50, max_steps - done)?;
-                    if self.world.steps() % 50 == 0 {
+                    if self.world.steps().is_multiple_of(50) {
                         let n = self.world.particles().len().max(1) as Real;
                         let calm = self.world.particles().kinetic_energy() / n < self.params.settle_threshold();
                         let timeout = self.world.time() - self.phase_start > self.params.max_settle_time;
@@ -430,7 +430,7 @@ impl Silo {
                 }
                 Phase::Loading => {
                     done += self.run_to_multiple(50, max_steps - done)?;
-                    if self.world.steps() % 50 == 0 {
+                    if self.world.steps().is_multiple_of(50) {
                         let l = self.lid.unwrap();
                         let target = self.params.top_pressure * self.params.length * self.params.width;
                         let push = -self.world.walls()[l].force.dot(self.world.walls()[l].normal);

@@ -3432,8 +3432,9 @@ impl Parallel {
             team.run(&|r| {
                 let mut out = outs[r].lock().unwrap_or_else(|e| e.into_inner()).take().expect("one part per range");
                 let (lo, _, ks, ke) = ranges[r];
-                for c in r * m / parts..(r + 1) * m / parts {
-                    let k = ahead_pairs[c] as usize;
+                let share = r * m / parts..(r + 1) * m / parts;
+                for (c, &k) in share.clone().zip(&ahead_pairs[share]) {
+                    let k = k as usize;
                     // SAFETY: the shares are disjoint, so pair k's history and result are this
                     // part's alone here; no range's slice of the histories exists before every
                     // part has passed the wait below, and `ahead` is read only after it.
