@@ -2,9 +2,11 @@
 # Side-by-side throughput: LIGGGHTS (Debian package, via ../shared/anchors/bench.sh) and grainlab
 # on the same settled packing, then grainlab's scaling from 2,000 to 160,000 grains.
 #   scripts/bench-anchor.sh [STEPS] [ROUNDS]
-# Runs ROUNDS rounds (default 3). Each round runs every case once, back to back: on a shared
-# machine the load changes from round to round, and within one, so each ratio compares runs next
-# to each other in time. grainlab's 1-thread case runs just before and just after LIGGGHTS, and
+# Runs ROUNDS rounds (default 4) of STEPS steps (default 4,000: on 2026-12-16, 2 threads came out
+# at 1.73–2.01 × 1 thread over 8 rounds of 4,000-step runs, 1.53–2.04 × over 12 rounds of
+# 2,000-step ones). Each round runs every case once, back to back: on a shared machine the load
+# changes from round to round, and within one, so each ratio compares runs next to each other in
+# time. grainlab's 1-thread case runs just before and just after LIGGGHTS, and
 # the figure against LIGGGHTS is the mean of the two (both are printed); the 2-thread case runs
 # right after, against the 1-thread run just before it; the 2,000- and 160,000-grain cases run one
 # after the other. (A third 1-thread run after the 2-thread one came out faster than the one
@@ -16,8 +18,8 @@
 # meets, their medians over the rounds, and the least disturbed round.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-steps=${1:-2000}
-rounds=${2:-3}
+steps=${1:-4000}
+rounds=${2:-4}
 shared=../shared
 cargo build --release --quiet
 out=$(mktemp); trap 'rm -f "$out"' EXIT
