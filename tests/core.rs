@@ -318,6 +318,13 @@ fn memory_per_grain_stays_within_400_bytes() {
         assert!(world.stats().rebuilds >= 3, "{} rebuilds", world.stats().rebuilds);
         let per_grain = world.heap_bytes() as f64 / grains.len() as f64;
         assert!(per_grain <= 400.0, "{threads} threads: {per_grain:.1} bytes per grain");
+        // The checkpoint copies part of the state (grains, pair lists, reference positions), so
+        // it holds no more than the state: its buffers grow as the lists do, not by doubling.
+        let checkpoint = world.checkpoint_bytes() as f64 / grains.len() as f64;
+        assert!(
+            checkpoint > 0.0 && checkpoint <= per_grain,
+            "{threads} threads: checkpoint {checkpoint:.1} > state {per_grain:.1} bytes per grain"
+        );
     }
 }
 

@@ -56,5 +56,30 @@ macro_rules! clone_by_field {
             }
         }
     };
+    // Every field a vector: each copy that must grow its buffer grows it to the length and an
+    // eighth, as the lists grow themselves (`push_slack`), not to twice its old capacity, as
+    // `Vec::clone_from` would (the rollback checkpoint once held 393 bytes per grain for a live
+    // state of 340).
+    (vecs $t:ident { $($f:ident),* $(; $($scratch:ident),*)? }) => {
+        impl Clone for $t {
+            fn clone(&self) -> Self {
+                $t { $($f: self.$f.clone(),)* $($($scratch: Default::default(),)*)? }
+            }
+            fn clone_from(&mut self, src: &Self) {
+                $($crate::sim::copy_slack(&mut self.$f, &src.$f);)*
+            }
+        }
+    };
 }
 pub(crate) use clone_by_field;
+
+/// `dst.clone_from(src)` for vectors, growing `dst`'s buffer, when it must, to `src`'s length
+/// and an eighth (see [`clone_by_field`]).
+pub(crate) fn copy_slack<T: Clone>(dst: &mut Vec<T>, src: &[T]) {
+    if dst.capacity() < src.len() {
+        dst.clear();
+        dst.reserve_exact(src.len() + src.len() / 8);
+    }
+    dst.clear();
+    dst.extend_from_slice(src);
+}

@@ -31,7 +31,7 @@ pub struct PairList {
     carry: Vec<(u32, u32)>,
 }
 
-super::clone_by_field!(PairList { a, b, hist, force, normal; carry });
+super::clone_by_field!(vecs PairList { a, b, hist, force, normal; carry });
 
 impl PairList {
     /// Number of candidate pairs.

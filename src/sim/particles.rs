@@ -99,4 +99,4 @@ impl Particles {
     }
 }
 
-super::clone_by_field!(Particles { x, v, omega, force, torque, radius, inv_mass, inv_inertia, material });
+super::clone_by_field!(vecs Particles { x, v, omega, force, torque, radius, inv_mass, inv_inertia, material });
