@@ -44,42 +44,32 @@ pub(crate) fn clear_for<T>(v: &mut Vec<T>, n: usize) {
 /// `Clone` for a struct of vectors whose `clone_from` goes field by field, so that a copy into an
 /// existing one (the rollback checkpoint, every few hundred steps) reuses its buffers instead of
 /// allocating new ones (`#[derive(Clone)]`'s `clone_from` clones whole). Fields after `;` are
-/// scratch: not copied, empty in a clone.
+/// scratch: not copied, empty in a clone. With `vecs` (every field a vector), a copy that must
+/// grow a buffer grows it to the length and an eighth, as the lists grow themselves
+/// ([`push_slack`]), not to twice its old capacity, as `Vec::clone_from` would (the rollback
+/// checkpoint once held 393 bytes per grain for a state of 340).
 macro_rules! clone_by_field {
     ($t:ident { $($f:ident),* $(; $($scratch:ident),*)? }) => {
-        impl Clone for $t {
-            fn clone(&self) -> Self {
-                $t { $($f: self.$f.clone(),)* $($($scratch: Default::default(),)*)? }
-            }
-            fn clone_from(&mut self, src: &Self) {
-                $(self.$f.clone_from(&src.$f);)*
-            }
-        }
+        $crate::sim::clone_by_field!(@with Clone::clone_from; $t { $($f),* $(; $($scratch),*)? });
     };
-    // Every field a vector: each copy that must grow its buffer grows it to the length and an
-    // eighth, as the lists grow themselves (`push_slack`), not to twice its old capacity, as
-    // `Vec::clone_from` would (the rollback checkpoint once held 393 bytes per grain for a live
-    // state of 340).
     (vecs $t:ident { $($f:ident),* $(; $($scratch:ident),*)? }) => {
+        $crate::sim::clone_by_field!(@with $crate::sim::copy_slack; $t { $($f),* $(; $($scratch),*)? });
+    };
+    (@with $copy:path; $t:ident { $($f:ident),* $(; $($scratch:ident),*)? }) => {
         impl Clone for $t {
             fn clone(&self) -> Self {
                 $t { $($f: self.$f.clone(),)* $($($scratch: Default::default(),)*)? }
             }
             fn clone_from(&mut self, src: &Self) {
-                $($crate::sim::copy_slack(&mut self.$f, &src.$f);)*
+                $($copy(&mut self.$f, &src.$f);)*
             }
         }
     };
 }
 pub(crate) use clone_by_field;
 
-/// `dst.clone_from(src)` for vectors, growing `dst`'s buffer, when it must, to `src`'s length
-/// and an eighth (see [`clone_by_field`]).
+/// `dst.clone_from(src)` for vectors, sizing `dst` with [`clear_for`] (see [`clone_by_field`]).
 pub(crate) fn copy_slack<T: Clone>(dst: &mut Vec<T>, src: &[T]) {
-    if dst.capacity() < src.len() {
-        dst.clear();
-        dst.reserve_exact(src.len() + src.len() / 8);
-    }
-    dst.clear();
+    clear_for(dst, src.len());
     dst.extend_from_slice(src);
 }

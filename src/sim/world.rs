@@ -3459,7 +3459,8 @@ impl Parallel {
                         }
                     }
                 }
-                let mine = &all[ahead_start[r] as usize..ahead_start[r + 1] as usize];
+                let own = ahead_start[r] as usize..ahead_start[r + 1] as usize;
+                let mine = &all[own.clone()];
                 let reborrow = RangeOut {
                     force: &mut *out.force,
                     torque: &mut *out.torque,
@@ -3467,7 +3468,7 @@ impl Parallel {
                     rec_force: &mut *out.rec_force,
                     rec_normal: &mut *out.rec_normal,
                 };
-                let first_outside = mine.first().map_or(ke, |_| ahead_pairs[ahead_start[r] as usize] as usize);
+                let first_outside = ahead_pairs[own].first().map_or(ke, |&k| k as usize);
                 // SAFETY: range r's wall spans and its grains' blocks are its own (ranges are cut
                 // at multiples of WALL_BLOCK; spans hold only the range's grains). With `fuse`:
                 // every pair across a cut has been evaluated (waited for above), later ranges
