@@ -3208,7 +3208,9 @@ pub(crate) struct Parallel {
     /// Their results, evaluated ahead of the block passes, part p taking the p-th of t equal
     /// shares of the list whatever the ranges (see [`Parallel::pair_pass`]).
     ahead: Vec<Ahead>,
-    /// The parts that have evaluated their share of `ahead` this pass (reset every pass).
+    /// The parts that have evaluated their share of `ahead` this pass (reset every pass). Read
+    /// by the team's passes only, which builds without `parallel` (and wasm32) do not have.
+    #[cfg_attr(not(all(feature = "parallel", not(target_arch = "wasm32"))), allow(dead_code))]
     arrived: std::sync::atomic::AtomicUsize,
     /// Per range, the counters of its pass (pairs, walls) and what its fused drift found.
     stats: Vec<std::sync::Mutex<(PassStats, WallStats, Drifted)>>,
