@@ -8,9 +8,11 @@ cd "$(dirname "$0")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
 step "install what is missing"
-if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
-  rustup target add wasm32-unknown-unknown
-fi
+for target in wasm32-unknown-unknown aarch64-unknown-linux-gnu; do
+  if ! rustup target list --installed | grep -qx "$target"; then
+    rustup target add "$target"
+  fi
+done
 # Debian: Chromium and its driver (browser suites), ImageMagick's /usr/bin/convert (screenshot
 # checks), Xvfb and Mesa's software Vulkan/GL (the desktop window). Not Debian's binaryen: its
 # wasm-opt 108 breaks the app (web/build.sh takes wasm-opt 132 from npm).
@@ -29,8 +31,17 @@ fi
 step "native tests, with the app's UI tests (release: the physics cases need optimised code)"
 cargo test --release --all-targets
 
+step "every SIMD path: the lane passes against one contact at a time, on each path this processor has"
+cargo test --release --quiet --lib lane_passes_equal_one_contact_at_a_time -- --nocapture 2>&1 | grep -E 'checked on|test result'
+
+step "the core's tests and the golden hash with the baseline path forced (as on a processor without AVX2)"
+GRAINLAB_SIMD=baseline cargo test --release --lib --test core --test conservation --test reference --test alloc --test energy
+
 step "the core alone builds for wasm32-unknown-unknown"
 cargo build --target wasm32-unknown-unknown --no-default-features
+
+step "the core and the CLI build for aarch64 (portable paths behind every x86-only intrinsic)"
+cargo check --target aarch64-unknown-linux-gnu --no-default-features --features cli,parallel --lib --bins
 
 step "the core's browser suite: wasm-pack test in headless Chromium (Debian's chromedriver, no downloads)"
 wasm-pack test --headless --chrome --release --mode no-install --chromedriver "$(command -v chromedriver)" web-tests

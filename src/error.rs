@@ -22,14 +22,16 @@ pub enum Error {
         /// The keys that the scene accepts.
         valid: Vec<String>,
     },
-    /// The time step exceeds the critical step.
+    /// The time step exceeds the allowed fraction of the critical step.
     TimeStepTooLarge {
         /// The time step given (s).
         dt: f64,
-        /// The critical step (s).
+        /// The critical step of the grains and walls (s).
         critical: f64,
-        /// Which criterion binds ("Rayleigh" or "Hertz contact").
+        /// Which criterion binds (see [`crate::sim::CriticalStep::limit`]).
         criterion: &'static str,
+        /// The largest dt allowed, as a fraction of `critical`.
+        fraction: f64,
     },
     /// Two grains (or a grain and a wall) overlap at set-up beyond the allowed fraction.
     InitialOverlap {
@@ -69,10 +71,11 @@ impl fmt::Display for Error {
             Error::UnknownKey { key, valid } => {
                 write!(f, "unknown key `{key}`; valid keys are: {}", valid.join(", "))
             }
-            Error::TimeStepTooLarge { dt, critical, criterion } => write!(
+            Error::TimeStepTooLarge { dt, critical, criterion, fraction } => write!(
                 f,
-                "invalid parameter `dt` = {dt:.4e} s: valid range is 0 < dt < {critical:.4e} s \
-                 (the {criterion} critical step); it is exceeded {:.2}×",
+                "invalid parameter `dt` = {dt:.4e} s: valid range is 0 < dt ≤ {:.4e} s, {fraction} × the critical \
+                 step {critical:.4e} s of these grains and walls (the {criterion} limit); dt is {:.3} × the critical step",
+                fraction * critical,
                 dt / critical
             ),
             Error::InitialOverlap { what, ratio, limit } => {

@@ -383,8 +383,12 @@ fn t5() -> Result<Vec<Check>> {
             // so the rigid-body plateau is reduced by the impulse-weighted mean overlap.
             let arm = 1.0 - ih * d_max / 1e-5;
             out.push(Check::relative(name, &format!("R ω'/(μ v_n) at Ψ = {psi}, arm R − δ"), s, rigid * arm, 0.02));
+            // The rigid-body plateau assumes a torque arm of R. Steel is stiff enough that its
+            // overlap shortens the arm by a fraction of the 2 % tolerance, so it is asserted;
+            // polyethylene's overlap (δ_max/R ≈ 2.7 %) shortens it by more than the tolerance (the
+            // check above asserts PE with the arm R − δ), so against the rigid value PE is a report.
             let c = Check::relative(name, &format!("R ω'/(μ v_n) at Ψ = {psi} vs rigid −(5/2)(1+e)"), s, rigid, 0.02);
-            out.push(if c.passed() { c } else { c.report() });
+            out.push(if block == "Steel" { c } else { c.report() });
         }
         let c = curve(T5_SPIN, block);
         let reference: Vec<Real> = c.iter().map(|c| c.1).collect();

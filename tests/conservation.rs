@@ -15,15 +15,17 @@ fn energy_is_conserved_without_dissipation_in_a_dense_box() {
     let config = WorldConfig { dt: 1e-6, gravity: Vec3::new(0.0, -9.81, 0.0), ..Default::default() };
     let mut w = gas_box(10, 1e-3, 2.05e-3, 0.3, 0.0, elastic_frictionless(), config, 7).build().unwrap();
     let e0 = total_energy(&w);
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut contacts): (f64, usize) = (0.0, 0);
     for k in 0..100_000 {
         w.step().unwrap();
         if k % 100 == 0 {
             worst = worst.max(((total_energy(&w) - e0) / e0).abs());
+            contacts = contacts.max(w.stats().contacts);
         }
     }
     let end = ((total_energy(&w) - e0) / e0).abs();
-    assert!(w.stats().contacts > 0 || w.stats().rebuilds > 1);
+    // The box is dense: hundreds of grains touch at once, so the Hertz springs do store energy.
+    assert!(contacts > 300 && w.stats().rebuilds > 1, "{contacts} contacts, {} rebuilds", w.stats().rebuilds);
     eprintln!("energy drift {end:.3e} after 1e5 steps, largest excursion {worst:.3e}");
     assert!(end < 1e-6, "energy drift {end:.3e} after 1e5 steps (largest excursion {worst:.3e})");
 }

@@ -6,7 +6,7 @@ use common::gas_box;
 use grainlab::error::Error;
 use grainlab::scene::SceneParams;
 use grainlab::scene::impact::ImpactParams;
-use grainlab::sim::{Guard, Material, Particles, Wall, World, WorldBuilder, WorldConfig};
+use grainlab::sim::{Guard, Material, Wall, World, WorldBuilder, WorldConfig};
 use grainlab::{Vec3, Vec3A};
 
 fn frictional() -> Material {
@@ -92,20 +92,71 @@ fn time_step_above_the_critical_step_is_refused_with_the_criterion() {
     // Without friction and with slow impacts expected, the Rayleigh step binds.
     let frictionless = Material { friction: 0.0, ..frictional() };
     let slow = WorldConfig { expected_max_speed: 0.01, ..config };
-    let err = gas_box(3, 1e-3, 2.1e-3, 0.001, 0.0, frictionless, slow, 1).build().unwrap_err();
+    let err = gas_box(3, 1e-3, 2.1e-3, 0.001, 0.0, frictionless.clone(), slow.clone(), 1).build().unwrap_err();
+    // Rayleigh step of r = 1 mm, E = 1e7 Pa, ν = 0.3, ρ = 2500 kg/m³.
+    let g: f64 = 1e7 / 2.6;
+    let rayleigh = std::f64::consts::PI * 1e-3 * (2500.0 / g).sqrt() / (0.1631 * 0.3 + 0.8766);
     match &err {
-        Error::TimeStepTooLarge { dt, critical, criterion } => {
+        Error::TimeStepTooLarge { dt, critical, criterion, fraction } => {
             assert_eq!(*dt, 1e-3);
-            // Rayleigh step of r = 1 mm, E = 1e7 Pa, ν = 0.3, ρ = 2500 kg/m³.
-            let g: f64 = 1e7 / 2.6;
-            let rayleigh = std::f64::consts::PI * 1e-3 * (2500.0 / g).sqrt() / (0.1631 * 0.3 + 0.8766);
             assert!((critical / rayleigh - 1.0).abs() < 1e-12, "{critical} vs {rayleigh}");
             assert_eq!(*criterion, "Rayleigh");
+            assert_eq!(*fraction, Guard::DEFAULT_DT_FRACTION);
         }
         e => panic!("unexpected {e}"),
     }
     let msg = err.to_string();
-    assert!(msg.contains("`dt`") && msg.contains("Rayleigh") && msg.contains("exceeded"), "{msg}");
+    assert!(msg.contains("`dt`") && msg.contains("Rayleigh") && msg.contains(&format!("{:.4e}", rayleigh)), "{msg}");
+    // The allowed fraction, not the critical step itself, is the bound: just above it is
+    // refused, just below accepted.
+    let f = Guard::DEFAULT_DT_FRACTION;
+    for (factor, ok) in [(1.001 * f, false), (0.999 * f, true)] {
+        let c = WorldConfig { dt: factor * rayleigh, ..slow.clone() };
+        let r = gas_box(3, 1e-3, 2.1e-3, 0.001, 0.0, frictionless.clone(), c, 1).build();
+        assert_eq!(r.is_ok(), ok, "dt = {factor} × critical: {:?}", r.err().map(|e| e.to_string()));
+    }
+}
+
+/// A world that starts empty (the silo's pour) checks the step when grains arrive, when a
+/// material is made stiffer and when a stiff wall is added; each refusal changes nothing.
+#[test]
+fn time_step_is_checked_when_grains_materials_and_walls_change() {
+    let config = WorldConfig { dt: 4e-6, ..Default::default() };
+    let mut w = WorldBuilder::new(config.clone());
+    let m = w.material(frictional());
+    w.walls = grainlab::sim::open_box(0.02, 0.02, 0.5);
+    let mut w = w.build().unwrap();
+    // A grain of E = 1e7 Pa is fine at 4e-6 s (about 0.1 × its critical step).
+    w.add_grain(Vec3::new(0.01, 0.01, 0.01), Vec3::ZERO, Vec3::ZERO, 1e-3, m).unwrap();
+    let (limit, _) = w.critical_step().limit();
+    assert!(4e-6 < Guard::DEFAULT_DT_FRACTION * limit);
+    // E = 1e12 Pa shortens the critical step by about 1e5^(2/5) = 100: refused, naming dt.
+    let stiff = Material { youngs_modulus: 1e12, ..frictional() };
+    let e = w.set_material(0, stiff.clone()).unwrap_err();
+    assert!(matches!(e, Error::TimeStepTooLarge { dt, .. } if dt == 4e-6), "{e}");
+    assert_eq!(w.materials()[0], frictional(), "a refused change leaves the material");
+    // A grain falling at 1e3 m/s raises the impact speed the step must resolve.
+    let e = w.add_grain(Vec3::new(0.005, 0.01, 0.005), Vec3::new(0.0, -1e3, 0.0), Vec3::ZERO, 1e-3, m).unwrap_err();
+    assert!(e.to_string().contains("`dt`"), "{e}");
+    assert_eq!(w.particles().len(), 1, "a refused grain is not added");
+    // A rigid wall is a stiffer contact than two grains (E*, R* and m* double; the Hertz limit
+    // falls by about 0.87): a step allowed for the grains alone is refused with the wall.
+    let grains_only = |dt: f64| {
+        let mut b = WorldBuilder::new(WorldConfig { dt, ..Default::default() });
+        let k = b.material(frictional());
+        b.grain(Vec3::new(0.0, 0.01, 0.0), 1e-3, k);
+        b.build().unwrap()
+    };
+    let (limit, criterion) = grains_only(1e-9).critical_step().limit();
+    assert!(criterion.contains("Hertz"), "{criterion}");
+    let mut w = grains_only(0.95 * Guard::DEFAULT_DT_FRACTION * limit);
+    let e = w.add_wall(Wall::new("floor", Vec3::ZERO, Vec3::Y, 0.5)).unwrap_err();
+    assert!(e.to_string().contains("`dt`"), "{e}");
+    assert!(w.walls().is_empty(), "a refused wall is not added");
+    assert!(grains_only(0.8 * Guard::DEFAULT_DT_FRACTION * limit).add_wall(Wall::new("floor", Vec3::ZERO, Vec3::Y, 0.5)).is_ok());
+    // An empty world accepts any positive step: there is nothing to resolve yet.
+    let empty = WorldBuilder::new(WorldConfig { dt: 1.0, ..Default::default() }).build();
+    assert!(empty.is_ok());
 }
 
 #[test]
@@ -170,7 +221,9 @@ fn unstable_run_stops_and_keeps_the_last_good_state() {
     for _ in 0..100_000 {
         if let Err(e) = w.step() {
             let Error::Unstable { step, reason } = &e else { panic!("{e}") };
-            assert!(reason.contains("overlap") || reason.contains("non-finite"), "{reason}");
+            // Fast grains far past the critical step: the overlap guard fires before any value
+            // turns non-finite, naming the pair and the overlap against the limit.
+            assert!(reason.starts_with("grains ") && reason.contains("overlap by") && reason.contains("(guard limit 0.25)"), "{reason}");
             failed_at = Some(*step);
             break;
         }
@@ -198,7 +251,6 @@ fn frictionless_world_skips_rotation() {
     let spins: Vec<Vec3> = w.particles().omega.clone();
     w.run(2000).unwrap();
     assert_eq!(w.particles().omega, spins, "no torque without friction");
-    let _ = Particles::default();
 }
 
 /// Friction turned off mid-run leaves no torque behind: every forces pass starts the torques at +0
@@ -222,15 +274,104 @@ fn friction_turned_off_live_leaves_no_torque() {
     assert!(w.particles().force.iter().any(|f| f.get() != Vec3::ZERO), "the forces are still there");
 }
 
+/// A spring loaded before friction is switched off does not act when it is switched on again.
+/// The pass skips the tangential part of frictionless contacts and leaves their history alone, so
+/// the world drops the springs of every pair type whose μ becomes zero; the first frictional step
+/// after that loads one step of slip, δ_t = u_t Δt, as a new contact does.
+/// - Two grains sliding past each other at a constant relative velocity u (gravity off, μ = 10):
+///   100 steps load δ_t = −100 u Δt; after μ off for 10 steps and on for one, δ_t = −u Δt.
+/// - A grain rolling down a floor tilted by gravity at 10°: rolling without slip needs a
+///   friction force (2/7) m g sin θ, which the spring holds; after μ off for 20 steps (the grain
+///   slides) and on for one, the spring holds at most one step of its slip.
+#[test]
+fn friction_switched_off_and_on_leaves_no_stale_spring() {
+    let m = Material { friction: 10.0, restitution: 1.0, ..Default::default() };
+    let (dt, u) = (1e-7, 1e-3);
+    let config = WorldConfig { dt, gravity: Vec3::ZERO, checkpoint_interval: 0, ..Default::default() };
+    let mut b = WorldBuilder::new(config);
+    let k = b.material(m.clone());
+    b.grain_moving(Vec3::new(0.0, 0.0, 0.0), Vec3::new(-0.5 * u, 0.0, 0.0), Vec3::ZERO, 1e-3, k);
+    b.grain_moving(Vec3::new(0.0, 1.99e-3, 0.0), Vec3::new(0.5 * u, 0.0, 0.0), Vec3::ZERO, 1e-3, k);
+    let mut w = b.build().unwrap();
+    w.run(100).unwrap();
+    let loaded = w.pairs().hist[0].x;
+    assert!((loaded / (-100.0 * u * dt) - 1.0).abs() < 1e-2, "δ_t = {loaded:.4e} m after 100 steps");
+    w.set_grain_friction(0.0).unwrap();
+    assert_eq!(w.pairs().hist[0], Vec3::ZERO, "μ = 0 drops the spring");
+    w.run(10).unwrap();
+    w.set_grain_friction(10.0).unwrap();
+    w.step().unwrap();
+    // One step of the tangential slip of grain 0 against grain 1 at their contact point, with the
+    // spins (arms d/2 for equal radii), along x (the normal is nearly y).
+    let p = w.particles();
+    let (d, n) = ((p.x[0] - p.x[1]).length(), (p.x[0] - p.x[1]).normalize());
+    let u = p.v[0] - p.v[1] - 0.5 * d * (p.omega[0] + p.omega[1]).cross(n);
+    let expect = (u - u.dot(n) * n).x * dt;
+    let h = w.pairs().hist[0].x;
+    assert!((h / expect - 1.0).abs() < 1e-3, "δ_t = {h:.4e} m one step after μ came back, expected {expect:.4e} (stale: {loaded:.4e})");
+
+    // The wall contact.
+    let theta: f64 = 10f64.to_radians();
+    let g = Vec3::new(9.81 * theta.sin(), -9.81 * theta.cos(), 0.0);
+    let config = WorldConfig { dt: 4e-6, gravity: g, checkpoint_interval: 0, ..Default::default() };
+    let mut b = WorldBuilder::new(config);
+    let k = b.material(Material { friction: 0.5, ..Default::default() });
+    b.grain(Vec3::new(0.0, 0.9999e-3, 0.0), 1e-3, k);
+    b.wall(Wall::new("floor", Vec3::ZERO, Vec3::Y, 0.5));
+    let mut w = b.build().unwrap();
+    w.run(5000).unwrap();
+    let one_step_slip = |w: &World| {
+        let p = w.particles();
+        let d = w.walls()[0].distance(p.x[0]);
+        let u = p.v[0] - d * p.omega[0].cross(Vec3::Y);
+        (u - u.dot(Vec3::Y) * Vec3::Y).length() * w.config().dt
+    };
+    let stale = w.wall_pairs().hist[0].length();
+    assert!(stale > 10.0 * one_step_slip(&w), "rolling: spring {stale:.3e} m, one step of slip {:.3e} m", one_step_slip(&w));
+    w.set_wall_friction(0.0).unwrap();
+    w.run(20).unwrap();
+    w.set_wall_friction(0.5).unwrap();
+    w.step().unwrap();
+    let h = w.wall_pairs().hist[0].length();
+    let slip = one_step_slip(&w);
+    assert!(
+        h > 0.0 && h <= 1.01 * slip,
+        "spring {h:.3e} m one step after μ_w came back, one step of slip {slip:.3e} m, stale {stale:.3e} m"
+    );
+}
+
+/// A place for one more grain of radius `r` in `w`: the first point, from the top, of a 0.5 r
+/// grid in the box [lo, hi]³ that clears every grain by 2 % of the radii and lies 1.05 r inside.
+fn free_spot(w: &World, r: f64, lo: f64, hi: f64) -> Vec3 {
+    let p = w.particles();
+    let steps = ((hi - lo) / (0.5 * r)) as usize;
+    let at = |k: usize| lo + 1.05 * r + k as f64 * 0.5 * r;
+    for iy in (0..steps).rev() {
+        for ix in 0..steps {
+            for iz in 0..steps {
+                let x = Vec3::new(at(ix), at(iy), at(iz));
+                let inside = [x.x, x.y, x.z].iter().all(|c| *c <= hi - 1.05 * r);
+                if inside && (0..p.len()).all(|j| (p.x[j] - x).length() >= 1.02 * (r + p.radius[j])) {
+                    return x;
+                }
+            }
+        }
+    }
+    panic!("no free spot for a grain of radius {r}");
+}
+
 /// The parallel pair pass sums each grain's pairs in the serial order: same bits for 1, 2 and 3
-/// threads, with grains poured in mid-run and forces recorded.
+/// threads, with a smaller grain dropped in mid-run (which also ends the uniform-grain skip) and
+/// forces recorded.
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
         let config = WorldConfig { dt: 4e-6, threads, record_forces: true, ..Default::default() };
         let mut w = gas_box(8, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 21).build().unwrap();
         w.run(1500).unwrap();
-        w.add_grain(Vec3::new(8.4e-3, 15.0e-3, 8.4e-3), Vec3::new(0.0, -0.5, 0.0), Vec3::ZERO, 1e-3, 0).ok();
+        let x = free_spot(&w, 0.5e-3, 0.0, 8.0 * 2.1e-3);
+        w.add_grain(x, Vec3::new(0.0, -0.5, 0.0), Vec3::ZERO, 0.5e-3, 0).unwrap();
+        assert!(w.uniform_grains().is_none());
         w.run(1500).unwrap();
         let walls: Vec<u64> =
             w.walls().iter().flat_map(|w| [w.force.x, w.force.y, w.normal_force_sum, w.tangential_force_sum]).map(f64::to_bits).collect();
@@ -452,16 +593,16 @@ fn failed_run_rolls_back_as_steps_do() {
     }
 }
 
-/// The pair pass evaluates touching pairs four at a time in vector lanes (AVX2 where the
-/// processor has it); every lane does the scalar operations in the scalar order, so turning the
-/// wide lanes off changes no bit, whether they load by hardware gathers or one load per lane.
-/// Checked on three scenes: one material; two materials, one of
-/// them frictionless (the per-lane parameter gather, and lanes with and without a tangential
-/// part in one group); and the other branches of the law (force history, rescaled rotation, no
-/// attraction, constant stiffness).
+/// The pair pass evaluates touching pairs four at a time in vector lanes (AVX2 or AVX-512VL where
+/// the processor has them); every lane does the scalar operations in the scalar order, so every
+/// SIMD path this processor runs gives the bits of the baseline path, whether it loads by
+/// hardware gathers or one load per lane. Checked on three scenes: one material; two materials,
+/// one of them frictionless (the per-lane parameter gather, and lanes with and without a
+/// tangential part in one group); and the other branches of the law (force history, rescaled
+/// rotation, no attraction, constant stiffness).
 #[test]
-fn wide_lanes_change_no_bits() {
-    use grainlab::sim::{ContactModel, HistoryRotation, TangentialHistory, TangentialStiffness};
+fn every_simd_path_gives_the_same_bits() {
+    use grainlab::sim::{ContactModel, HistoryRotation, Simd, TangentialHistory, TangentialStiffness, simd};
     let other = ContactModel {
         tangential_history: TangentialHistory::Force,
         history_rotation: HistoryRotation::ProjectRescale,
@@ -469,8 +610,8 @@ fn wide_lanes_change_no_bits() {
         tangential_stiffness: TangentialStiffness::Constant(2e3),
         ..Default::default()
     };
-    let run = |wide_lanes: bool, hardware_gathers: Option<bool>, mixed: bool, model: ContactModel| {
-        let config = WorldConfig { dt: 4e-6, wide_lanes, hardware_gathers, record_forces: true, model, ..Default::default() };
+    let run = |simd: Simd, hardware_gathers: Option<bool>, mixed: bool, model: ContactModel| {
+        let config = WorldConfig { dt: 4e-6, simd, hardware_gathers, record_forces: true, model, ..Default::default() };
         let mut b = gas_box(8, 1e-3, 2.1e-3, 0.3, 50.0, frictional(), config, 13);
         if mixed {
             b.materials.push(Material { friction: 0.0, youngs_modulus: 3e7, ..frictional() });
@@ -479,14 +620,18 @@ fn wide_lanes_change_no_bits() {
             }
         }
         let mut w = b.build().unwrap();
+        assert_eq!(w.simd_path(), simd::SimdPath { lanes: simd, gathers: hardware_gathers.unwrap_or(false) });
         w.run(2500).unwrap();
         let sliding = w.stats().sliding;
+        assert!(sliding > 0, "the scene slides");
         (w.state_hash(), w.pairs().force.iter().map(|f| f.x.to_bits()).fold(0u64, |h, b| h.rotate_left(5) ^ b), sliding)
     };
+    let paths = simd::available();
+    println!("SIMD paths checked ({}): {}", simd::cpu_model(), paths.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", "));
     for (mixed, model) in [(false, ContactModel::default()), (true, ContactModel::default()), (true, other)] {
-        let narrow = run(false, None, mixed, model);
-        for gathers in [false, true] {
-            assert_eq!(run(true, Some(gathers), mixed, model), narrow, "gathers = {gathers}, mixed = {mixed}, model = {model:?}");
+        let baseline = run(Simd::Baseline, Some(false), mixed, model);
+        for p in &paths[1..] {
+            assert_eq!(run(p.lanes, Some(p.gathers), mixed, model), baseline, "{p}, mixed = {mixed}, model = {model:?}");
         }
     }
 }

@@ -18,6 +18,8 @@ fn finite(w: &World) -> bool {
     p.x.iter().chain(&p.v).chain(&p.omega).all(|v| v.is_finite()) && p.force.iter().chain(&p.torque).all(|v| v.is_finite())
 }
 
+/// The 500-grain packing in the silo's box with dt = `dt_factor` × the critical step; the check
+/// (`check`) allows up to the critical step itself (this file studies the integrator there).
 fn packing_world(dt_factor: Real, check: bool) -> grainlab::Result<World> {
     let grains = parse_packing(include_str!("data/packing-500.txt")).unwrap();
     let params = SiloParams::default();
@@ -26,6 +28,7 @@ fn packing_world(dt_factor: Real, check: bool) -> grainlab::Result<World> {
     let mut config = params.config();
     config.dt = dt_factor * critical;
     config.guard.check_time_step = check;
+    config.guard.max_dt_fraction = 1.0;
     let mut walls = grainlab::sim::open_box(params.length, params.width, params.wall_friction);
     for w in &mut walls {
         w.material = Some(0);
@@ -60,8 +63,8 @@ fn time_step_sweep_from_half_to_ten_times_critical() {
     }
     for f in [1.5, 2.0, 5.0, 10.0] {
         let err = packing_world(f, true).unwrap_err();
-        let Error::TimeStepTooLarge { dt, critical, .. } = err else { panic!("{err}") };
-        assert!((dt / critical - f).abs() < 1e-9);
+        let Error::TimeStepTooLarge { dt, critical, fraction, .. } = err else { panic!("{err}") };
+        assert!((dt / critical - f).abs() < 1e-9 && fraction == 1.0);
         let mut w = packing_world(f, false).unwrap();
         let r = w.run(5000);
         eprintln!("dt = {f} × critical, forced: {:?} after {} steps", r.as_ref().err().map(|e| e.to_string()), w.steps());
@@ -204,10 +207,13 @@ proptest! {
         let spacing = 2.0 * r * (1.0 + gap);
         let mut probe = gas_box(n_side, r, spacing, v, spin, mat.clone(), WorldConfig::default(), seed);
         probe.config.guard.check_time_step = false;
-        let Ok(world) = probe.clone().build() else { return Ok(()) };
+        // Every scene drawn is valid (ranges within the checks, lattice gaps > 0): it builds.
+        let world = probe.clone().build().expect("a valid scene builds");
         let (critical, _) = world.critical_step().limit();
         probe.config.dt = dt_frac * critical;
+        // Up to 0.95 × the critical step: the integrator's own limit, past a run's default fraction.
         probe.config.guard.check_time_step = true;
+        probe.config.guard.max_dt_fraction = 1.0;
         let mut w = probe.build().expect("a valid scene builds");
         match w.run(300) {
             Ok(()) => prop_assert!(finite(&w)),

@@ -264,6 +264,10 @@ impl GrainApp {
         if self.kind == SceneKind::Silo {
             p.top_pressure = 0.0;
         }
+        // Stiffer grains need a shorter step: at most the demo's 0.2 × the critical step.
+        if let Ok((critical, _)) = p.critical_step() {
+            p.dt = p.dt.min(0.2 * critical);
+        }
         match Silo::new(p) {
             Ok(mut s) => {
                 s.world.set_record_forces(true);

@@ -19,7 +19,7 @@ pub fn bench(
     set: &[String],
     record: bool,
     no_skips: bool,
-    no_wide: bool,
+    simd: &str,
     gathers: Option<bool>,
 ) -> Result<()> {
     let tiles = replicate
@@ -53,7 +53,7 @@ pub fn bench(
     p.check()?;
     let mut config = p.config();
     config.record_forces = record;
-    config.wide_lanes = !no_wide;
+    config.simd = crate::sim::Simd::parse("simd", simd)?;
     config.hardware_gathers = gathers;
     if no_skips {
         config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false, uniform_grains: false };
@@ -93,6 +93,9 @@ pub fn bench(
         "threads": threads,
         "lanes": world.pair_lanes(),
         "gathers": world.hardware_gathers(),
+        "simd": world.simd_path().to_string(),
+        "simd_available": crate::sim::simd::available().iter().map(|p| p.to_string()).collect::<Vec<_>>(),
+        "cpu": crate::sim::simd::cpu_model(),
         "seconds": seconds,
         "particle_steps_per_s": n as f64 * steps as f64 / seconds,
         "contacts_per_particle": (2 * st.contacts + st.wall_contacts) as f64 / n as f64,

@@ -59,10 +59,11 @@ pub enum Command {
         /// Turn off the skips (tangential stage without friction, rebuilds only on the skin).
         #[arg(long)]
         no_skips: bool,
-        /// Evaluate pairs without the processor's wide vectors (AVX2, AVX-512): the same results,
-        /// to measure what they buy.
-        #[arg(long)]
-        no_wide: bool,
+        /// The vector lanes of the passes: `auto` (the widest the processor has, or
+        /// `GRAINLAB_SIMD`), `baseline`, `avx2` or `avx512vl`. The same results on every path;
+        /// forcing one measures what the wide ones buy. A path the processor lacks is an error.
+        #[arg(long, default_value = "auto", value_parser = ["auto", "baseline", "avx2", "avx512vl"])]
+        simd: String,
         /// How the wide pair pass loads grain data: `on` by hardware gathers, `off` one load per
         /// lane, `auto` whichever measures faster on this processor. The same results.
         #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
@@ -153,13 +154,13 @@ pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
-        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips, no_wide, gathers } => {
+        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips, simd, gathers } => {
             let gathers = match gathers.as_str() {
                 "on" => Some(true),
                 "off" => Some(false),
                 _ => None,
             };
-            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips, no_wide, gathers)
+            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips, &simd, gathers)
         }
         Command::Validate { json, only } => return validate_cmd(json, &only),
         #[cfg(feature = "app")]
@@ -181,7 +182,7 @@ fn scene_pairs(scene: &str, set: &[String]) -> Result<(String, Vec<(String, Stri
     let mut name = scene.to_string();
     if scene.ends_with(".toml") || Path::new(scene).is_file() {
         let text = std::fs::read_to_string(scene).map_err(|e| Error::Scene(format!("cannot read scene file {scene}: {e}")))?;
-        let table: toml::Table = text.parse().map_err(|e| Error::Scene(format!("scene file {scene}: {e}")))?;
+        let table: toml::Table = toml::from_str(&text).map_err(|e| scene_file_error(scene, &text, &e))?;
         name = String::from("impact");
         for (k, v) in table {
             let value = match v {
@@ -200,6 +201,23 @@ fn scene_pairs(scene: &str, set: &[String]) -> Result<(String, Vec<(String, Stri
         pairs.push((k.to_string(), v.to_string()));
     }
     Ok((name, pairs))
+}
+
+/// A scene file's syntax error, with the line and column where it is.
+fn scene_file_error(scene: &str, text: &str, e: &toml::de::Error) -> Error {
+    let message = e.message().trim();
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            // The text the error points at, when it is a short one-line token (a key, a value).
+            let at = text.get(span.clone()).filter(|t| !t.is_empty() && t.len() <= 40 && !t.contains('\n'));
+            let at = at.map_or(String::new(), |t| format!(" (`{t}`)"));
+            Error::Scene(format!("scene file {scene}, line {line}, column {column}{at}: {message}"))
+        }
+        None => Error::Scene(format!("scene file {scene}: {message}")),
+    }
 }
 
 fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>) -> Result<()> {

@@ -17,6 +17,7 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{spinner} {msg:>10} {bar:30} {percent}% {elapsed}").unwrap());
     let mut saved = false;
+    let mut save_error = None;
     silo.run(500, &mut |s: &Silo| {
         bar.set_position((1000.0 * s.progress()) as u64);
         bar.set_message(format!("{} {}", s.phase().name(), s.world.particles().len()));
@@ -27,12 +28,17 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
                     (0..p.len()).map(|i| (p.x[i], p.radius[i])),
                     &format!("grainlab packing: {} grains, settled pour of scene `{name}` (seed {})", p.len(), s.params.seed),
                 );
-                let _ = std::fs::write(path, text);
+                if let Err(e) = std::fs::write(path, text) {
+                    save_error = Some(Error::Scene(format!("cannot write the packing to {}: {e}", path.display())));
+                }
             }
             saved = true;
         }
     })?;
     bar.finish_and_clear();
+    if let Some(e) = save_error {
+        return Err(e);
+    }
     let wall_seconds = start.elapsed().as_secs_f64();
     let profile = silo.profile()?;
     let points = janssen::profile_points(&profile);

@@ -52,7 +52,8 @@ fn grain(e: Real, restitution: Real) -> Material {
 }
 
 fn impact_point(e: Real, f: Real) -> Result<(Real, Real, Real)> {
-    let base = |rest: Real| ImpactParams { radius: 1e-3, material: grain(e, rest), speed: 0.3, ..Default::default() };
+    // The sweep studies the integrator up to its limit, past the fraction a run is allowed.
+    let base = |rest: Real| ImpactParams { radius: 1e-3, material: grain(e, rest), speed: 0.3, max_dt_fraction: 1.0, ..Default::default() };
     // The damped variant has the smaller critical step (the dashpot shortens it).
     let (critical, _) = base(0.5).build()?.critical_step().limit();
     let dt = f * critical;
@@ -87,11 +88,8 @@ fn silo_point_seed(e: Real, f: Real, count: u64, seed: u64) -> Result<(Real, Rea
         ("mobilize_speed", "0.02"),
     ])?;
     p.material.youngs_modulus = e;
-    let probe = p.empty_world()?;
-    // The critical step of the grains at the pour's impact speed, with a grain present.
-    let mut w = probe;
-    w.add_grain(crate::math::Vec3::new(0.005, 0.005, 0.005), crate::math::Vec3::ZERO, crate::math::Vec3::ZERO, p.radius, 0)?;
-    let (critical, _) = w.critical_step().limit();
+    p.max_dt_fraction = 1.0;
+    let (critical, _) = p.critical_step()?;
     p.dt = f * critical;
     let start = Instant::now();
     let mut silo = Silo::new(p)?;
@@ -116,7 +114,6 @@ pub fn tradeoff(out: &Path, quick: bool, silo_count: u64) -> Result<()> {
     // The reference: stiffest grains at the finest step of the sweep.
     let reference = (es.iter().copied().fold(0.0, Real::max), fs.iter().copied().fold(1.0, Real::min));
     let bar = ProgressBar::new(plan.len() as u64 + 1);
-    let _ = &bar;
     bar.set_style(ProgressStyle::with_template("tradeoff {bar:30} {pos}/{len} {msg}").unwrap());
     bar.set_message(format!("reference E = {:.0e} Pa, dt = {} × critical", reference.0, reference.1));
     let (ref_s0, ref_k, ref_secs) = silo_point(reference.0, reference.1, silo_count)?;

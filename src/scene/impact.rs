@@ -47,6 +47,9 @@ pub struct ImpactParams {
     pub damping_reference_speed: Real,
     /// Time step (s); `None` (default) takes t_c/2000 of the Hertz contact at `speed`.
     pub dt: Option<Real>,
+    /// Largest dt allowed, as a fraction of the critical step (0 < f ≤ 1). Default: `0.3`
+    /// ([`crate::sim::Guard::DEFAULT_DT_FRACTION`]).
+    pub max_dt_fraction: Real,
 }
 
 impl Default for ImpactParams {
@@ -68,6 +71,7 @@ impl Default for ImpactParams {
             model: ContactModel::default(),
             damping_reference_speed: 1.0,
             dt: None,
+            max_dt_fraction: crate::sim::Guard::DEFAULT_DT_FRACTION,
         }
     }
 }
@@ -92,6 +96,7 @@ const KEYS: &[KeySpec] = &[
     KeySpec { name: "tangential_history", unit: "text", doc: "displacement or force (default displacement)" },
     KeySpec { name: "attraction", unit: "bool", doc: "normal force may turn attractive (default true)" },
     KeySpec { name: "dt", unit: "s", doc: "time step (default t_c/2000)" },
+    KeySpec { name: "max_dt_fraction", unit: "", doc: "largest dt as a fraction of the critical step (default 0.3)" },
 ];
 
 impl SceneParams for ImpactParams {
@@ -143,6 +148,7 @@ impl SceneParams for ImpactParams {
                 }
             }
             "dt" => self.dt = Some(parse_real(key, value)?),
+            "max_dt_fraction" => self.max_dt_fraction = parse_real(key, value)?,
             _ => return Err(Self::unknown(key)),
         }
         Ok(())
@@ -226,6 +232,8 @@ impl ImpactParams {
         if let Some(dt) = self.dt {
             crate::error::check_positive("dt", dt, "s")?;
         }
+        let f = self.max_dt_fraction;
+        crate::error::check("max_dt_fraction", f, f > 0.0 && f <= 1.0, "0 < fraction ≤ 1")?;
         Ok(())
     }
 
@@ -279,6 +287,7 @@ impl ImpactParams {
             model,
             expected_max_speed: self.normal_speed(),
             checkpoint_interval: 0,
+            guard: crate::sim::Guard { max_dt_fraction: self.max_dt_fraction, ..Default::default() },
             ..Default::default()
         };
         let th = self.angle_deg.to_radians();

@@ -73,6 +73,9 @@ pub struct SiloParams {
     pub sample_interval: u64,
     /// Worker threads of the step (needs the `parallel` feature; same results). Default: `1`.
     pub threads: usize,
+    /// Largest dt allowed, as a fraction of the critical step (0 < f ≤ 1). Default: `0.3`
+    /// ([`crate::sim::Guard::DEFAULT_DT_FRACTION`]).
+    pub max_dt_fraction: Real,
 }
 
 impl Default for SiloParams {
@@ -100,6 +103,7 @@ impl Default for SiloParams {
             samples: 10,
             sample_interval: 250,
             threads: 1,
+            max_dt_fraction: crate::sim::Guard::DEFAULT_DT_FRACTION,
         }
     }
 }
@@ -131,6 +135,7 @@ const KEYS: &[KeySpec] = &[
     KeySpec { name: "samples", unit: "", doc: "stress samples averaged (default 10)" },
     KeySpec { name: "sample_interval", unit: "", doc: "steps between samples (default 250)" },
     KeySpec { name: "threads", unit: "", doc: "worker threads, same results (default 1)" },
+    KeySpec { name: "max_dt_fraction", unit: "", doc: "largest dt as a fraction of the critical step (default 0.3)" },
 ];
 
 impl SceneParams for SiloParams {
@@ -168,6 +173,7 @@ impl SceneParams for SiloParams {
             "samples" => self.samples = parse_count(key, value)?,
             "sample_interval" => self.sample_interval = parse_count(key, value)?,
             "threads" => self.threads = parse_count(key, value)? as usize,
+            "max_dt_fraction" => self.max_dt_fraction = parse_real(key, value)?,
             _ => return Err(Self::unknown(key)),
         }
         Ok(())
@@ -208,6 +214,7 @@ impl SiloParams {
         check("width", self.width, self.width > 2.0 * d, &format!("> 2 grain diameters = {:.3e} m", 2.0 * d))?;
         check("top_pressure", self.top_pressure, self.top_pressure >= 0.0, "Q0 ≥ 0 Pa")?;
         check_positive("dt", self.dt, "s")?;
+        check("max_dt_fraction", self.max_dt_fraction, self.max_dt_fraction > 0.0 && self.max_dt_fraction <= 1.0, "0 < fraction ≤ 1")?;
         check_positive("skin", self.skin, "m")?;
         check("mobilize", self.mobilize, self.mobilize >= 0.0, "≥ 0 m")?;
         check_positive("mobilize_speed", self.mobilize_speed, "m/s")?;
@@ -240,23 +247,43 @@ impl SiloParams {
             skin: Some(self.skin),
             expected_max_speed: (self.pour_speed * self.pour_speed + 2.0 * 9.81 * self.drop_height).sqrt().max(1.0),
             threads: self.threads,
+            guard: crate::sim::Guard { max_dt_fraction: self.max_dt_fraction, ..Default::default() },
             ..Default::default()
         }
     }
 
     /// An empty box: floor and four side walls, all of the grains' material with friction μ_w
-    /// (as the anchors' decks set them up: walls get the grains' E and ν).
+    /// (as the anchors' decks set them up: walls get the grains' E and ν). Refused when `dt`
+    /// exceeds the allowed fraction of the critical step of the grains to be poured (at the pour's
+    /// impact speed), so that a run that cannot work stops before its first step.
     pub fn empty_world(&self) -> Result<World> {
         self.check()?;
         let mut walls = open_box(self.length, self.width, self.wall_friction);
         for w in &mut walls {
             w.material = Some(0);
         }
-        World::new(self.config(), vec![self.material.clone()], Default::default(), walls)
+        let world = World::new(self.config(), vec![self.material.clone()], Default::default(), walls)?;
+        world.check_grain_time_step(self.radius, 0, self.pour_speed)?;
+        Ok(world)
+    }
+
+    /// The critical step of this scene's grains in its box (s) and the criterion that binds, at
+    /// the pour's impact speed.
+    pub fn critical_step(&self) -> Result<(Real, &'static str)> {
+        let mut p = self.clone();
+        p.max_dt_fraction = 1.0;
+        p.dt = Real::MIN_POSITIVE;
+        let world = p.empty_world()?;
+        Ok(world.critical_step_for_grain(self.radius, 0, self.pour_speed).limit())
     }
 
     /// A world holding the grains of a packing (all of this scene's material; radii from the file).
     pub fn world_from_packing(&self, grains: &[(Vec3, Real)]) -> Result<World> {
+        self.world_from_packing_with(grains, self.config())
+    }
+
+    /// [`SiloParams::world_from_packing`] with other settings of the world.
+    pub fn world_from_packing_with(&self, grains: &[(Vec3, Real)], config: WorldConfig) -> Result<World> {
         self.check()?;
         let mut walls = open_box(self.length, self.width, self.wall_friction);
         for w in &mut walls {
@@ -266,7 +293,7 @@ impl SiloParams {
         for (x, r) in grains {
             particles.push(*x, Vec3::ZERO, Vec3::ZERO, *r, self.material.density, 0);
         }
-        World::new(self.config(), vec![self.material.clone()], particles, walls)
+        World::new(config, vec![self.material.clone()], particles, walls)
     }
 }
 

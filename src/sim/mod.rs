@@ -5,6 +5,7 @@ pub mod lanes;
 pub mod material;
 pub mod neighbor;
 pub mod particles;
+pub mod simd;
 #[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
 pub(crate) mod team;
 pub mod timers;
@@ -14,6 +15,7 @@ pub mod world;
 pub use contact::{ContactForce, contact_force};
 pub use material::{ContactModel, Damping, HistoryRotation, Material, PairParams, TangentialHistory, TangentialStiffness};
 pub use particles::Particles;
+pub use simd::{Simd, SimdPath};
 pub use timers::StageTimes;
 pub use walls::{Wall, open_box};
 pub use world::{CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, Skips, StepStats, World, WorldBuilder, WorldConfig};

@@ -19,12 +19,13 @@ use super::contact::{
     ContactForce, ContactTrace, LawParams, NoObserver, Observer, contact_arms, contact_force_observed, contact_law, hertz_energy,
 };
 #[cfg(target_arch = "x86_64")]
-use super::lanes::{A4, HwGathers, gathers_pay};
+use super::lanes::{A4, HwGathers};
 use super::lanes::{F4, Gather, Lane, LaneVec, Loads, Wide};
 use super::material::TangentialHistory;
 use super::material::{ContactModel, Material, PairParams};
 use super::neighbor::{Grid, PairList, build_wall_pairs};
 use super::particles::Particles;
+use super::simd::{Kernel, Simd, SimdPath};
 use super::timers::{StageTimes, Stopwatch};
 use super::walls::Wall;
 use crate::error::{Error, Result, check, check_positive};
@@ -41,17 +42,37 @@ pub struct Guard {
     pub max_overlap_ratio: Real,
     /// Largest initial overlap allowed at set-up, as a fraction of the smaller radius. Default: `0.05`.
     pub max_initial_overlap: Real,
-    /// Whether `dt` is checked against the critical step at set-up. Default: `true`. Switched off
-    /// only by stability tests that drive the integrator past its limit on purpose.
+    /// Whether `dt` is checked against the critical step (at set-up and whenever grains,
+    /// materials, walls or `dt` change). Default: `true`. Switched off only by stability tests
+    /// that drive the integrator past its limit on purpose.
     pub check_time_step: bool,
+    /// The largest `dt` allowed, as a fraction of the critical step ([`CriticalStep::limit`]).
+    /// Default: [`Guard::DEFAULT_DT_FRACTION`]. 1 allows any step below the limit itself (for
+    /// studies of the integrator's error, such as `grainlab tradeoff`).
+    pub max_dt_fraction: Real,
     /// A run stops when a grain travels more than this fraction of its radius in one step, since
     /// it could then pass through a contact unseen (tunnelling). Default: `0.5`.
     pub max_travel_ratio: Real,
 }
 
+impl Guard {
+    /// The default [`Guard::max_dt_fraction`]: 0.3 of the critical step, the largest fraction at
+    /// which `grainlab tradeoff`'s impact error (contact time, peak overlap, restitution) stays at
+    /// the level of the finest steps; past it the error grows steeply (the README's trade-off
+    /// section gives the figures). Common DEM practice is 0.1–0.3 × the Rayleigh step, which the
+    /// critical step never exceeds.
+    pub const DEFAULT_DT_FRACTION: Real = 0.3;
+}
+
 impl Default for Guard {
     fn default() -> Self {
-        Guard { max_overlap_ratio: 0.25, max_initial_overlap: 0.05, check_time_step: true, max_travel_ratio: 0.5 }
+        Guard {
+            max_overlap_ratio: 0.25,
+            max_initial_overlap: 0.05,
+            check_time_step: true,
+            max_dt_fraction: Guard::DEFAULT_DT_FRACTION,
+            max_travel_ratio: 0.5,
+        }
     }
 }
 
@@ -83,13 +104,15 @@ pub struct WorldConfig {
     /// Worker threads of the pair pass (> 1 needs the `parallel` feature; results are the same
     /// bits for every count). Default: `1`.
     pub threads: usize,
-    /// Whether the pair pass uses the processor's 256-bit vectors (AVX2, AVX-512VL) when it has them. The
-    /// results are the same bits either way (see [`super::lanes`]); off is for measuring what they
-    /// buy. Default: `true`.
-    pub wide_lanes: bool,
+    /// The vector lanes of the passes (see [`super::simd`]): `Auto` takes `GRAINLAB_SIMD` if set,
+    /// else the widest the processor has; the others force a path, and a path the processor
+    /// lacks is refused. The results are the same bits on every path; forcing one is for testing
+    /// and for measuring what the wide ones buy. Default: `Auto`.
+    pub simd: Simd,
     /// Whether the wide pair pass loads grain data by hardware gathers (`vgatherdpd`) or by one
-    /// load per lane; `None` measures which is faster on this processor, once per process (see
-    /// [`super::lanes::Gather`]). The results are the same bits either way. Default: `None`.
+    /// load per lane; `None` takes `GRAINLAB_GATHERS` if set, else measures which is faster on
+    /// this processor, once per process (see [`super::lanes::Gather`]). The results are the same
+    /// bits either way. Default: `None`.
     pub hardware_gathers: Option<bool>,
 }
 
@@ -107,7 +130,7 @@ impl Default for WorldConfig {
             timing: false,
             threads: 1,
             skips: Skips::default(),
-            wide_lanes: true,
+            simd: Simd::Auto,
             hardware_gathers: None,
         }
     }
@@ -459,6 +482,12 @@ impl World {
             "0 < ratio < 1",
         )?;
         check(
+            "guard.max_dt_fraction",
+            config.guard.max_dt_fraction,
+            config.guard.max_dt_fraction > 0.0 && config.guard.max_dt_fraction <= 1.0,
+            "0 < fraction ≤ 1",
+        )?;
+        check(
             "guard.max_initial_overlap",
             config.guard.max_initial_overlap,
             config.guard.max_initial_overlap >= 0.0 && config.guard.max_initial_overlap < 1.0,
@@ -532,7 +561,7 @@ impl World {
             },
             checkpoint: None,
             pending: None,
-            kernel: Kernel::of(&config),
+            kernel: Kernel::resolve(config.simd, config.hardware_gathers)?,
             timers: StageTimes::default(),
             par: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter {
                 name: "threads".into(),
@@ -544,13 +573,7 @@ impl World {
         };
         debug_assert_eq!(world.s.wall_ref.len(), n_walls);
         world.remix();
-        if world.config.guard.check_time_step && !world.s.particles.is_empty() {
-            let c = world.critical_step();
-            let (limit, criterion) = c.limit();
-            if world.config.dt >= limit {
-                return Err(Error::TimeStepTooLarge { dt: world.config.dt, critical: limit, criterion });
-            }
-        }
+        world.check_time_step(world.config.dt, None)?;
         world.check_container()?;
         world.rebuild();
         world.check_initial_overlaps()?;
@@ -609,28 +632,18 @@ impl World {
     pub fn skin(&self) -> Real {
         self.skin
     }
-    /// The vector lanes of the pair pass: "avx512vl" or "avx2" (four f64 lanes in 32 or 16
-    /// registers), or "baseline" (the target's own, e.g. SSE2 or wasm simd128).
+    /// The vector lanes of the passes: "avx512vl" or "avx2" (four f64 lanes in 32 or 16
+    /// registers), or "baseline" (the target's own, e.g. SSE2, NEON or wasm simd128).
     pub fn pair_lanes(&self) -> &'static str {
-        match self.kernel() {
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512vl { .. } => "avx512vl",
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 { .. } => "avx2",
-            Kernel::Baseline => "baseline",
-        }
+        self.kernel.path().lanes.name()
     }
     /// Whether the pair pass loads by hardware gathers (see [`WorldConfig::hardware_gathers`]).
     pub fn hardware_gathers(&self) -> bool {
-        match self.kernel() {
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512vl { gathers } | Kernel::Avx2 { gathers } => gathers,
-            Kernel::Baseline => false,
-        }
+        self.kernel.path().gathers
     }
-    /// The compilation of the passes that runs (see [`Kernel`]).
-    fn kernel(&self) -> Kernel {
-        self.kernel
+    /// The SIMD path the passes run (see [`super::simd`]).
+    pub fn simd_path(&self) -> SimdPath {
+        self.kernel.path()
     }
 
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
@@ -671,8 +684,15 @@ impl World {
         })
     }
 
-    /// The critical time step of this world (see [`CriticalStep`]).
+    /// The critical time step of this world (see [`CriticalStep`]); infinite limits when it has
+    /// no grains.
     pub fn critical_step(&self) -> CriticalStep {
+        self.critical_step_with(None)
+    }
+
+    /// The critical step with one more grain (material, radius, surface speed |v| + |ω| R), as
+    /// [`World::add_grain`] would make it.
+    fn critical_step_with(&self, extra: Option<(usize, Real, Real)>) -> CriticalStep {
         let p = &self.s.particles;
         let nm = self.materials.len();
         // Smallest grain of each material, and the fastest relative speed expected.
@@ -682,6 +702,10 @@ impl World {
             let m = p.material[i] as usize;
             r_min[m] = r_min[m].min(p.radius[i]);
             v_max = v_max.max(p.v[i].length() + p.omega[i].length() * p.radius[i]);
+        }
+        if let Some((m, r, speed)) = extra {
+            r_min[m] = r_min[m].min(r);
+            v_max = v_max.max(speed);
         }
         let v = self.config.expected_max_speed.max(2.0 * v_max);
         let mut rayleigh = f64::INFINITY;
@@ -743,38 +767,117 @@ impl World {
         CriticalStep { rayleigh, hertz, tangential, contact_time }
     }
 
+    /// The critical step of this world with one more grain of radius `radius` (m) and material
+    /// `material` moving at `speed` (m/s), as [`World::add_grain`] checks it.
+    pub fn critical_step_for_grain(&self, radius: Real, material: u32, speed: Real) -> CriticalStep {
+        self.critical_step_with(Some((material as usize, radius, speed)))
+    }
+
+    /// The check of [`World::add_grain`] without adding the grain: an error naming `dt` unless it
+    /// is within the allowed fraction of [`World::critical_step_for_grain`].
+    pub fn check_grain_time_step(&self, radius: Real, material: u32, speed: Real) -> Result<()> {
+        check("material", material as f64, (material as usize) < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
+        self.check_time_step(self.config.dt, Some((material as usize, radius, speed)))
+    }
+
+    /// An error unless `dt` is within [`Guard::max_dt_fraction`] of the critical step (of the
+    /// grains now, and `extra`, as in [`World::critical_step_with`]). Passes when the check is
+    /// off or there are no grains.
+    fn check_time_step(&self, dt: Real, extra: Option<(usize, Real, Real)>) -> Result<()> {
+        if !self.config.guard.check_time_step || (self.s.particles.is_empty() && extra.is_none()) {
+            return Ok(());
+        }
+        let (critical, criterion) = self.critical_step_with(extra).limit();
+        let fraction = self.config.guard.max_dt_fraction;
+        // A NaN quotient (a degenerate material) is refused too.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        if !(dt <= fraction * critical) {
+            return Err(Error::TimeStepTooLarge { dt, critical, criterion, fraction });
+        }
+        Ok(())
+    }
+
     // ----- live changes (the app's panel, scene controllers) -----
 
-    /// Replaces material `k` (all its grains change at the next step).
+    /// Replaces material `k` (all its grains change at the next step). Refused, and nothing
+    /// changed, when the time step exceeds the allowed fraction of the new critical step.
     pub fn set_material(&mut self, k: usize, m: Material) -> Result<()> {
         check("material", k as f64, k < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
         m.validate("")?;
-        self.materials[k] = m;
+        let old = std::mem::replace(&mut self.materials[k], m);
         self.remix();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            self.materials[k] = old;
+            self.remix();
+            return Err(e);
+        }
+        // The grains keep their masses: a new density takes effect for grains added later.
+        self.frictionless_springs_relaxed();
         self.take_checkpoint();
         Ok(())
     }
 
-    /// Sets the grain–grain friction μ_g of every material.
+    /// Sets the grain–grain friction μ_g of every material (refused as [`World::set_material`]).
     pub fn set_grain_friction(&mut self, mu: Real) -> Result<()> {
         check("friction", mu, mu >= 0.0, "μ ≥ 0")?;
+        let old: Vec<Real> = self.materials.iter().map(|m| m.friction).collect();
         for m in &mut self.materials {
             m.friction = mu;
         }
         self.remix();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            for (m, f) in self.materials.iter_mut().zip(old) {
+                m.friction = f;
+            }
+            self.remix();
+            return Err(e);
+        }
+        self.frictionless_springs_relaxed();
         self.take_checkpoint();
         Ok(())
     }
 
-    /// Sets the friction μ_w of every wall.
+    /// Sets the friction μ_w of every wall (refused as [`World::set_material`]).
     pub fn set_wall_friction(&mut self, mu: Real) -> Result<()> {
         check("wall_friction", mu, mu >= 0.0, "μ_w ≥ 0")?;
+        let old: Vec<Real> = self.s.walls.iter().map(|w| w.friction).collect();
         for w in &mut self.s.walls {
             w.friction = mu;
         }
         self.remix();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            for (w, f) in self.s.walls.iter_mut().zip(old) {
+                w.friction = f;
+            }
+            self.remix();
+            return Err(e);
+        }
+        self.frictionless_springs_relaxed();
         self.take_checkpoint();
         Ok(())
+    }
+
+    /// Drops the tangential springs of every contact whose pair type now has no friction. The
+    /// pass skips the tangential part of such contacts and leaves their history as it was, so a
+    /// spring loaded before μ was set to zero would otherwise act, up to μ f_n, in the first step
+    /// after μ is raised again. With μ = 0 the Coulomb cap holds the spring at zero anyway.
+    fn frictionless_springs_relaxed(&mut self) {
+        let nm = self.materials.len();
+        let material = &self.s.particles.material;
+        let pairs = &mut self.s.pairs;
+        for k in 0..pairs.len() {
+            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+            if self.pair_params[material[i] as usize * nm + material[j] as usize].friction == 0.0 {
+                pairs.hist[k] = Vec3::ZERO;
+            }
+        }
+        let wp = &mut self.s.wall_pairs;
+        for k in 0..wp.len() {
+            let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
+            if self.wall_params[w * nm + material[i] as usize].friction == 0.0 {
+                wp.hist[k] = Vec3::ZERO;
+            }
+        }
     }
 
     fn check_wall(&self, w: usize) -> Result<()> {
@@ -813,8 +916,14 @@ impl World {
         }
         self.s.wall_ref.push(wall.point);
         self.s.walls.push(wall);
-        self.s.needs_rebuild = true;
         self.remix();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            self.s.walls.pop();
+            self.s.wall_ref.pop();
+            self.remix();
+            return Err(e);
+        }
+        self.s.needs_rebuild = true;
         self.compute_forces()?;
         self.take_checkpoint();
         Ok(w)
@@ -823,12 +932,7 @@ impl World {
     /// Sets the time step (s), checked against the critical step.
     pub fn set_dt(&mut self, dt: Real) -> Result<()> {
         check_positive("dt", dt, "s")?;
-        if self.config.guard.check_time_step && !self.s.particles.is_empty() {
-            let (limit, criterion) = self.critical_step().limit();
-            if dt >= limit {
-                return Err(Error::TimeStepTooLarge { dt, critical: limit, criterion });
-            }
-        }
+        self.check_time_step(dt, None)?;
         self.config.dt = dt;
         self.take_checkpoint();
         Ok(())
@@ -901,6 +1005,8 @@ impl World {
                 }
             }
         }
+        check(&format!("grain[{n}].state"), x.length() + v.length() + omega.length(), true, "finite position and velocities")?;
+        self.check_time_step(self.config.dt, Some((material as usize, radius, v.length() + omega.length() * radius)))?;
         let density = self.materials[material as usize].density;
         self.s.particles.push(x, v, omega, radius, density, material);
         // A grain unlike the others ends the uniform-grain skip at once, so that no stage takes
@@ -2455,63 +2561,6 @@ fn prefetch<T>(p: *const T) {
 /// Pairs handled per round of a block pass (the touching ones are evaluated four at a time).
 const CHUNK: usize = 64;
 
-/// Which compilation of [`block_pass_lanes`] and [`wall_pass_lanes`] runs, chosen from the
-/// processor (the feature checks are cached by the standard library, the gathers' measurement
-/// by [`gathers_pay`]). Every kernel gives the same bits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Kernel {
-    /// Four lanes in 256-bit registers, of which AVX-512 VL gives 32 instead of 16, so fewer of
-    /// the pair law's inputs wait on the stack. (Measured: eight 512-bit lanes were slower here;
-    /// the gathers cost more than the wider math.) `gathers`: whether grain data are loaded by
-    /// [`HwGathers`] or by [`Loads`].
-    #[cfg(target_arch = "x86_64")]
-    Avx512vl { gathers: bool },
-    /// Four lanes in AVX2's 16 registers.
-    #[cfg(target_arch = "x86_64")]
-    Avx2 { gathers: bool },
-    /// The target's own vectors (SSE2, wasm simd128): [`F4`], loading by [`Loads`].
-    Baseline,
-}
-
-impl Kernel {
-    /// The kernel for `config`'s choices.
-    fn of(config: &WorldConfig) -> Kernel {
-        Kernel::for_cpu(config.wide_lanes, config.hardware_gathers)
-    }
-    /// The widest lanes the processor has (if `wide`), with hardware gathers if `gathers` says
-    /// so or, when it is `None`, if they measured faster here.
-    fn for_cpu(wide: bool, gathers: Option<bool>) -> Kernel {
-        #[cfg(target_arch = "x86_64")]
-        if wide {
-            let gathers = || gathers.unwrap_or_else(gathers_pay);
-            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
-                return Kernel::Avx512vl { gathers: gathers() };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Kernel::Avx2 { gathers: gathers() };
-            }
-        }
-        let _ = (wide, gathers);
-        Kernel::Baseline
-    }
-
-    /// Every kernel this processor runs.
-    #[cfg(test)]
-    fn all() -> Vec<Kernel> {
-        let mut all = vec![Kernel::Baseline];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                all.extend([Kernel::Avx2 { gathers: false }, Kernel::Avx2 { gathers: true }]);
-            }
-            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
-                all.extend([Kernel::Avx512vl { gathers: false }, Kernel::Avx512vl { gathers: true }]);
-            }
-        }
-        all
-    }
-}
-
 /// Grains per chunk of a [`range_pass`] (a multiple of [`WALL_BLOCK`]): few enough that a chunk's
 /// grains are still in cache when its wall contacts and its integration run.
 const PASS_CHUNK: usize = 512;
@@ -3708,8 +3757,11 @@ mod tests {
                     .find(|&k| a.get(k).map(bits) != b.get(k).map(bits))
                     .map(|k| (k, a.get(k).copied(), b.get(k).copied()))
             };
+            // Every kernel this processor runs (the baseline always; the others are forced in
+            // turn, whatever `GRAINLAB_SIMD` says).
             let kernels = Kernel::all();
-            assert!(kernels.len() >= 1 + 4 * cfg!(target_arch = "x86_64") as usize, "{kernels:?}");
+            assert_eq!(kernels[0], Kernel::Baseline);
+            println!("lane passes checked on: {}", kernels.iter().map(|k| k.path().to_string()).collect::<Vec<_>>().join(", "));
             // Each kernel three ways: the compilation for pairs inside, the general one, and the
             // list split between them at its middle; each with the radii and masses loaded and taken
             // as the grains' common ones.

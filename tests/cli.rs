@@ -1,0 +1,66 @@
+//! The command line as a user meets it: set-ups that cannot work are refused before the first
+//! step, with an error that names the parameter, its value and the valid range.
+#![cfg(all(feature = "cli", not(target_arch = "wasm32")))]
+
+use std::process::Command;
+
+/// Runs the binary; returns (exit code, stdout, stderr).
+fn grainlab(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_grainlab")).args(args).output().expect("the binary runs");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("grainlab-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Grains far stiffer than the step allows, and a step far above the critical one: both are
+/// refused at once (no summary written), with dt, its value, the critical step and the allowed
+/// fraction in the message. The critical step is checked against the Rayleigh step of the grains
+/// (the limit can only be shorter).
+#[test]
+fn silo_with_a_step_beyond_the_critical_one_is_refused_before_stepping() {
+    for (set, dt) in [("youngs_modulus=1e12", "4.0000e-6"), ("dt=1e-3", "1.0000e-3")] {
+        let out = scratch(&set[..2]);
+        let o = out.to_str().unwrap();
+        let (code, _, err) = grainlab(&["run", "silo", "--set", set, "--set", "count=200", "--out", o]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.starts_with("error: invalid parameter `dt` = "), "{err}");
+        assert!(err.contains(dt) && err.contains("0.3 × the critical step") && err.contains("limit"), "{err}");
+        assert!(!out.join("summary.json").exists(), "a refused run writes no summary");
+        // The critical step in the message is at most the Rayleigh step π R √(ρ/G)/(0.1631ν + 0.8766).
+        let e: f64 = if set.starts_with("young") { 1e12 } else { 1e7 };
+        let rayleigh = std::f64::consts::PI * 1e-3 * (2500.0 / (e / 2.6)).sqrt() / (0.1631 * 0.3 + 0.8766);
+        let critical: f64 = err.split("critical step ").nth(1).and_then(|t| t.split(' ').next()).unwrap().parse().unwrap();
+        assert!(critical <= rayleigh * (1.0 + 1e-4), "{critical} vs Rayleigh {rayleigh}");
+    }
+}
+
+/// A scene file's syntax error says where it is, like every other error.
+#[test]
+fn scene_file_errors_give_line_and_column() {
+    let dir = scratch("toml");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("dup.toml");
+    std::fs::write(&file, "scene = \"silo\"\ncount = 200\ncount = 300\n").unwrap();
+    let (code, _, err) = grainlab(&["run", file.to_str().unwrap(), "--out", dir.join("o").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.starts_with("error: scene file ") && err.contains("line 3, column 1") && err.contains("`count`"), "{err}");
+    assert!(err.contains("duplicate key"), "{err}");
+}
+
+/// A SIMD path forced by the environment that does not exist is refused with the variable's name
+/// and the valid names.
+#[test]
+fn unknown_simd_path_in_the_environment_is_refused() {
+    let out = Command::new(env!("CARGO_BIN_EXE_grainlab"))
+        .args(["run", "impact", "--out", scratch("simd").to_str().unwrap()])
+        .env("GRAINLAB_SIMD", "sse9")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error: invalid parameter `GRAINLAB_SIMD` = \"sse9\"") && err.contains("avx512vl"), "{err}");
+}
