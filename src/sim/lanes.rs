@@ -536,13 +536,6 @@ impl V4 {
     pub fn get(&self, l: usize) -> Vec3 {
         Vec3::new(self.x.0[l], self.y.0[l], self.z.0[l])
     }
-    /// Sets lane `l`.
-    #[inline(always)]
-    pub fn set(&mut self, l: usize, v: Vec3) {
-        self.x.0[l] = v.x;
-        self.y.0[l] = v.y;
-        self.z.0[l] = v.z;
-    }
 }
 
 lane_vec!(V4, F4, M4);
@@ -577,7 +570,7 @@ mod tests {
 }
 
 #[cfg(target_arch = "x86_64")]
-pub use avx::{A4, HwGathers, VA4, hw_gathers_faster};
+pub use avx::{A4, HwGathers, hw_gathers_faster};
 
 /// Four lanes in one 256-bit AVX register. Every operation is an `#[inline(always)]` wrapper of an
 /// AVX intrinsic, so it must only run inside a function compiled with AVX enabled

@@ -1,24 +1,28 @@
 //! The DEM core: no UI, no files, no threads required; builds for `wasm32-unknown-unknown`.
 
 pub mod contact;
-pub mod lanes;
+pub(crate) mod integrate;
+pub(crate) mod lanes;
 pub mod material;
 pub mod neighbor;
+pub(crate) mod parallel;
 pub mod particles;
+pub(crate) mod pass;
 pub mod simd;
-#[cfg(all(feature = "parallel", not(target_arch = "wasm32")))]
-pub(crate) mod team;
 pub mod timers;
 pub mod walls;
 pub mod world;
 
 pub use contact::{ContactForce, contact_force};
 pub use material::{ContactModel, Damping, HistoryRotation, Material, PairParams, TangentialHistory, TangentialStiffness};
+pub use parallel::MAX_THREADS;
 pub use particles::Particles;
 pub use simd::{Simd, SimdPath};
 pub use timers::StageTimes;
 pub use walls::{Wall, open_box};
-pub use world::{CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, Skips, StepStats, World, WorldBuilder, WorldConfig};
+pub use world::{
+    CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, STANDARD_GRAVITY, Skips, StepStats, World, WorldBuilder, WorldConfig,
+};
 
 #[doc(hidden)]
 pub use material::damping_beta as damping_beta_for_tests;

@@ -216,6 +216,34 @@ impl Kernel {
     }
 }
 
+/// Compiles the function `$body` for AVX2 as `$name` (the caller checks for AVX2 at run time
+/// through [`Kernel`]): the same operations, no fused multiply–add, so the same bits.
+macro_rules! avx2 {
+    ($name:ident, $body:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn $name($($arg: $ty),*) -> $ret {
+            $body($($arg),*)
+        }
+    };
+}
+pub(crate) use avx2;
+
+/// Compiles the lane function `$lanes` over [`A4`](super::lanes::A4) as `$name`, with the target
+/// features `$features` (the caller checks them at run time through [`Kernel`]).
+macro_rules! wide {
+    ($name:ident, $features:literal, $lanes:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        #[allow(clippy::too_many_arguments, unused_unsafe)]
+        unsafe fn $name($($arg: $ty),*) -> $ret {
+            // SAFETY: the caller's contract is that of `$lanes`.
+            unsafe { $lanes::<crate::sim::lanes::A4>($($arg),*) }
+        }
+    };
+}
+pub(crate) use wide;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,266 @@
+//! Live changes between steps (the app's panel, scene controllers): materials, friction, walls,
+//! dt, gravity, force recording, grains poured in. Each is checked like the set-up, and a change
+//! that would break the time step is refused with nothing changed.
+
+use super::World;
+use super::config::check_grain_count;
+use crate::error::{Error, Result, check, check_positive};
+use crate::math::{Real, Vec3};
+use crate::sim::material::{Material, PairParams};
+use crate::sim::walls::Wall;
+
+impl World {
+    /// Replaces material `k` (all its grains change at the next step). Refused, and nothing
+    /// changed, when the time step exceeds the allowed fraction of the new critical step.
+    pub fn set_material(&mut self, k: usize, m: Material) -> Result<()> {
+        check("material", k as f64, k < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
+        m.validate("")?;
+        let old = std::mem::replace(&mut self.materials[k], m);
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            self.materials[k] = old;
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        // The grains keep their masses: a new density takes effect for grains added later.
+        self.frictionless_springs_relaxed();
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the grain–grain friction μ_g of every material (refused as [`World::set_material`]).
+    pub fn set_grain_friction(&mut self, mu: Real) -> Result<()> {
+        check("friction", mu, mu >= 0.0, "μ ≥ 0")?;
+        let old: Vec<Real> = self.materials.iter().map(|m| m.friction).collect();
+        for m in &mut self.materials {
+            m.friction = mu;
+        }
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            for (m, f) in self.materials.iter_mut().zip(old) {
+                m.friction = f;
+            }
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.frictionless_springs_relaxed();
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the friction μ_w of every wall (refused as [`World::set_material`]).
+    pub fn set_wall_friction(&mut self, mu: Real) -> Result<()> {
+        check("wall_friction", mu, mu >= 0.0, "μ_w ≥ 0")?;
+        let old: Vec<Real> = self.state.walls.iter().map(|w| w.friction).collect();
+        for w in &mut self.state.walls {
+            w.friction = mu;
+        }
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            for (w, f) in self.state.walls.iter_mut().zip(old) {
+                w.friction = f;
+            }
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.frictionless_springs_relaxed();
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Drops the tangential springs of every contact whose pair type now has no friction. The
+    /// pass skips the tangential part of such contacts and leaves their history as it was, so a
+    /// spring loaded before μ was set to zero would otherwise act, up to μ f_n, in the first step
+    /// after μ is raised again. With μ = 0 the Coulomb cap holds the spring at zero anyway.
+    pub(in crate::sim) fn frictionless_springs_relaxed(&mut self) {
+        let n_materials = self.materials.len();
+        let material = &self.state.particles.material;
+        let pairs = &mut self.state.pairs;
+        for k in 0..pairs.len() {
+            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+            if self.pair_params[material[i] as usize * n_materials + material[j] as usize].friction == 0.0 {
+                pairs.hist[k] = Vec3::ZERO;
+            }
+        }
+        let wp = &mut self.state.wall_pairs;
+        for k in 0..wp.len() {
+            let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
+            if self.wall_params[w * n_materials + material[i] as usize].friction == 0.0 {
+                wp.hist[k] = Vec3::ZERO;
+            }
+        }
+    }
+
+    pub(in crate::sim) fn check_wall(&self, w: usize) -> Result<()> {
+        check("wall", w as f64, w < self.state.walls.len(), &format!("0 ≤ index < {}", self.state.walls.len()))
+    }
+
+    /// Sets the velocity of wall `w` (m/s); it moves from the next step on.
+    pub fn set_wall_velocity(&mut self, w: usize, v: Vec3) -> Result<()> {
+        self.check_wall(w)?;
+        check("wall velocity", v.length(), v.is_finite(), "finite (m/s)")?;
+        self.state.walls[w].velocity = v;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Moves wall `w` to pass through `point` (m) at once.
+    pub fn set_wall_point(&mut self, w: usize, point: Vec3) -> Result<()> {
+        self.check_wall(w)?;
+        check("wall point", point.length(), point.is_finite(), "finite (m)")?;
+        self.state.walls[w].point = point;
+        self.state.needs_rebuild = true;
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Adds a wall (a lid, an intruder's face) and returns its index. Grains must lie on its side.
+    pub fn add_wall(&mut self, wall: Wall) -> Result<usize> {
+        let w = self.state.walls.len();
+        wall.validate(w, self.materials.len())?;
+        for i in 0..self.state.particles.len() {
+            let d = wall.distance(self.state.particles.x[i]);
+            if d < 0.0 {
+                return Err(Error::OutsideContainer { grain: i, wall: w, distance: d });
+            }
+        }
+        self.state.wall_ref.push(wall.point);
+        self.state.walls.push(wall);
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            self.state.walls.pop();
+            self.state.wall_ref.pop();
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.state.needs_rebuild = true;
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(w)
+    }
+
+    /// Sets the time step (s), checked against the critical step.
+    pub fn set_dt(&mut self, dt: Real) -> Result<()> {
+        check_positive("dt", dt, "s")?;
+        self.check_time_step(dt, None)?;
+        self.config.dt = dt;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets gravity (m/s²).
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.config.gravity = g;
+        self.take_checkpoint();
+    }
+
+    /// Switches per-contact force recording on or off (takes effect now).
+    pub fn set_record_forces(&mut self, on: bool) {
+        self.config.record_forces = on;
+        self.state.pairs.ensure_recording(on);
+        self.state.wall_pairs.ensure_recording(on);
+        if on {
+            // Fill the records for the current state without advancing any history.
+            let saved = (
+                self.state.pairs.hist.clone(),
+                self.state.wall_pairs.hist.clone(),
+                self.state.particles.force.clone(),
+                self.state.particles.torque.clone(),
+                self.state.stats,
+            );
+            let _ = self.forces_pass(0.0, false, false);
+            self.state.pairs.hist = saved.0;
+            self.state.wall_pairs.hist = saved.1;
+            self.state.particles.force = saved.2;
+            self.state.particles.torque = saved.3;
+            self.state.stats = saved.4;
+        }
+    }
+
+    /// Switches stage timing on or off.
+    pub fn set_timing(&mut self, on: bool) {
+        self.config.timing = on;
+    }
+
+    /// Adds a grain (pouring). Checked like the grains at set-up: no overlap beyond the allowed
+    /// fraction, inside every wall.
+    pub fn add_grain(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, material: u32) -> Result<usize> {
+        let n = self.state.particles.len();
+        check_grain_count(n + 1)?;
+        check_positive(&format!("grain[{n}].radius"), radius, "m")?;
+        check(
+            &format!("grain[{n}].material"),
+            material as f64,
+            (material as usize) < self.materials.len(),
+            &format!("0 ≤ index < {}", self.materials.len()),
+        )?;
+        for (w, wall) in self.state.walls.iter().enumerate() {
+            let d = wall.distance(x);
+            if d < (1.0 - self.config.guard.max_initial_overlap) * radius {
+                return Err(Error::OutsideContainer { grain: n, wall: w, distance: d });
+            }
+        }
+        let p = &self.state.particles;
+        for j in 0..n {
+            let cut = radius + p.radius[j];
+            let d2 = (p.x[j] - x).length_squared();
+            if d2 < cut * cut {
+                let ratio = (cut - d2.sqrt()) / radius.min(p.radius[j]);
+                if ratio > self.config.guard.max_initial_overlap {
+                    return Err(Error::InitialOverlap {
+                        what: format!("grains {j} and {n}"),
+                        ratio,
+                        limit: self.config.guard.max_initial_overlap,
+                    });
+                }
+            }
+        }
+        check(&format!("grain[{n}].state"), x.length() + v.length() + omega.length(), true, "finite position and velocities")?;
+        self.check_time_step(self.config.dt, Some((material as usize, radius, v.length() + omega.length() * radius)))?;
+        let density = self.materials[material as usize].density;
+        self.state.particles.push(x, v, omega, radius, density, material);
+        // A grain unlike the others ends the uniform-grain skip at once, so that no stage takes
+        // the old constants for it before the next rebuild (which derives them from all grains).
+        let im = self.state.particles.inv_mass[n];
+        if self.uniform.is_some_and(|(r, m)| r.to_bits() != radius.to_bits() || m.to_bits() != im.to_bits()) {
+            self.uniform = None;
+        }
+        if let Some(l) = &mut self.state.ledger {
+            // The new grain brings its kinetic and potential energy into the books.
+            let p = &self.state.particles;
+            let (m, inertia) = (1.0 / p.inv_mass[n], 1.0 / p.inv_inertia[n]);
+            l.kinetic_in += 0.5 * m * v.length_squared() + 0.5 * inertia * omega.length_squared();
+            l.potential_in += -m * self.config.gravity.dot(x);
+        }
+        crate::sim::push_slack(&mut self.state.x_ref, x.as_vec3());
+        self.state.needs_rebuild = true;
+        self.mix_pair_tables();
+        self.take_checkpoint();
+        Ok(n)
+    }
+
+    /// Re-mixes the pair tables after a material or friction change.
+    pub(in crate::sim) fn mix_pair_tables(&mut self) {
+        let n_materials = self.materials.len();
+        let model = self.config.model;
+        self.pair_params.clear();
+        for a in 0..n_materials {
+            for b in 0..n_materials {
+                let (ma, mb) = (&self.materials[a], &self.materials[b]);
+                self.pair_params.push(PairParams::mix(ma, Some(mb), ma.friction.min(mb.friction), &model));
+            }
+        }
+        self.wall_params.clear();
+        for wall in &self.state.walls {
+            for a in 0..n_materials {
+                let wm = wall.material.map(|k| &self.materials[k as usize]);
+                self.wall_params.push(PairParams::mix(&self.materials[a], wm, wall.friction, &model));
+            }
+        }
+        let used: Vec<bool> = (0..n_materials).map(|m| self.state.particles.material.contains(&(m as u32))).collect();
+        self.tangential = (0..n_materials).any(|m| used[m] && self.materials[m].friction > 0.0)
+            || self.state.walls.iter().any(|w| w.friction > 0.0)
+            || !self.config.skips.frictionless_tangential;
+    }
+}

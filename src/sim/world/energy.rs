@@ -1,0 +1,358 @@
+//! The energy ledger: the work of gravity and moving walls against the energy stored and what each
+//! dissipative part of the contact law took out, booked against the integrator's velocities.
+
+use super::World;
+use crate::math::{Real, Vec3};
+use crate::sim::contact::{ContactTrace, Observer, contact_arms, hertz_energy};
+use crate::sim::material::TangentialHistory;
+use crate::sim::particles::Particles;
+use crate::sim::pass::pair_law::{eval_pair_observed, pair_contact_velocity};
+use crate::sim::pass::wall_pass::eval_wall;
+use crate::sim::pass::{PREFETCH_MIN_GRAINS, PassConstants, PassGrains};
+
+/// The energy ledger of a world (J), kept from the moment it is switched on
+/// ([`World::set_energy_ledger`]): what came in (the mechanical energy then, and that of grains
+/// added since), the work of moving walls, and what each dissipative part of the contact law took
+/// out. [`World::energy_balance`] closes the books. Each term is integrated over the step with the
+/// velocities the contact law saw (v at the half step).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnergyLedger {
+    /// Kinetic energy (translation + rotation) at switch-on plus that of grains added since (J).
+    pub kinetic_in: Real,
+    /// Gravitational potential energy at switch-on plus that of grains added since (J).
+    pub potential_in: Real,
+    /// Elastic energy (normal and tangential springs) at switch-on (J).
+    pub elastic_in: Real,
+    /// Work done on the grains by moving walls, Σ f·v_wall Δt (J).
+    pub wall_work: Real,
+    /// Dissipated by the normal dashpot, Σ (f_el − f_n) u_n Δt = Σ γ_n u_n² Δt (J).
+    pub normal_damping: Real,
+    /// Dissipated in sticking tangential contacts: the work −f_t·u_t Δt the grains put in, less
+    /// the change of spring energy ½ k_t |δ_t|² (J): the dashpot's γ_t |u_t|² Δt, plus the
+    /// explicit spring update's ½ k_t |u_t Δt|² (positive, O(Δt²)).
+    pub tangential_damping: Real,
+    /// Dissipated in sliding contacts (Coulomb or Orowan cap active), booked the same way: the
+    /// friction work μ f_n |u_slip| Δt with the dashpot's share (J).
+    pub slip: Real,
+    /// Spring energy removed when the history is turned onto the new tangent plane,
+    /// Σ ½ k_t (|δ_old|² − |δ_projected|²) (J; zero with `history = rescale`).
+    pub rotation: Real,
+    /// Energy stored in the tangential springs now, Σ ½ k_t |δ_t|² (J).
+    pub tangential_elastic: Real,
+    /// Energy the tangential springs gained without work (J): with Mindlin's k_t = 8 G* a the
+    /// spring energy ½ k_t |δ_t|² changes as the overlap (so k_t) changes at fixed δ_t, and is lost
+    /// when a contact opens with δ_t ≠ 0. k_t(δ_n) is not a potential, so this is the model's own
+    /// source term (zero with a constant k_t); it closes the books and is reported apart.
+    pub stiffness_work: Real,
+    pub(crate) pair_hist: Vec<Vec3>,
+    pub(crate) wall_hist: Vec<Vec3>,
+    pub(crate) pending: Vec<PendingWork>,
+}
+
+/// The books closed: work in against energy now plus dissipated (J). With a constant k_t the
+/// residual is time-discretisation error only; with Mindlin's k_t(δ_n) the springs also do work as
+/// their stiffness changes, which is not a dissipation and lands in the residual.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyBalance {
+    /// Work done by gravity since switch-on, potential_in − potential now (J).
+    pub gravity_work: Real,
+    /// Work done by moving walls (J).
+    pub wall_work: Real,
+    /// Energy the tangential springs gained without work, [`EnergyLedger::stiffness_work`] (J).
+    pub stiffness_work: Real,
+    /// Kinetic energy now minus kinetic_in (J).
+    pub kinetic_change: Real,
+    /// Elastic energy now minus elastic_in (J).
+    pub elastic_change: Real,
+    /// All dissipation: normal + tangential dashpots + slip + history rotation (J).
+    pub dissipated: Real,
+    /// gravity_work + wall_work + stiffness_work − kinetic_change − elastic_change − dissipated (J).
+    pub residual: Real,
+}
+
+impl EnergyBalance {
+    /// |residual| / (|gravity work| + |wall work|).
+    pub fn relative_residual(&self) -> Real {
+        self.residual.abs() / (self.gravity_work.abs() + self.wall_work.abs()).max(Real::MIN_POSITIVE)
+    }
+}
+
+/// A contact force of step n+1, booked against the velocities over the two half-kicks that apply
+/// it (v_{n+1/2} → v_{n+1}, then v_{n+1} → v_{n+3/2}). The work of an impulse J on a velocity that
+/// goes from v to v' is J·(v + v')/2, so these books follow the integrator exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct PendingWork {
+    /// Grain i, and grain j (`wall` false) or the wall's index.
+    pub(crate) i: u32,
+    pub(crate) j: u32,
+    pub(crate) wall: bool,
+    pub(crate) sliding: bool,
+    /// Contact geometry at x_{n+1}: normal, arms d_i and d_j (for a wall d_j = 0), wall velocity.
+    pub(crate) n: Vec3,
+    pub(crate) di: Real,
+    pub(crate) dj: Real,
+    pub(crate) v_wall: Vec3,
+    /// Dashpot part of the normal force, f_n − f_el (N, along n).
+    pub(crate) f_d: Real,
+    /// Tangential force on i (N).
+    pub(crate) f_t: Vec3,
+    /// Total force on i (N).
+    pub(crate) force: Vec3,
+    /// Relative contact velocity at the start of the next half-kick (m/s).
+    pub(crate) u: Vec3,
+}
+
+impl PendingWork {
+    /// Relative velocity of i's surface against j's at the contact, with the stored geometry.
+    pub(in crate::sim) fn velocity(&self, p: &Particles) -> Vec3 {
+        let i = self.i as usize;
+        if self.wall {
+            p.v[i] - self.v_wall - self.di * p.omega[i].cross(self.n)
+        } else {
+            let j = self.j as usize;
+            pair_contact_velocity(p.v[i], p.omega[i], self.di, p.v[j], p.omega[j], self.dj, self.n)
+        }
+    }
+
+    /// Books the half-kick that took the contact velocity from `self.u` to `u`.
+    pub(in crate::sim) fn book(&mut self, l: &mut EnergyLedger, u: Vec3, half_dt: Real) {
+        let avg = 0.5 * (self.u + u);
+        let u_n = avg.dot(self.n);
+        l.normal_damping -= self.f_d * u_n * half_dt;
+        let into_tangential = -self.f_t.dot(avg - u_n * self.n) * half_dt;
+        if self.sliding {
+            l.slip += into_tangential;
+        } else {
+            l.tangential_damping += into_tangential;
+        }
+        l.wall_work += self.force.dot(self.v_wall) * half_dt;
+        self.u = u;
+    }
+}
+
+/// Collects one step's contact traces: books the springs now, keeps the forces for
+/// [`World::audit_finish`].
+pub(crate) struct Audit<'a> {
+    pub(crate) ledger: &'a mut EnergyLedger,
+    pub(crate) incremental: bool,
+    pub(crate) last: Option<(Real, Vec3, bool)>,
+    /// Σ (e(end) − e(old)) of this step, every spring energy at this step's k_t.
+    pub(crate) spring_change: Real,
+}
+
+impl Observer for Audit<'_> {
+    const ACTIVE: bool = true;
+    fn observe(&mut self, t: &ContactTrace, tangential: bool) {
+        self.last = Some((t.f_n - t.f_el, t.f_t, t.sliding));
+        if !tangential {
+            return;
+        }
+        let l = &mut *self.ledger;
+        // Spring energy of a history h: ½ k_t |δ|² (displacement) or |f|²/(2 k_t) (force).
+        let e = |h: Vec3| {
+            if self.incremental { 0.5 * h.length_squared() / t.k_t.max(Real::MIN_POSITIVE) } else { 0.5 * t.k_t * h.length_squared() }
+        };
+        // What the grains put into the tangential contact (−f_t·u Δt, booked by audit_finish),
+        // less what its spring kept (after the turn onto the new plane, booked apart), is
+        // dissipated: by the dashpot while the contact sticks, by Coulomb slip while it slides.
+        let kept = e(t.end) - e(t.rotated);
+        if t.sliding {
+            l.slip -= kept;
+        } else {
+            l.tangential_damping -= kept;
+        }
+        l.rotation += e(t.old) - e(t.rotated);
+        l.tangential_elastic += e(t.end);
+        self.spring_change += e(t.end) - e(t.old);
+    }
+}
+
+impl World {
+    /// Switches the energy ledger on (from the current state) or off. Off by default: it re-runs
+    /// the contact law once more per contact and step.
+    pub fn set_energy_ledger(&mut self, on: bool) {
+        self.state.ledger = None;
+        if !on {
+            return;
+        }
+        let mut l = EnergyLedger::default();
+        l.pair_hist.clone_from(&self.state.pairs.hist);
+        l.wall_hist.clone_from(&self.state.wall_pairs.hist);
+        self.state.ledger = Some(Box::new(l));
+        // The tangential spring energy now: the law evaluated with Δt = 0 on copies of the histories.
+        self.audit(0.0);
+        let tangential = self.state.ledger.as_ref().map_or(0.0, |l| l.tangential_elastic);
+        let (kinetic_in, potential_in, hertz) = (self.state.particles.kinetic_energy(), self.potential_energy(), self.elastic_energy());
+        self.state.ledger = Some(Box::new(EnergyLedger {
+            kinetic_in,
+            potential_in,
+            elastic_in: hertz + tangential,
+            tangential_elastic: tangential,
+            ..Default::default()
+        }));
+    }
+
+    /// The energy ledger, when on.
+    pub fn energy_ledger(&self) -> Option<&EnergyLedger> {
+        self.state.ledger.as_deref()
+    }
+
+    /// Closes the books of the ledger (None when it is off).
+    pub fn energy_balance(&self) -> Option<EnergyBalance> {
+        let l = self.state.ledger.as_deref()?;
+        let gravity_work = l.potential_in - self.potential_energy();
+        let kinetic_change = self.state.particles.kinetic_energy() - l.kinetic_in;
+        let elastic_change = self.elastic_energy() + l.tangential_elastic - l.elastic_in;
+        let dissipated = l.normal_damping + l.tangential_damping + l.slip + l.rotation;
+        Some(EnergyBalance {
+            gravity_work,
+            wall_work: l.wall_work,
+            stiffness_work: l.stiffness_work,
+            kinetic_change,
+            elastic_change,
+            dissipated,
+            residual: gravity_work + l.wall_work + l.stiffness_work - kinetic_change - elastic_change - dissipated,
+        })
+    }
+
+    /// Re-evaluates this step's contacts from the histories saved before the force pass and books
+    /// their dissipation, the walls' work and the tangential spring energy.
+    pub(in crate::sim) fn audit(&mut self, dt: Real) {
+        let Some(mut ledger) = self.state.ledger.take() else { return };
+        let model = self.config.model;
+        let n_materials = self.materials.len();
+        let tangential = self.tangential;
+        let p = &self.state.particles;
+        let kin = PassGrains::read(p);
+        let law = PassConstants {
+            params: &self.pair_params,
+            n_materials,
+            model: &model,
+            dt,
+            tangential,
+            skip_frictionless: self.config.skips.frictionless_tangential,
+            uniform: self.uniform,
+            prefetch: p.len() >= PREFETCH_MIN_GRAINS,
+            kernel: self.kernel,
+        };
+        // The forces of the previous step got their second half-kick in this step's kick-drift.
+        let mut pending = std::mem::take(&mut ledger.pending);
+        for w in &mut pending {
+            let u = w.velocity(p);
+            w.book(&mut ledger, u, 0.5 * dt);
+        }
+        pending.clear();
+        let tangential_before = ledger.tangential_elastic;
+        ledger.tangential_elastic = 0.0;
+        let mut pair_hist = std::mem::take(&mut ledger.pair_hist);
+        let mut wall_hist = std::mem::take(&mut ledger.wall_hist);
+        let incremental = model.tangential_history == TangentialHistory::Force;
+        {
+            let mut audit = Audit { ledger: &mut ledger, incremental, last: None, spring_change: 0.0 };
+            let pairs = &self.state.pairs;
+            for k in 0..pairs.a.len() {
+                let (i, j) = (pairs.a[k], pairs.b[k]);
+                let gi = kin.grain(i as usize);
+                if let Some(o) = eval_pair_observed(&kin, &law, &gi, j as usize, &mut pair_hist[k], &mut audit) {
+                    let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
+                    let (xi, xj) = (p.x[i as usize], p.x[j as usize]);
+                    let (ri, rj) = (p.radius[i as usize], p.radius[j as usize]);
+                    let dist = (xi - xj).length();
+                    let (di, dj) = contact_arms(dist, 1.0 / dist, ri, rj);
+                    let mut w = PendingWork {
+                        i,
+                        j,
+                        wall: false,
+                        sliding,
+                        n: (xi - xj) / dist,
+                        di,
+                        dj,
+                        f_d,
+                        f_t,
+                        force: o.force,
+                        ..Default::default()
+                    };
+                    w.u = w.velocity(p);
+                    pending.push(w);
+                }
+            }
+            let wp = &self.state.wall_pairs;
+            for k in 0..wp.a.len() {
+                let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
+                let wall = &self.state.walls[w];
+                let pp = &self.wall_params[w * n_materials + p.material[i] as usize];
+                if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &model, dt, &mut wall_hist[k], law.tangent_for(pp), &mut audit) {
+                    let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
+                    let mut w = PendingWork {
+                        i: i as u32,
+                        j: w as u32,
+                        wall: true,
+                        sliding,
+                        n: wall.normal,
+                        di: dist,
+                        v_wall: wall.velocity,
+                        f_d,
+                        f_t,
+                        force: c.force,
+                        ..Default::default()
+                    };
+                    w.u = w.velocity(p);
+                    pending.push(w);
+                }
+            }
+            // Spring energy that appeared without work: the springs' energy now against last
+            // step's, less what this step's slip, dashpot and rotation changed at today's k_t.
+            let spring_change = audit.spring_change;
+            if dt > 0.0 {
+                audit.ledger.stiffness_work += audit.ledger.tangential_elastic - tangential_before - spring_change;
+            }
+        }
+        ledger.pending = pending;
+        debug_assert!(
+            dt == 0.0 || (pair_hist == self.state.pairs.hist && wall_hist == self.state.wall_pairs.hist),
+            "the audit re-ran the same law"
+        );
+        ledger.pair_hist = pair_hist;
+        ledger.wall_hist = wall_hist;
+        self.state.ledger = Some(ledger);
+    }
+
+    /// Books the first half-kick of this step's contact forces (v_{n+1/2} → v_{n+1}).
+    pub(in crate::sim) fn audit_finish(&mut self, dt: Real) {
+        let Some(ledger) = self.state.ledger.as_deref_mut() else { return };
+        let mut pending = std::mem::take(&mut ledger.pending);
+        for w in &mut pending {
+            let u = w.velocity(&self.state.particles);
+            w.book(ledger, u, 0.5 * dt);
+        }
+        ledger.pending = pending;
+    }
+
+    /// Elastic energy stored in all Hertz contacts, Σ (2/5) k_n δ^{5/2} (J).
+    pub fn elastic_energy(&self) -> Real {
+        let p = &self.state.particles;
+        let mut e = 0.0;
+        for k in 0..self.state.pairs.len() {
+            let (i, j) = (self.state.pairs.a[k] as usize, self.state.pairs.b[k] as usize);
+            let rs = p.radius[i] + p.radius[j];
+            let delta = rs - (p.x[i] - p.x[j]).length();
+            if delta > 0.0 {
+                e += hertz_energy(self.pair_params(p.material[i], p.material[j]), p.radius[i] * p.radius[j] / rs, delta);
+            }
+        }
+        for k in 0..self.state.wall_pairs.len() {
+            let (w, i) = (self.state.wall_pairs.a[k] as usize, self.state.wall_pairs.b[k] as usize);
+            let delta = p.radius[i] - self.state.walls[w].distance(p.x[i]);
+            if delta > 0.0 {
+                e += hertz_energy(self.wall_params(w, p.material[i]), p.radius[i], delta);
+            }
+        }
+        e
+    }
+
+    /// Gravitational potential energy Σ −m g·x (J).
+    pub fn potential_energy(&self) -> Real {
+        let p = &self.state.particles;
+        (0..p.len()).map(|i| -self.config.gravity.dot(p.x[i]) / p.inv_mass[i]).sum()
+    }
+}
