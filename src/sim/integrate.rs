@@ -14,6 +14,28 @@ pub(crate) fn max_of(acc: Real, x: Real) -> Real {
     if x > acc { x } else { acc }
 }
 
+/// The largest squared displacements a drift made: of a grain since the last neighbour rebuild
+/// (m²), in this step (m²), and in this step over the grain's radius squared (for the
+/// tunnelling guard).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Travel {
+    pub(crate) since_rebuild2: Real,
+    pub(crate) step2: Real,
+    pub(crate) step_per_radius2: Real,
+}
+
+impl Travel {
+    /// The larger of each (an order-free reduction: the same bits whatever the chunking).
+    #[inline(always)]
+    pub(crate) fn max(self, o: Travel) -> Travel {
+        Travel {
+            since_rebuild2: max_of(self.since_rebuild2, o.since_rebuild2),
+            step2: max_of(self.step2, o.step2),
+            step_per_radius2: max_of(self.step_per_radius2, o.step_per_radius2),
+        }
+    }
+}
+
 /// A slice of grains as the first half-kick and drift see it: x, v, ω (changed), then f, τ, 1/m,
 /// 1/I, R and the positions at the last rebuild (read).
 pub(crate) type DriftGrains<'a> =
@@ -41,13 +63,12 @@ pub(crate) struct KickStep {
     pub(crate) uniform: Option<(Real, Real)>,
 }
 
-/// First half-kick and drift of a slice of grains; returns the largest squared displacement since
-/// the last rebuild, squared step, and squared step over radius².
+/// First half-kick and drift of a slice of grains; returns how far they went ([`Travel`]).
 ///
 /// Runs [`kick_drift_grains`] compiled for AVX2 where the processor has it (see [`Kernel`]): the
 /// same scalar operations either way (no fused multiply–add), so the same bits.
 #[inline]
-pub(crate) fn kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> (Real, Real, Real) {
+pub(crate) fn kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> Travel {
     match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
@@ -72,7 +93,7 @@ pub(crate) fn kick(grains: KickGrains, step: KickStep, kernel: Kernel) -> bool {
 /// sweep. Returns whether the kick's velocities stayed finite, and the drift's maxima. Compiled
 /// for AVX2 where the processor has it, as [`kick_drift`].
 #[inline]
-pub(crate) fn kick_kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> (bool, (Real, Real, Real)) {
+pub(crate) fn kick_kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> (bool, Travel) {
     match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
@@ -81,15 +102,15 @@ pub(crate) fn kick_kick_drift(grains: DriftGrains, step: KickStep, kernel: Kerne
     }
 }
 
-avx2!(kick_drift_avx2, kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real));
+avx2!(kick_drift_avx2, kick_drift_grains(grains: DriftGrains, step: KickStep) -> Travel);
 
 avx2!(kick_avx2, kick_grains(grains: KickGrains, step: KickStep) -> bool);
 
-avx2!(kick_kick_drift_avx2, kick_kick_drift_grains(grains: DriftGrains, step: KickStep) -> (bool, (Real, Real, Real)));
+avx2!(kick_kick_drift_avx2, kick_kick_drift_grains(grains: DriftGrains, step: KickStep) -> (bool, Travel));
 
 /// The loop of [`kick_drift`]: v += ½Δt (f/m + g), x += Δt v, ω += ½Δt τ/I (velocity Verlet).
 #[inline(always)]
-pub(crate) fn kick_drift_grains(grains: DriftGrains, step: KickStep) -> (Real, Real, Real) {
+pub(crate) fn kick_drift_grains(grains: DriftGrains, step: KickStep) -> Travel {
     match step.uniform {
         Some(u) => kick_drift_loop::<false, true>(grains, step, u).1,
         None => kick_drift_loop::<false, false>(grains, step, (0.0, 0.0)).1,
@@ -106,7 +127,7 @@ pub(crate) fn kick_drift_loop<const TWICE: bool, const UNIFORM: bool>(
     ((x, v, w), (f, t, im, ii, r, x_ref)): DriftGrains,
     KickStep { half, dt, g, tangential, .. }: KickStep,
     (r_u, im_u): (Real, Real),
-) -> (bool, (Real, Real, Real)) {
+) -> (bool, Travel) {
     let mut finite = true;
     let (mut disp2, mut step2, mut travel2): (Real, Real, Real) = (0.0, 0.0, 0.0);
     let n = x.len();
@@ -144,12 +165,12 @@ pub(crate) fn kick_drift_loop<const TWICE: bool, const UNIFORM: bool>(
             *w = wi;
         }
     }
-    (finite, (disp2, step2, travel2))
+    (finite, Travel { since_rebuild2: disp2, step2, step_per_radius2: travel2 })
 }
 
 /// [`kick_drift_loop`] with both kicks.
 #[inline(always)]
-pub(crate) fn kick_kick_drift_grains(grains: DriftGrains, step: KickStep) -> (bool, (Real, Real, Real)) {
+pub(crate) fn kick_kick_drift_grains(grains: DriftGrains, step: KickStep) -> (bool, Travel) {
     match step.uniform {
         Some(u) => kick_drift_loop::<true, true>(grains, step, u),
         None => kick_drift_loop::<true, false>(grains, step, (0.0, 0.0)),

@@ -8,7 +8,85 @@
 //! Order: both lists are sorted (by i then j; by wall then grain), and only touching pairs add a
 //! force, so the sums — and the trajectories — do not depend on when the lists were rebuilt.
 
+use super::walls::Wall;
 use crate::math::{Real, Vec3};
+
+/// What the half-skin trigger compares against: the grains' and walls' positions at the last
+/// rebuild. A rebuild is due when a grain's displacement since then plus the largest wall
+/// travel exceeds half the skin, or when a change marked the lists stale.
+#[derive(Debug, Default, PartialEq)]
+pub struct SkinReference {
+    /// Grain positions at the last rebuild, in f32 (only this test reads them; their rounding,
+    /// at most `x_err`, is added to the displacement).
+    pub(crate) x: Vec<glam::Vec3>,
+    /// The largest rounding of `x` (m).
+    pub(crate) x_err: Real,
+    /// Each wall's point at the last rebuild.
+    pub(crate) walls: Vec<Vec3>,
+    /// Set when grains or walls were added or a wall moved at once: the lists must be rebuilt
+    /// before the next forces.
+    pub(crate) stale: bool,
+}
+
+crate::sim::clone_by_field!(SkinReference { x, x_err, walls, stale });
+
+impl SkinReference {
+    /// The reference of grains at `x` and `walls`, marked stale (no lists built yet).
+    pub(crate) fn new(x: &[Vec3], walls: &[Wall]) -> SkinReference {
+        SkinReference {
+            x: x.iter().map(|x| x.as_vec3()).collect(),
+            x_err: 0.0,
+            walls: walls.iter().map(|w| w.point).collect(),
+            stale: true,
+        }
+    }
+
+    /// Records the positions of a rebuild.
+    pub(crate) fn record(&mut self, x: &[Vec3], walls: &[Wall]) {
+        crate::sim::clear_for(&mut self.x, x.len());
+        self.x.extend(x.iter().map(|x| x.as_vec3()));
+        // f32 rounds a coordinate by at most half an ulp: |x| · ε/2 per axis.
+        let reach = x.iter().fold(0.0, |m: Real, x| m.max(x.abs().max_element()));
+        self.x_err = reach * f32::EPSILON as Real;
+        self.walls.clear();
+        self.walls.extend(walls.iter().map(|w| w.point));
+        self.stale = false;
+    }
+
+    /// The largest distance a wall moved along its normal since the last rebuild (m).
+    pub(crate) fn wall_travel(&self, walls: &[Wall]) -> Real {
+        walls.iter().zip(&self.walls).fold(0.0, |m: Real, (w, p)| m.max((w.point - *p).dot(w.normal).abs()))
+    }
+
+    /// Whether the lists must be rebuilt: stale, or a grain moved `displacement2.sqrt()` since the
+    /// last rebuild and a wall `wall_travel`, together more than half the `skin`.
+    pub(crate) fn rebuild_due(&self, displacement2: Real, wall_travel: Real, skin: Real) -> bool {
+        self.stale || displacement2.sqrt() + self.x_err + wall_travel > 0.5 * skin
+    }
+
+    /// Heap bytes.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.x.capacity() * std::mem::size_of::<glam::Vec3>() + self.walls.capacity() * std::mem::size_of::<Vec3>()
+    }
+}
+
+/// Rebuilds both candidate lists (grain pairs by the cell grid, grain–wall pairs) within the
+/// skin, merging the histories, and records the positions the next trigger compares against.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rebuild_lists(
+    grid: &mut Grid,
+    x: &[Vec3],
+    radius: &[Real],
+    walls: &[Wall],
+    skin: Real,
+    lists: (&mut PairList, &mut PairList),
+    reference: &mut SkinReference,
+    record: bool,
+) {
+    grid.build_pairs(x, radius, skin, lists.0, record);
+    build_wall_pairs(x, radius, walls, skin, lists.1, record);
+    reference.record(x, walls);
+}
 
 /// Contact candidates with their history. For grain pairs `a` < `b` are grain ids; for the
 /// grain–wall list `a` is the wall index and `b` the grain id.

@@ -19,6 +19,15 @@ pub struct Servo {
     pub max_speed: Real,
 }
 
+impl Servo {
+    /// The wall's velocity when the grains press `push` (N) on it: along its `normal`, at
+    /// v_max · clamp((F_target − F)/F_target, −1, 1).
+    pub fn velocity(&self, push: Real, normal: Vec3) -> Vec3 {
+        let err = ((self.target_force - push) / self.target_force).clamp(-1.0, 1.0);
+        self.max_speed * err * normal
+    }
+}
+
 /// One plane wall.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wall {

@@ -9,7 +9,7 @@ pub(crate) mod pair_pass;
 mod tests;
 pub(crate) mod wall_pass;
 
-use super::integrate::{KickStep, kick_kick_drift, max_of};
+use super::integrate::{KickStep, Travel, kick_kick_drift};
 use super::lanes::{Gather, Wide};
 use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::material::{ContactModel, PairParams};
@@ -282,21 +282,20 @@ pub(crate) struct FusedIntegration<'a> {
 /// whether the kick's velocities all stayed finite, as [`kick`] returns it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct DriftMaxima {
-    pub(crate) max: (Real, Real, Real),
+    pub(crate) travel: Travel,
     pub(crate) finite: bool,
 }
 
 impl Default for DriftMaxima {
     fn default() -> Self {
-        DriftMaxima { max: (0.0, 0.0, 0.0), finite: true }
+        DriftMaxima { travel: Travel::default(), finite: true }
     }
 }
 
 impl DriftMaxima {
     /// Both chunks' (the maxima and the and do not depend on the order).
     pub(crate) fn merge(self, o: DriftMaxima) -> DriftMaxima {
-        let (a, b) = (self.max, o.max);
-        DriftMaxima { max: (max_of(a.0, b.0), max_of(a.1, b.1), max_of(a.2, b.2)), finite: self.finite & o.finite }
+        DriftMaxima { travel: self.travel.max(o.travel), finite: self.finite & o.finite }
     }
 }
 
@@ -470,9 +469,9 @@ pub(crate) unsafe fn integrate_chunk(
     // SAFETY: the caller's.
     let (x, v, w) = unsafe { (kin.x.range_mut(c0, c1), kin.v.range_mut(c0, c1), kin.omega.range_mut(c0, c1)) };
     let (im, ii) = (&f.inv_mass[c0..c1], &f.inv_inertia[c0..c1]);
-    let (finite, max) = kick_kick_drift(((x, v, w), (&*force, &*torque, im, ii, &f.radius[c0..c1], &f.x_ref[c0..c1])), f.step, f.kernel);
+    let (finite, travel) = kick_kick_drift(((x, v, w), (&*force, &*torque, im, ii, &f.radius[c0..c1], &f.x_ref[c0..c1])), f.step, f.kernel);
     // Zeroed while in cache: the next pass adds into them without a sweep of its own.
     force.fill(Vec3A::ZERO);
     torque.fill(Vec3A::ZERO);
-    DriftMaxima { max, finite }
+    DriftMaxima { travel, finite }
 }

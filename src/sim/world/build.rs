@@ -6,7 +6,7 @@ use super::{State, StepStats, World, WorldConfig};
 use crate::error::{Error, Result, check, check_positive};
 use crate::math::{Real, Vec3};
 use crate::sim::material::Material;
-use crate::sim::neighbor::{Grid, PairList};
+use crate::sim::neighbor::{Grid, PairList, SkinReference};
 use crate::sim::parallel::Parallel;
 use crate::sim::particles::Particles;
 use crate::sim::simd::Kernel;
@@ -140,14 +140,11 @@ impl World {
             grid: Grid::default(),
             skin: if skin > 0.0 { skin } else { 1e-3 },
             state: State {
-                x_ref: particles.x.iter().map(|x| x.as_vec3()).collect(),
-                x_ref_err: 0.0,
-                wall_ref: walls.iter().map(|w| w.point).collect(),
+                skin: SkinReference::new(&particles.x, &walls),
                 particles,
                 walls,
                 pairs: PairList::default(),
                 wall_pairs: PairList::default(),
-                needs_rebuild: true,
                 time: 0.0,
                 step: 0,
                 stats: StepStats::default(),
@@ -165,7 +162,7 @@ impl World {
             materials,
             config,
         };
-        debug_assert_eq!(world.state.wall_ref.len(), n_walls);
+        debug_assert_eq!(world.state.skin.walls.len(), n_walls);
         world.mix_pair_tables();
         world.check_time_step(world.config.dt, None)?;
         world.check_container()?;

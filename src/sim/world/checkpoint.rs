@@ -5,8 +5,8 @@
 use super::StepStats;
 use super::World;
 use super::energy::EnergyLedger;
-use crate::math::{Real, Vec3};
-use crate::sim::neighbor::PairList;
+use crate::math::Real;
+use crate::sim::neighbor::{PairList, SkinReference};
 use crate::sim::particles::Particles;
 use crate::sim::walls::Wall;
 
@@ -17,42 +17,22 @@ pub(crate) struct State {
     pub(crate) walls: Vec<Wall>,
     pub(crate) pairs: PairList,
     pub(crate) wall_pairs: PairList,
-    /// Positions at the last neighbour rebuild, in f32 (only the skin test reads them; the
-    /// rounding, at most `x_ref_err`, is added to the displacement).
-    pub(crate) x_ref: Vec<glam::Vec3>,
-    pub(crate) x_ref_err: Real,
-    pub(crate) wall_ref: Vec<Vec3>,
-    pub(crate) needs_rebuild: bool,
+    /// The neighbour rebuild's reference positions and trigger.
+    pub(crate) skin: SkinReference,
     pub(crate) time: Real,
     pub(crate) step: u64,
     pub(crate) stats: StepStats,
     pub(crate) ledger: Option<Box<EnergyLedger>>,
 }
 
-crate::sim::clone_by_field!(State {
-    particles,
-    walls,
-    pairs,
-    wall_pairs,
-    x_ref,
-    x_ref_err,
-    wall_ref,
-    needs_rebuild,
-    time,
-    step,
-    stats,
-    ledger
-});
+crate::sim::clone_by_field!(State { particles, walls, pairs, wall_pairs, skin, time, step, stats, ledger });
 
 impl World {
     /// Heap bytes of the rollback checkpoint.
     pub fn checkpoint_bytes(&self) -> usize {
-        self.checkpoint.as_ref().map_or(0, |c| {
-            c.particles.heap_bytes()
-                + c.pairs.heap_bytes()
-                + c.wall_pairs.heap_bytes()
-                + c.x_ref.capacity() * std::mem::size_of::<glam::Vec3>()
-        })
+        self.checkpoint
+            .as_ref()
+            .map_or(0, |c| c.particles.heap_bytes() + c.pairs.heap_bytes() + c.wall_pairs.heap_bytes() + c.skin.heap_bytes())
     }
 
     /// Whether a step may run the next one's first half-kick and drift inside its force pass:

@@ -109,7 +109,7 @@ impl World {
         self.check_wall(w)?;
         check("wall point", point.length(), point.is_finite(), "finite (m)")?;
         self.state.walls[w].point = point;
-        self.state.needs_rebuild = true;
+        self.state.skin.stale = true;
         self.compute_forces()?;
         self.take_checkpoint();
         Ok(())
@@ -125,16 +125,16 @@ impl World {
                 return Err(Error::OutsideContainer { grain: i, wall: w, distance: d });
             }
         }
-        self.state.wall_ref.push(wall.point);
+        self.state.skin.walls.push(wall.point);
         self.state.walls.push(wall);
         self.mix_pair_tables();
         if let Err(e) = self.check_time_step(self.config.dt, None) {
             self.state.walls.pop();
-            self.state.wall_ref.pop();
+            self.state.skin.walls.pop();
             self.mix_pair_tables();
             return Err(e);
         }
-        self.state.needs_rebuild = true;
+        self.state.skin.stale = true;
         self.compute_forces()?;
         self.take_checkpoint();
         Ok(w)
@@ -233,8 +233,8 @@ impl World {
             l.kinetic_in += 0.5 * m * v.length_squared() + 0.5 * inertia * omega.length_squared();
             l.potential_in += -m * self.config.gravity.dot(x);
         }
-        crate::sim::push_slack(&mut self.state.x_ref, x.as_vec3());
-        self.state.needs_rebuild = true;
+        crate::sim::push_slack(&mut self.state.skin.x, x.as_vec3());
+        self.state.skin.stale = true;
         self.mix_pair_tables();
         self.take_checkpoint();
         Ok(n)

@@ -40,6 +40,7 @@ pub use energy::{EnergyBalance, EnergyLedger};
 use super::parallel::Parallel;
 use super::pass::wall_pass::WallSum;
 use crate::math::Real;
+use crate::sim::integrate::Travel;
 use crate::sim::material::{Material, PairParams};
 use crate::sim::neighbor::{Grid, PairList};
 use crate::sim::particles::Particles;
@@ -73,7 +74,7 @@ pub struct World {
     pub(in crate::sim) checkpoint: Option<Box<State>>,
     /// What the last force pass's fused drift found, when it ran the next step's first half-kick
     /// and drift (inside [`World::run`] only; see `step.rs`).
-    pub(in crate::sim) pending: Option<(Real, Real, Real)>,
+    pub(in crate::sim) pending: Option<Travel>,
     /// Stage times (s), when timing is on.
     pub(in crate::sim) timers: StageTimes,
     /// The threads of the step and their ranges of grains.
@@ -189,7 +190,7 @@ impl World {
             + self.state.pairs.heap_bytes()
             + self.state.wall_pairs.heap_bytes()
             + self.grid.heap_bytes()
-            + self.state.x_ref.capacity() * std::mem::size_of::<glam::Vec3>()
+            + self.state.skin.heap_bytes()
             + self.threads.heap_bytes()
             + self.wall_sums.capacity() * std::mem::size_of::<WallSum>()
     }

@@ -4,8 +4,8 @@
 use super::World;
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3, Vec3A};
-use crate::sim::integrate::{KickStep, kick, kick_drift};
-use crate::sim::neighbor::build_wall_pairs;
+use crate::sim::integrate::{KickStep, Travel, kick, kick_drift};
+use crate::sim::neighbor::rebuild_lists;
 use crate::sim::pass::wall_pass::{WALL_BLOCK, WallJob, WallOut, WallSum, wall_totals};
 use crate::sim::pass::{
     DriftMaxima, FusedIntegration, GrainField, PREFETCH_MIN_GRAINS, PassConstants, PassGrains, PassJob, RangeJob, RangeOut, range_pass,
@@ -48,106 +48,120 @@ impl World {
         }
     }
 
-    /// One velocity-Verlet step without rollback. Err carries the guard's reason.
+    /// One velocity-Verlet step without rollback, as its stages. Err carries the guard's reason.
     ///
     /// `fuse_next`: the force pass also runs this step's second half-kick and the next step's
-    /// first half-kick and drift, chunk by chunk (see [`FusedIntegration`]); the next `advance` then starts
-    /// from what that drift found (`pending`). Only [`World::run`] asks for it, never for its last
-    /// step, so between calls the world is always at the end of a whole step.
+    /// first half-kick and drift, chunk by chunk (see [`FusedIntegration`]); the next `advance`
+    /// then starts from what that drift found (`pending`). Only [`World::run`] asks for it, never
+    /// for its last step, so between calls the world is always at the end of a whole step.
     pub(in crate::sim) fn advance(&mut self, fuse_next: bool) -> std::result::Result<(), String> {
-        let dt = self.config.dt;
-        let g = self.config.gravity;
         let mut sw = Stopwatch::start(self.config.timing);
-
-        // 1. Half-kick and drift, tracking the largest displacement since the last rebuild
-        // (done already, chunk by chunk, when the last pass fused them).
-        let p = &mut self.state.particles;
-        let half = 0.5 * dt;
-        let tangential = self.tangential;
-        let kernel = self.kernel;
-        let step = KickStep { half, dt, g, tangential, uniform: self.uniform };
-        let pending = self.pending.take();
-        let zeroed = pending.is_some();
-        let (max_disp2, max_step2, max_travel2) = match pending {
-            Some(max) => max,
-            None => self.threads.map_grains(
-                p.x.len(),
-                (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
-                (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.state.x_ref[..]),
-                &|m, r| kick_drift((m, r), step, kernel),
-                (0.0, 0.0, 0.0),
-                &|a: (Real, Real, Real), b: (Real, Real, Real)| (a.0.max(b.0), a.1.max(b.1), a.2.max(b.2)),
-            ),
+        // 1. Half-kick and drift (done already, chunk by chunk, when the last pass fused them),
+        // the tunnelling guard, and the walls move.
+        let fused = self.pending.take();
+        let travel = match fused {
+            Some(travel) => travel,
+            None => self.kick_and_drift(),
         };
-        let travel_limit = self.config.guard.max_travel_ratio;
-        if max_travel2 > travel_limit * travel_limit || !max_travel2.is_finite() {
-            let i = (0..p.x.len())
-                .max_by(|&a, &b| {
-                    let ra = (dt * p.v[a]).length() / p.radius[a];
-                    let rb = (dt * p.v[b]).length() / p.radius[b];
-                    ra.total_cmp(&rb)
-                })
-                .unwrap_or(0);
-            return Err(format!(
-                "grain {i} travelled {:.3} of its radius in one step (guard limit {travel_limit}): \
-                                contacts could be missed",
-                (dt * p.v[i]).length() / p.radius[i]
-            ));
-        }
-        let mut wall_disp: Real = 0.0;
-        for (w, wall) in self.state.walls.iter_mut().enumerate() {
-            if let Some(servo) = wall.servo {
-                let err = ((servo.target_force - wall.push()) / servo.target_force).clamp(-1.0, 1.0);
-                wall.velocity = servo.max_speed * err * wall.normal;
-            }
-            if wall.velocity != Vec3::ZERO {
-                wall.point += dt * wall.velocity;
-            }
-            wall_disp = wall_disp.max((wall.point - self.state.wall_ref[w]).dot(wall.normal).abs());
-        }
-        let step_travel = max_step2.sqrt() / self.skin;
-        if step_travel > self.state.stats.max_step_travel_per_skin {
-            self.state.stats.max_step_travel_per_skin = step_travel;
-        }
+        self.travel_guard(travel)?;
+        self.move_walls();
         self.timers.integration += sw.lap();
 
         // 2. Neighbours, only when the skin is used up.
-        if self.state.needs_rebuild
-            || max_disp2.sqrt() + self.state.x_ref_err + wall_disp > 0.5 * self.skin
-            || !self.config.skips.rebuild_on_skin
-        {
+        let wall_travel = self.state.skin.wall_travel(&self.state.walls);
+        if self.state.skin.rebuild_due(travel.since_rebuild2, wall_travel, self.skin) || !self.config.skips.rebuild_on_skin {
             self.rebuild();
             self.timers.neighbours += sw.lap();
         }
 
-        // 3–4. Forces, then the guard (and, when the ledger is on, its audit of the same step).
+        // 3–4. Forces, then the overlap guard (and, when the ledger is on, its audit of the same
+        // step). With `fuse_next`, 5 and the next step's 1 run in the pass.
         if let Some(l) = &mut self.state.ledger {
             l.pair_hist.clone_from(&self.state.pairs.hist);
             l.wall_hist.clone_from(&self.state.wall_pairs.hist);
         }
-        let drifted = self.forces_pass(dt, fuse_next, zeroed)?;
+        let drifted = self.forces_pass(self.config.dt, fuse_next, fused.is_some())?;
         if self.state.ledger.is_some() {
-            self.audit(dt);
+            self.audit(self.config.dt);
         }
-        if let Some(d) = drifted {
-            // 5. and the next step's 1. ran in the pass.
-            self.state.time += dt;
-            self.state.step += 1;
-            if !d.finite {
-                let p = &self.state.particles;
-                let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
-                return Err(format!("grain {i} reached a non-finite velocity"));
+        let finite = match drifted {
+            Some(d) => {
+                self.pending = Some(d.travel);
+                d.finite
             }
-            self.pending = Some(d.max);
+            // 5. Second half-kick.
+            None => self.second_kick(),
+        };
+        self.state.time += self.config.dt;
+        self.state.step += 1;
+        if !finite {
+            let p = &self.state.particles;
+            let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
+            return Err(format!("grain {i} reached a non-finite velocity"));
+        }
+        if drifted.is_none() && self.state.ledger.is_some() {
+            self.audit_finish(self.config.dt);
+        }
+        Ok(())
+    }
+
+    /// The kicks' constants of this step.
+    fn kick_step(&self) -> KickStep {
+        let dt = self.config.dt;
+        KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential: self.tangential, uniform: self.uniform }
+    }
+
+    /// Stage 1: the first half-kick and the drift; returns how far the grains went.
+    fn kick_and_drift(&mut self) -> Travel {
+        let (step, kernel) = (self.kick_step(), self.kernel);
+        let p = &mut self.state.particles;
+        self.threads.map_grains(
+            p.x.len(),
+            (&mut p.x[..], &mut p.v[..], &mut p.omega[..]),
+            (&p.force[..], &p.torque[..], &p.inv_mass[..], &p.inv_inertia[..], &p.radius[..], &self.state.skin.x[..]),
+            &|m, r| kick_drift((m, r), step, kernel),
+            Travel::default(),
+            &|a: Travel, b: Travel| a.max(b),
+        )
+    }
+
+    /// Stage 1's guard: no grain may travel more than [`Guard::max_travel_ratio`] of its radius in
+    /// one step, since it could then pass through a contact unseen (tunnelling).
+    ///
+    /// [`Guard::max_travel_ratio`]: super::Guard::max_travel_ratio
+    fn travel_guard(&mut self, travel: Travel) -> std::result::Result<(), String> {
+        let step_travel = travel.step2.sqrt() / self.skin;
+        if step_travel > self.state.stats.max_step_travel_per_skin {
+            self.state.stats.max_step_travel_per_skin = step_travel;
+        }
+        let limit = self.config.guard.max_travel_ratio;
+        if travel.step_per_radius2 <= limit * limit && travel.step_per_radius2.is_finite() {
             return Ok(());
         }
+        let (p, dt) = (&self.state.particles, self.config.dt);
+        let ratio = |i: usize| (dt * p.v[i]).length() / p.radius[i];
+        let i = (0..p.x.len()).max_by(|&a, &b| ratio(a).total_cmp(&ratio(b))).unwrap_or(0);
+        Err(format!("grain {i} travelled {:.3} of its radius in one step (guard limit {limit}): contacts could be missed", ratio(i)))
+    }
 
-        // 5. Second half-kick.
+    /// Stage 1's walls: each moves with its velocity, a piston's set by its servo.
+    fn move_walls(&mut self) {
+        let dt = self.config.dt;
+        for wall in &mut self.state.walls {
+            if let Some(servo) = wall.servo {
+                wall.velocity = servo.velocity(wall.push(), wall.normal);
+            }
+            if wall.velocity != Vec3::ZERO {
+                wall.point += dt * wall.velocity;
+            }
+        }
+    }
+
+    /// Stage 5: the second half-kick; returns whether every velocity stayed finite.
+    fn second_kick(&mut self) -> bool {
         let mut sw = Stopwatch::start(self.config.timing);
+        let (step, kernel) = (self.kick_step(), self.kernel);
         let p = &mut self.state.particles;
-        let tangential = self.tangential;
-        let kernel = self.kernel;
-        let step = KickStep { half, dt, g, tangential, uniform: self.uniform };
         let finite = self.threads.map_grains(
             p.x.len(),
             (&mut p.v[..], &mut p.omega[..]),
@@ -156,17 +170,8 @@ impl World {
             true,
             &|a: bool, b: bool| a & b,
         );
-        self.state.time += dt;
-        self.state.step += 1;
         self.timers.integration += sw.lap();
-        if !finite {
-            let i = (0..p.x.len()).find(|&i| !p.v[i].is_finite() || !p.omega[i].is_finite()).unwrap_or(0);
-            return Err(format!("grain {i} reached a non-finite velocity"));
-        }
-        if self.state.ledger.is_some() {
-            self.audit_finish(dt);
-        }
-        Ok(())
+        finite
     }
 
     /// Evaluates every contact (advancing histories by `dt`) and applies the overlap guard. With
@@ -202,7 +207,7 @@ impl World {
             inv_mass: &p.inv_mass,
             inv_inertia: &p.inv_inertia,
             radius: &p.radius,
-            x_ref: &s.x_ref,
+            x_ref: &s.skin.x,
         });
         let kin = PassGrains {
             x: GrainField::new(&mut p.x),
@@ -287,26 +292,20 @@ impl World {
     /// Computes the forces of the current state without advancing histories (used at set-up and
     /// after an instantaneous change); errors if the state trips the overlap guard.
     pub(in crate::sim) fn compute_forces(&mut self) -> Result<()> {
-        if self.state.needs_rebuild {
+        if self.state.skin.stale {
             self.rebuild();
         }
         let step = self.state.step;
         self.forces_pass(0.0, false, false).map(|_| ()).map_err(|reason| Error::Unstable { step, reason })
     }
 
+    /// Stage 2: rebuilds the neighbour lists (see [`rebuild_lists`]), then finds whether the
+    /// grains are uniform and recuts the threads' ranges.
     pub(in crate::sim) fn rebuild(&mut self) {
         let record = self.config.record_forces;
         let s = &mut self.state;
-        self.grid.build_pairs(&s.particles.x, &s.particles.radius, self.skin, &mut s.pairs, record);
-        build_wall_pairs(&s.particles.x, &s.particles.radius, &s.walls, self.skin, &mut s.wall_pairs, record);
-        crate::sim::clear_for(&mut s.x_ref, s.particles.len());
-        s.x_ref.extend(s.particles.x.iter().map(|x| x.as_vec3()));
-        // f32 rounds a coordinate by at most half an ulp: |x| · ε/2 per axis.
-        let reach = s.particles.x.iter().fold(0.0, |m: Real, x| m.max(x.abs().max_element()));
-        s.x_ref_err = reach * f32::EPSILON as Real;
-        s.wall_ref.clear();
-        s.wall_ref.extend(s.walls.iter().map(|w| w.point));
-        s.needs_rebuild = false;
+        let p = &s.particles;
+        rebuild_lists(&mut self.grid, &p.x, &p.radius, &s.walls, self.skin, (&mut s.pairs, &mut s.wall_pairs), &mut s.skin, record);
         s.stats.rebuilds += 1;
         let p = &s.particles;
         let same = |r: Real, im: Real| {
