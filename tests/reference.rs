@@ -9,7 +9,7 @@
 
 use grainlab::scene::packing::parse_packing;
 use grainlab::scene::silo::SiloParams;
-use grainlab::sim::{ContactModel, PairParams, World, contact_force};
+use grainlab::sim::{Contact, ContactModel, PairParams, World, contact_force};
 use grainlab::{Real, Vec3};
 use std::collections::BTreeMap;
 
@@ -48,7 +48,7 @@ impl Reference {
                 let u = self.v[i] - self.v[j] - di * self.w[i].cross(nrm) - dj * self.w[j].cross(nrm);
                 let m_star = 1.0 / (1.0 / self.m[i] + 1.0 / self.m[j]);
                 let s = self.springs.entry((i, j)).or_insert(Vec3::ZERO);
-                let c = contact_force(grain, model, nrm, delta, ri * rj / (ri + rj), m_star, u, dt, s, true);
+                let c = contact_force(grain, model, &Contact { n: nrm, delta, r_star: ri * rj / (ri + rj), m_star, u }, dt, s, true);
                 self.f[i] += c.force;
                 self.f[j] -= c.force;
                 let nxt = nrm.cross(c.tangential);
@@ -66,7 +66,14 @@ impl Reference {
                 }
                 let u = self.v[i] - Vec3::ZERO - dist * self.w[i].cross(nrm);
                 let s = self.wall_springs.entry((wi, i)).or_insert(Vec3::ZERO);
-                let c = contact_force(wall, model, nrm, delta, self.r[i], 1.0 / (1.0 / self.m[i]), u, dt, s, true);
+                let c = contact_force(
+                    wall,
+                    model,
+                    &Contact { n: nrm, delta, r_star: self.r[i], m_star: 1.0 / (1.0 / self.m[i]), u },
+                    dt,
+                    s,
+                    true,
+                );
                 self.f[i] += c.force;
                 self.t[i] -= dist * nrm.cross(c.tangential);
             }

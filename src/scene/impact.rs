@@ -9,7 +9,8 @@
 
 use super::params::{KeySpec, SceneParams, parse_bool, parse_choice, parse_real};
 use crate::error::{Error, Result};
-use crate::math::{Real, Vec3, atan2, cos, pow, sin};
+use crate::math::{Real, Vec3, atan2, cos, sin};
+pub use crate::sim::contact::HertzImpact;
 use crate::sim::{
     ContactModel, Damping, HistoryRotation, Material, Particles, TangentialHistory, TangentialStiffness, Wall, World, WorldConfig,
 };
@@ -191,31 +192,6 @@ pub struct ImpactResult {
     pub hertz: HertzImpact,
     /// (overlap m, normal force N) at every step of the contact.
     pub trace: Vec<(Real, Real)>,
-}
-
-/// Closed-form elastic Hertz impact (Johnson 1985, §11.4): δ_max = (15 m* v²/(16 E* √R*))^{2/5},
-/// F_max = (4/3) E* √R* δ_max^{3/2}, t_c = 2.868 (m*²/(R* E*² v))^{1/5}.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct HertzImpact {
-    /// Peak overlap (m).
-    pub max_overlap: Real,
-    /// Peak force (N).
-    pub max_force: Real,
-    /// Contact duration (s).
-    pub duration: Real,
-}
-
-impl HertzImpact {
-    /// For effective modulus `e_star` (Pa), radius `r_star` (m), mass `m_star` (kg) and relative
-    /// normal speed `v` (m/s).
-    pub fn new(e_star: Real, r_star: Real, m_star: Real, v: Real) -> HertzImpact {
-        let max_overlap = pow(15.0 * m_star * v * v / (16.0 * e_star * r_star.sqrt()), 0.4);
-        HertzImpact {
-            max_overlap,
-            max_force: 4.0 / 3.0 * e_star * r_star.sqrt() * max_overlap * max_overlap.sqrt(),
-            duration: 2.868 * pow(m_star * m_star / (r_star * e_star * e_star * v), 0.2),
-        }
-    }
 }
 
 impl ImpactParams {

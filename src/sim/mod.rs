@@ -13,7 +13,7 @@ pub mod timers;
 pub mod walls;
 pub mod world;
 
-pub use contact::{ContactForce, contact_force};
+pub use contact::{Contact, ContactForce, HertzImpact, contact_force};
 pub use material::{ContactModel, Damping, HistoryRotation, Material, PairParams, TangentialHistory, TangentialStiffness};
 pub use parallel::MAX_THREADS;
 pub use particles::Particles;

@@ -4,7 +4,7 @@
 
 use super::{Grain, PairOut, PassConstants, PassGrains};
 use crate::math::{Real, Vec3};
-use crate::sim::contact::{LawParams, NoObserver, Observer, contact_arms, contact_law};
+use crate::sim::contact::{Contact, LawParams, NoObserver, Observer, contact_arms, contact_law};
 use crate::sim::lanes::{Lane, LaneVec};
 
 /// Evaluates grain pair (i, j), advancing its history; `None` (and the history dropped) when the
@@ -133,7 +133,8 @@ pub(crate) fn pair_forces<S: Lane, O: Observer<S>>(
     hist: &mut S::V,
     obs: &mut O,
 ) -> PairLanes<S> {
-    let c = contact_law(pp, law.model, g.n, g.delta, g.r_star, g.m_star, g.u, S::splat(law.dt), hist, tangential, obs);
+    let contact = Contact { n: g.n, delta: g.delta, r_star: g.r_star, m_star: g.m_star, u: g.u };
+    let c = contact_law(pp, law.model, &contact, S::splat(law.dt), hist, tangential, obs);
     let (ti, tj) = if law.tangential {
         let nxt = g.n.cross(c.tangential);
         (nxt.scale(g.di), nxt.scale(g.dj))

@@ -113,7 +113,7 @@ fn lane_passes_equal_one_contact_at_a_time() {
         for (k, hk) in wh.iter_mut().enumerate() {
             let (wi, i) = (wp.a[k] as usize, wp.b[k] as usize);
             let (wall, pp) = (&w.state.walls[wi], &w.wall_params[wi * w.materials.len() + p.material[i] as usize]);
-            if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, scalar.model, scalar.dt, hk, scalar.tangent_for(pp), &mut NoObserver) {
+            if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &scalar, hk, &mut NoObserver) {
                 f[i] += c.force;
                 t[i] -= dist * wall.normal.cross(c.tangential);
                 let s = &mut sums[wi * blocks + i / WALL_BLOCK];

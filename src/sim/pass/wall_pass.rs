@@ -5,9 +5,9 @@
 use super::pair_pass::CHUNK;
 use super::{PassConstants, PassGrains, WorstOverlap};
 use crate::math::{Real, Vec3, Vec3A};
-use crate::sim::contact::{ContactForce, LawParams, NoObserver, Observer, contact_force_observed, contact_law};
+use crate::sim::contact::{Contact, ContactForce, LawParams, NoObserver, Observer, contact_force_observed, contact_law};
 use crate::sim::lanes::{F4, LaneVec, Wide};
-use crate::sim::material::{ContactModel, PairParams};
+use crate::sim::material::PairParams;
 use crate::sim::simd::Kernel;
 #[cfg(target_arch = "x86_64")]
 use crate::sim::simd::wide;
@@ -23,17 +23,16 @@ pub(crate) fn eval_wall<O: Observer>(
     i: usize,
     p: &PassGrains,
     pp: &PairParams,
-    model: &ContactModel,
-    dt: Real,
+    law: &PassConstants,
     hist: &mut Vec3,
-    tangential: bool,
     obs: &mut O,
 ) -> Option<(ContactForce, Real, Real)> {
     let Some(t) = wall_touch(wall, i, p, None) else {
         *hist = Vec3::ZERO;
         return None;
     };
-    let c = contact_force_observed(pp, model, wall.normal, t.delta, t.r, t.m, t.u, dt, hist, tangential, obs);
+    let contact = Contact { n: wall.normal, delta: t.delta, r_star: t.r, m_star: t.m, u: t.u };
+    let c = contact_force_observed(pp, law.model, &contact, law.dt, hist, law.tangent_for(pp), obs);
     Some((c, t.dist, t.delta / t.r))
 }
 
@@ -268,8 +267,8 @@ pub(crate) unsafe fn wall_pass_lanes<L: Wide>(
                 };
                 // SAFETY: as above.
                 let mut h = L::vec_from(std::array::from_fn(|l| unsafe { *out.hist.add(at[g + l]) }));
-                let f =
-                    contact_law(&pp, law.model, n, delta, r, mass, L::vec_of(ux, uy, uz), L::splat(law.dt), &mut h, tang, &mut NoObserver);
+                let contact = Contact { n, delta, r_star: r, m_star: mass, u: L::vec_of(ux, uy, uz) };
+                let f = contact_law(&pp, law.model, &contact, L::splat(law.dt), &mut h, tang, &mut NoObserver);
                 // The force and (with friction) the torque −d n × f_t as rows, for one 256-bit add
                 // each to the grain's sums.
                 let mut rows = [MaybeUninit::<Vec3A>::uninit(); 8];

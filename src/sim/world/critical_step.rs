@@ -3,7 +3,8 @@
 
 use super::World;
 use crate::error::{Error, Result, check};
-use crate::math::{Real, pow};
+use crate::math::Real;
+use crate::sim::contact::HertzImpact;
 use crate::sim::material::{Damping, PairParams, TangentialStiffness};
 
 /// The critical time step and which criterion binds.
@@ -69,7 +70,8 @@ impl World {
         let mut consider = |pp: &PairParams, r_star: Real, m_star: Real| {
             // Peak overlap of a head-on impact at speed v, the stiffnesses and dashpots there, and
             // the stability limit 2(√(1+ζ²) − ζ)/ω of velocity Verlet for a damped oscillator.
-            let d = pow(15.0 * m_star * v * v / (16.0 * pp.e_star * r_star.sqrt()), 0.4);
+            let impact = HertzImpact::new(pp.e_star, r_star, m_star, v);
+            let d = impact.max_overlap;
             let a = (r_star * d).sqrt();
             let s_n = 2.0 * pp.e_star * a;
             let (g_n, g_t) = match model.damping {
@@ -87,7 +89,7 @@ impl World {
             let lim = limit(s_n, m_star, g_n);
             if lim < hertz {
                 hertz = lim;
-                contact_time = 2.868 * pow(m_star * m_star / (r_star * pp.e_star * pp.e_star * v), 0.2);
+                contact_time = impact.duration;
             }
             if friction && pp.friction > 0.0 {
                 let k_t = match model.tangential_stiffness {

@@ -281,7 +281,7 @@ impl World {
                 let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
                 let wall = &self.state.walls[w];
                 let pp = &self.wall_params[w * n_materials + p.material[i] as usize];
-                if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &model, dt, &mut wall_hist[k], law.tangent_for(pp), &mut audit) {
+                if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &law, &mut wall_hist[k], &mut audit) {
                     let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
                     let mut w = PendingWork {
                         i: i as u32,

@@ -21,9 +21,16 @@
 //! 5. Coulomb cap |f_t| ≤ μ f_n, optional Coulomb–Orowan cap |f_t| ≤ τ_y π a² (Orowan 1943);
 //!    when capped, f_t is rescaled and the spring reset δ_t = −(f_t + γ_t u_t)/k_t, so that the
 //!    spring holds exactly the force the cap allows (Luding 2008, Granular Matter 10:235, eq. 21).
+//!
+//! Steps 1–2 are [`normal`], steps 3–5 [`tangential`]; [`contact_law`] runs them in this order.
+
+pub mod normal;
+pub mod tangential;
+
+pub use normal::{HertzImpact, hertz_energy};
 
 use super::lanes::{Lane, LaneVec, Wide};
-use super::material::{ContactModel, Damping, HistoryRotation, PairParams, TangentialHistory, TangentialStiffness};
+use super::material::{ContactModel, PairParams};
 use crate::math::{Real, Vec3};
 
 /// The result of one contact evaluation.
@@ -146,6 +153,21 @@ impl<S: Wide> LawParams<S> {
     }
 }
 
+/// The geometry and kinematics of one contact, over lanes (one contact: `S` = `f64`).
+#[derive(Clone, Copy, Default)]
+pub struct Contact<S: Lane = Real> {
+    /// Unit normal from body j to body i.
+    pub n: S::V,
+    /// Overlap δ > 0 (m).
+    pub delta: S,
+    /// Effective radius R* (m).
+    pub r_star: S,
+    /// Effective mass m* (kg).
+    pub m_star: S,
+    /// Velocity of i's surface relative to j's at the contact point (m/s).
+    pub u: S::V,
+}
+
 /// [`ContactForce`] over lanes.
 #[derive(Clone, Copy, Default)]
 pub struct LaneForce<S: Lane> {
@@ -159,80 +181,50 @@ pub struct LaneForce<S: Lane> {
     pub sliding: S::Mask,
 }
 
-/// Evaluates the contact law and advances the tangential history `hist` (m) by one step `dt` (s).
-///
-/// `delta` > 0 is the overlap (m), `r_star` the effective radius (m), `m_star` the effective mass
-/// (kg). With `tangential` false the tangential part is skipped entirely (all friction zero).
+/// Evaluates the contact law for `contact` and advances the tangential history `hist` (m) by one
+/// step `dt` (s). With `tangential` false the tangential part is skipped entirely (all friction
+/// zero).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn contact_force(
-    p: &PairParams,
-    model: &ContactModel,
-    n: Vec3,
-    delta: Real,
-    r_star: Real,
-    m_star: Real,
-    u: Vec3,
-    dt: Real,
-    hist: &mut Vec3,
-    tangential: bool,
-) -> ContactForce {
-    contact_force_observed(p, model, n, delta, r_star, m_star, u, dt, hist, tangential, &mut NoObserver)
+pub fn contact_force(p: &PairParams, model: &ContactModel, contact: &Contact, dt: Real, hist: &mut Vec3, tangential: bool) -> ContactForce {
+    contact_force_observed(p, model, contact, dt, hist, tangential, &mut NoObserver)
 }
 
 /// [`contact_force`], showing its inner quantities to `obs`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub fn contact_force_observed<O: Observer>(
     p: &PairParams,
     model: &ContactModel,
-    n: Vec3,
-    delta: Real,
-    r_star: Real,
-    m_star: Real,
-    u: Vec3,
+    contact: &Contact,
     dt: Real,
     hist: &mut Vec3,
     tangential: bool,
     obs: &mut O,
 ) -> ContactForce {
-    let c = contact_law(&LawParams::of(p), model, n, delta, r_star, m_star, u, dt, hist, tangential, obs);
+    let c = contact_law(&LawParams::of(p), model, contact, dt, hist, tangential, obs);
     ContactForce { force: c.force, tangential: c.tangential, normal: c.normal, sliding: c.sliding }
 }
 
 /// The contact law over lanes: [`contact_force_observed`] for one pair (`S` = `f64`) or four
-/// (`S` = [`F4`](super::lanes::F4) or [`A4`](super::lanes::A4)), with the same operations in the same order (see [`super::lanes`]).
-/// `tangential` may differ between lanes.
+/// (`S` = [`F4`](super::lanes::F4) or [`A4`](super::lanes::A4)), with the same operations in the
+/// same order (see [`super::lanes`]). `tangential` may differ between lanes. The stages: the Hertz
+/// spring and the dashpots ([`normal`]), then the history turned onto the tangent plane, the
+/// spring, the dashpot and the Coulomb cap ([`tangential`]).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub fn contact_law<S: Lane, O: Observer<S>>(
     p: &LawParams<S>,
     model: &ContactModel,
-    n: S::V,
-    delta: S,
-    r_star: S,
-    m_star: S,
-    u: S::V,
+    c: &Contact<S>,
     dt: S,
     hist: &mut S::V,
     tangential: S::Mask,
     obs: &mut O,
 ) -> LaneForce<S> {
-    let zero = S::splat(0.0);
-    let a = (r_star * delta).sqrt();
-    let f_el = p.kn_factor * a * delta;
+    let (n, u) = (c.n, c.u);
+    // 1–2. Hertz and the normal dashpot.
+    let (a, f_el) = normal::hertz(p, c.r_star, c.delta);
     let u_n = u.dot(n);
-    let (gamma_n, gamma_t) = match model.damping {
-        Damping::Restitution => {
-            let g = p.gn_factor * (a * m_star).sqrt();
-            (g, g * p.gt_factor)
-        }
-        Damping::Constant { .. } => (p.gn_factor, p.gt_factor),
-    };
-    let mut f_n = f_el - gamma_n * u_n;
-    if !model.allow_attraction {
-        f_n = S::select(f_n.lt(zero), zero, f_n);
-    }
+    let (gamma_n, gamma_t) = normal::dashpots(p, model, a, c.m_star);
+    let f_n = normal::normal_force(model, f_el, gamma_n, u_n);
     if !S::any(tangential) {
         if O::ACTIVE {
             obs.observe(&ContactTrace { f_el, f_n, u_n, ..Default::default() }, false);
@@ -240,42 +232,15 @@ pub fn contact_law<S: Lane, O: Observer<S>>(
         return LaneForce { force: n.scale(f_n), tangential: S::V::zero(), normal: f_n, sliding: S::mask(false) };
     }
 
+    // 3–5. The tangential spring, its dashpot and the Coulomb (and Orowan) cap.
     let u_t = u - n.scale(u_n);
-    // Turn the remembered displacement onto the current tangent plane, then add this step's slip.
     let old = *hist;
-    let mut h = old - n.scale(old.dot(n));
-    if let HistoryRotation::ProjectRescale = model.history_rotation {
-        let l2 = h.dot(h);
-        h = S::V::select(l2.gt(zero), h.scale((old.dot(old) / l2).sqrt()), h);
-    }
-    let k_t = match model.tangential_stiffness {
-        TangentialStiffness::Mindlin => S::splat(8.0) * p.g_star * a,
-        TangentialStiffness::Constant(k) => S::splat(k),
-    };
-    let incremental = model.tangential_history == TangentialHistory::Force;
-    let rotated = h;
-    // Displacement history: h is δ_t and the spring force is −k_t δ_t. Force history: h is the
-    // elastic force itself, advanced by −k_t u_t Δt.
-    let spring = if incremental {
-        h = h - u_t.scale(k_t * dt);
-        h
-    } else {
-        h = h + u_t.scale(dt);
-        h.scale(-k_t)
-    };
-    let trial = h;
-    let mut f_t = spring - u_t.scale(gamma_t);
-    let cap = (p.friction * f_n.max(zero)).min(p.orowan * a * a);
-    let ft2 = f_t.dot(f_t);
-    let sliding = ft2.gt(cap * cap);
-    if S::any(sliding) {
-        f_t = S::V::select(sliding & ft2.gt(zero), f_t.scale(cap / ft2.sqrt()), f_t);
-        if incremental {
-            h = S::V::select(sliding, f_t + u_t.scale(gamma_t), h);
-        } else {
-            h = S::V::select(sliding & k_t.gt(zero), (-(f_t + u_t.scale(gamma_t))).div_by(k_t), h);
-        }
-    }
+    let rotated = tangential::rotate_history::<S>(model, old, n);
+    let k_t = tangential::stiffness(p, model, a);
+    let (trial, spring) = tangential::slip(model, rotated, u_t, k_t, dt);
+    let f_t = spring - u_t.scale(gamma_t);
+    let cap = tangential::cap(p, f_n, a);
+    let (f_t, h, sliding) = tangential::coulomb_cap(model, f_t, trial, u_t, gamma_t, k_t, cap);
     if O::ACTIVE {
         obs.observe(&ContactTrace { f_el, f_n, u_n, u_t, gamma_t, k_t, old, rotated, trial, end: h, f_t, sliding }, true);
     }
@@ -302,17 +267,10 @@ pub fn contact_arms<S: Lane>(dist: S, inv: S, ri: S, rj: S) -> (S, S) {
     (di, dist - di)
 }
 
-/// Elastic energy stored in a Hertz contact, (2/5) k_n δ^{5/2} = (2/5) f_el δ (J).
-#[inline]
-pub fn hertz_energy(p: &PairParams, r_star: Real, delta: Real) -> Real {
-    let a = (r_star * delta).sqrt();
-    0.4 * p.kn_factor * a * delta * delta
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::material::Material;
+    use crate::sim::material::{HistoryRotation, Material};
 
     fn params(mu: Real) -> (PairParams, ContactModel) {
         let model = ContactModel { tangential_damping: false, ..Default::default() };
@@ -325,7 +283,7 @@ mod tests {
         let (p, model) = params(0.0);
         let (r_star, delta) = (5e-4, 1e-5);
         let mut h = Vec3::ZERO;
-        let f = contact_force(&p, &model, Vec3::Y, delta, r_star, 1e-6, Vec3::ZERO, 1e-6, &mut h, true);
+        let f = contact_force(&p, &model, &Contact { n: Vec3::Y, delta, r_star, m_star: 1e-6, u: Vec3::ZERO }, 1e-6, &mut h, true);
         let expect = 4.0 / 3.0 * p.e_star * r_star.sqrt() * delta.powf(1.5);
         assert!(((f.normal - expect) / expect).abs() < 1e-14, "{} vs {expect}", f.normal);
     }
@@ -340,7 +298,7 @@ mod tests {
         let u = Vec3::new(0.5, 0.0, 0.2); // sliding fast in the tangent plane of n = y
         let mut last = ContactForce::default();
         for _ in 0..200 {
-            last = contact_force(&p, &model, Vec3::Y, delta, r_star, 1e-6, u, 1e-5, &mut h, true);
+            last = contact_force(&p, &model, &Contact { n: Vec3::Y, delta, r_star, m_star: 1e-6, u: u }, 1e-5, &mut h, true);
         }
         assert!(last.sliding);
         let k_t = 8.0 * p.g_star * (r_star * delta).sqrt();
@@ -358,7 +316,7 @@ mod tests {
             let mut h = Vec3::new(1e-6, 0.0, 0.0);
             // Turn the normal by 30° in the x–y plane with no further slip.
             let n = Vec3::new(0.5, 3f64.sqrt() / 2.0, 0.0);
-            contact_force(&p, &model, n, delta, r_star, 1e-6, Vec3::ZERO, 1e-6, &mut h, true);
+            contact_force(&p, &model, &Contact { n: n, delta, r_star, m_star: 1e-6, u: Vec3::ZERO }, 1e-6, &mut h, true);
             assert!(h.dot(n).abs() < 1e-22, "history not in the new tangent plane");
             let kept = h.length() / 1e-6;
             match rotation {
@@ -376,7 +334,7 @@ mod tests {
         let p = PairParams::mix(&m, Some(&m), 1.0, &model);
         let (r_star, delta) = (5e-4, 2e-5);
         let mut h = Vec3::new(1e-3, 0.0, 0.0);
-        let f = contact_force(&p, &model, Vec3::Y, delta, r_star, 1e-6, Vec3::ZERO, 1e-6, &mut h, true);
+        let f = contact_force(&p, &model, &Contact { n: Vec3::Y, delta, r_star, m_star: 1e-6, u: Vec3::ZERO }, 1e-6, &mut h, true);
         let cap = 10.0 * std::f64::consts::PI * r_star * delta;
         assert!(f.sliding);
         assert!(((f.tangential.length() - cap) / cap).abs() < 1e-12);
