@@ -1,37 +1,30 @@
 #!/usr/bin/env bash
-# Side-by-side throughput: LIGGGHTS (Debian package, via ../shared/anchors/bench.sh) and grainlab
-# on the same settled packing, then grainlab's scaling from 2,000 to 160,000 grains.
-#   scripts/bench-anchor.sh [STEPS] [ROUNDS]
-# Runs ROUNDS rounds (default 4) of STEPS steps (default 4,000: on 2026-12-16, 2 threads came out
-# at 1.73–2.01 × 1 thread over 8 rounds of 4,000-step runs, 1.53–2.04 × over 12 rounds of
-# 2,000-step ones). Each round runs every case once, back to back: on a shared machine the load
-# changes from round to round, and within one, so each ratio compares runs next to each other in
-# time. grainlab's 1-thread case runs just before and just after LIGGGHTS, and
-# the figure against LIGGGHTS is the mean of the two (both are printed); the 2-thread case runs
-# right after, against the 1-thread run just before it; the 2,000- and 160,000-grain cases run one
-# after the other. (A third 1-thread run after the 2-thread one came out faster than the one
-# before it in 9 of 12 rounds, by up to 1.33 ×, on 2026-12-16, as if the machine ran faster for a
-# while after both cores were busy; so that run is not made.) Every grainlab case runs the same
-# number of particle-steps (10,000 grains × STEPS; the 2,000-grain case 5 × STEPS), so that each
-# is timed over the same span. Prints every JSON line (grainlab) and ANCHOR line (LIGGGHTS) as it
-# comes, then a summary: each round's ratios, which of issue 4's throughput targets each round
-# meets, their medians over the rounds, and the least disturbed round.
+# Side-by-side throughput: LIGGGHTS (Debian package, scripts/anchor-bench.sh) and grainlab on the
+# same settled packing (data/packings), then grainlab's scaling from 2,000 to 160,000 grains.
+#   scripts/bench-anchor.sh [STEPS] [ROUNDS]       (default 4,000 steps, 4 rounds)
+#   GRAINLAB=path/to/grainlab scripts/bench-anchor.sh   (time another build, e.g. to compare two)
+# Each round runs every case once, back to back: on a shared machine the load changes from round to
+# round and within one, so each ratio compares runs next to each other in time. grainlab's 1-thread
+# case runs just before and just after LIGGGHTS, and the figure against LIGGGHTS is their mean; the
+# 2-thread case runs right after, against the 1-thread run just before it; the 2,000- and
+# 160,000-grain cases run one after the other. Every grainlab case runs the same number of
+# particle-steps (10,000 grains × STEPS). Prints each JSON line (grainlab) and ANCHOR line
+# (LIGGGHTS) as it comes, then each round's ratios, which targets each round meets, and the medians.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=${1:-4000}
 rounds=${2:-4}
-shared=../shared
-cargo build --release --quiet
+if [ -z "${GRAINLAB:-}" ]; then cargo build --release --quiet; GRAINLAB=./target/release/grainlab; fi
 out=$(mktemp); trap 'rm -f "$out"' EXIT
 tag() { sed "s/^/$1 /" | tee -a "$out"; }
-gl() { ./target/release/grainlab bench "$@"; }
-p10=$shared/packings/silo-10000.txt
+gl() { "$GRAINLAB" bench "$@"; }
+p10=data/packings/silo-10000.txt
 for r in $(seq "$rounds"); do
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1a"
-  "$shared/anchors/bench.sh" liggghts "$p10" "$steps" 1 | tag "$r liggghts"
+  scripts/anchor-bench.sh liggghts "$p10" "$steps" 1 | tag "$r liggghts"
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1b"
   gl --packing "$p10" --steps "$steps" --threads 2 | tag "$r 10k-2"
-  gl --packing "$shared/packings/silo-2000.txt" --steps $((steps * 5)) --threads 1 | tag "$r 2k-1"
+  gl --packing data/packings/silo-2000.txt --steps $((steps * 5)) --threads 1 | tag "$r 2k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 1 --replicate 4x4 | tag "$r 160k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 2 --replicate 4x4 | tag "$r 160k-2"
   gl --packing "$p10" --steps $((steps / 4)) --threads 1 --replicate 2x2 | tag "$r 40k-1"

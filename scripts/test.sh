@@ -57,6 +57,3 @@ node web/e2e.mjs 25
 step "bench and tradeoff (they must run; timings are reported, never asserted)"
 cargo run --release --quiet -- bench --packing tests/data/packing-500.txt --steps 200 --threads 2
 cargo run --release --quiet -- tradeoff --quick --out target/tradeoff-quick > /dev/null
-
-step "validation cases (grainlab validate)"
-cargo run --release --quiet -- validate

@@ -46,6 +46,19 @@ pub fn tan(x: Real) -> Real {
     libm::tan(x)
 }
 
+/// Volume (4/3) π r³ of a sphere of radius `r` (m³).
+#[inline]
+pub fn sphere_volume(r: Real) -> Real {
+    4.0 / 3.0 * std::f64::consts::PI * r * r * r
+}
+
+/// Mass ρ (4/3) π r³ of a sphere of density `density` (kg/m³) and radius `r` (m), in kg: the one
+/// expression every mass in grainlab is computed by (the same bits wherever it is needed).
+#[inline]
+pub fn sphere_mass(density: Real, r: Real) -> Real {
+    density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+}
+
 /// Relative difference |a − b| / |b| (or |a − b| when b = 0).
 pub fn rel_err(a: Real, b: Real) -> Real {
     if b == 0.0 { (a - b).abs() } else { ((a - b) / b).abs() }

@@ -3,9 +3,9 @@
 //! Kratos DEM test suite ships, in `data/chung-ooi/`). `grainlab validate` prints them; the tests
 //! assert them.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::math::{Real, Vec3, atan2, cos, rel_err, sin, tan};
-use crate::scene::impact::{ImpactParams, ImpactResult, Target};
+use crate::scene::impact::{Contact, ImpactParams, ImpactRecorder, ImpactResult, Struck, Target};
 use crate::sim::{Damping, Material, Particles, TangentialHistory, Wall, World, WorldConfig};
 
 /// One comparison.
@@ -120,6 +120,29 @@ pub fn groups() -> Vec<Group> {
         Group { name: "damping", title: "constant damping and the clamped normal force", run: damping_models },
         Group { name: "incline", title: "sphere on an incline: rolling and sliding", run: incline },
     ]
+}
+
+/// Runs group `name` and fails unless every asserted check is within its tolerance and the
+/// group asserts at least one; the error lists each failed check. Returns the checks asserted.
+/// The native and the browser test suites both assert the cases through it.
+pub fn check_group(name: &str) -> std::result::Result<usize, String> {
+    let g = groups().into_iter().find(|g| g.name == name).ok_or_else(|| format!("no validation group `{name}`"))?;
+    let checks = (g.run)().map_err(|e| format!("{name}: {e}"))?;
+    let asserted = checks.iter().filter(|c| c.kind != ErrorKind::Report).count();
+    if asserted == 0 {
+        return Err(format!("{name} asserts nothing"));
+    }
+    let failed: Vec<String> = checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| {
+            format!(
+                "{} / {}: measured {:.6e}, reference {:.6e}, error {:.3e} > {:.1e}",
+                c.case, c.quantity, c.measured, c.reference, c.error, c.tolerance
+            )
+        })
+        .collect();
+    if failed.is_empty() { Ok(asserted) } else { Err(failed.join("\n")) }
 }
 
 /// Runs every group.
@@ -506,30 +529,14 @@ fn t8_impact(chi: Real, adjust: &dyn Fn(&mut ImpactParams)) -> Result<ImpactResu
     particles.push(Vec3::new(0.0, r1, 0.0), Vec3::new(0.0, -p.speed, 0.0), w, r1, p.material.density, 0);
     particles.push(Vec3::new(0.0, -r2, 0.0), Vec3::ZERO, Vec3::ZERO, r2, m2.density, 1);
     let mut world = World::new(config, vec![p.material.clone(), m2], particles, Vec::new())?;
-    let rel = |w: &World| {
-        let q = w.particles();
-        (q.v[0] - q.v[1], q.v[0] + q.omega[0].cross(-r1 * Vec3::Y) - q.v[1] - q.omega[1].cross(r2 * Vec3::Y))
-    };
-    let (v_in, cp_in) = rel(&world);
-    let mut touched = false;
+    let mut rec = ImpactRecorder::new(&world, r1, Struck::Sphere { radius: r2 });
     for _ in 0..200_000 {
         world.step()?;
-        let q = world.particles();
-        let d = r1 + r2 - (q.x[0] - q.x[1]).length();
-        if d > 0.0 {
-            touched = true;
-        } else if touched {
-            break;
+        if rec.record(&world) == Contact::Ended {
+            return Ok(rec.result);
         }
     }
-    let (v_out, cp_out) = rel(&world);
-    Ok(ImpactResult {
-        restitution: v_out.y / -v_in.y,
-        normal_speed_in: -v_in.y,
-        contact_tangential_in: cp_in.x,
-        contact_tangential_out: cp_out.x,
-        ..Default::default()
-    })
+    Err(Error::Scene("T8: the impact did not end within 200,000 steps".into()))
 }
 
 /// Constant damping: its restitution grows with speed; the clamped normal force raises e.
@@ -595,7 +602,7 @@ pub fn incline_acceleration(theta: Real, mu: Real) -> Result<Real> {
     let r = 1e-3;
     let n = Vec3::new(sin(theta), cos(theta), 0.0);
     let down = Vec3::new(cos(theta), -sin(theta), 0.0);
-    let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let mass = crate::math::sphere_mass(m.density, r);
     let e_star = m.youngs_modulus / (1.0 - m.poisson_ratio * m.poisson_ratio);
     let kn = 4.0 / 3.0 * e_star * r.sqrt();
     let g = crate::sim::world::STANDARD_GRAVITY;

@@ -64,3 +64,29 @@ fn unknown_simd_path_in_the_environment_is_refused() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.starts_with("error: invalid parameter `GRAINLAB_SIMD` = \"sse9\"") && err.contains("avx512vl"), "{err}");
 }
+
+/// `grainlab validate` runs the cases of the groups asked for and exits 0 when every asserted
+/// check holds (the cases themselves are asserted in tests/validation.rs); its JSON says so.
+#[test]
+fn validate_reports_its_checks_as_json() {
+    let (code, out, err) = grainlab(&["validate", "--json", "--only", "t7"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
+    assert_eq!(v["passed"], true);
+    let checks = v["checks"].as_array().unwrap();
+    assert!(!checks.is_empty() && checks.iter().all(|c| c["case"].as_str().unwrap().starts_with("T7")), "{v}");
+}
+
+/// The keys `grainlab keys` lists are the README's, key for key: one table drives both.
+#[test]
+fn readme_lists_every_scene_key_as_the_table_does() {
+    let readme = include_str!("../README.md");
+    for scene in ["silo", "impact"] {
+        let (code, out, err) = grainlab(&["keys", scene]);
+        assert_eq!(code, 0, "{err}");
+        let begin = format!("<!-- keys {scene} -->\n");
+        let start = readme.find(&begin).unwrap_or_else(|| panic!("the README marks its {scene} keys with {begin:?}")) + begin.len();
+        let end = start + readme[start..].find("<!-- /keys -->").expect("the list's end marker");
+        assert_eq!(readme[start..end].trim_end(), out.trim_end(), "the README's {scene} keys differ from `grainlab keys {scene}`");
+    }
+}

@@ -1,4 +1,4 @@
-//! Energy bookkeeping (issue 4): the work done on the grains by gravity and the moving walls equals
+//! Energy bookkeeping: the work done on the grains by gravity and the moving walls equals
 //! the change of their kinetic and elastic energy plus what the contact law dissipated (normal and
 //! tangential dashpots, Coulomb slip, history rotation), each booked by the world's energy ledger.
 //!
@@ -14,7 +14,8 @@ use grainlab::sim::{HistoryRotation, Material, Particles, TangentialStiffness, W
 
 fn silo_books(count: &str, friction: &str) -> (grainlab::sim::EnergyBalance, grainlab::sim::EnergyLedger) {
     let mut p = SiloParams::default();
-    p.set_all([("count", count), ("samples", "4"), ("friction", friction), ("wall_friction", friction)]).unwrap();
+    // The walls slide 4 × faster than the default: the books must close at any speed.
+    p.set_all([("count", count), ("samples", "4"), ("friction", friction), ("wall_friction", friction), ("mobilize_speed", "0.02")]).unwrap();
     let mut s = Silo::new(p).unwrap();
     s.world.set_energy_ledger(true);
     let mut worst: f64 = 0.0;

@@ -1,13 +1,17 @@
 //! The Janssen silo: stress from contacts, force balance, Janssen's theory against the
-//! measurement, top load. Each silo run here is 2,000 grains (≈ 15 s) except the default
-//! 10,000-grain check.
+//! measurement, top load. The 2,000-grain scenes share one pour: the default silo is poured once,
+//! its settled packing kept, and every other case starts from that packing with its own wall
+//! friction or lid (settled again, then the walls slide up and the stress is measured, as after a
+//! pour). The deep-column checks run the default 10,000-grain scene from a settled pour of it
+//! (`tests/data/silo-10000-pour.txt`, written by `grainlab run silo --save-packing`).
 
 use grainlab::analysis::janssen::{self, Fit, Janssen};
-use grainlab::analysis::stress::{Profile, WallMobilization, wall_mobilization};
+use grainlab::analysis::profile::{Profile, WallMobilization, wall_mobilization};
 use grainlab::scene::SceneParams;
-#[allow(unused_imports)]
-use grainlab::scene::silo::Mobilize;
-use grainlab::scene::silo::{ForceBalance, Phase, SIDE_WALLS, Silo, SiloParams};
+use grainlab::scene::packing::parse_packing;
+use grainlab::scene::silo::{ForceBalance, Phase, Silo, SiloParams};
+use grainlab::sim::STANDARD_GRAVITY;
+use grainlab::{Real, Vec3};
 use std::sync::OnceLock;
 
 struct Outcome {
@@ -36,25 +40,45 @@ impl Outcome {
     }
 }
 
-fn run(pairs: &[(&str, &str)], loaded: bool) -> Outcome {
+/// The default 2,000-grain silo, poured, and its settled packing (before the walls slide).
+fn default_2k() -> &'static (Outcome, Vec<(Vec3, Real)>) {
+    static O: OnceLock<(Outcome, Vec<(Vec3, Real)>)> = OnceLock::new();
+    O.get_or_init(|| {
+        let mut params = SiloParams::default();
+        params.set("count", "2000").unwrap();
+        let mut silo = Silo::new(params.clone()).unwrap();
+        let mut packing = Vec::new();
+        silo.run(1000, &mut |s: &Silo| {
+            if packing.is_empty() && s.mobilization_before.is_some() {
+                let p = s.world.particles();
+                packing = (0..p.len()).map(|i| (p.x[i], p.radius[i])).collect();
+            }
+        })
+        .unwrap();
+        (outcome(params, &silo), packing)
+    })
+}
+
+/// A 2,000-grain case from the default pour's settled packing, with `pairs` set (and the lid of
+/// the loaded silo if `loaded`).
+fn from_default_pour(pairs: &[(&str, &str)], loaded: bool) -> Outcome {
     let mut params = if loaded { SiloParams::loaded() } else { SiloParams::default() };
     params.set("count", "2000").unwrap();
     params.set_all(pairs.iter().copied()).unwrap();
-    run_params(params)
+    let mut silo = Silo::from_packing(params.clone(), &default_2k().1).unwrap();
+    silo.run(1000, &mut |_| {}).unwrap();
+    outcome(params, &silo)
 }
 
-fn run_params(params: SiloParams) -> Outcome {
-    let mut silo = Silo::new(params.clone()).unwrap();
-    silo.run(1000, &mut |_| {}).unwrap();
+fn outcome(params: SiloParams, silo: &Silo) -> Outcome {
     let profile = silo.profile().unwrap();
-    let fit = janssen::fit(&janssen::profile_points(&profile), profile.top_pressure).unwrap();
-    let (k, _, _) = janssen::k_saturated(&profile, fit.y0);
+    let analysis = janssen::analyse(&profile);
     let o = Outcome {
         params,
-        fit,
-        k,
+        fit: analysis.fit.unwrap(),
+        k: analysis.k,
         before: silo.mobilization_before.unwrap(),
-        after: wall_mobilization(&silo.world, &SIDE_WALLS),
+        after: wall_mobilization(&silo.world, &silo.box_walls().sides()),
         balance: silo.force_balance(),
         profile,
     };
@@ -96,15 +120,16 @@ fn run_params(params: SiloParams) -> Outcome {
     o
 }
 
-fn default_2k() -> &'static Outcome {
-    static O: OnceLock<Outcome> = OnceLock::new();
-    O.get_or_init(|| run(&[], false))
-}
-
-/// The default scene: 10,000 grains (a column ≈ 9 y0 tall).
+/// The default scene, 10,000 grains (a column ≈ 9 y0 tall), from a settled pour of it.
 fn default_10k() -> &'static Outcome {
     static O: OnceLock<Outcome> = OnceLock::new();
-    O.get_or_init(|| run_params(SiloParams::default()))
+    O.get_or_init(|| {
+        let grains = parse_packing(include_str!("data/silo-10000-pour.txt")).unwrap();
+        let params = SiloParams::default();
+        let mut silo = Silo::from_packing(params.clone(), &grains).unwrap();
+        silo.run(1000, &mut |_| {}).unwrap();
+        outcome(params, &silo)
+    })
 }
 
 #[test]
@@ -124,7 +149,7 @@ fn pour_is_reproducible_from_its_seed() {
 
 #[test]
 fn settled_silo_floor_and_wall_friction_carry_the_weight() {
-    let b = default_2k().balance;
+    let b = default_2k().0.balance;
     assert!(
         b.residual().abs() < 0.005,
         "floor {:.5} N + wall friction {:.5} N vs weight {:.5} N: {:+.3e}",
@@ -138,7 +163,7 @@ fn settled_silo_floor_and_wall_friction_carry_the_weight() {
 
 #[test]
 fn mobilisation_raises_wall_friction_towards_the_cone() {
-    let o = default_2k();
+    let o = &default_2k().0;
     assert!(o.after.vertical > 2.0 * o.before.vertical, "{:?} → {:?}", o.before, o.after);
 }
 
@@ -156,9 +181,9 @@ fn fitted_y0_matches_janssen_with_the_mobilised_friction() {
 
 #[test]
 fn frictionless_walls_give_a_hydrostatic_profile() {
-    let o = run(&[("wall_friction", "0")], false);
+    let o = from_default_pour(&[("wall_friction", "0")], false);
     let p = &o.profile;
-    let rho_g = o.params.material.density * 9.81;
+    let rho_g = o.params.material.density * STANDARD_GRAVITY;
     let mut worst: f64 = 0.0;
     for s in p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.depth > 2.0 * o.params.slab) {
         let hydro = p.packing_fraction * rho_g * s.depth;
@@ -169,14 +194,14 @@ fn frictionless_walls_give_a_hydrostatic_profile() {
 
 #[test]
 fn raising_wall_friction_lowers_the_saturation_stress() {
-    let low = run(&[("wall_friction", "0.2")], false);
-    let high = run(&[("wall_friction", "0.8")], false);
+    let low = from_default_pour(&[("wall_friction", "0.2")], false);
+    let high = from_default_pour(&[("wall_friction", "0.8")], false);
     assert!(high.deep_stress() < 0.9 * low.deep_stress(), "μ_w 0.8: {:.1} Pa, μ_w 0.2: {:.1} Pa", high.deep_stress(), low.deep_stress());
 }
 
 #[test]
 fn top_load_decays_towards_the_saturation_stress() {
-    let o = run(&[], true);
+    let o = from_default_pour(&[], true);
     let p = &o.profile;
     let q0 = p.top_pressure;
     assert!((q0 / o.params.top_pressure - 1.0).abs() < 0.03, "lid pressure {q0:.1} Pa vs target {:.1}", o.params.top_pressure);
@@ -199,11 +224,10 @@ fn top_load_decays_towards_the_saturation_stress() {
 }
 
 /// The default scene (10,000 grains): σ_yy rises monotonically and saturates — no mid-depth peak.
-/// Slab values scatter by ±5–8 %, so the profile is smoothed over three slabs (12 mm). Measured:
-/// two pours of this scene (before and after a last-bit change of the arithmetic) gave a deep/peak
-/// ratio of 0.97 and 0.92 and a largest fall with depth of 3.5 % and 10 %; the protocols this scene
-/// avoids (floor lowered, or walls slid by only 0.1 d) gave 0.61 and a fall of 40 %
-/// (410 → 250 Pa). The thresholds 0.85 and 15 % separate the two.
+/// Slab values scatter by ±5–8 %, so the profile is smoothed over three slabs (12 mm). The
+/// protocols this scene avoids (floor lowered, or walls slid by only 0.1 d) give a deep/peak ratio
+/// near 0.6 and a fall of 40 % with depth (the README's silo section); the thresholds 0.85 and
+/// 15 % separate those from a saturating profile.
 #[test]
 fn default_silo_saturates_without_a_mid_depth_peak() {
     let o = default_10k();

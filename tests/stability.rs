@@ -29,15 +29,7 @@ fn packing_world(dt_factor: Real, check: bool) -> grainlab::Result<World> {
     config.dt = dt_factor * critical;
     config.guard.check_time_step = check;
     config.guard.max_dt_fraction = 1.0;
-    let mut walls = grainlab::sim::open_box(params.length, params.width, params.wall_friction);
-    for w in &mut walls {
-        w.material = Some(0);
-    }
-    let mut particles = grainlab::sim::Particles::default();
-    for (x, r) in &grains {
-        particles.push(*x, Vec3::ZERO, Vec3::ZERO, *r, params.material.density, 0);
-    }
-    World::new(config, vec![params.material.clone()], particles, walls)
+    params.world_from_packing_with(&grains, config)
 }
 
 fn mechanical_energy(w: &World) -> Real {

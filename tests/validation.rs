@@ -1,22 +1,11 @@
 //! The analytic validation cases of `grainlab validate`, asserted (one test per group).
 
-use grainlab::validate::{self, ErrorKind};
+use grainlab::validate::check_group;
 
 fn assert_group(name: &str) {
-    let g = validate::groups().into_iter().find(|g| g.name == name).expect("group exists");
-    let checks = (g.run)().unwrap_or_else(|e| panic!("{name}: {e}"));
-    assert!(checks.iter().any(|c| c.kind != ErrorKind::Report), "{name} asserts something");
-    let failed: Vec<String> = checks
-        .iter()
-        .filter(|c| !c.passed())
-        .map(|c| {
-            format!(
-                "{} / {}: measured {:.6e}, reference {:.6e}, error {:.3e} > {:.1e}",
-                c.case, c.quantity, c.measured, c.reference, c.error, c.tolerance
-            )
-        })
-        .collect();
-    assert!(failed.is_empty(), "{}", failed.join("\n"));
+    if let Err(e) = check_group(name) {
+        panic!("{e}");
+    }
 }
 
 #[test]

@@ -9,7 +9,7 @@
 //! monotone in z, so it cannot show the overshoot of the base stress that Ovarlez, Fond & Clément
 //! (2003) measured with Q0 ≈ σ0.
 
-use super::stress::Profile;
+use super::profile::Profile;
 use crate::math::{Real, exp};
 use crate::sim::world::STANDARD_GRAVITY;
 
@@ -123,6 +123,54 @@ pub fn fit(points: &[(Real, Real)], q0: Real) -> Option<Fit> {
     let det = j11 * j22 - j12 * j12;
     let (v11, v22) = if det > 0.0 { (j22 / det * s2, j11 / det * s2) } else { (Real::NAN, Real::NAN) };
     Some(Fit { sigma0, y0, sigma0_err: v11.sqrt(), y0_err: v22.sqrt(), rms: (rss / n as Real).sqrt(), points: n })
+}
+
+/// What a measured profile says about Janssen's law: the fit of σ0 and y0 (with Q0 the lid's
+/// measured pressure) when the profile determines it, and K = σ_rr/σ_yy of the saturated slabs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// The fit, or why the profile does not determine σ0 and y0.
+    pub fit: std::result::Result<Fit, String>,
+    /// Mean bulk σ_rr/σ_yy of the saturated slabs (see [`k_saturated`]).
+    pub k: Real,
+    /// Mean side-wall σ_rr/σ_yy of the same slabs.
+    pub k_wall: Real,
+    /// Slabs the means are over.
+    pub k_slabs: usize,
+}
+
+impl Analysis {
+    /// The fitted y0 (m), if determined.
+    pub fn y0(&self) -> Option<Real> {
+        self.fit.as_ref().ok().map(|f| f.y0)
+    }
+}
+
+/// Fits Janssen's curve to `profile` and measures K. The fit counts as determined only when y0
+/// lies within 5 % to 5 times the column's depth and both parameters have finite errors smaller
+/// than themselves: with a top load close to σ0 the curve is flat and y0 is not determined, and
+/// a column much shorter than y0 does not reach saturation. K is taken below y0 (or the lower half
+/// of the column without a fit).
+pub fn analyse(profile: &Profile) -> Analysis {
+    let points = profile_points(profile);
+    let depth = (profile.surface - profile.floor).max(0.0);
+    let fit = match fit(&points, profile.top_pressure) {
+        None => Err(format!("{} slabs below the free surface: at least 3 are needed to fit σ0 and y0", points.len())),
+        Some(f) if !(f.y0 > 0.05 * depth && f.y0 < 5.0 * depth) => Err(format!(
+            "y0 = {:.3e} m is not determined by a column {:.3e} m deep (it must lie between 5 % and 5 times the depth{})",
+            f.y0,
+            depth,
+            if profile.top_pressure > 0.0 { "; with Q0 close to σ0 the profile is flat" } else { "" }
+        )),
+        Some(f) if !(f.y0_err < f.y0 && f.sigma0_err < f.sigma0.abs()) => Err(format!(
+            "the fit's errors are as large as its values (y0 = {:.3e} ± {:.1e} m, σ0 = {:.3e} ± {:.1e} Pa)",
+            f.y0, f.y0_err, f.sigma0, f.sigma0_err
+        )),
+        Some(f) => Ok(f),
+    };
+    let y0 = fit.as_ref().map_or(Real::INFINITY, |f| f.y0);
+    let (k, k_wall, k_slabs) = k_saturated(profile, y0);
+    Analysis { fit, k, k_wall, k_slabs }
 }
 
 /// The (depth, σ_yy) points of a profile's slabs that lie wholly below the free surface.

@@ -2,4 +2,5 @@
 //! profiles against depth, wall stresses, and Janssen's theory and fit.
 
 pub mod janssen;
+pub mod profile;
 pub mod stress;

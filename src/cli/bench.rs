@@ -38,19 +38,12 @@ pub fn bench(
     }
     let text = std::fs::read_to_string(packing).map_err(|e| Error::Scene(format!("cannot read {}: {e}", packing.display())))?;
     let base = parse_packing(&text)?;
-    let mut grains = Vec::with_capacity(base.len() * tiles.0 * tiles.1);
-    for tx in 0..tiles.0 {
-        for tz in 0..tiles.1 {
-            let shift = crate::math::Vec3::new(tx as f64 * p.length, 0.0, tz as f64 * p.width);
-            grains.extend(base.iter().map(|(x, r)| (*x + shift, *r)));
-        }
-    }
+    let mut grains = crate::scene::packing::tile(&base, tiles, p.length, p.width);
     p.length *= tiles.0 as f64;
     p.width *= tiles.1 as f64;
     // As LIGGGHTS sorts its atoms: grains near in space, near in memory (tiles would otherwise
     // lie one after the other, each tile's grains far in memory from their neighbours across a seam).
     crate::scene::packing::spatial_order(&mut grains);
-    p.check()?;
     let mut config = p.config();
     config.record_forces = record;
     config.simd = crate::sim::Simd::parse("simd", simd)?;
@@ -58,15 +51,7 @@ pub fn bench(
     if no_skips {
         config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false, uniform_grains: false };
     }
-    let mut walls = crate::sim::open_box(p.length, p.width, p.wall_friction);
-    for w in &mut walls {
-        w.material = Some(0);
-    }
-    let mut particles = crate::sim::Particles::default();
-    for (x, r) in &grains {
-        particles.push(*x, crate::math::Vec3::ZERO, crate::math::Vec3::ZERO, *r, p.material.density, 0);
-    }
-    let mut world = crate::sim::World::new(config, vec![p.material.clone()], particles, walls)?;
+    let mut world = p.world_from_packing_with(&grains, config)?;
     world.set_timing(true);
     let bar = ProgressBar::new(steps);
     bar.set_style(ProgressStyle::with_template("bench {bar:30} {pos}/{len} steps {per_sec}").unwrap());

@@ -103,6 +103,13 @@ pub enum Command {
         #[arg(long, default_value = "speed")]
         color_by: String,
     },
+    /// List a scene's keys: name, unit, default, valid range and what each sets (Markdown).
+    Keys {
+        /// The scene: silo, silo-loaded or impact.
+        scene: String,
+    },
+    /// Print this machine's processor and the SIMD paths it runs (JSON).
+    Cpu,
     /// Run the analytic validation cases; exits non-zero if any is out of tolerance.
     Validate {
         /// Print one JSON object instead of a table.
@@ -163,6 +170,12 @@ pub fn main_with(cli: Cli) -> i32 {
             bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips, &simd, gathers)
         }
         Command::Validate { json, only } => return validate_cmd(json, &only),
+        Command::Keys { scene } => keys_cmd(&scene),
+        Command::Cpu => {
+            let paths: Vec<String> = crate::sim::simd::available().iter().map(|p| p.to_string()).collect();
+            let auto = crate::sim::WorldBuilder::new(Default::default()).build().map(|w| w.simd_path().to_string());
+            auto.map(|auto| println!("{}", json!({ "cpu": crate::sim::simd::cpu_model(), "simd_available": paths, "simd_auto": auto })))
+        }
         #[cfg(feature = "app")]
         Command::App { scene, screenshot, seconds, color_by } => return app_cmd(&scene, screenshot, seconds, &color_by),
     };
@@ -256,6 +269,22 @@ fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>) -> 
         }
         other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact, silo, silo-loaded"))),
     }
+}
+
+/// The key list of `scene`, one Markdown item a line (the README's lists are these).
+pub fn scene_keys(scene: &str) -> Result<Vec<String>> {
+    match scene {
+        "silo" | "silo-loaded" => Ok(SiloParams::describe_keys()),
+        "impact" => Ok(ImpactParams::describe_keys()),
+        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact, silo, silo-loaded"))),
+    }
+}
+
+fn keys_cmd(scene: &str) -> Result<()> {
+    for line in scene_keys(scene)? {
+        println!("{line}");
+    }
+    Ok(())
 }
 
 fn validate_cmd(json_out: bool, only: &[String]) -> i32 {

@@ -1,7 +1,7 @@
 //! PNG plots (plotters, with a bundled font so that no system fonts are needed).
 
 use crate::analysis::janssen::{self, Fit, Janssen};
-use crate::analysis::stress::Profile;
+use crate::analysis::profile::Profile;
 use crate::error::{Error, Result};
 use crate::math::Real;
 use plotters::prelude::*;

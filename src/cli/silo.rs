@@ -1,10 +1,10 @@
 //! `grainlab run silo | silo-loaded`: pour, settle, mobilise, measure; summary, profile, plot.
 
 use crate::analysis::janssen::{self, Janssen};
-use crate::analysis::stress::wall_mobilization;
+use crate::analysis::profile::wall_mobilization;
 use crate::error::{Error, Result};
 use crate::scene::packing::format_packing;
-use crate::scene::silo::{SIDE_WALLS, Silo, SiloParams};
+use crate::scene::silo::{Silo, SiloParams};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::Path;
@@ -41,11 +41,11 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
     }
     let wall_seconds = start.elapsed().as_secs_f64();
     let profile = silo.profile()?;
-    let points = janssen::profile_points(&profile);
     let q0 = profile.top_pressure;
-    let fit = janssen::fit(&points, q0).ok_or_else(|| Error::Scene("too few slabs below the surface to fit".into()))?;
-    let (k_bulk, k_wall, k_slabs) = janssen::k_saturated(&profile, fit.y0);
-    let after = wall_mobilization(&silo.world, &SIDE_WALLS);
+    let analysis = janssen::analyse(&profile);
+    let fit = analysis.fit.clone().map_err(|why| Error::Scene(format!("the Janssen fit: {why}")))?;
+    let (k_bulk, k_wall, k_slabs) = (analysis.k, analysis.k_wall, analysis.k_slabs);
+    let after = wall_mobilization(&silo.world, &silo.box_walls().sides());
     let before = silo.mobilization_before.unwrap_or_default();
     let phi = profile.packing_fraction;
     let (rho, mu_w) = (params.material.density, params.wall_friction);

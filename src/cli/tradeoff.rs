@@ -96,9 +96,9 @@ fn silo_point_seed(e: Real, f: Real, count: u64, seed: u64) -> Result<(Real, Rea
     silo.run(2000, &mut |_| {})?;
     let seconds = start.elapsed().as_secs_f64();
     let profile = silo.profile()?;
-    let fit = janssen::fit(&janssen::profile_points(&profile), profile.top_pressure)
-        .ok_or_else(|| Error::Scene("tradeoff: too few slabs to fit".into()))?;
-    let (k, _, _) = janssen::k_saturated(&profile, fit.y0);
+    let analysis = janssen::analyse(&profile);
+    let fit = analysis.fit.map_err(|why| Error::Scene(format!("tradeoff: the silo's Janssen fit: {why}")))?;
+    let k = analysis.k;
     Ok((fit.sigma0, k, seconds))
 }
 

@@ -24,6 +24,19 @@ pub fn parse_packing(text: &str) -> Result<Vec<(Vec3, Real)>> {
     Ok(out)
 }
 
+/// The packing of a `length` × `width` box tiled `nx` × `nz` times side by side along x and z
+/// (the box then is nx L × nz W), each tile a copy shifted by whole boxes.
+pub fn tile(grains: &[(Vec3, Real)], (nx, nz): (usize, usize), length: Real, width: Real) -> Vec<(Vec3, Real)> {
+    let mut out = Vec::with_capacity(grains.len() * nx * nz);
+    for tx in 0..nx {
+        for tz in 0..nz {
+            let shift = Vec3::new(tx as Real * length, 0.0, tz as Real * width);
+            out.extend(grains.iter().map(|(x, r)| (*x + shift, *r)));
+        }
+    }
+    out
+}
+
 /// Formats grains as a packing file, with `header` lines as comments.
 pub fn format_packing(grains: impl IntoIterator<Item = (Vec3, Real)>, header: &str) -> String {
     let mut s = String::new();
@@ -45,11 +58,7 @@ pub fn format_packing(grains: impl IntoIterator<Item = (Vec3, Real)>, header: &s
 /// grain's later neighbours as a few forward streams (its row, the next row, the next layer),
 /// which the processor's prefetchers follow. LAMMPS and LIGGGHTS bin atoms the same way
 /// (`atom_modify sort`, z vertical there). The order of grains within a cell is kept.
-///
-/// Measured against the Morton (Z-order) code of the same cells, which this replaced
-/// (2026-12-16, `grainlab bench`, 1 thread pinned to one core, 5 interleaved runs each): the
-/// contacts stage at 160,000 grains (silo-10000 tiled 4×4) 222–227 → 208–211 ns per
-/// particle-step, at 40,000 (2×2) 213–221 → 193–201 ns.
+/// (docs/performance.md says why this order rather than a Morton code.)
 pub fn spatial_order(grains: &mut [(Vec3, Real)]) {
     if grains.len() < 2 {
         return;

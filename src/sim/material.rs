@@ -141,7 +141,7 @@ pub struct ContactModel {
     /// Whether the normal force k_n δ^{3/2} − γ_n u_n may turn attractive (negative) near the end of
     /// a contact, when the dashpot pulls. Allowed (default, `true`): the restitution of
     /// [`Damping::Restitution`] is exactly e. Clamped (`false`, LIGGGHTS `limitForce on`): the
-    /// measured e is higher than the target (e = 0.2 → ≈0.33, 0.5 → ≈0.55, 0.9 → ≈0.90).
+    /// restitution is higher than the target (`grainlab validate` measures it).
     pub allow_attraction: bool,
     /// Whether the tangential dashpot γ_t acts. Default: `true`.
     pub tangential_damping: bool,

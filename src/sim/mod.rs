@@ -19,7 +19,7 @@ pub use parallel::MAX_THREADS;
 pub use particles::Particles;
 pub use simd::{Simd, SimdPath};
 pub use timers::StageTimes;
-pub use walls::{Wall, open_box};
+pub use walls::{BoxWalls, Wall, open_box};
 pub use world::{
     CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, STANDARD_GRAVITY, Skips, StepStats, World, WorldBuilder, WorldConfig,
 };

@@ -38,7 +38,7 @@ impl Particles {
 
     /// Appends a solid sphere of radius `radius` (m) and density `density` (kg/m³).
     pub fn push(&mut self, x: Vec3, v: Vec3, omega: Vec3, radius: Real, density: Real, material: u32) {
-        let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius * radius * radius;
+        let mass = crate::math::sphere_mass(density, radius);
         use super::push_slack;
         push_slack(&mut self.x, x);
         push_slack(&mut self.v, v);

@@ -97,8 +97,38 @@ impl Wall {
     }
 }
 
+/// Which walls of a world make a box container: the floor, the four side walls, and a lid when
+/// one was added. Scenes hand it to the analysis, which reads the box's size and the walls'
+/// forces through it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BoxWalls {
+    /// The floor (normal +y).
+    pub floor: usize,
+    /// The side walls at x = 0 and x = L.
+    pub x: [usize; 2],
+    /// The side walls at z = 0 and z = W.
+    pub z: [usize; 2],
+    /// The piston lid (normal −y), if any.
+    pub lid: Option<usize>,
+}
+
+impl BoxWalls {
+    /// The layout of [`open_box`]: floor, x0, x1, z0, z1, no lid.
+    pub const OPEN_BOX: BoxWalls = BoxWalls { floor: 0, x: [1, 2], z: [3, 4], lid: None };
+
+    /// The four side walls.
+    pub fn sides(&self) -> [usize; 4] {
+        [self.x[0], self.x[1], self.z[0], self.z[1]]
+    }
+
+    /// The box's length L along x and width W along z now (m).
+    pub fn size(&self, walls: &[Wall]) -> (Real, Real) {
+        (walls[self.x[1]].point.x - walls[self.x[0]].point.x, walls[self.z[1]].point.z - walls[self.z[0]].point.z)
+    }
+}
+
 /// The open-top box of the silo: floor y = 0, side walls x = 0, x = `length`, z = 0, z = `width`,
-/// all with friction `wall_friction` (μ_w). Order: floor, x0, x1, z0, z1.
+/// all with friction `wall_friction` (μ_w). Order: floor, x0, x1, z0, z1 ([`BoxWalls::OPEN_BOX`]).
 pub fn open_box(length: Real, width: Real, wall_friction: Real) -> Vec<Wall> {
     vec![
         Wall::new("floor", Vec3::ZERO, Vec3::Y, wall_friction),

@@ -6,10 +6,8 @@ use wasm_bindgen_test::*;
 wasm_bindgen_test_configure!(run_in_browser);
 
 fn assert_group(name: &str) {
-    let g = grainlab::validate::groups().into_iter().find(|g| g.name == name).unwrap();
-    let checks = (g.run)().unwrap();
-    for c in &checks {
-        assert!(c.passed(), "{} / {}: {} vs {} (error {:.3e} > {:.1e})", c.case, c.quantity, c.measured, c.reference, c.error, c.tolerance);
+    if let Err(e) = grainlab::validate::check_group(name) {
+        panic!("{e}");
     }
 }
 
@@ -47,9 +45,9 @@ fn short_silo_pour_settles_grains_inside_the_box() {
     }
 }
 
-/// Same value as `GOLDEN_3000` in tests/core.rs (the native run).
+/// The same value as the native run (tests/core.rs): `scene::silo::GOLDEN_3000`.
 #[wasm_bindgen_test]
 fn golden_hash_matches_the_native_run() {
     let h = grainlab::scene::silo::golden_hash(3000).unwrap();
-    assert_eq!(h, 0xdf93_6956_0cb3_4b8d, "browser hash {h:#018x} differs from the native run");
+    assert_eq!(h, grainlab::scene::silo::GOLDEN_3000, "browser hash {h:#018x} differs from the native run");
 }

@@ -1,8 +1,9 @@
 //! A team of worker threads for the step (feature `parallel`, native only), in the manner of an
 //! OpenMP team: `threads − 1` helpers live as long as the world and, between jobs, spin for a
-//! while before they park. A step hands them work two or three times; with a pool whose workers
-//! sleep between jobs (rayon), each hand-over paid a wake-up of ≈ 0.1 ms, a quarter of a
-//! 10,000-grain step. The main thread runs part 0 of every job itself and waits for the rest.
+//! while before they park. A step hands them work two or three times, and a pool whose workers
+//! sleep between jobs (rayon) pays a wake-up at each hand-over, a large share of a step of a few
+//! thousand grains (docs/performance.md). The main thread runs part 0 of every job itself and
+//! waits for the rest.
 //!
 //! The partition of the work is fixed by the caller (part t of a job always runs the same
 //! grains), so results do not depend on which thread runs what.
@@ -19,8 +20,7 @@ const SPIN: Duration = Duration::from_millis(2);
 
 /// Whether the machine has fewer cores than a team of `threads`: then a waiting thread yields its
 /// core at each try (a spinner would starve the thread it waits for); else it only spins, since
-/// a `sched_yield` per try cost the 2-thread step 0.4 s of kernel time in 2,000 steps (measured
-/// with /usr/bin/time, 10,000 grains) for nothing.
+/// a `sched_yield` per try costs kernel time for nothing when every part has its own core.
 fn oversubscribed(threads: usize) -> bool {
     std::thread::available_parallelism().map_or(true, |n| threads > n.get())
 }

@@ -15,16 +15,11 @@ use std::mem::MaybeUninit;
 
 /// Grain count from which the pair pass prefetches the next round's second grains (position,
 /// velocity, spin, force and torque), one round ahead. A pair's second grain j > i is often met
-/// before the pass's sweep reaches it (the grains are in space-filling order, whose jumps put
-/// some neighbours far ahead in memory); once the state outgrows the caches (about 300 bytes
-/// per grain) each such first meeting is a wait on memory. Measured on silo packings, 1 thread,
-/// 4 interleaved runs each: at 160,000 grains the contacts stage 209–268 → 167–200 ns per
-/// particle-step; at 2,000 and 10,000 grains, where the state is in cache, no gain and about
-/// 3 % more instructions, hence the threshold. That was with the bench's packings in Morton
-/// order; in the row order that replaced it (see `scene::packing::spatial_order`) the later
-/// neighbours come as forward streams the hardware follows, and the prefetch measured neutral
-/// (160,000 grains, 5 interleaved runs pinned to one core: contacts stage 188.3/195.7 with it,
-/// 189.5/193.8 ns without, fastest/median). It stays, as a hint for less regular orders.
+/// before the pass's sweep reaches it; once the state outgrows the caches (a few hundred bytes
+/// per grain) each such first meeting can be a wait on memory. Below the threshold the state is
+/// in cache and the prefetches only cost instructions. In the spatial order of
+/// `scene::packing::spatial_order` the hardware's own prefetch mostly follows; this one is a
+/// hint for less regular orders (docs/performance.md).
 pub(crate) const PREFETCH_MIN_GRAINS: usize = 20_000;
 
 /// Asks the cache for the line at `p` (a hint: never faults, whatever the address).

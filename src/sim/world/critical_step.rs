@@ -3,7 +3,7 @@
 
 use super::World;
 use crate::error::{Error, Result, check};
-use crate::math::Real;
+use crate::math::{Real, sphere_mass};
 use crate::sim::contact::HertzImpact;
 use crate::sim::material::{Damping, PairParams, TangentialStiffness};
 
@@ -105,12 +105,12 @@ impl World {
             }
             let ma = &self.materials[a];
             rayleigh = rayleigh.min(ma.rayleigh_time_step(r_min[a]));
-            let mass_a = ma.density * 4.0 / 3.0 * std::f64::consts::PI * (r_min[a] * r_min[a] * r_min[a]);
+            let mass_a = sphere_mass(ma.density, r_min[a]);
             for b in 0..n_materials {
                 if !r_min[b].is_finite() {
                     continue;
                 }
-                let mass_b = self.materials[b].density * 4.0 / 3.0 * std::f64::consts::PI * (r_min[b] * r_min[b] * r_min[b]);
+                let mass_b = sphere_mass(self.materials[b].density, r_min[b]);
                 let r_star = r_min[a] * r_min[b] / (r_min[a] + r_min[b]);
                 consider(&self.pair_params[a * n_materials + b], r_star, mass_a * mass_b / (mass_a + mass_b));
             }

@@ -7,16 +7,20 @@
 //! and the opposite spin. The incoming tangential direction is +x̂; the contact point of the upper
 //! sphere is at −R ŷ, so its tangential velocity is v_x + ω_z R.
 
-use super::params::{KeySpec, SceneParams, parse_bool, parse_choice, parse_real};
+use super::params::{HasMaterial, Kind, KeySpec, SceneParams, Slider, Value, material_keys, real_key};
 use crate::error::{Error, Result};
-use crate::math::{Real, Vec3, atan2, cos, sin};
+use crate::math::{Real, Vec3, cos, sin};
+mod recorder;
+
 pub use crate::sim::contact::HertzImpact;
+pub use recorder::{Contact, ImpactRecorder, Struck};
 use crate::sim::{
     ContactModel, Damping, HistoryRotation, Material, Particles, TangentialHistory, TangentialStiffness, Wall, World, WorldConfig,
 };
 
 /// What the sphere hits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
 pub enum Target {
     /// A rigid plane.
     Wall,
@@ -77,82 +81,129 @@ impl Default for ImpactParams {
     }
 }
 
-const KEYS: &[KeySpec] = &[
-    KeySpec { name: "target", unit: "text", doc: "wall or sphere (default wall)" },
-    KeySpec { name: "radius", unit: "m", doc: "sphere radius (default 2.5e-3)" },
-    KeySpec { name: "density", unit: "kg/m³", doc: "density (default 4000)" },
-    KeySpec { name: "youngs_modulus", unit: "Pa", doc: "Young's modulus (default 3.8e11)" },
-    KeySpec { name: "poisson_ratio", unit: "", doc: "Poisson's ratio (default 0.23)" },
-    KeySpec { name: "restitution", unit: "", doc: "coefficient of restitution e (default 0.98)" },
-    KeySpec { name: "friction", unit: "", doc: "friction μ (default 0.092)" },
-    KeySpec { name: "shear_strength", unit: "Pa", doc: "Coulomb–Orowan τ_y (default off)" },
-    KeySpec { name: "speed", unit: "m/s", doc: "speed towards the target (default 3.9)" },
-    KeySpec { name: "angle_deg", unit: "deg", doc: "incidence from the normal (default 0)" },
-    KeySpec { name: "spin", unit: "rad/s", doc: "initial spin about z (default 0)" },
-    KeySpec { name: "damping", unit: "text", doc: "restitution or constant (default restitution)" },
-    KeySpec { name: "damping_reference_speed", unit: "m/s", doc: "speed where constant damping gives e (default 1)" },
-    KeySpec { name: "tangential_damping", unit: "bool", doc: "tangential dashpot on (default true)" },
-    KeySpec { name: "tangential_stiffness", unit: "N/m", doc: "constant k_t, or mindlin (default mindlin)" },
-    KeySpec { name: "history", unit: "text", doc: "project or rescale (default project)" },
-    KeySpec { name: "tangential_history", unit: "text", doc: "displacement or force (default displacement)" },
-    KeySpec { name: "attraction", unit: "bool", doc: "normal force may turn attractive (default true)" },
-    KeySpec { name: "dt", unit: "s", doc: "time step (default t_c/2000)" },
-    KeySpec { name: "max_dt_fraction", unit: "", doc: "largest dt as a fraction of the critical step (default 0.3)" },
-];
+/// The impact's keys, in the order `grainlab keys impact` lists them.
+fn keys() -> Vec<KeySpec<ImpactParams>> {
+    let mut keys: Vec<KeySpec<ImpactParams>> = vec![
+        KeySpec {
+            name: "target",
+            unit: "text",
+            doc: "what the sphere hits: a rigid wall, or an identical sphere",
+            kind: Kind::Choice(&["wall", "sphere"]),
+            slider: None,
+            get: |p| Some(Value::Choice(p.target as usize)),
+            set: |p, v| p.target = if v.choice() == 0 { Target::Wall } else { Target::Sphere },
+        },
+        real_key!("radius", "m", Kind::positive(), "sphere radius R", radius),
+    ];
+    keys.extend(material_keys(Slider { min: 1e5, max: 1e11, log: true }));
+    let rest: Vec<KeySpec<ImpactParams>> = vec![
+        real_key!("speed", "m/s", Kind::positive(), "speed towards the target (of each sphere)", speed,
+            slider: Slider { min: 0.1, max: 10.0, log: true }),
+        real_key!("angle_deg", "deg", Kind::Real { min: 0.0, max: 90.0, min_open: false, max_open: true },
+            "incidence from the normal θ", angle_deg, slider: Slider { min: 0.0, max: 80.0, log: false }),
+        real_key!("spin", "rad/s", Kind::Real { min: Real::NEG_INFINITY, max: Real::INFINITY, min_open: true, max_open: true },
+            "initial spin about z", spin),
+        KeySpec {
+            name: "damping",
+            unit: "text",
+            doc: "restitution (e at every speed) or constant (the course's γ_n, calibrated at damping_reference_speed)",
+            kind: Kind::Choice(&["restitution", "constant"]),
+            slider: None,
+            get: |p| Some(Value::Choice(matches!(p.model.damping, Damping::Constant { .. }) as usize)),
+            set: |p, v| {
+                p.model.damping = if v.choice() == 0 { Damping::Restitution } else { Damping::Constant { gamma_n: f64::NAN, gamma_t: f64::NAN } }
+            },
+        },
+        real_key!("damping_reference_speed", "m/s", Kind::positive(), "speed at which constant damping gives e", damping_reference_speed),
+        KeySpec {
+            name: "tangential_damping",
+            unit: "",
+            doc: "whether the tangential dashpot acts",
+            kind: Kind::Bool,
+            slider: None,
+            get: |p| Some(Value::Bool(p.model.tangential_damping)),
+            set: |p, v| p.model.tangential_damping = v.bool(),
+        },
+        KeySpec {
+            name: "tangential_stiffness",
+            unit: "N/m",
+            doc: "k_t: Mindlin's 8 G* a, or a constant",
+            kind: Kind::RealOrWord { word: "mindlin", min: 0.0 },
+            slider: None,
+            get: |p| {
+                Some(match p.model.tangential_stiffness {
+                    TangentialStiffness::Mindlin => Value::Word,
+                    TangentialStiffness::Constant(k) => Value::Real(k),
+                })
+            },
+            set: |p, v| {
+                p.model.tangential_stiffness = match v {
+                    Value::Real(k) => TangentialStiffness::Constant(k),
+                    _ => TangentialStiffness::Mindlin,
+                }
+            },
+        },
+        KeySpec {
+            name: "history",
+            unit: "text",
+            doc: "the history turned onto the new tangent plane: projected, or projected and rescaled",
+            kind: Kind::Choice(&["project", "rescale"]),
+            slider: None,
+            get: |p| Some(Value::Choice((p.model.history_rotation == HistoryRotation::ProjectRescale) as usize)),
+            set: |p, v| p.model.history_rotation = if v.choice() == 0 { HistoryRotation::Project } else { HistoryRotation::ProjectRescale },
+        },
+        KeySpec {
+            name: "tangential_history",
+            unit: "text",
+            doc: "what the tangential history stores: the displacement δ_t, or the spring force",
+            kind: Kind::Choice(&["displacement", "force"]),
+            slider: None,
+            get: |p| Some(Value::Choice((p.model.tangential_history == TangentialHistory::Force) as usize)),
+            set: |p, v| {
+                p.model.tangential_history = if v.choice() == 0 { TangentialHistory::Displacement } else { TangentialHistory::Force }
+            },
+        },
+        KeySpec {
+            name: "attraction",
+            unit: "",
+            doc: "whether the normal force may turn attractive at the end of a contact (e is then exact)",
+            kind: Kind::Bool,
+            slider: None,
+            get: |p| Some(Value::Bool(p.model.allow_attraction)),
+            set: |p, v| p.model.allow_attraction = v.bool(),
+        },
+        KeySpec {
+            name: "dt",
+            unit: "s",
+            doc: "time step (default t_c/2000 of the Hertz contact at this speed)",
+            kind: Kind::positive(),
+            slider: None,
+            get: |p| p.dt.map(Value::Real),
+            set: |p, v| p.dt = Some(v.real()),
+        },
+        real_key!("max_dt_fraction", "", Kind::left_open(0.0, 1.0), "largest dt as a fraction of the critical step", max_dt_fraction),
+    ];
+    keys.extend(rest);
+    keys
+}
+
+impl HasMaterial for ImpactParams {
+    fn material(&self) -> &Material {
+        &self.material
+    }
+    fn material_mut(&mut self) -> &mut Material {
+        &mut self.material
+    }
+}
 
 impl SceneParams for ImpactParams {
-    fn keys() -> &'static [KeySpec] {
-        KEYS
+    const SCENE: &'static str = "impact";
+    fn keys() -> &'static [KeySpec<ImpactParams>] {
+        static KEYS: std::sync::LazyLock<Vec<KeySpec<ImpactParams>>> = std::sync::LazyLock::new(keys);
+        &KEYS
     }
-
-    fn set(&mut self, key: &str, value: &str) -> Result<()> {
-        if let Some(r) = super::params::set_material_key(&mut self.material, key, value) {
-            return r;
-        }
-        match key {
-            "target" => {
-                self.target = match parse_choice(key, value, &["wall", "sphere"])? {
-                    "wall" => Target::Wall,
-                    _ => Target::Sphere,
-                }
-            }
-            "radius" => self.radius = parse_real(key, value)?,
-            "speed" => self.speed = parse_real(key, value)?,
-            "angle_deg" => self.angle_deg = parse_real(key, value)?,
-            "spin" => self.spin = parse_real(key, value)?,
-            "damping" => {
-                self.model.damping = match parse_choice(key, value, &["restitution", "constant"])? {
-                    "restitution" => Damping::Restitution,
-                    _ => Damping::Constant { gamma_n: f64::NAN, gamma_t: f64::NAN },
-                }
-            }
-            "damping_reference_speed" => self.damping_reference_speed = parse_real(key, value)?,
-            "tangential_damping" => self.model.tangential_damping = parse_bool(key, value)?,
-            "tangential_stiffness" => {
-                self.model.tangential_stiffness = if value.trim() == "mindlin" {
-                    TangentialStiffness::Mindlin
-                } else {
-                    TangentialStiffness::Constant(parse_real(key, value)?)
-                }
-            }
-            "history" => {
-                self.model.history_rotation = match parse_choice(key, value, &["project", "rescale"])? {
-                    "project" => HistoryRotation::Project,
-                    _ => HistoryRotation::ProjectRescale,
-                }
-            }
-            "attraction" => self.model.allow_attraction = parse_bool(key, value)?,
-            "tangential_history" => {
-                self.model.tangential_history = match parse_choice(key, value, &["displacement", "force"])? {
-                    "displacement" => TangentialHistory::Displacement,
-                    _ => TangentialHistory::Force,
-                }
-            }
-            "dt" => self.dt = Some(parse_real(key, value)?),
-            "max_dt_fraction" => self.max_dt_fraction = parse_real(key, value)?,
-            _ => return Err(Self::unknown(key)),
-        }
-        Ok(())
+    fn defaults() -> ImpactParams {
+        ImpactParams::default()
     }
 }
 
@@ -195,27 +246,15 @@ pub struct ImpactResult {
 }
 
 impl ImpactParams {
-    fn check(&self) -> Result<()> {
-        crate::error::check_positive("radius", self.radius, "m")?;
-        crate::error::check_positive("speed", self.speed, "m/s")?;
-        crate::error::check("angle_deg", self.angle_deg, (0.0..90.0).contains(&self.angle_deg), "0 ≤ θ < 90 degrees")?;
-        crate::error::check("spin", self.spin, true, "finite (rad/s)")?;
-        crate::error::check_positive("damping_reference_speed", self.damping_reference_speed, "m/s")?;
-        self.material.validate("")?;
-        if let TangentialStiffness::Constant(k) = self.model.tangential_stiffness {
-            crate::error::check_positive("tangential_stiffness", k, "N/m")?;
-        }
-        if let Some(dt) = self.dt {
-            crate::error::check_positive("dt", dt, "s")?;
-        }
-        let f = self.max_dt_fraction;
-        crate::error::check("max_dt_fraction", f, f > 0.0 && f <= 1.0, "0 < fraction ≤ 1")?;
-        Ok(())
+    /// Checks every parameter against its range.
+    pub fn check(&self) -> Result<()> {
+        self.check_keys()?;
+        self.material.validate("")
     }
 
     /// Effective (E*, R*, m*) of the impact.
     pub fn effective(&self) -> (Real, Real, Real) {
-        let m = self.material.density * 4.0 / 3.0 * std::f64::consts::PI * self.radius * self.radius * self.radius;
+        let m = crate::math::sphere_mass(self.material.density, self.radius);
         let c = (1.0 - self.material.poisson_ratio * self.material.poisson_ratio) / self.material.youngs_modulus;
         match self.target {
             Target::Wall => (1.0 / c, self.radius, m),
@@ -279,63 +318,44 @@ impl ImpactParams {
         World::new(config, vec![self.material.clone()], particles, walls)
     }
 
+    /// The world of this impact with each sphere backed off along its own velocity so that they
+    /// reach contact, exactly at δ = 0, after closing a gap of `gap` radii (the app's replay shows
+    /// the approach).
+    pub fn build_apart(&self, gap: Real) -> Result<World> {
+        let touching = self.build()?;
+        let mut particles = touching.particles().clone();
+        let n = particles.len();
+        let approach = self.normal_speed() / n as Real;
+        for i in 0..n {
+            let v = particles.v[i];
+            particles.x[i] -= v * (gap * self.radius / n as Real / approach);
+        }
+        World::new(touching.config().clone(), touching.materials().to_vec(), particles, touching.walls().to_vec())
+    }
+
+    /// What the upper sphere hits, for the [`ImpactRecorder`].
+    pub fn struck(&self) -> Struck {
+        match self.target {
+            Target::Wall => Struck::Wall,
+            Target::Sphere => Struck::Sphere { radius: self.radius },
+        }
+    }
+
     /// Runs the impact to separation and measures it.
     pub fn run(&self) -> Result<ImpactResult> {
         let mut world = self.build()?;
-        let hertz = self.hertz();
-        let dt = world.config().dt;
-        let r = self.radius;
-        let state = |w: &World| -> (Vec3, Vec3) {
-            // Relative centre velocity and relative contact-point velocity of the upper sphere.
-            let p = w.particles();
-            let cp = |i: usize, arm: Vec3| p.v[i] + p.omega[i].cross(arm);
-            match self.target {
-                Target::Wall => (p.v[0], cp(0, -r * Vec3::Y)),
-                Target::Sphere => (p.v[0] - p.v[1], cp(0, -r * Vec3::Y) - cp(1, r * Vec3::Y)),
-            }
-        };
-        let overlap = |w: &World| -> Real {
-            let p = w.particles();
-            match self.target {
-                Target::Wall => r - p.x[0].y,
-                Target::Sphere => 2.0 * r - (p.x[0] - p.x[1]).length(),
-            }
-        };
-        let (v_in, cp_in) = state(&world);
-        let mut res = ImpactResult { dt, hertz, normal_speed_in: -v_in.y, spin_in: self.spin, ..Default::default() };
-        res.contact_tangential_in = cp_in.x;
-        let max_steps = (40.0 * hertz.duration / dt) as u64 + 1000;
-        let mut prev = 0.0;
-        let mut ended = false;
+        let mut rec = ImpactRecorder::new(&world, self.radius, self.struck());
+        let max_steps = (40.0 * self.hertz().duration / world.config().dt) as u64 + 1000;
         for _ in 0..max_steps {
             world.step()?;
-            let d = overlap(&world);
-            let p = world.particles();
-            if d > 0.0 {
-                let f = p.force[0];
-                res.max_overlap = res.max_overlap.max(d);
-                res.max_normal_force = res.max_normal_force.max(f.y);
-                res.max_tangential_force = res.max_tangential_force.max(Vec3::new(f.x, 0.0, f.z).length());
-                res.trace.push((d, f.y));
-            } else {
-                // The contact ended during this step: interpolate δ = 0 between the two states.
-                res.contact_duration = world.time() - dt + dt * prev / (prev - d);
-                ended = true;
-                break;
+            if rec.record(&world) == Contact::Ended {
+                let mut r = rec.result;
+                r.hertz = self.hertz();
+                r.spin_in = self.spin;
+                return Ok(r);
             }
-            prev = d;
         }
-        if !ended {
-            return Err(Error::Scene(format!("impact did not end within {max_steps} steps")));
-        }
-        res.steps = world.steps();
-        let (v_out, cp_out) = state(&world);
-        res.restitution = v_out.y / -v_in.y;
-        res.tangential_restitution = if v_in.x != 0.0 { v_out.x / v_in.x } else { f64::NAN };
-        res.rebound_spin = world.particles().omega[0].z;
-        res.contact_tangential_out = cp_out.x;
-        res.rebound_angle_deg = atan2(cp_out.x, v_out.y).to_degrees();
-        Ok(res)
+        Err(Error::Scene(format!("impact did not end within {max_steps} steps")))
     }
 }
 

@@ -1,0 +1,171 @@
+//! The side panel: scene, play/pause/step/reset, the scene's live controls, colouring, readouts,
+//! and the selected grain's contacts.
+
+use super::{ColorBy, GrainApp, SceneKind};
+use crate::analysis::profile::wall_mobilization;
+use crate::analysis::stress::grain_contacts;
+use crate::scene::SceneParams;
+use crate::scene::params::Value;
+use crate::scene::silo::SiloParams;
+use crate::scene::impact::Target;
+use eframe::egui;
+
+impl GrainApp {
+    fn panel(&mut self, ui: &mut egui::Ui) {
+        ui.heading("grainlab");
+        ui.horizontal(|ui| {
+            let mut kind = self.kind;
+            ui.selectable_value(&mut kind, SceneKind::Silo, "silo");
+            ui.selectable_value(&mut kind, SceneKind::LoadedSilo, "loaded silo");
+            ui.selectable_value(&mut kind, SceneKind::Impact, "impact");
+            self.set_kind(kind);
+        });
+        ui.horizontal(|ui| {
+            if ui.button(if self.running { "pause" } else { "play" }).clicked() {
+                self.running = !self.running;
+            }
+            if ui.button("step").clicked() {
+                let r = match (&mut self.impact, &mut self.silo) {
+                    (Some(d), _) => d.world.step(),
+                    (None, Some(s)) => s.advance(1).map(|_| ()),
+                    _ => Ok(()),
+                };
+                if let Err(e) = r {
+                    self.error = Some(e.to_string());
+                }
+            }
+            if ui.button("reset").clicked() {
+                self.reset();
+            }
+        });
+        if self.kind == SceneKind::Impact {
+            self.impact_panel(ui);
+        } else {
+            self.silo_panel(ui);
+        }
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.label("colour by");
+            ui.selectable_value(&mut self.color_by, ColorBy::Speed, "speed");
+            ui.selectable_value(&mut self.color_by, ColorBy::Force, "force");
+            ui.selectable_value(&mut self.color_by, ColorBy::Stress, "σ_yy");
+            ui.selectable_value(&mut self.color_by, ColorBy::Height, "height");
+        });
+        ui.checkbox(&mut self.chains, "force chains");
+        ui.separator();
+        if let Some(w) = self.world() {
+            let n = w.particles().len();
+            ui.label(format!("simulated time: {:.4} s", w.time()));
+            ui.label(format!("steps/s: {:.0}   particle-steps/s: {:.2e}", self.steps_per_second, self.steps_per_second * n as f64));
+            ui.label(format!("frame rate: {:.0} fps   step budget: {:.1} ms", self.frames.fps, self.frames.budget_ms));
+        }
+        if let Some(e) = &self.error {
+            ui.colored_label(egui::Color32::RED, e);
+        }
+        self.selected_panel(ui);
+    }
+
+    fn impact_panel(&mut self, ui: &mut egui::Ui) {
+        ui.separator();
+        ui.label("Impact (restarts)");
+        let p = &mut self.impact_params;
+        let mut changed = false;
+        ui.horizontal(|ui| {
+            ui.label("target");
+            changed |= ui.selectable_value(&mut p.target, Target::Wall, "wall").changed();
+            changed |= ui.selectable_value(&mut p.target, Target::Sphere, "sphere").changed();
+        });
+        changed |= key_slider(ui, p, "speed", "speed (m/s)").changed();
+        changed |= key_slider(ui, p, "angle_deg", "angle from normal (°)").changed();
+        changed |= key_slider(ui, p, "youngs_modulus", "E (Pa)").changed();
+        changed |= key_slider(ui, p, "restitution", "restitution e").changed();
+        changed |= key_slider(ui, p, "friction", "μ friction").changed();
+        if changed {
+            self.reset();
+        }
+        if let Some(d) = &self.impact {
+            let h = d.hertz;
+            ui.label(format!("slow motion: 1 s on screen = {:.2e} s", d.time_scale()));
+            ui.label(format!("Hertz (elastic): t_c {:.3e} s, δ_max {:.3e} m, F_max {:.3e} N", h.duration, h.max_overlap, h.max_force));
+            if let Some(r) = &d.last {
+                ui.label(format!(
+                    "measured: t_c {:.3e} s, δ_max {:.3e} m, F_max {:.3e} N",
+                    r.contact_duration, r.max_overlap, r.max_normal_force
+                ));
+                ui.label(format!(
+                    "restitution {:.3} (set {:.3}), spin after {:.1} rad/s",
+                    r.restitution, d.params.material.restitution, r.rebound_spin
+                ));
+            }
+        }
+    }
+
+    fn silo_panel(&mut self, ui: &mut egui::Ui) {
+        ui.separator();
+        ui.label("Friction (live)");
+        let mut p = self.params.clone();
+        if key_slider(ui, &mut p, "friction", "μ_g grains").changed() {
+            self.set_grain_friction(p.material.friction);
+        }
+        if key_slider(ui, &mut p, "wall_friction", "μ_w walls").changed() {
+            self.set_wall_friction(p.wall_friction);
+        }
+        ui.add(egui::Slider::new(&mut self.k_theory, 0.2..=1.5).text("K (theory curve)"));
+        ui.separator();
+        ui.label("Container (walls move)");
+        let (mut l, mut w) = (self.target_length * 1e3, self.target_width * 1e3);
+        // In mm; at least three diameters (the valid range asks for more than two).
+        let range = |key: &str| {
+            let s = SiloParams::key(key).and_then(|k| k.slider).expect("a slider in the silo's table");
+            (s.min * 1e3).max(6e3 * self.params.radius)..=s.max * 1e3
+        };
+        let a = ui.add(egui::Slider::new(&mut l, range("length")).text("L (mm)")).changed();
+        let b = ui.add(egui::Slider::new(&mut w, range("width")).text("W (mm)")).changed();
+        if a || b {
+            self.resize(l * 1e-3, w * 1e-3);
+        }
+        ui.separator();
+        ui.label("Grains (re-pour)");
+        let mut count = self.params.count as u32;
+        let mut repour = false;
+        repour |= ui.add(egui::Slider::new(&mut count, 50..=5000).text("count")).drag_stopped();
+        self.params.count = count as u64;
+        repour |= key_slider(ui, &mut self.params, "youngs_modulus", "E (Pa)").drag_stopped();
+        repour |= key_slider(ui, &mut self.params, "restitution", "restitution").drag_stopped();
+        if self.kind == SceneKind::LoadedSilo {
+            repour |= key_slider(ui, &mut self.params, "top_pressure", "Q0 (Pa)").drag_stopped();
+        }
+        if repour {
+            self.reset();
+        }
+        if let Some(s) = &self.silo {
+            ui.separator();
+            ui.label(format!("phase: {}   grains: {}", s.phase().name(), s.world.particles().len()));
+            let m = wall_mobilization(&s.world, &s.box_walls().sides());
+            ui.label(format!("wall friction mobilised: {:.2}", m.vertical));
+        }
+    }
+
+    fn selected_panel(&mut self, ui: &mut egui::Ui) {
+        if let (Some(i), Some(w)) = (self.selected, self.world()) {
+            ui.separator();
+            ui.label(format!("grain {i}: contacts (f_n, |f_t|, |f_t|/(μ f_n))"));
+            for c in grain_contacts(w, i) {
+                ui.label(format!("  {} : {:.2e} N, {:.2e} N, {:.2}", c.other, c.normal, c.tangential, c.mobilized));
+            }
+        }
+    }
+}
+
+/// A slider for the real key `name` of `P` over the range its table gives the app (logarithmic
+/// where the table says), setting the key when it changes.
+fn key_slider<P: SceneParams>(ui: &mut egui::Ui, p: &mut P, name: &str, label: &str) -> egui::Response {
+    let k = P::key(name).expect("a key of the scene's table");
+    let s = k.slider.expect("a key with a slider in the table");
+    let mut x = (k.get)(p).map_or(s.min, |v| v.real());
+    let r = ui.add(egui::Slider::new(&mut x, s.min..=s.max).logarithmic(s.log).text(label));
+    if r.changed() {
+        (k.set)(p, Value::Real(x));
+    }
+    r
+}

@@ -1,0 +1,90 @@
+//! The plots: σ_yy and σ_rr against depth over Janssen's curve and the fit, or for the impact the
+//! normal force against the overlap over Hertz's elastic curve.
+
+use super::GrainApp;
+use super::impact_demo::ImpactDemo;
+use crate::Real;
+use crate::analysis::janssen;
+use eframe::egui;
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
+
+impl GrainApp {
+    fn plot(&mut self, ui: &mut egui::Ui) {
+        if let Some(d) = &self.impact {
+            Self::impact_plot(d, ui);
+            return;
+        }
+        let Some(theory) = self.theory() else {
+            ui.label("stress profile: waiting for grains");
+            return;
+        };
+        let Some(p) = &self.profile else { return };
+        let pts = janssen::profile_points(p);
+        let depth_max = (p.surface - p.floor).max(1e-3);
+        // The fit only once the column determines it (see `janssen::analyse`).
+        let analysis = janssen::analyse(p);
+        let fit = analysis.fit.as_ref().ok().copied();
+        let (k_measured, k_slabs) = (analysis.k, analysis.k_slabs);
+        let rr_name = if k_slabs > 0 && k_measured.is_finite() {
+            format!("σ_rr measured; K = σ_rr/σ_yy = {k_measured:.2}")
+        } else {
+            "σ_rr measured".to_string()
+        };
+        let curve = |f: &dyn Fn(Real) -> Real| -> PlotPoints {
+            (0..=100)
+                .map(|k| {
+                    let z = depth_max * k as Real / 100.0;
+                    [f(z), -z * 1e3]
+                })
+                .collect()
+        };
+        Plot::new("profile")
+            .legend(Legend::default())
+            .include_x(0.0)
+            .x_axis_label("stress (Pa)")
+            .y_axis_label("−depth (mm)")
+            .height(ui.available_height())
+            .show(ui, |plot| {
+                plot.points(Points::new("σ_yy measured", pts.iter().map(|(z, sy)| [*sy, -z * 1e3]).collect::<PlotPoints>()).radius(3.0));
+                plot.points(
+                    Points::new(
+                        rr_name,
+                        p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| [s.sigma_rr(), -s.depth * 1e3]).collect::<PlotPoints>(),
+                    )
+                    .radius(2.5),
+                );
+                plot.line(Line::new(format!("Janssen, K = {:.2}", self.k_theory), curve(&|z| theory.sigma_yy(z, p.top_pressure))));
+                // The fit, when the column constrains it (see above).
+                if let Some(f) = fit {
+                    plot.line(Line::new(
+                        format!("fit: y0 = {:.1} mm", f.y0 * 1e3),
+                        curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z)),
+                    ));
+                }
+            });
+    }
+
+    /// Force against overlap of the current (or last) contact over Hertz's elastic curve.
+    fn impact_plot(d: &ImpactDemo, ui: &mut egui::Ui) {
+        let trace = d.shown_trace();
+        let d_max = trace.iter().map(|p| p.0).fold(d.hertz.max_overlap, Real::max) * 1.05;
+        let hertz: PlotPoints = (0..=100)
+            .map(|k| {
+                let x = d_max * k as Real / 100.0;
+                [x * 1e6, d.hertz.force(x)]
+            })
+            .collect();
+        Plot::new("force-overlap")
+            .legend(Legend::default())
+            .x_axis_label("overlap δ (µm)")
+            .y_axis_label("normal force f_n (N)")
+            .height(ui.available_height())
+            .show(ui, |plot| {
+                plot.line(Line::new("Hertz, elastic: (4/3) E* √R* δ^3/2", hertz));
+                plot.line(Line::new(
+                    "simulated f_n (loading and unloading)",
+                    trace.iter().map(|p| [p.0 * 1e6, p.1]).collect::<PlotPoints>(),
+                ));
+            });
+    }
+}

@@ -1,0 +1,186 @@
+//! The scene session: which scene runs, its live changes (friction, box size, re-pour), its
+//! stepping within the frame budget, and the profile the plot shows.
+
+use super::impact_demo::ImpactDemo;
+use super::{GrainApp, SceneKind};
+use crate::Real;
+use crate::analysis::janssen::Janssen;
+use crate::analysis::profile::ProfileAccumulator;
+use crate::scene::impact::Target;
+use crate::scene::silo::{Silo, SiloParams};
+use web_time::Instant;
+
+/// How fast the side walls move when the panel resizes the box (m/s of simulated time).
+pub const BOX_SPEED: Real = 0.02;
+
+impl GrainApp {
+    /// Switches scene and starts it.
+    pub fn set_kind(&mut self, kind: SceneKind) {
+        if kind != self.kind {
+            self.kind = kind;
+            self.params.top_pressure = 0.0;
+            self.reset();
+        }
+    }
+
+    /// Restarts the scene with the current parameters (a re-pour for the silos).
+    pub fn reset(&mut self) {
+        self.profile = None;
+        self.selected = None;
+        self.error = None;
+        if self.kind == SceneKind::Impact {
+            self.silo = None;
+            match ImpactDemo::new(self.impact_params.clone()) {
+                Ok(d) => self.impact = Some(d),
+                Err(e) => self.error = Some(e.to_string()),
+            }
+            let r = self.impact_params.radius as f32;
+            self.camera.target = glam::Vec3::new(0.0, if self.impact_params.target == Target::Wall { r } else { 0.0 }, 0.0);
+            self.camera.distance = 14.0 * r;
+            return;
+        }
+        self.impact = None;
+        let mut p = self.params.clone();
+        if self.kind == SceneKind::LoadedSilo && p.top_pressure <= 0.0 {
+            p.top_pressure = SiloParams { top_pressure: 0.0, ..p.clone() }.loaded_pressure();
+            self.params.top_pressure = p.top_pressure;
+        }
+        if self.kind == SceneKind::Silo {
+            p.top_pressure = 0.0;
+        }
+        // Stiffer grains need a shorter step: at most the demo's 0.2 × the critical step.
+        if let Ok(q) = p.clone().with_dt_within(0.2) {
+            p = q;
+        }
+        match Silo::new(p) {
+            Ok(mut s) => {
+                s.world.set_record_forces(true);
+                self.silo = Some(s);
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+        self.target_length = self.params.length;
+        self.target_width = self.params.width;
+        self.camera.target = glam::Vec3::new(0.5 * self.params.length as f32, 0.02, 0.5 * self.params.width as f32);
+        self.camera.distance = 0.12;
+    }
+
+    /// Sets the wall friction μ_w live (next step).
+    pub fn set_wall_friction(&mut self, mu: Real) {
+        self.params.wall_friction = mu;
+        if let Some(s) = &mut self.silo {
+            if let Err(e) = s.world.set_wall_friction(mu) {
+                self.error = Some(e.to_string());
+            }
+            s.params.wall_friction = mu;
+        }
+    }
+
+    /// Sets the grain friction μ_g live (next step).
+    pub fn set_grain_friction(&mut self, mu: Real) {
+        self.params.material.friction = mu;
+        if let Some(s) = &mut self.silo {
+            if let Err(e) = s.world.set_grain_friction(mu) {
+                self.error = Some(e.to_string());
+            }
+            s.params.material.friction = mu;
+        }
+    }
+
+    /// Asks the side walls to move to a new length L and width W (m); they move smoothly.
+    pub fn resize(&mut self, length: Real, width: Real) {
+        self.target_length = length;
+        self.target_width = width;
+    }
+
+    /// Runs the simulation for up to `budget_ms` of this frame (the impact: `frame_dt` seconds of
+    /// slow motion); returns the steps taken.
+    pub fn step_for(&mut self, frame_dt: Real, budget_ms: f64) -> u64 {
+        let start = Instant::now();
+        let mut steps = 0;
+        let mut failed = None;
+        if let Some(d) = &mut self.impact {
+            match d.advance(frame_dt) {
+                Ok(n) => steps = n,
+                Err(e) => failed = Some(e),
+            }
+        } else if let Some(s) = &mut self.silo {
+            let chunk = 20;
+            while start.elapsed().as_secs_f64() * 1e3 < budget_ms {
+                let span = chunk as Real * s.world.config().dt;
+                if let Err(e) = s.drive_box_towards(self.target_length, self.target_width, span, BOX_SPEED) {
+                    failed = Some(e);
+                    break;
+                }
+                match s.advance(chunk) {
+                    Ok(_) => steps += chunk,
+                    Err(e) => {
+                        failed = Some(e);
+                        break;
+                    }
+                }
+            }
+        }
+        if let Some(e) = failed {
+            // The core keeps its last good state; the panel shows why it stopped.
+            self.error = Some(e.to_string());
+            self.running = false;
+        }
+        let secs = start.elapsed().as_secs_f64();
+        if secs > 0.0 && steps > 0 {
+            self.steps_per_second = 0.8 * self.steps_per_second + 0.2 * steps as f64 / secs;
+        }
+        steps
+    }
+
+    fn update_profile(&mut self) {
+        let Some(s) = &self.silo else { return };
+        if s.world.particles().len() < 20 {
+            return;
+        }
+        let mut acc = ProfileAccumulator::new(s.params.slab);
+        acc.add(&s.world, s.box_walls());
+        self.profile = acc.profile();
+    }
+
+    /// The Janssen curve drawn over the profile: the panel's K, the live μ_w and box size, and the
+    /// measured packing fraction.
+    pub fn theory(&self) -> Option<Janssen> {
+        let (p, s) = (self.profile.as_ref()?, self.silo.as_ref()?);
+        let sp = &s.params;
+        let (l, w) = s.box_size();
+        Some(Janssen::theory_box(p.packing_fraction.max(0.1), sp.material.density, sp.wall_friction.max(1e-3), self.k_theory, l, w))
+    }
+
+    /// One frame of the app without drawing: walls move, the simulation steps for `budget_ms`, the
+    /// profile refreshes. (The UI calls the same pieces.)
+    pub fn tick(&mut self, frame_dt: Real, budget_ms: f64) {
+        if self.running {
+            self.step_for(frame_dt, budget_ms);
+        }
+        self.update_profile();
+    }
+
+    /// A one-line status for pages and end-to-end tests: grains, slabs with data, particle-steps/s.
+    pub fn status(&self) -> String {
+        let n = self.world().map_or(0, |w| w.particles().len());
+        let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
+        let phase = match self.kind {
+            SceneKind::Impact => "impact",
+            _ => self.silo.as_ref().map_or("none", |s| s.phase().name()),
+        };
+        format!(
+            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps, phase {phase}, {:.3} s simulated",
+            self.steps_per_second * n as f64,
+            self.frames.fps,
+            self.world().map_or(0.0, |w| w.time()),
+        )
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn publish_status(&self) {
+        if let Some(doc) = web_sys::window().and_then(|w| w.document()) {
+            doc.set_title(&self.status());
+        }
+    }
+}
