@@ -3,8 +3,8 @@
 
 mod common;
 use common::gas_box;
-use grainlab::sim::{Material, World, WorldConfig};
 use grainlab::Vec3;
+use grainlab::sim::{Material, World, WorldConfig};
 
 fn frictional() -> Material {
     Material { restitution: 0.5, friction: 0.5, ..Default::default() }

@@ -15,7 +15,8 @@ use grainlab::sim::{HistoryRotation, Material, Particles, TangentialStiffness, W
 fn silo_books(count: &str, friction: &str) -> (grainlab::sim::EnergyBalance, grainlab::sim::EnergyLedger) {
     let mut p = SiloParams::default();
     // The walls slide 4 × faster than the default: the books must close at any speed.
-    p.set_all([("count", count), ("samples", "4"), ("friction", friction), ("wall_friction", friction), ("mobilize_speed", "0.02")]).unwrap();
+    p.set_all([("count", count), ("samples", "4"), ("friction", friction), ("wall_friction", friction), ("mobilize_speed", "0.02")])
+        .unwrap();
     let mut s = Silo::new(p).unwrap();
     s.world.set_energy_ledger(true);
     let mut worst: f64 = 0.0;

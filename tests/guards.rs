@@ -4,11 +4,11 @@
 
 mod common;
 use common::gas_box;
+use grainlab::Vec3;
 use grainlab::error::Error;
 use grainlab::scene::SceneParams;
 use grainlab::scene::impact::ImpactParams;
 use grainlab::sim::{Guard, Material, Wall, WorldBuilder, WorldConfig};
-use grainlab::Vec3;
 
 fn frictional() -> Material {
     Material { restitution: 0.5, friction: 0.5, ..Default::default() }

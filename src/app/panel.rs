@@ -5,9 +5,9 @@ use super::{ColorBy, GrainApp, SceneKind};
 use crate::analysis::profile::wall_mobilization;
 use crate::analysis::stress::grain_contacts;
 use crate::scene::SceneParams;
+use crate::scene::impact::Target;
 use crate::scene::params::Value;
 use crate::scene::silo::SiloParams;
-use crate::scene::impact::Target;
 use eframe::egui;
 
 impl GrainApp {

@@ -7,21 +7,52 @@ use crate::scene::params::split_assignment;
 use crate::scene::silo::SiloParams;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
-use std::path::Path;
+use std::path::PathBuf;
+
+/// The options of `grainlab bench`.
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Packing file (`x y z r` per line).
+    #[arg(long)]
+    pub packing: PathBuf,
+    /// Steps to time.
+    #[arg(long, default_value_t = 1000)]
+    pub steps: u64,
+    /// Worker threads (1 without the `parallel` feature).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Record per-contact forces every step (what a stress profile needs).
+    #[arg(long)]
+    pub record_forces: bool,
+    /// Turn off the skips (tangential stage without friction, rebuilds only on the skin).
+    #[arg(long)]
+    pub no_skips: bool,
+    /// The vector lanes of the passes: `auto` (the widest the processor has, or
+    /// `GRAINLAB_SIMD`), `baseline`, `avx2` or `avx512vl`. The same results on every path;
+    /// forcing one measures what the wide ones buy. A path the processor lacks is an error.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "baseline", "avx2", "avx512vl"])]
+    pub simd: String,
+    /// How the wide pair pass loads grain data: `on` by hardware gathers, `off` one load per
+    /// lane, `auto` whichever measures faster on this processor. The same results.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
+    pub gathers: String,
+    /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
+    #[arg(long, default_value = "1x1")]
+    pub replicate: String,
+    /// Silo parameter overrides, `key=value` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
 
 /// Steps the packing `steps` times and prints one JSON line.
-#[allow(clippy::too_many_arguments)]
-pub fn bench(
-    packing: &Path,
-    steps: u64,
-    threads: usize,
-    replicate: &str,
-    set: &[String],
-    record: bool,
-    no_skips: bool,
-    simd: &str,
-    gathers: Option<bool>,
-) -> Result<()> {
+pub fn bench(args: &BenchArgs) -> Result<()> {
+    let BenchArgs { packing, steps, threads, replicate, set, record_forces: record, no_skips, simd, gathers } = args;
+    let (steps, threads, record, no_skips) = (*steps, *threads, *record, *no_skips);
+    let gathers = match gathers.as_str() {
+        "on" => Some(true),
+        "off" => Some(false),
+        _ => None,
+    };
     let tiles = replicate
         .split_once('x')
         .and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?)))

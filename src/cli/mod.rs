@@ -5,7 +5,7 @@ use crate::scene::SceneParams;
 use crate::scene::impact::ImpactParams;
 use crate::scene::silo::SiloParams;
 
-mod bench;
+pub mod bench;
 pub mod plot;
 mod silo;
 mod tradeoff;
@@ -43,38 +43,7 @@ pub enum Command {
         save_packing: Option<PathBuf>,
     },
     /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
-    Bench {
-        /// Packing file (`x y z r` per line).
-        #[arg(long)]
-        packing: PathBuf,
-        /// Steps to time.
-        #[arg(long, default_value_t = 1000)]
-        steps: u64,
-        /// Worker threads (1 without the `parallel` feature).
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
-        /// Record per-contact forces every step (what a stress profile needs).
-        #[arg(long)]
-        record_forces: bool,
-        /// Turn off the skips (tangential stage without friction, rebuilds only on the skin).
-        #[arg(long)]
-        no_skips: bool,
-        /// The vector lanes of the passes: `auto` (the widest the processor has, or
-        /// `GRAINLAB_SIMD`), `baseline`, `avx2` or `avx512vl`. The same results on every path;
-        /// forcing one measures what the wide ones buy. A path the processor lacks is an error.
-        #[arg(long, default_value = "auto", value_parser = ["auto", "baseline", "avx2", "avx512vl"])]
-        simd: String,
-        /// How the wide pair pass loads grain data: `on` by hardware gathers, `off` one load per
-        /// lane, `auto` whichever measures faster on this processor. The same results.
-        #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
-        gathers: String,
-        /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
-        #[arg(long, default_value = "1x1")]
-        replicate: String,
-        /// Silo parameter overrides, `key=value` (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-    },
+    Bench(bench::BenchArgs),
     /// Run time against error: sweep dt (fraction of the critical step) and E; CSV, PNG, Pareto front.
     Tradeoff {
         /// Output folder.
@@ -161,14 +130,7 @@ pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
-        Command::Bench { packing, steps, threads, replicate, set, record_forces, no_skips, simd, gathers } => {
-            let gathers = match gathers.as_str() {
-                "on" => Some(true),
-                "off" => Some(false),
-                _ => None,
-            };
-            bench::bench(&packing, steps, threads, &replicate, &set, record_forces, no_skips, &simd, gathers)
-        }
+        Command::Bench(args) => bench::bench(&args),
         Command::Validate { json, only } => return validate_cmd(json, &only),
         Command::Keys { scene } => keys_cmd(&scene),
         Command::Cpu => {

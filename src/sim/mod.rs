@@ -4,7 +4,7 @@ pub mod contact;
 pub(crate) mod integrate;
 pub(crate) mod lanes;
 pub mod material;
-pub mod neighbor;
+pub mod neighbour;
 pub(crate) mod parallel;
 pub mod particles;
 pub(crate) mod pass;
@@ -23,9 +23,6 @@ pub use walls::{BoxWalls, Wall, open_box};
 pub use world::{
     CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, STANDARD_GRAVITY, Skips, StepStats, World, WorldBuilder, WorldConfig,
 };
-
-#[doc(hidden)]
-pub use material::damping_beta as damping_beta_for_tests;
 
 /// Pushes onto a vector that grows by an eighth (not the standard doubling) when full: the
 /// world's per-grain and per-pair arrays then hold at most 12.5 % slack (memory per grain is a

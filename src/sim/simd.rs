@@ -235,7 +235,7 @@ macro_rules! wide {
     ($name:ident, $features:literal, $lanes:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        #[allow(clippy::too_many_arguments, unused_unsafe)]
+        #[allow(unused_unsafe)]
         unsafe fn $name($($arg: $ty),*) -> $ret {
             // SAFETY: the caller's contract is that of `$lanes`.
             unsafe { $lanes::<crate::sim::lanes::A4>($($arg),*) }

@@ -7,16 +7,16 @@
 //! and the opposite spin. The incoming tangential direction is +x̂; the contact point of the upper
 //! sphere is at −R ŷ, so its tangential velocity is v_x + ω_z R.
 
-use super::params::{HasMaterial, Kind, KeySpec, SceneParams, Slider, Value, material_keys, real_key};
+use super::params::{HasMaterial, KeySpec, Kind, SceneParams, Slider, Value, material_keys, real_key};
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3, cos, sin};
 mod recorder;
 
 pub use crate::sim::contact::HertzImpact;
-pub use recorder::{Contact, ImpactRecorder, Struck};
 use crate::sim::{
     ContactModel, Damping, HistoryRotation, Material, Particles, TangentialHistory, TangentialStiffness, Wall, World, WorldConfig,
 };
+pub use recorder::{Contact, ImpactRecorder, Struck};
 
 /// What the sphere hits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,8 +101,13 @@ fn keys() -> Vec<KeySpec<ImpactParams>> {
             slider: Slider { min: 0.1, max: 10.0, log: true }),
         real_key!("angle_deg", "deg", Kind::Real { min: 0.0, max: 90.0, min_open: false, max_open: true },
             "incidence from the normal θ", angle_deg, slider: Slider { min: 0.0, max: 80.0, log: false }),
-        real_key!("spin", "rad/s", Kind::Real { min: Real::NEG_INFINITY, max: Real::INFINITY, min_open: true, max_open: true },
-            "initial spin about z", spin),
+        real_key!(
+            "spin",
+            "rad/s",
+            Kind::Real { min: Real::NEG_INFINITY, max: Real::INFINITY, min_open: true, max_open: true },
+            "initial spin about z",
+            spin
+        ),
         KeySpec {
             name: "damping",
             unit: "text",
@@ -111,7 +116,8 @@ fn keys() -> Vec<KeySpec<ImpactParams>> {
             slider: None,
             get: |p| Some(Value::Choice(matches!(p.model.damping, Damping::Constant { .. }) as usize)),
             set: |p, v| {
-                p.model.damping = if v.choice() == 0 { Damping::Restitution } else { Damping::Constant { gamma_n: f64::NAN, gamma_t: f64::NAN } }
+                p.model.damping =
+                    if v.choice() == 0 { Damping::Restitution } else { Damping::Constant { gamma_n: f64::NAN, gamma_t: f64::NAN } }
             },
         },
         real_key!("damping_reference_speed", "m/s", Kind::positive(), "speed at which constant damping gives e", damping_reference_speed),

@@ -20,8 +20,8 @@ pub use params::{Mobilize, SiloParams};
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3};
 use crate::rng::Rng;
-use crate::sim::{BoxWalls, Wall, World};
 use crate::sim::world::STANDARD_GRAVITY;
+use crate::sim::{BoxWalls, Wall, World};
 
 /// The phases of a silo run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -196,7 +196,8 @@ impl Silo {
                         if calm || timeout {
                             self.settled.push(calm);
                             if self.phase == Phase::Settling {
-                                self.mobilization_before = Some(crate::analysis::profile::wall_mobilization(&self.world, &self.walls.sides()));
+                                self.mobilization_before =
+                                    Some(crate::analysis::profile::wall_mobilization(&self.world, &self.walls.sides()));
                                 if self.params.top_pressure > 0.0 && self.walls.lid.is_none() {
                                     self.start_lid()?;
                                     self.enter(Phase::Loading);

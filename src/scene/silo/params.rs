@@ -1,7 +1,7 @@
 //! The silo's parameters: one table of keys (name, unit, range, what it sets), their defaults,
 //! and the worlds they set up.
 
-use super::super::params::{HasMaterial, Kind, KeySpec, SceneParams, Slider, Value, count_key, material_keys, real_key};
+use super::super::params::{HasMaterial, KeySpec, Kind, SceneParams, Slider, Value, count_key, material_keys, real_key};
 use crate::error::{Result, check};
 use crate::math::{Real, Vec3};
 use crate::sim::{Material, STANDARD_GRAVITY, World, WorldConfig, open_box};
@@ -91,51 +91,56 @@ impl Default for SiloParams {
 /// The silo's keys, in the order `grainlab keys silo` lists them.
 fn keys() -> Vec<KeySpec<SiloParams>> {
     let mut keys: Vec<KeySpec<SiloParams>> = vec![
-    count_key!("count", Kind::count(1, 5_000_000), "number of grains", count),
-    real_key!("radius", "m", Kind::positive(), "grain radius r", radius),
+        count_key!("count", Kind::count(1, 5_000_000), "number of grains", count),
+        real_key!("radius", "m", Kind::positive(), "grain radius r", radius),
     ];
     keys.extend(material_keys(Slider { min: 1e5, max: 1e7, log: true }));
     let rest: Vec<KeySpec<SiloParams>> = vec![
-    real_key!("wall_friction", "", Kind::non_negative(), "wall friction μ_w", wall_friction,
+        real_key!("wall_friction", "", Kind::non_negative(), "wall friction μ_w", wall_friction,
         slider: Slider { min: 0.0, max: 1.0, log: false }),
-    real_key!("length", "m", Kind::positive(), "box length L along x (more than 2 grain diameters)", length,
+        real_key!("length", "m", Kind::positive(), "box length L along x (more than 2 grain diameters)", length,
         slider: Slider { min: 6e-3, max: 0.06, log: false }),
-    real_key!("width", "m", Kind::positive(), "box width W along z (more than 2 grain diameters)", width,
+        real_key!("width", "m", Kind::positive(), "box width W along z (more than 2 grain diameters)", width,
         slider: Slider { min: 6e-3, max: 0.06, log: false }),
-    real_key!("top_pressure", "Pa", Kind::non_negative(), "top load Q0 by a frictionless piston lid (0: no lid)", top_pressure,
+        real_key!("top_pressure", "Pa", Kind::non_negative(), "top load Q0 by a frictionless piston lid (0: no lid)", top_pressure,
         slider: Slider { min: 0.0, max: 600.0, log: false }),
-    count_key!("seed", Kind::count(0, u64::MAX), "seed of the pour", seed),
-    real_key!("dt", "s", Kind::positive(), "time step Δt", dt),
-    real_key!("max_dt_fraction", "", Kind::left_open(0.0, 1.0), "largest dt as a fraction of the critical step", max_dt_fraction),
-    real_key!("skin", "m", Kind::positive(), "Verlet skin", skin),
-    real_key!("mobilize", "m", Kind::non_negative(), "motion that mobilises the wall friction", mobilize),
-    real_key!("mobilize_speed", "m/s", Kind::positive(), "speed of the mobilising motion", mobilize_speed),
-    KeySpec {
-        name: "mobilize_by",
-        unit: "text",
-        doc: "what moves to mobilise the wall friction: the side walls slide up, or the floor is lowered",
-        kind: Kind::Choice(&["walls", "floor"]),
-        slider: None,
-        get: |p| Some(Value::Choice(p.mobilize_by as usize)),
-        set: |p, v| p.mobilize_by = if v.choice() == 0 { Mobilize::Walls } else { Mobilize::Floor },
-    },
-    real_key!("pour_speed", "m/s", Kind::non_negative(), "release speed of the rain, downwards", pour_speed),
-    real_key!("drop_height", "m", Kind::positive(), "release height above the estimated free surface", drop_height),
-    real_key!("batch_fraction", "", Kind::left_open(0.0, 0.5), "fraction of a close-packed layer released per batch", batch_fraction),
-    KeySpec {
-        name: "settle_energy",
-        unit: "J",
-        doc: "settled when the mean kinetic energy per grain is below this (default 1e-4 m g d)",
-        kind: Kind::positive(),
-        slider: None,
-        get: |p| p.settle_energy.map(Value::Real),
-        set: |p, v| p.settle_energy = Some(v.real()),
-    },
-    real_key!("max_settle_time", "s", Kind::positive(), "longest settling phase before measuring anyway", max_settle_time),
-    real_key!("slab", "m", Kind::positive(), "slab thickness of the stress profile (at least the grain radius)", slab),
-    count_key!("samples", Kind::count(1, 1_000_000), "stress samples averaged", samples),
-    count_key!("sample_interval", Kind::count(1, u64::MAX), "steps between stress samples", sample_interval),
-    count_key!("threads", Kind::count(1, crate::sim::MAX_THREADS as u64), "worker threads of the step (the same results for every count)", threads),
+        count_key!("seed", Kind::count(0, u64::MAX), "seed of the pour", seed),
+        real_key!("dt", "s", Kind::positive(), "time step Δt", dt),
+        real_key!("max_dt_fraction", "", Kind::left_open(0.0, 1.0), "largest dt as a fraction of the critical step", max_dt_fraction),
+        real_key!("skin", "m", Kind::positive(), "Verlet skin", skin),
+        real_key!("mobilize", "m", Kind::non_negative(), "motion that mobilises the wall friction", mobilize),
+        real_key!("mobilize_speed", "m/s", Kind::positive(), "speed of the mobilising motion", mobilize_speed),
+        KeySpec {
+            name: "mobilize_by",
+            unit: "text",
+            doc: "what moves to mobilise the wall friction: the side walls slide up, or the floor is lowered",
+            kind: Kind::Choice(&["walls", "floor"]),
+            slider: None,
+            get: |p| Some(Value::Choice(p.mobilize_by as usize)),
+            set: |p, v| p.mobilize_by = if v.choice() == 0 { Mobilize::Walls } else { Mobilize::Floor },
+        },
+        real_key!("pour_speed", "m/s", Kind::non_negative(), "release speed of the rain, downwards", pour_speed),
+        real_key!("drop_height", "m", Kind::positive(), "release height above the estimated free surface", drop_height),
+        real_key!("batch_fraction", "", Kind::left_open(0.0, 0.5), "fraction of a close-packed layer released per batch", batch_fraction),
+        KeySpec {
+            name: "settle_energy",
+            unit: "J",
+            doc: "settled when the mean kinetic energy per grain is below this (default 1e-4 m g d)",
+            kind: Kind::positive(),
+            slider: None,
+            get: |p| p.settle_energy.map(Value::Real),
+            set: |p, v| p.settle_energy = Some(v.real()),
+        },
+        real_key!("max_settle_time", "s", Kind::positive(), "longest settling phase before measuring anyway", max_settle_time),
+        real_key!("slab", "m", Kind::positive(), "slab thickness of the stress profile (at least the grain radius)", slab),
+        count_key!("samples", Kind::count(1, 1_000_000), "stress samples averaged", samples),
+        count_key!("sample_interval", Kind::count(1, u64::MAX), "steps between stress samples", sample_interval),
+        count_key!(
+            "threads",
+            Kind::count(1, crate::sim::MAX_THREADS as u64),
+            "worker threads of the step (the same results for every count)",
+            threads
+        ),
     ];
     keys.extend(rest);
     keys
@@ -170,7 +175,6 @@ pub enum Mobilize {
     /// The floor is lowered by `mobilize` (reaches about y0 above the floor).
     Floor,
 }
-
 
 impl SiloParams {
     /// The loaded silo: the default with the lid pressure [`SiloParams::loaded_pressure`].
@@ -282,4 +286,3 @@ impl SiloParams {
         World::new(config, vec![self.material.clone()], particles, walls)
     }
 }
-

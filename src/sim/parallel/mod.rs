@@ -12,7 +12,7 @@ use super::pass::pair_law::eval_pair;
 use super::pass::wall_pass::WALL_BLOCK;
 use super::pass::{CrossCut, GrainField, PassJob, RangeJob, RangeOut, RangeResult, range_pass};
 use crate::math::{Real, Vec3, Vec3A};
-use crate::sim::neighbor::PairList;
+use crate::sim::neighbour::PairList;
 
 /// The most threads a world runs (its per-step hand-over slots live on the stack).
 pub const MAX_THREADS: usize = 64;

@@ -17,7 +17,6 @@ use std::mem::MaybeUninit;
 /// Evaluates the contact of grain i with `wall`, advancing its history; `None` (and the history
 /// dropped) when they do not touch. Returns the force on the grain, the torque arm R − δ and δ/R.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn eval_wall<O: Observer>(
     wall: &Wall,
     i: usize,

@@ -6,7 +6,7 @@ use super::{State, StepStats, World, WorldConfig};
 use crate::error::{Error, Result, check, check_positive};
 use crate::math::{Real, Vec3};
 use crate::sim::material::Material;
-use crate::sim::neighbor::{Grid, PairList, SkinReference};
+use crate::sim::neighbour::{Grid, PairList, SkinReference};
 use crate::sim::parallel::Parallel;
 use crate::sim::particles::Particles;
 use crate::sim::simd::Kernel;

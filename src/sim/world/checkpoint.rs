@@ -6,7 +6,7 @@ use super::StepStats;
 use super::World;
 use super::energy::EnergyLedger;
 use crate::math::Real;
-use crate::sim::neighbor::{PairList, SkinReference};
+use crate::sim::neighbour::{PairList, SkinReference};
 use crate::sim::particles::Particles;
 use crate::sim::walls::Wall;
 

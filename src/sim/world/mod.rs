@@ -5,7 +5,7 @@
 //! 1. half-kick and drift: v += ½Δt (F/m + g), ω += ½Δt τ/I, x += Δt v ([`crate::sim::integrate`]),
 //!    guarded against tunnelling; walls move;
 //! 2. neighbours: rebuild the cell grid and Verlet list if anything moved more than half the skin
-//!    ([`crate::sim::neighbor`]);
+//!    ([`crate::sim::neighbour`]);
 //! 3. contacts: grain–grain, then grain–wall forces and torques, in a fixed order
 //!    ([`crate::sim::pass`], on the threads of [`crate::sim::parallel`]);
 //! 4. guard: overlap/radius and finiteness checks;
@@ -42,7 +42,7 @@ use super::pass::wall_pass::WallSum;
 use crate::math::Real;
 use crate::sim::integrate::Travel;
 use crate::sim::material::{Material, PairParams};
-use crate::sim::neighbor::{Grid, PairList};
+use crate::sim::neighbour::{Grid, PairList};
 use crate::sim::particles::Particles;
 use crate::sim::simd::{Kernel, SimdPath};
 use crate::sim::timers::StageTimes;

@@ -5,7 +5,7 @@ use super::World;
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::integrate::{KickStep, Travel, kick, kick_drift};
-use crate::sim::neighbor::rebuild_lists;
+use crate::sim::neighbour::rebuild_lists;
 use crate::sim::pass::wall_pass::{WALL_BLOCK, WallJob, WallOut, WallSum, wall_totals};
 use crate::sim::pass::{
     DriftMaxima, FusedIntegration, GrainField, PREFETCH_MIN_GRAINS, PassConstants, PassGrains, PassJob, RangeJob, RangeOut, range_pass,
@@ -305,7 +305,7 @@ impl World {
         let record = self.config.record_forces;
         let s = &mut self.state;
         let p = &s.particles;
-        rebuild_lists(&mut self.grid, &p.x, &p.radius, &s.walls, self.skin, (&mut s.pairs, &mut s.wall_pairs), &mut s.skin, record);
+        rebuild_lists(&mut self.grid, p, &s.walls, self.skin, (&mut s.pairs, &mut s.wall_pairs), &mut s.skin, record);
         s.stats.rebuilds += 1;
         let p = &s.particles;
         let same = |r: Real, im: Real| {

@@ -70,22 +70,21 @@ impl SkinReference {
     }
 }
 
-/// Rebuilds both candidate lists (grain pairs by the cell grid, grain–wall pairs) within the
-/// skin, merging the histories, and records the positions the next trigger compares against.
-#[allow(clippy::too_many_arguments)]
+/// Rebuilds both candidate lists of `grains` and `walls` (grain pairs by the cell grid `grid`,
+/// grain–wall pairs) within the `skin`, merging the histories (and making room for recorded forces
+/// with `record`), and records the positions the next trigger compares against.
 pub(crate) fn rebuild_lists(
     grid: &mut Grid,
-    x: &[Vec3],
-    radius: &[Real],
+    grains: &crate::sim::Particles,
     walls: &[Wall],
     skin: Real,
     lists: (&mut PairList, &mut PairList),
     reference: &mut SkinReference,
     record: bool,
 ) {
-    grid.build_pairs(x, radius, skin, lists.0, record);
-    build_wall_pairs(x, radius, walls, skin, lists.1, record);
-    reference.record(x, walls);
+    grid.build_pairs(&grains.x, &grains.radius, skin, lists.0, record);
+    build_wall_pairs(&grains.x, &grains.radius, walls, skin, lists.1, record);
+    reference.record(&grains.x, walls);
 }
 
 /// Contact candidates with their history. For grain pairs `a` < `b` are grain ids; for the
