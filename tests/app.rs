@@ -96,13 +96,14 @@ fn impact_scene_traces_force_against_overlap_on_hertz() {
         if d.last.is_some() {
             break;
         }
-        peak = peak.max(d.trace.iter().map(|p| p[0]).fold(0.0, f64::max));
+        peak = peak.max(d.shown_trace().iter().map(|p| p.0).fold(0.0, f64::max));
     }
     let d = h.state().impact().unwrap();
-    let r = d.last.expect("one impact completes within 400 frames of slow motion");
-    let worst = d.shown_trace().iter().map(|p| (p[1] - d.hertz_force(p[0])).abs() / d.hertz.max_force).fold(0.0, f64::max);
+    let r = d.last.clone().expect("one impact completes within 400 frames of slow motion");
+    let worst = d.shown_trace().iter().map(|p| (p.1 - d.hertz.force(p.0)).abs() / d.hertz.max_force).fold(0.0, f64::max);
     assert!(worst < 1e-9, "elastic trace off Hertz by {worst:.2e} of F_max");
     assert!((r.max_overlap / d.hertz.max_overlap - 1.0).abs() < 2e-3, "δ_max {} vs Hertz {}", r.max_overlap, d.hertz.max_overlap);
     assert!((r.restitution - 1.0).abs() < 2e-3, "e = {}", r.restitution);
-    assert!(peak > 0.0);
+    // The overlap was drawn while the contact lasted, up to the peak.
+    assert!((peak / r.max_overlap - 1.0).abs() < 1e-12, "the live trace reached {peak:.3e} m of the peak {:.3e} m", r.max_overlap);
 }

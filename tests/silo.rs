@@ -1,23 +1,22 @@
 //! The Janssen silo: stress from contacts, force balance, Janssen's theory against the
 //! measurement, top load. The 2,000-grain scenes share one pour: the default silo is poured once,
-//! its settled packing kept, and every other case starts from that packing with its own wall
-//! friction or lid (settled again, then the walls slide up and the stress is measured, as after a
-//! pour). The deep-column checks run the default 10,000-grain scene from a settled pour of it
-//! (`tests/data/silo-10000-pour.txt`, written by `grainlab run silo --save-packing`).
+//! the world kept when its pour has settled, and every other case goes on from a copy of that
+//! world with its own wall friction or lid (settled again, then the walls slide up and the stress
+//! is measured, as after a pour). The deep-column checks run the default 10,000-grain scene. The
+//! silos run one at a time on two threads each (the same bits as on one).
 
 use grainlab::analysis::janssen::{self, Fit, Janssen};
 use grainlab::analysis::profile::{Profile, WallMobilization, wall_mobilization};
 use grainlab::scene::SceneParams;
-use grainlab::scene::packing::parse_packing;
 use grainlab::scene::silo::{ForceBalance, Phase, Silo, SiloParams};
-use grainlab::sim::STANDARD_GRAVITY;
-use grainlab::{Real, Vec3};
-use std::sync::OnceLock;
+use grainlab::sim::{STANDARD_GRAVITY, World};
+use std::sync::{Mutex, OnceLock};
 
 struct Outcome {
     params: SiloParams,
     profile: Profile,
-    fit: Fit,
+    /// The Janssen fit, when the profile determines it.
+    fit: Option<Fit>,
     k: f64,
     before: WallMobilization,
     after: WallMobilization,
@@ -40,32 +39,40 @@ impl Outcome {
     }
 }
 
-/// The default 2,000-grain silo, poured, and its settled packing (before the walls slide).
-fn default_2k() -> &'static (Outcome, Vec<(Vec3, Real)>) {
-    static O: OnceLock<(Outcome, Vec<(Vec3, Real)>)> = OnceLock::new();
+/// One silo at a time: each runs on both cores.
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static SERIAL: Mutex<()> = Mutex::new(());
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The default 2,000-grain silo, poured, and its world when the pour had settled.
+fn default_2k() -> &'static (Outcome, World) {
+    static O: OnceLock<(Outcome, World)> = OnceLock::new();
     O.get_or_init(|| {
+        let _serial = one_at_a_time();
         let mut params = SiloParams::default();
-        params.set("count", "2000").unwrap();
+        params.set_all([("count", "2000"), ("threads", "2")]).unwrap();
         let mut silo = Silo::new(params.clone()).unwrap();
-        let mut packing = Vec::new();
+        let mut settled = None;
         silo.run(1000, &mut |s: &Silo| {
-            if packing.is_empty() && s.mobilization_before.is_some() {
-                let p = s.world.particles();
-                packing = (0..p.len()).map(|i| (p.x[i], p.radius[i])).collect();
+            if settled.is_none() && s.mobilization_before.is_some() {
+                settled = Some(s.world.clone());
             }
         })
         .unwrap();
-        (outcome(params, &silo), packing)
+        (outcome(params, &silo), settled.expect("the pour settles"))
     })
 }
 
-/// A 2,000-grain case from the default pour's settled packing, with `pairs` set (and the lid of
-/// the loaded silo if `loaded`).
+/// A 2,000-grain case going on from the default pour, with `pairs` set (and the lid of the
+/// loaded silo if `loaded`).
 fn from_default_pour(pairs: &[(&str, &str)], loaded: bool) -> Outcome {
+    let settled = default_2k().1.clone();
+    let _serial = one_at_a_time();
     let mut params = if loaded { SiloParams::loaded() } else { SiloParams::default() };
-    params.set("count", "2000").unwrap();
+    params.set_all([("count", "2000"), ("threads", "2")]).unwrap();
     params.set_all(pairs.iter().copied()).unwrap();
-    let mut silo = Silo::from_packing(params.clone(), &default_2k().1).unwrap();
+    let mut silo = Silo::from_settled(params.clone(), settled).unwrap();
     silo.run(1000, &mut |_| {}).unwrap();
     outcome(params, &silo)
 }
@@ -75,7 +82,7 @@ fn outcome(params: SiloParams, silo: &Silo) -> Outcome {
     let analysis = janssen::analyse(&profile);
     let o = Outcome {
         params,
-        fit: analysis.fit.unwrap(),
+        fit: analysis.fit.clone().ok(),
         k: analysis.k,
         before: silo.mobilization_before.unwrap(),
         after: wall_mobilization(&silo.world, &silo.box_walls().sides()),
@@ -85,8 +92,7 @@ fn outcome(params: SiloParams, silo: &Silo) -> Outcome {
     let (t, tm) = (o.theory(false), o.theory(true));
     eprintln!(
         "silo {} grains μ_w = {} Q0 = {:.1} Pa: φ = {:.4}, H = {:.2} mm, K = {:.3}, mobilised {:.3} → {:.3}, \
-         y0 fit {:.2} ± {:.2} mm, theory {:.2} (μ_w) / {:.2} mm (mobilised), σ0 fit {:.1} ± {:.1} Pa, theory {:.1} / {:.1} Pa, \
-         force balance {:+.2e}",
+         fit {}, theory y0 {:.2} (μ_w) / {:.2} mm (mobilised), σ0 {:.1} / {:.1} Pa, force balance {:+.2e}",
         o.params.count,
         o.params.wall_friction,
         o.profile.top_pressure,
@@ -95,12 +101,15 @@ fn outcome(params: SiloParams, silo: &Silo) -> Outcome {
         o.k,
         o.before.vertical,
         o.after.vertical,
-        o.fit.y0 * 1e3,
-        o.fit.y0_err * 1e3,
+        o.fit.map_or("not determined".to_string(), |f| format!(
+            "y0 {:.2} ± {:.2} mm, σ0 {:.1} ± {:.1} Pa",
+            f.y0 * 1e3,
+            f.y0_err * 1e3,
+            f.sigma0,
+            f.sigma0_err
+        )),
         t.y0 * 1e3,
         tm.y0 * 1e3,
-        o.fit.sigma0,
-        o.fit.sigma0_err,
         t.sigma0,
         tm.sigma0,
         o.balance.residual()
@@ -120,13 +129,13 @@ fn outcome(params: SiloParams, silo: &Silo) -> Outcome {
     o
 }
 
-/// The default scene, 10,000 grains (a column ≈ 9 y0 tall), from a settled pour of it.
+/// The default scene, 10,000 grains (a column ≈ 9 y0 tall).
 fn default_10k() -> &'static Outcome {
     static O: OnceLock<Outcome> = OnceLock::new();
     O.get_or_init(|| {
-        let grains = parse_packing(include_str!("data/silo-10000-pour.txt")).unwrap();
-        let params = SiloParams::default();
-        let mut silo = Silo::from_packing(params.clone(), &grains).unwrap();
+        let _serial = one_at_a_time();
+        let params = SiloParams { threads: 2, ..SiloParams::default() };
+        let mut silo = Silo::new(params.clone()).unwrap();
         silo.run(1000, &mut |_| {}).unwrap();
         outcome(params, &silo)
     })
@@ -173,10 +182,11 @@ fn mobilisation_raises_wall_friction_towards_the_cone() {
 fn fitted_y0_matches_janssen_with_the_mobilised_friction() {
     let o = default_10k();
     let t = o.theory(true);
-    let err0 = (o.fit.sigma0 / t.sigma0 - 1.0).abs();
-    assert!(err0 < 0.15, "σ0 fit {:.1} Pa vs theory {:.1} Pa", o.fit.sigma0, t.sigma0);
-    let err = (o.fit.y0 / t.y0 - 1.0).abs();
-    assert!(err < 0.15, "y0 fit {:.3e} ± {:.1e} m vs theory {:.3e} m: {:.1} %", o.fit.y0, o.fit.y0_err, t.y0, 100.0 * err);
+    let fit = o.fit.expect("the deep column determines the fit");
+    let err0 = (fit.sigma0 / t.sigma0 - 1.0).abs();
+    assert!(err0 < 0.15, "σ0 fit {:.1} Pa vs theory {:.1} Pa", fit.sigma0, t.sigma0);
+    let err = (fit.y0 / t.y0 - 1.0).abs();
+    assert!(err < 0.15, "y0 fit {:.3e} ± {:.1e} m vs theory {:.3e} m: {:.1} %", fit.y0, fit.y0_err, t.y0, 100.0 * err);
 }
 
 #[test]

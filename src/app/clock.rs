@@ -30,12 +30,12 @@ pub const MAX_BUDGET_MS: f64 = 14.0;
 pub const SLOW_BUDGET_MS: f64 = 50.0;
 
 impl FrameClock {
-    fn new() -> FrameClock {
+    pub(crate) fn new() -> FrameClock {
         FrameClock { last: None, fps: 0.0, other_ms: 0.0, budget_ms: MAX_BUDGET_MS, frames: 0 }
     }
 
     /// Call once per frame with the milliseconds the simulation took in the previous frame.
-    fn tick(&mut self, sim_ms: f64) {
+    pub(crate) fn tick(&mut self, sim_ms: f64) {
         let now = Instant::now();
         if let Some(last) = self.last {
             let frame_ms = (now - last).as_secs_f64() * 1e3;

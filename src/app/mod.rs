@@ -71,7 +71,7 @@ pub struct GrainApp {
     frames: FrameClock,
     view_rect: Option<egui::Rect>,
     #[cfg(not(target_arch = "wasm32"))]
-    capture: Option<native::Capture>,
+    capture: Option<native::capture::Capture>,
 }
 
 impl GrainApp {

@@ -48,7 +48,7 @@ pub fn run_native_with(run: NativeRun) -> eframe::Result<()> {
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-mod capture {
+pub(crate) mod capture {
     //! Self-screenshot of the desktop window (for the Xvfb test): after the given seconds, ask
     //! eframe for the frame, write it as PNG, print one JSON line of what was measured, close.
     use super::{GrainApp, egui};
@@ -74,7 +74,7 @@ mod capture {
     }
 
     impl GrainApp {
-        pub(super) fn capture_frame(&mut self, ctx: &egui::Context) {
+        pub(in crate::app) fn capture_frame(&mut self, ctx: &egui::Context) {
             let frames = self.frames.frames;
             let summary = self.status();
             let Some(c) = &mut self.capture else { return };

@@ -11,7 +11,7 @@ use crate::scene::silo::SiloParams;
 use eframe::egui;
 
 impl GrainApp {
-    fn panel(&mut self, ui: &mut egui::Ui) {
+    pub(super) fn panel(&mut self, ui: &mut egui::Ui) {
         ui.heading("grainlab");
         ui.horizontal(|ui| {
             let mut kind = self.kind;

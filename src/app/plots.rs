@@ -9,7 +9,7 @@ use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
 impl GrainApp {
-    fn plot(&mut self, ui: &mut egui::Ui) {
+    pub(super) fn plot(&mut self, ui: &mut egui::Ui) {
         if let Some(d) = &self.impact {
             Self::impact_plot(d, ui);
             return;

@@ -133,7 +133,7 @@ impl GrainApp {
         steps
     }
 
-    fn update_profile(&mut self) {
+    pub(super) fn update_profile(&mut self) {
         let Some(s) = &self.silo else { return };
         if s.world.particles().len() < 20 {
             return;

@@ -80,7 +80,7 @@ impl GrainApp {
         quads
     }
 
-    fn view3d(&mut self, ui: &mut egui::Ui) {
+    pub(super) fn view3d(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         if response.dragged_by(egui::PointerButton::Primary) {
             let d = response.drag_delta();
@@ -107,7 +107,7 @@ impl GrainApp {
         let p = world.particles();
         let n = p.len();
         let phi = self.profile.as_ref().map_or(0.6, |pr| pr.packing_fraction.clamp(0.3, 0.74));
-        let stress = if self.color_by == ColorBy::Stress { crate::analysis::stress::grain_stress_yy(world, phi) } else { Vec::new() };
+        let stress = if self.color_by == ColorBy::Stress { grain_stress_yy(world, phi) } else { Vec::new() };
         let values: Vec<f32> = (0..n)
             .map(|i| match self.color_by {
                 ColorBy::Speed => p.v[i].length() as f32,

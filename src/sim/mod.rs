@@ -1,5 +1,6 @@
 //! The DEM core: no UI, no files, no threads required; builds for `wasm32-unknown-unknown`.
 
+pub mod body;
 pub mod contact;
 pub(crate) mod integrate;
 pub(crate) mod lanes;
@@ -13,6 +14,7 @@ pub mod timers;
 pub mod walls;
 pub mod world;
 
+pub use body::{Body, Motion, Shape};
 pub use contact::{Contact, ContactForce, HertzImpact, contact_force};
 pub use material::{ContactModel, Damping, HistoryRotation, Material, PairParams, TangentialHistory, TangentialStiffness};
 pub use parallel::MAX_THREADS;

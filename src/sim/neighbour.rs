@@ -8,6 +8,7 @@
 //! Order: both lists are sorted (by i then j; by wall then grain), and only touching pairs add a
 //! force, so the sums — and the trajectories — do not depend on when the lists were rebuilt.
 
+use super::body::Body;
 use super::walls::Wall;
 use crate::math::{Real, Vec3};
 
@@ -23,12 +24,14 @@ pub struct SkinReference {
     pub(crate) x_err: Real,
     /// Each wall's point at the last rebuild.
     pub(crate) walls: Vec<Vec3>,
+    /// Each body's position at the last rebuild.
+    pub(crate) bodies: Vec<Vec3>,
     /// Set when grains or walls were added or a wall moved at once: the lists must be rebuilt
     /// before the next forces.
     pub(crate) stale: bool,
 }
 
-crate::sim::clone_by_field!(SkinReference { x, x_err, walls, stale });
+crate::sim::clone_by_field!(SkinReference { x, x_err, walls, bodies, stale });
 
 impl SkinReference {
     /// The reference of grains at `x` and `walls`, marked stale (no lists built yet).
@@ -37,12 +40,13 @@ impl SkinReference {
             x: x.iter().map(|x| x.as_vec3()).collect(),
             x_err: 0.0,
             walls: walls.iter().map(|w| w.point).collect(),
+            bodies: Vec::new(),
             stale: true,
         }
     }
 
     /// Records the positions of a rebuild.
-    pub(crate) fn record(&mut self, x: &[Vec3], walls: &[Wall]) {
+    pub(crate) fn record(&mut self, x: &[Vec3], walls: &[Wall], bodies: &[Body]) {
         crate::sim::clear_for(&mut self.x, x.len());
         self.x.extend(x.iter().map(|x| x.as_vec3()));
         // f32 rounds a coordinate by at most half an ulp: |x| · ε/2 per axis.
@@ -50,12 +54,19 @@ impl SkinReference {
         self.x_err = reach * f32::EPSILON as Real;
         self.walls.clear();
         self.walls.extend(walls.iter().map(|w| w.point));
+        self.bodies.clear();
+        self.bodies.extend(bodies.iter().map(|b| b.position));
         self.stale = false;
     }
 
     /// The largest distance a wall moved along its normal since the last rebuild (m).
     pub(crate) fn wall_travel(&self, walls: &[Wall]) -> Real {
         walls.iter().zip(&self.walls).fold(0.0, |m: Real, (w, p)| m.max((w.point - *p).dot(w.normal).abs()))
+    }
+
+    /// The largest distance a body moved since the last rebuild (m).
+    pub(crate) fn body_travel(&self, bodies: &[Body]) -> Real {
+        bodies.iter().zip(&self.bodies).fold(0.0, |m: Real, (b, p)| m.max((b.position - *p).length()))
     }
 
     /// Whether the lists must be rebuilt: stale, or a grain moved `displacement2.sqrt()` since the
@@ -66,25 +77,36 @@ impl SkinReference {
 
     /// Heap bytes.
     pub(crate) fn heap_bytes(&self) -> usize {
-        self.x.capacity() * std::mem::size_of::<glam::Vec3>() + self.walls.capacity() * std::mem::size_of::<Vec3>()
+        self.x.capacity() * std::mem::size_of::<glam::Vec3>()
+            + (self.walls.capacity() + self.bodies.capacity()) * std::mem::size_of::<Vec3>()
     }
 }
 
-/// Rebuilds both candidate lists of `grains` and `walls` (grain pairs by the cell grid `grid`,
-/// grain–wall pairs) within the `skin`, merging the histories (and making room for recorded forces
+/// The candidate lists of a world: grain pairs, grain–wall pairs, grain–body pairs.
+pub(crate) struct Lists<'a> {
+    pub(crate) pairs: &'a mut PairList,
+    pub(crate) walls: &'a mut PairList,
+    pub(crate) bodies: &'a mut PairList,
+}
+
+/// Rebuilds the candidate lists of `grains` with `walls` and `bodies` (grain pairs by the cell
+/// grid `grid`) within the `skin`, merging the histories (and making room for recorded forces
 /// with `record`), and records the positions the next trigger compares against.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn rebuild_lists(
     grid: &mut Grid,
     grains: &crate::sim::Particles,
     walls: &[Wall],
+    bodies: &[Body],
     skin: Real,
-    lists: (&mut PairList, &mut PairList),
+    lists: Lists,
     reference: &mut SkinReference,
     record: bool,
 ) {
-    grid.build_pairs(&grains.x, &grains.radius, skin, lists.0, record);
-    build_wall_pairs(&grains.x, &grains.radius, walls, skin, lists.1, record);
-    reference.record(&grains.x, walls);
+    grid.build_pairs(&grains.x, &grains.radius, skin, lists.pairs, record);
+    build_wall_pairs(&grains.x, &grains.radius, walls, skin, lists.walls, record);
+    build_body_pairs(&grains.x, &grains.radius, bodies, skin, lists.bodies, record);
+    reference.record(&grains.x, walls, bodies);
 }
 
 /// Contact candidates with their history. For grain pairs `a` < `b` are grain ids; for the
@@ -336,6 +358,21 @@ pub fn build_wall_pairs(x: &[Vec3], radius: &[Real], walls: &[super::walls::Wall
         for i in 0..x.len() {
             if wall.distance(x[i]) < radius[i] + skin {
                 pairs.push_candidate(w as u32, i as u32);
+            }
+        }
+    }
+    pairs.finish(record);
+}
+
+/// Builds the grain–body candidate list: grain i near body b when its surface is closer than the
+/// skin to the body's (bodies in order, grains in increasing id). A body is far from most grains,
+/// and this runs only at rebuilds, so it tests every grain.
+pub fn build_body_pairs(x: &[Vec3], radius: &[Real], bodies: &[Body], skin: Real, pairs: &mut PairList, record: bool) {
+    pairs.begin();
+    for (b, body) in bodies.iter().enumerate() {
+        for i in 0..x.len() {
+            if body.gap(x[i], radius[i]) < skin {
+                pairs.push_candidate(b as u32, i as u32);
             }
         }
     }

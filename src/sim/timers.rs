@@ -10,6 +10,8 @@ pub struct StageTimes {
     pub contacts: f64,
     /// Grain–wall contact forces.
     pub walls: f64,
+    /// Grain–body contact forces (intruders).
+    pub bodies: f64,
     /// Velocity-Verlet kicks and drift, wall motion, guards.
     pub integration: f64,
     /// Analysis done inside the step loop (stress, energy); accumulated by callers.
@@ -19,7 +21,7 @@ pub struct StageTimes {
 impl StageTimes {
     /// Sum of all stages (s).
     pub fn total(&self) -> f64 {
-        self.neighbours + self.contacts + self.walls + self.integration + self.analysis
+        self.neighbours + self.contacts + self.walls + self.bodies + self.integration + self.analysis
     }
 }
 

@@ -93,6 +93,16 @@ impl Silo {
         Ok(Silo::with_world(params, world, Phase::Settling))
     }
 
+    /// A silo that goes on from `world`, a settled pour of this scene (its grains, their contact
+    /// histories, the box): the settling phase runs again with `params`' frictions, then the
+    /// rest of the run. A pour can so be shared by runs that differ after it (wall friction, lid).
+    pub fn from_settled(params: SiloParams, mut world: World) -> Result<Silo> {
+        params.check()?;
+        world.set_grain_friction(params.material.friction)?;
+        world.set_wall_friction(params.wall_friction)?;
+        Ok(Silo::with_world(params, world, Phase::Settling))
+    }
+
     fn with_world(params: SiloParams, world: World, phase: Phase) -> Silo {
         let rng = Rng::new(params.seed);
         let accumulator = crate::analysis::profile::ProfileAccumulator::new(params.slab);

@@ -3,6 +3,7 @@
 //! while the grains are in cache. Every pass gives the bits of one contact at a time in list
 //! order ([`tests`]).
 
+pub(crate) mod body_pass;
 pub(crate) mod pair_law;
 pub(crate) mod pair_pass;
 #[cfg(test)]
@@ -214,19 +215,31 @@ pub(crate) struct WorstOverlap {
     pub(crate) index: usize,
     /// Grain i.
     pub(crate) i: usize,
-    /// Grain j, or the wall's index when `wall`.
+    /// Grain j, or the wall's or body's index.
     pub(crate) j: usize,
-    /// Whether the contact is with a wall.
-    pub(crate) wall: bool,
+    /// What grain i touches.
+    pub(crate) with: Touching,
+}
+
+/// What a grain touches in a contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) enum Touching {
+    /// Another grain.
+    #[default]
+    Grain,
+    /// A wall.
+    Wall,
+    /// A rigid body.
+    Body,
 }
 
 impl WorstOverlap {
     /// The overlap guard's words for it.
     pub(crate) fn describe(&self) -> String {
-        if self.wall {
-            format!("grain {} overlaps wall {} by {:.4} of its radius", self.i, self.j, self.ratio)
-        } else {
-            format!("grains {} and {} overlap by {:.4} of the smaller radius", self.i, self.j, self.ratio)
+        match self.with {
+            Touching::Grain => format!("grains {} and {} overlap by {:.4} of the smaller radius", self.i, self.j, self.ratio),
+            Touching::Wall => format!("grain {} overlaps wall {} by {:.4} of its radius", self.i, self.j, self.ratio),
+            Touching::Body => format!("grain {} overlaps body {} by {:.4} of its radius", self.i, self.j, self.ratio),
         }
     }
 }

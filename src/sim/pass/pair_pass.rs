@@ -3,7 +3,7 @@
 //! pair order. Compiled for each SIMD path; every one gives the bits of one pair at a time.
 
 use super::pair_law::{Geometry, pair_forces, pair_geometry};
-use super::{CrossCut, PassConstants, PassGrains, PassStats, RangeOut, WorstOverlap};
+use super::{CrossCut, PassConstants, PassGrains, PassStats, RangeOut, Touching, WorstOverlap};
 use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::contact::{LawParams, NoObserver};
 #[cfg(target_arch = "x86_64")]
@@ -502,7 +502,7 @@ pub(crate) fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, co
         }
     }
     if worst_k != usize::MAX {
-        st.worst = WorstOverlap { ratio: worst, index: worst_k, i: a[worst_k] as usize, j: b[worst_k] as usize, wall: false };
+        st.worst = WorstOverlap { ratio: worst, index: worst_k, i: a[worst_k] as usize, j: b[worst_k] as usize, with: Touching::Grain };
     }
     st
 }

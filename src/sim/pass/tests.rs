@@ -102,7 +102,7 @@ fn lane_passes_equal_one_contact_at_a_time() {
                 stats.contacts += 1;
                 stats.sliding += o.sliding as usize;
                 if o.ratio > stats.worst.ratio {
-                    stats.worst = WorstOverlap { ratio: o.ratio, index: k, i, j, wall: false };
+                    stats.worst = WorstOverlap { ratio: o.ratio, index: k, i, j, with: Touching::Grain };
                 }
                 f[i] += o.force;
                 t[i] -= o.ti;

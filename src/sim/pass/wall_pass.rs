@@ -3,7 +3,7 @@
 //! thread count).
 
 use super::pair_pass::CHUNK;
-use super::{PassConstants, PassGrains, WorstOverlap};
+use super::{PassConstants, PassGrains, Touching, WorstOverlap};
 use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::contact::{Contact, ContactForce, LawParams, NoObserver, Observer, contact_force_observed, contact_law};
 use crate::sim::lanes::{F4, LaneVec, Wide};
@@ -285,7 +285,7 @@ pub(crate) unsafe fn wall_pass_lanes<L: Wide>(
                     let k = at[g + l];
                     let i = wp.1[k] as usize;
                     if ratio[l] > st.worst.ratio {
-                        st.worst = WorstOverlap { ratio: ratio[l], index: k, i, j: w, wall: true };
+                        st.worst = WorstOverlap { ratio: ratio[l], index: k, i, j: w, with: Touching::Wall };
                     }
                     // SAFETY: rows l (and 4 + l with friction) were stored above.
                     let fo = unsafe { (*fr.add(l)).get() };

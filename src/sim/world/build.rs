@@ -5,6 +5,7 @@ use super::config::check_grain_count;
 use super::{State, StepStats, World, WorldConfig};
 use crate::error::{Error, Result, check, check_positive};
 use crate::math::{Real, Vec3};
+use crate::sim::body::Body;
 use crate::sim::material::Material;
 use crate::sim::neighbour::{Grid, PairList, SkinReference};
 use crate::sim::parallel::Parallel;
@@ -24,6 +25,8 @@ pub struct WorldBuilder {
     pub particles: Particles,
     /// The walls.
     pub walls: Vec<Wall>,
+    /// The rigid bodies (intruders).
+    pub bodies: Vec<Body>,
 }
 
 impl WorldBuilder {
@@ -58,7 +61,11 @@ impl WorldBuilder {
 
     /// Checks every parameter and builds the world (with the forces of the initial state).
     pub fn build(self) -> Result<World> {
-        World::new(self.config, self.materials, self.particles, self.walls)
+        let mut world = World::new(self.config, self.materials, self.particles, self.walls)?;
+        for b in self.bodies {
+            world.add_body(b)?;
+        }
+        Ok(world)
     }
 }
 
@@ -136,6 +143,7 @@ impl World {
             uniform: None,
             pair_params: Vec::new(),
             wall_params: Vec::new(),
+            body_params: Vec::new(),
             wall_sums: Vec::new(),
             grid: Grid::default(),
             skin: if skin > 0.0 { skin } else { 1e-3 },
@@ -145,6 +153,8 @@ impl World {
                 walls,
                 pairs: PairList::default(),
                 wall_pairs: PairList::default(),
+                bodies: Vec::new(),
+                body_pairs: PairList::default(),
                 time: 0.0,
                 step: 0,
                 stats: StepStats::default(),

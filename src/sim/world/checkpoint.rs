@@ -6,6 +6,7 @@ use super::StepStats;
 use super::World;
 use super::energy::EnergyLedger;
 use crate::math::Real;
+use crate::sim::body::Body;
 use crate::sim::neighbour::{PairList, SkinReference};
 use crate::sim::particles::Particles;
 use crate::sim::walls::Wall;
@@ -17,6 +18,9 @@ pub(crate) struct State {
     pub(crate) walls: Vec<Wall>,
     pub(crate) pairs: PairList,
     pub(crate) wall_pairs: PairList,
+    /// The rigid bodies (intruders) and their contact candidates (body, grain).
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) body_pairs: PairList,
     /// The neighbour rebuild's reference positions and trigger.
     pub(crate) skin: SkinReference,
     pub(crate) time: Real,
@@ -25,7 +29,7 @@ pub(crate) struct State {
     pub(crate) ledger: Option<Box<EnergyLedger>>,
 }
 
-crate::sim::clone_by_field!(State { particles, walls, pairs, wall_pairs, skin, time, step, stats, ledger });
+crate::sim::clone_by_field!(State { particles, walls, pairs, wall_pairs, bodies, body_pairs, skin, time, step, stats, ledger });
 
 impl World {
     /// Heap bytes of the rollback checkpoint.
@@ -39,7 +43,7 @@ impl World {
     /// with checkpoints on (a failed guard then rolls back and replays), and without the energy
     /// ledger (its audit reads the state between the pass and the kick).
     pub(in crate::sim) fn fusable(&self) -> bool {
-        self.config.checkpoint_interval > 0 && self.state.ledger.is_none()
+        self.config.checkpoint_interval > 0 && self.state.ledger.is_none() && self.state.bodies.is_empty()
     }
 
     /// Whether a checkpoint is taken at the start of step `step` + 1.

@@ -140,6 +140,8 @@ pub struct StepStats {
     pub contacts: usize,
     /// Touching grain–wall pairs in the last step.
     pub wall_contacts: usize,
+    /// Touching grain–body pairs in the last step.
+    pub body_contacts: usize,
     /// Contacts at the Coulomb cap in the last step.
     pub sliding: usize,
     /// Largest overlap/radius in the last step.

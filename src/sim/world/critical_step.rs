@@ -117,6 +117,9 @@ impl World {
             for w in 0..self.state.walls.len() {
                 consider(&self.wall_params[w * n_materials + a], r_min[a], mass_a);
             }
+            for (b, body) in self.state.bodies.iter().enumerate() {
+                consider(&self.body_params[b * n_materials + a], body.effective_radius(r_min[a]), mass_a);
+            }
         }
         CriticalStep { rayleigh, hertz, tangential, contact_time }
     }

@@ -6,6 +6,7 @@ use super::World;
 use super::config::check_grain_count;
 use crate::error::{Error, Result, check, check_positive};
 use crate::math::{Real, Vec3};
+use crate::sim::body::Body;
 use crate::sim::material::{Material, PairParams};
 use crate::sim::walls::Wall;
 
@@ -89,6 +90,13 @@ impl World {
                 wp.hist[k] = Vec3::ZERO;
             }
         }
+        let bp = &mut self.state.body_pairs;
+        for k in 0..bp.len() {
+            let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
+            if self.body_params[b * n_materials + material[i] as usize].friction == 0.0 {
+                bp.hist[k] = Vec3::ZERO;
+            }
+        }
     }
 
     pub(in crate::sim) fn check_wall(&self, w: usize) -> Result<()> {
@@ -140,6 +148,64 @@ impl World {
         Ok(w)
     }
 
+    /// Adds a rigid body (an intruder) and returns its index. No grain may lie inside it beyond
+    /// the allowed initial overlap, and the time step is checked with its contacts.
+    pub fn add_body(&mut self, body: Body) -> Result<usize> {
+        let b = self.state.bodies.len();
+        body.validate(b, self.materials.len())?;
+        let p = &self.state.particles;
+        for i in 0..p.len() {
+            let ratio = -body.gap(p.x[i], p.radius[i]) / p.radius[i];
+            if ratio > self.config.guard.max_initial_overlap {
+                return Err(Error::InitialOverlap {
+                    what: format!("grain {i} and body {b}"),
+                    ratio,
+                    limit: self.config.guard.max_initial_overlap,
+                });
+            }
+        }
+        self.state.skin.bodies.push(body.position);
+        self.state.bodies.push(body);
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            self.state.bodies.pop();
+            self.state.skin.bodies.pop();
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.state.skin.stale = true;
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(b)
+    }
+
+    /// Sets body `b`'s motion (it takes effect from the next step).
+    pub fn set_body_motion(&mut self, b: usize, motion: crate::sim::body::Motion) -> Result<()> {
+        check("body", b as f64, b < self.state.bodies.len(), &format!("0 ≤ index < {}", self.state.bodies.len()))?;
+        let mut body = self.state.bodies[b].clone();
+        body.motion = motion;
+        body.validate(b, self.materials.len())?;
+        self.state.bodies[b] = body;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the friction μ_i of body `b` (refused as [`World::set_material`]).
+    pub fn set_body_friction(&mut self, b: usize, mu: Real) -> Result<()> {
+        check("body", b as f64, b < self.state.bodies.len(), &format!("0 ≤ index < {}", self.state.bodies.len()))?;
+        check("intruder_friction", mu, mu >= 0.0, "μ_i ≥ 0")?;
+        let old = std::mem::replace(&mut self.state.bodies[b].friction, mu);
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            self.state.bodies[b].friction = old;
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.frictionless_springs_relaxed();
+        self.take_checkpoint();
+        Ok(())
+    }
+
     /// Sets the time step (s), checked against the critical step.
     pub fn set_dt(&mut self, dt: Real) -> Result<()> {
         check_positive("dt", dt, "s")?;
@@ -160,6 +226,7 @@ impl World {
         self.config.record_forces = on;
         self.state.pairs.ensure_recording(on);
         self.state.wall_pairs.ensure_recording(on);
+        self.state.body_pairs.ensure_recording(on);
         if on {
             // Fill the records for the current state without advancing any history.
             let saved = (
@@ -258,9 +325,17 @@ impl World {
                 self.wall_params.push(PairParams::mix(&self.materials[a], wm, wall.friction, &model));
             }
         }
+        self.body_params.clear();
+        for body in &self.state.bodies {
+            for a in 0..n_materials {
+                let bm = body.material.map(|k| &self.materials[k as usize]);
+                self.body_params.push(PairParams::mix(&self.materials[a], bm, body.friction, &model));
+            }
+        }
         let used: Vec<bool> = (0..n_materials).map(|m| self.state.particles.material.contains(&(m as u32))).collect();
         self.tangential = (0..n_materials).any(|m| used[m] && self.materials[m].friction > 0.0)
             || self.state.walls.iter().any(|w| w.friction > 0.0)
+            || self.state.bodies.iter().any(|b| b.friction > 0.0)
             || !self.config.skips.frictionless_tangential;
     }
 }

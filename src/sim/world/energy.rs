@@ -6,6 +6,7 @@ use crate::math::{Real, Vec3};
 use crate::sim::contact::{ContactTrace, Observer, contact_arms, hertz_energy};
 use crate::sim::material::TangentialHistory;
 use crate::sim::particles::Particles;
+use crate::sim::pass::body_pass::eval_body;
 use crate::sim::pass::pair_law::{eval_pair_observed, pair_contact_velocity};
 use crate::sim::pass::wall_pass::eval_wall;
 use crate::sim::pass::{PREFETCH_MIN_GRAINS, PassConstants, PassGrains};
@@ -44,8 +45,11 @@ pub struct EnergyLedger {
     /// when a contact opens with δ_t ≠ 0. k_t(δ_n) is not a potential, so this is the model's own
     /// source term (zero with a constant k_t); it closes the books and is reported apart.
     pub stiffness_work: Real,
+    /// Work done on the grains by moving bodies (intruders), Σ f·v_body Δt (J).
+    pub body_work: Real,
     pub(crate) pair_hist: Vec<Vec3>,
     pub(crate) wall_hist: Vec<Vec3>,
+    pub(crate) body_hist: Vec<Vec3>,
     pub(crate) pending: Vec<PendingWork>,
 }
 
@@ -58,6 +62,8 @@ pub struct EnergyBalance {
     pub gravity_work: Real,
     /// Work done by moving walls (J).
     pub wall_work: Real,
+    /// Work done by moving bodies (J).
+    pub body_work: Real,
     /// Energy the tangential springs gained without work, [`EnergyLedger::stiffness_work`] (J).
     pub stiffness_work: Real,
     /// Kinetic energy now minus kinetic_in (J).
@@ -66,14 +72,15 @@ pub struct EnergyBalance {
     pub elastic_change: Real,
     /// All dissipation: normal + tangential dashpots + slip + history rotation (J).
     pub dissipated: Real,
-    /// gravity_work + wall_work + stiffness_work − kinetic_change − elastic_change − dissipated (J).
+    /// gravity_work + wall_work + body_work + stiffness_work − kinetic_change − elastic_change −
+    /// dissipated (J).
     pub residual: Real,
 }
 
 impl EnergyBalance {
     /// |residual| / (|gravity work| + |wall work|).
     pub fn relative_residual(&self) -> Real {
-        self.residual.abs() / (self.gravity_work.abs() + self.wall_work.abs()).max(Real::MIN_POSITIVE)
+        self.residual.abs() / (self.gravity_work.abs() + self.wall_work.abs() + self.body_work.abs()).max(Real::MIN_POSITIVE)
     }
 }
 
@@ -86,6 +93,8 @@ pub(crate) struct PendingWork {
     pub(crate) i: u32,
     pub(crate) j: u32,
     pub(crate) wall: bool,
+    /// Whether the wall is a body (its work is the body's).
+    pub(crate) body: bool,
     pub(crate) sliding: bool,
     /// Contact geometry at x_{n+1}: normal, arms d_i and d_j (for a wall d_j = 0), wall velocity.
     pub(crate) n: Vec3,
@@ -125,7 +134,12 @@ impl PendingWork {
         } else {
             l.tangential_damping += into_tangential;
         }
-        l.wall_work += self.force.dot(self.v_wall) * half_dt;
+        let work = self.force.dot(self.v_wall) * half_dt;
+        if self.body {
+            l.body_work += work;
+        } else {
+            l.wall_work += work;
+        }
         self.u = u;
     }
 }
@@ -178,6 +192,7 @@ impl World {
         let mut l = EnergyLedger::default();
         l.pair_hist.clone_from(&self.state.pairs.hist);
         l.wall_hist.clone_from(&self.state.wall_pairs.hist);
+        l.body_hist.clone_from(&self.state.body_pairs.hist);
         self.state.ledger = Some(Box::new(l));
         // The tangential spring energy now: the law evaluated with Δt = 0 on copies of the histories.
         self.audit(0.0);
@@ -207,11 +222,12 @@ impl World {
         Some(EnergyBalance {
             gravity_work,
             wall_work: l.wall_work,
+            body_work: l.body_work,
             stiffness_work: l.stiffness_work,
             kinetic_change,
             elastic_change,
             dissipated,
-            residual: gravity_work + l.wall_work + l.stiffness_work - kinetic_change - elastic_change - dissipated,
+            residual: gravity_work + l.wall_work + l.body_work + l.stiffness_work - kinetic_change - elastic_change - dissipated,
         })
     }
 
@@ -246,6 +262,7 @@ impl World {
         ledger.tangential_elastic = 0.0;
         let mut pair_hist = std::mem::take(&mut ledger.pair_hist);
         let mut wall_hist = std::mem::take(&mut ledger.wall_hist);
+        let mut body_hist = std::mem::take(&mut ledger.body_hist);
         let incremental = model.tangential_history == TangentialHistory::Force;
         {
             let mut audit = Audit { ledger: &mut ledger, incremental, last: None, spring_change: 0.0 };
@@ -300,6 +317,31 @@ impl World {
                     pending.push(w);
                 }
             }
+            let bp = &self.state.body_pairs;
+            for k in 0..bp.a.len() {
+                let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
+                let body = &self.state.bodies[b];
+                let pp = &self.body_params[b * n_materials + p.material[i] as usize];
+                if let Some((c, at)) = eval_body(body, i, &kin, pp, &law, &mut body_hist[k], &mut audit) {
+                    let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
+                    let mut w = PendingWork {
+                        i: i as u32,
+                        j: b as u32,
+                        wall: true,
+                        body: true,
+                        sliding,
+                        n: at.normal,
+                        di: at.arm,
+                        v_wall: body.velocity,
+                        f_d,
+                        f_t,
+                        force: c.force,
+                        ..Default::default()
+                    };
+                    w.u = w.velocity(p);
+                    pending.push(w);
+                }
+            }
             // Spring energy that appeared without work: the springs' energy now against last
             // step's, less what this step's slip, dashpot and rotation changed at today's k_t.
             let spring_change = audit.spring_change;
@@ -309,11 +351,15 @@ impl World {
         }
         ledger.pending = pending;
         debug_assert!(
-            dt == 0.0 || (pair_hist == self.state.pairs.hist && wall_hist == self.state.wall_pairs.hist),
+            dt == 0.0
+                || (pair_hist == self.state.pairs.hist
+                    && wall_hist == self.state.wall_pairs.hist
+                    && body_hist == self.state.body_pairs.hist),
             "the audit re-ran the same law"
         );
         ledger.pair_hist = pair_hist;
         ledger.wall_hist = wall_hist;
+        ledger.body_hist = body_hist;
         self.state.ledger = Some(ledger);
     }
 
@@ -345,6 +391,13 @@ impl World {
             let delta = p.radius[i] - self.state.walls[w].distance(p.x[i]);
             if delta > 0.0 {
                 e += hertz_energy(self.wall_params(w, p.material[i]), p.radius[i], delta);
+            }
+        }
+        let bp = &self.state.body_pairs;
+        for k in 0..bp.len() {
+            let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
+            if let Some(t) = self.state.bodies[b].touch(p.x[i], p.radius[i]) {
+                e += hertz_energy(self.body_params(b, p.material[i]), t.r_star, t.overlap);
             }
         }
         e

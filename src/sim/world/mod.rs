@@ -40,6 +40,7 @@ pub use energy::{EnergyBalance, EnergyLedger};
 use super::parallel::Parallel;
 use super::pass::wall_pass::WallSum;
 use crate::math::Real;
+use crate::sim::body::Body;
 use crate::sim::integrate::Travel;
 use crate::sim::material::{Material, PairParams};
 use crate::sim::neighbour::{Grid, PairList};
@@ -59,6 +60,8 @@ pub struct World {
     pub(in crate::sim) pair_params: Vec<PairParams>,
     /// Mixed parameters of every (wall, grain material) pair, row-major.
     pub(in crate::sim) wall_params: Vec<PairParams>,
+    /// Mixed parameters of every (body, grain material) pair, row-major.
+    pub(in crate::sim) body_params: Vec<PairParams>,
     /// The Verlet skin (m).
     pub(in crate::sim) skin: Real,
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
@@ -114,6 +117,21 @@ impl World {
     /// Grain–wall contact candidates.
     pub fn wall_pairs(&self) -> &PairList {
         &self.state.wall_pairs
+    }
+
+    /// The rigid bodies (intruders), with the forces the grains exert on them.
+    pub fn bodies(&self) -> &[Body] {
+        &self.state.bodies
+    }
+
+    /// Grain–body contact candidates (body, grain) with their history (and recorded forces).
+    pub fn body_pairs(&self) -> &PairList {
+        &self.state.body_pairs
+    }
+
+    /// Mixed parameters of body `b` with grain material `m`.
+    pub fn body_params(&self, b: usize, m: u32) -> &PairParams {
+        &self.body_params[b * self.materials.len() + m as usize]
     }
 
     /// Simulated time (s).
@@ -189,6 +207,7 @@ impl World {
         self.state.particles.heap_bytes()
             + self.state.pairs.heap_bytes()
             + self.state.wall_pairs.heap_bytes()
+            + self.state.body_pairs.heap_bytes()
             + self.grid.heap_bytes()
             + self.state.skin.heap_bytes()
             + self.threads.heap_bytes()

@@ -5,8 +5,9 @@ use super::World;
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::integrate::{KickStep, Travel, kick, kick_drift};
-use crate::sim::neighbour::rebuild_lists;
-use crate::sim::pass::wall_pass::{WALL_BLOCK, WallJob, WallOut, WallSum, wall_totals};
+use crate::sim::neighbour::{Lists, rebuild_lists};
+use crate::sim::pass::body_pass::body_pass;
+use crate::sim::pass::wall_pass::{WALL_BLOCK, WallJob, WallOut, WallStats, WallSum, wall_totals};
 use crate::sim::pass::{
     DriftMaxima, FusedIntegration, GrainField, PREFETCH_MIN_GRAINS, PassConstants, PassGrains, PassJob, RangeJob, RangeOut, range_pass,
 };
@@ -67,8 +68,9 @@ impl World {
         self.move_walls();
         self.timers.integration += sw.lap();
 
-        // 2. Neighbours, only when the skin is used up.
-        let wall_travel = self.state.skin.wall_travel(&self.state.walls);
+        // 2. Neighbours, only when the skin is used up (by the grains, a wall or a body).
+        let skin = &self.state.skin;
+        let wall_travel = skin.wall_travel(&self.state.walls).max(skin.body_travel(&self.state.bodies));
         if self.state.skin.rebuild_due(travel.since_rebuild2, wall_travel, self.skin) || !self.config.skips.rebuild_on_skin {
             self.rebuild();
             self.timers.neighbours += sw.lap();
@@ -79,6 +81,7 @@ impl World {
         if let Some(l) = &mut self.state.ledger {
             l.pair_hist.clone_from(&self.state.pairs.hist);
             l.wall_hist.clone_from(&self.state.wall_pairs.hist);
+            l.body_hist.clone_from(&self.state.body_pairs.hist);
         }
         let drifted = self.forces_pass(self.config.dt, fuse_next, fused.is_some())?;
         if self.state.ledger.is_some() {
@@ -144,9 +147,15 @@ impl World {
         Err(format!("grain {i} travelled {:.3} of its radius in one step (guard limit {limit}): contacts could be missed", ratio(i)))
     }
 
-    /// Stage 1's walls: each moves with its velocity, a piston's set by its servo.
+    /// Stage 1's walls and bodies: each wall moves with its velocity, a piston's set by its servo;
+    /// each body with its prescribed motion at the middle of the step.
     fn move_walls(&mut self) {
         let dt = self.config.dt;
+        let mid = self.state.time + 0.5 * dt;
+        for body in &mut self.state.bodies {
+            body.velocity = body.motion.velocity_at(mid);
+            body.position += dt * body.velocity;
+        }
         for wall in &mut self.state.walls {
             if let Some(servo) = wall.servo {
                 wall.velocity = servo.velocity(wall.push(), wall.normal);
@@ -275,13 +284,32 @@ impl World {
         self.timers.integration += times.integration;
 
         wall_totals(&mut s.walls, &self.wall_sums, blocks);
+        self.timers.walls += sw.lap();
+        // The bodies' contacts, after every grain's pairs and walls (never fused: see `fusable`).
+        let body_stats = if s.bodies.is_empty() {
+            WallStats::default()
+        } else {
+            let kin = PassGrains {
+                x: GrainField::read(&p.x),
+                v: GrainField::read(&p.v),
+                omega: GrainField::read(&p.omega),
+                radius: &p.radius,
+                inv_mass: &p.inv_mass,
+                material: &p.material,
+            };
+            body_pass(&kin, &law, &mut s.bodies, &self.body_params, &mut s.body_pairs, &mut p.force, &mut p.torque, record)
+        };
+        self.timers.bodies += sw.lap();
         let (pair_stats, wall_stats) = (result.pairs, result.walls);
-        let worst = if wall_stats.worst.ratio > pair_stats.worst.ratio { wall_stats.worst } else { pair_stats.worst };
+        let mut worst = if wall_stats.worst.ratio > pair_stats.worst.ratio { wall_stats.worst } else { pair_stats.worst };
+        if body_stats.worst.ratio > worst.ratio {
+            worst = body_stats.worst;
+        }
         s.stats.contacts = pair_stats.contacts;
         s.stats.wall_contacts = wall_stats.contacts;
-        s.stats.sliding = pair_stats.sliding + wall_stats.sliding;
+        s.stats.body_contacts = body_stats.contacts;
+        s.stats.sliding = pair_stats.sliding + wall_stats.sliding + body_stats.sliding;
         s.stats.max_overlap_ratio = worst.ratio;
-        self.timers.walls += sw.lap();
 
         if worst.ratio > self.config.guard.max_overlap_ratio {
             return Err(format!("{} (guard limit {})", worst.describe(), self.config.guard.max_overlap_ratio));
@@ -305,7 +333,8 @@ impl World {
         let record = self.config.record_forces;
         let s = &mut self.state;
         let p = &s.particles;
-        rebuild_lists(&mut self.grid, p, &s.walls, self.skin, (&mut s.pairs, &mut s.wall_pairs), &mut s.skin, record);
+        let lists = Lists { pairs: &mut s.pairs, walls: &mut s.wall_pairs, bodies: &mut s.body_pairs };
+        rebuild_lists(&mut self.grid, p, &s.walls, &s.bodies, self.skin, lists, &mut s.skin, record);
         s.stats.rebuilds += 1;
         let p = &s.particles;
         let same = |r: Real, im: Real| {
