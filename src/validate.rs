@@ -603,7 +603,7 @@ pub fn incline_acceleration(theta: Real, mu: Real) -> Result<Real> {
     let n = Vec3::new(sin(theta), cos(theta), 0.0);
     let down = Vec3::new(cos(theta), -sin(theta), 0.0);
     let mass = crate::math::sphere_mass(m.density, r);
-    let e_star = m.youngs_modulus / (1.0 - m.poisson_ratio * m.poisson_ratio);
+    let e_star = crate::sim::PairParams::mix(&m, None, mu, &crate::sim::ContactModel::default()).e_star;
     let kn = 4.0 / 3.0 * e_star * r.sqrt();
     let g = crate::sim::world::STANDARD_GRAVITY;
     let d_eq = crate::math::pow(mass * g * cos(theta) / kn, 2.0 / 3.0);
@@ -614,43 +614,23 @@ pub fn incline_acceleration(theta: Real, mu: Real) -> Result<Real> {
     let config = WorldConfig { dt: 2e-6, skin: Some(1e-4), checkpoint_interval: 0, ..Default::default() };
     let mut world = World::new(config, vec![m], particles, vec![wall])?;
     let x0 = world.particles().x[0];
-    // Let the tangential spring load (a few ms), then fit s(t) = s0 + v0 t + ½ a t².
-    let (mut st, mut sts) = ([0.0; 5], [0.0; 3]);
+    // Let the tangential spring load (a few ms), then fit s(t) = s0 + v0 τ + ½ a τ² by least
+    // squares, with τ = t − t_mid centred on the fitted window (the normal equations in raw t up
+    // to t⁴ are ill-conditioned).
     let total = 50_000;
+    let mut samples = Vec::with_capacity(total - total / 5);
     for k in 0..total {
         world.step()?;
         if k >= total / 5 {
-            let t = world.time();
-            let s = (world.particles().x[0] - x0).dot(down);
-            let mut tp = 1.0;
-            for sk in &mut st {
-                *sk += tp;
-                tp *= t;
-            }
-            sts[0] += s;
-            sts[1] += s * t;
-            sts[2] += s * t * t;
+            samples.push((world.time(), (world.particles().x[0] - x0).dot(down)));
         }
     }
-    // Normal equations of the quadratic fit.
-    let mat3 = [[st[0], st[1], st[2]], [st[1], st[2], st[3]], [st[2], st[3], st[4]]];
-    let c = solve3(mat3, sts);
-    Ok(2.0 * c[2])
-}
-
-fn solve3(a: [[Real; 3]; 3], b: [Real; 3]) -> [Real; 3] {
-    let det = |m: [[Real; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    let mut x = [0.0; 3];
-    for (k, xk) in x.iter_mut().enumerate() {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][k] = b[r];
-        }
-        *xk = det(m) / d;
+    let t_mid = 0.5 * (samples[0].0 + samples[samples.len() - 1].0);
+    let (mut ata, mut atb) = (glam::DMat3::ZERO, glam::DVec3::ZERO);
+    for &(t, s) in &samples {
+        let row = glam::DVec3::new(1.0, t - t_mid, (t - t_mid) * (t - t_mid));
+        ata += glam::DMat3::from_cols(row * row.x, row * row.y, row * row.z);
+        atb += row * s;
     }
-    x
+    Ok(2.0 * (ata.inverse() * atb).z)
 }

@@ -3,7 +3,7 @@
 mod common;
 use common::{gas_box, total_energy};
 use grainlab::Vec3;
-use grainlab::sim::{Material, World, WorldConfig};
+use grainlab::sim::{Material, STANDARD_GRAVITY, World, WorldConfig};
 
 fn elastic_frictionless() -> Material {
     Material { restitution: 1.0, friction: 0.0, ..Default::default() }
@@ -12,7 +12,7 @@ fn elastic_frictionless() -> Material {
 /// A dense box of 1,000 grains, no damping, μ = 0: total energy drifts < 1e-6 relative over 1e5 steps.
 #[test]
 fn energy_is_conserved_without_dissipation_in_a_dense_box() {
-    let config = WorldConfig { dt: 1e-6, gravity: Vec3::new(0.0, -9.81, 0.0), ..Default::default() };
+    let config = WorldConfig { dt: 1e-6, gravity: Vec3::new(0.0, -STANDARD_GRAVITY, 0.0), ..Default::default() };
     let mut w = gas_box(10, 1e-3, 2.05e-3, 0.3, 0.0, elastic_frictionless(), config, 7).build().unwrap();
     let e0 = total_energy(&w);
     let (mut worst, mut contacts): (f64, usize) = (0.0, 0);

@@ -184,7 +184,7 @@ fn grain_stress_of_a_resting_stack_matches_statics() {
     assert!(w.particles().kinetic_energy() < 1e-18, "at rest");
     let (d_w, d_gg) = (r - x[0].y, 2.0 * r - (x[1] - x[0]).length());
     let s = grainlab::analysis::stress::grain_stress_yy(&w, 1.0);
-    let g = 9.81;
+    let g = grainlab::sim::STANDARD_GRAVITY;
     let top = rho * g * (r - 0.5 * d_gg);
     let bottom = rho * g * ((r - 0.5 * d_gg) + 2.0 * (r - d_w));
     assert!((s[1] / top - 1.0).abs() < 1e-6, "top {} vs {}", s[1], top);

@@ -3,7 +3,7 @@
 
 mod common;
 use common::gas_box;
-use grainlab::sim::{Material, Wall, World, WorldBuilder, WorldConfig};
+use grainlab::sim::{Material, STANDARD_GRAVITY, Wall, World, WorldBuilder, WorldConfig};
 use grainlab::{Vec3, Vec3A};
 
 fn frictional() -> Material {
@@ -124,7 +124,7 @@ fn friction_switched_off_and_on_leaves_no_stale_spring() {
 
     // The wall contact.
     let theta: f64 = 10f64.to_radians();
-    let g = Vec3::new(9.81 * theta.sin(), -9.81 * theta.cos(), 0.0);
+    let g = STANDARD_GRAVITY * Vec3::new(theta.sin(), -theta.cos(), 0.0);
     let config = WorldConfig { dt: 4e-6, gravity: g, checkpoint_interval: 0, ..Default::default() };
     let mut b = WorldBuilder::new(config);
     let k = b.material(Material { friction: 0.5, ..Default::default() });

@@ -44,7 +44,7 @@ fn time_step_sweep_from_half_to_ten_times_critical() {
     for f in [0.5, 0.9] {
         let mut w = packing_world(f, true).unwrap();
         let e0 = mechanical_energy(&w);
-        let scale = 500.0 * w.particles().mass(0) * 9.81 * 2e-3;
+        let scale = 500.0 * w.particles().mass(0) * grainlab::sim::STANDARD_GRAVITY * 2e-3;
         let mut worst: Real = 0.0;
         for _ in 0..20 {
             w.run(100).unwrap();

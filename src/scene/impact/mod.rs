@@ -14,7 +14,8 @@ mod recorder;
 
 pub use crate::sim::contact::HertzImpact;
 use crate::sim::{
-    ContactModel, Damping, HistoryRotation, Material, Particles, TangentialHistory, TangentialStiffness, Wall, World, WorldConfig,
+    ContactModel, Damping, HistoryRotation, Material, PairParams, Particles, TangentialHistory, TangentialStiffness, Wall, World,
+    WorldConfig,
 };
 pub use recorder::{Contact, ImpactRecorder, Struck};
 
@@ -261,11 +262,11 @@ impl ImpactParams {
     /// Effective (E*, R*, m*) of the impact.
     pub fn effective(&self) -> (Real, Real, Real) {
         let m = crate::math::sphere_mass(self.material.density, self.radius);
-        let c = (1.0 - self.material.poisson_ratio * self.material.poisson_ratio) / self.material.youngs_modulus;
-        match self.target {
-            Target::Wall => (1.0 / c, self.radius, m),
-            Target::Sphere => (0.5 / c, 0.5 * self.radius, 0.5 * m),
-        }
+        let (other, r_star, m_star) = match self.target {
+            Target::Wall => (None, self.radius, m),
+            Target::Sphere => (Some(&self.material), 0.5 * self.radius, 0.5 * m),
+        };
+        (PairParams::mix(&self.material, other, self.material.friction, &self.model).e_star, r_star, m_star)
     }
 
     /// Relative normal speed (m/s).
