@@ -178,7 +178,7 @@ impl GrainApp {
     }
 
     #[cfg(target_arch = "wasm32")]
-    fn publish_status(&self) {
+    pub(super) fn publish_status(&self) {
         if let Some(doc) = web_sys::window().and_then(|w| w.document()) {
             doc.set_title(&self.status());
         }

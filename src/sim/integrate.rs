@@ -4,7 +4,6 @@
 
 use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::simd::Kernel;
-#[cfg(target_arch = "x86_64")]
 use crate::sim::simd::avx2;
 
 /// The larger of `acc` and `x`, ignoring a NaN `x`: `f64::max(acc, x)` for an `acc` that is

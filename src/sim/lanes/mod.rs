@@ -327,8 +327,8 @@ pub trait Gather<L: Wide> {
 
 /// Whether the wide pair passes load by hardware gathers on this processor: [`hw_gathers_faster`],
 /// measured once per process (about a millisecond). `false` without AVX2.
+#[cfg(target_arch = "x86_64")]
 pub fn gathers_pay() -> bool {
-    #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         static PAY: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
         // SAFETY: the processor has AVX2.

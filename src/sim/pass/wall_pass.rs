@@ -9,7 +9,6 @@ use crate::sim::contact::{Contact, ContactForce, LawParams, NoObserver, Observer
 use crate::sim::lanes::{F4, LaneVec, Wide};
 use crate::sim::material::PairParams;
 use crate::sim::simd::Kernel;
-#[cfg(target_arch = "x86_64")]
 use crate::sim::simd::wide;
 use crate::sim::walls::Wall;
 use std::mem::MaybeUninit;
