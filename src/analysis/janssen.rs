@@ -180,13 +180,18 @@ pub fn profile_points(p: &Profile) -> Vec<(Real, Real)> {
 
 /// Means of K over the saturated region: slabs deeper than `y0` and at least two slabs above the
 /// floor (the floor's own stress state is excluded). Returns (bulk σ_rr/σ_yy, wall σ_rr/σ_yy,
-/// slabs used); falls back to the lower half of the column without such slabs.
+/// slabs used); falls back to the lower half of the column without such slabs, and to every slab
+/// above the floor's two in a column too short for that.
 pub fn k_saturated(p: &Profile, y0: Real) -> (Real, Real, usize) {
     let below: Vec<_> = p.slabs.iter().enumerate().filter(|(k, s)| s.y_hi <= p.surface && *k >= 2).map(|(_, s)| s).collect();
     let mut sel: Vec<_> = below.iter().filter(|s| s.depth >= y0).collect();
     if sel.is_empty() {
         let h = 0.5 * (p.surface - p.floor);
         sel = below.iter().filter(|s| s.depth >= h).collect();
+    }
+    if sel.is_empty() {
+        // A column only a few slabs deep: every slab above the floor's two.
+        sel = below.iter().collect();
     }
     if sel.is_empty() {
         return (Real::NAN, Real::NAN, 0);

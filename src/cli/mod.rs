@@ -2,10 +2,12 @@
 
 use crate::error::{Error, Result};
 use crate::scene::SceneParams;
+use crate::scene::drag::DragParams;
 use crate::scene::impact::ImpactParams;
 use crate::scene::silo::SiloParams;
 
 pub mod bench;
+mod drag;
 pub mod plot;
 mod silo;
 mod tradeoff;
@@ -41,6 +43,12 @@ pub enum Command {
         /// Write the settled packing (`x y z r`) to this file.
         #[arg(long)]
         save_packing: Option<PathBuf>,
+        /// Start from this settled packing (`x y z r` per line) instead of pouring (silo, drag).
+        #[arg(long)]
+        packing: Option<PathBuf>,
+        /// The vertical axis of the packing file: y (grainlab's) or z (LAMMPS's and LIGGGHTS's).
+        #[arg(long, default_value = "y", value_parser = ["y", "z"])]
+        packing_up: String,
     },
     /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
     Bench(bench::BenchArgs),
@@ -128,7 +136,9 @@ fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &st
 /// Runs the command line; returns the process exit code.
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
-        Command::Run { scene, set, out, save_packing } => run(&scene, &set, &out, save_packing.as_deref()),
+        Command::Run { scene, set, out, save_packing, packing, packing_up } => {
+            run(&scene, &set, &out, save_packing.as_deref(), packing.as_deref(), &packing_up)
+        }
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
         Command::Bench(args) => bench::bench(&args),
         Command::Validate { json, only } => return validate_cmd(json, &only),
@@ -195,8 +205,21 @@ fn scene_file_error(scene: &str, text: &str, e: &toml::de::Error) -> Error {
     }
 }
 
-fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>) -> Result<()> {
+/// Reads a packing file whose vertical axis is `up` (y or z) into grainlab's frame (y up).
+pub fn read_packing(path: &Path, up: &str) -> Result<Vec<(crate::Vec3, crate::Real)>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Scene(format!("cannot read the packing {}: {e}", path.display())))?;
+    let mut grains = crate::scene::packing::parse_packing(&text)?;
+    if up == "z" {
+        for (x, _) in &mut grains {
+            *x = crate::Vec3::new(x.x, x.z, x.y);
+        }
+    }
+    Ok(grains)
+}
+
+fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>, packing: Option<&Path>, up: &str) -> Result<()> {
     let (name, pairs) = scene_pairs(scene, set)?;
+    let packing = packing.map(|p| read_packing(p, up)).transpose()?;
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     std::fs::create_dir_all(out).map_err(io)?;
     match name.as_str() {
@@ -227,9 +250,14 @@ fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>) -> 
         "silo" | "silo-loaded" => {
             let mut p = if name == "silo" { SiloParams::default() } else { SiloParams::loaded() };
             p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
-            silo::run_silo(&name, p, out, save_packing)
+            silo::run_silo(&name, p, out, save_packing, packing.as_deref())
         }
-        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact, silo, silo-loaded"))),
+        "drag" => {
+            let mut p = DragParams::default();
+            p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+            drag::run_drag(p, out, packing.as_deref())
+        }
+        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: drag, impact, silo, silo-loaded"))),
     }
 }
 
@@ -238,6 +266,7 @@ pub fn scene_keys(scene: &str) -> Result<Vec<String>> {
     match scene {
         "silo" | "silo-loaded" => Ok(SiloParams::describe_keys()),
         "impact" => Ok(ImpactParams::describe_keys()),
+        "drag" => Ok(DragParams::describe_keys()),
         other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact, silo, silo-loaded"))),
     }
 }

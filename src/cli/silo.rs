@@ -10,10 +10,17 @@ use serde_json::json;
 use std::path::Path;
 
 /// Runs a silo scene and writes DIR/summary.json, DIR/profile.csv and DIR/profile.png.
-pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option<&Path>) -> Result<()> {
+pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option<&Path>, packing: Option<&[(crate::Vec3, crate::Real)]>) -> Result<()> {
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     let start = std::time::Instant::now();
-    let mut silo = Silo::new(params.clone())?;
+    let mut silo = match packing {
+        Some(grains) => {
+            let mut p = params.clone();
+            p.count = grains.len() as u64;
+            Silo::from_packing(p, grains)?
+        }
+        None => Silo::new(params.clone())?,
+    };
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{spinner} {msg:>10} {bar:30} {percent}% {elapsed}").unwrap());
     let mut saved = false;
@@ -76,6 +83,16 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
         },
     });
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
+    let csv = profile_csv(&profile, &theory, Some(&fit), q0);
+    std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
+    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, &fit, q0)?;
+    println!("{}", serde_json::to_string(&summary).unwrap());
+    Ok(())
+}
+
+/// The profile's slabs as CSV, with Janssen's curve (`theory`) and the fit (when determined) at
+/// each slab's depth.
+pub fn profile_csv(profile: &crate::analysis::profile::Profile, theory: &Janssen, fit: Option<&janssen::Fit>, q0: crate::math::Real) -> String {
     let mut csv = String::from(
         "depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit\n",
     );
@@ -93,11 +110,8 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
             s.packing_fraction,
             s.wall_mobilized,
             theory.sigma_yy(s.depth, q0),
-            janssen::curve(fit.sigma0, fit.y0, q0, s.depth)
+            fit.map_or(f64::NAN, |f| janssen::curve(f.sigma0, f.y0, q0, s.depth))
         ));
     }
-    std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
-    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, &fit, q0)?;
-    println!("{}", serde_json::to_string(&summary).unwrap());
-    Ok(())
+    csv
 }

@@ -1,0 +1,295 @@
+//! The drag on an intruder: the mean force over the steady window of a run with its error, and the
+//! course's law of the normalised drag F* = F/(σ0 D W) against the wall and grain frictions,
+//!
+//! F*(μ_w, μ_g) = A μ_w/(B + μ_g) + C exp(−D (μ_w − E)²),
+//!
+//! fitted by nonlinear least squares (Levenberg–Marquardt), with the parameters' standard errors
+//! from the covariance s² (JᵀJ)⁻¹.
+
+use crate::error::{Error, Result};
+use crate::math::{Real, Vec3, exp};
+
+/// One sample of the force the grains exert on the intruder.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceSample {
+    /// Simulated time (s).
+    pub time: Real,
+    /// The intruder's x (m).
+    pub x: Real,
+    /// Force of the grains on it (N).
+    pub force: Vec3,
+    /// Torque about its axis, z (N·m).
+    pub torque: Real,
+}
+
+/// The drag over the steady window of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DragMeasurement {
+    /// Mean drag F (N): the force against the motion, −F_x sign(v).
+    pub drag: Real,
+    /// Its standard error (N), from block averages.
+    pub drag_stderr: Real,
+    /// Mean lift F_y (N), upwards positive.
+    pub lift: Real,
+    /// Its standard error (N).
+    pub lift_stderr: Real,
+    /// Mean torque about the axis (N·m).
+    pub torque: Real,
+    /// Samples in the window, and the blocks they were averaged in.
+    pub samples: usize,
+    /// Blocks of the error estimate.
+    pub blocks: usize,
+    /// The window's travel, from and to (m).
+    pub window: (Real, Real),
+}
+
+/// Blocks of the error estimate: the signal is stick–slip and correlated, so the samples are
+/// averaged in this many consecutive blocks and the error is that of the block means.
+pub const BLOCKS: usize = 10;
+
+/// The mean and its standard error of `values` from [`BLOCKS`] block means.
+pub fn block_mean(values: &[Real]) -> (Real, Real) {
+    let n = values.len();
+    let mean = values.iter().sum::<Real>() / n.max(1) as Real;
+    let b = BLOCKS.min(n);
+    if b < 2 {
+        return (mean, Real::NAN);
+    }
+    let size = n / b;
+    let means: Vec<Real> = (0..b).map(|k| values[k * size..(k + 1) * size].iter().sum::<Real>() / size as Real).collect();
+    let m = means.iter().sum::<Real>() / b as Real;
+    let var = means.iter().map(|x| (x - m) * (x - m)).sum::<Real>() / (b - 1) as Real;
+    (mean, (var / b as Real).sqrt())
+}
+
+/// The drag of `samples` over the steady window: from one `diameter` of travel from `start` to
+/// the end of the `distance` travelled.
+pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: Real) -> Result<DragMeasurement> {
+    let dir = samples.last().map_or(1.0, |s| (s.x - start).signum());
+    let window: Vec<&ForceSample> = samples.iter().filter(|s| (s.x - start).abs() >= diameter).collect();
+    if window.len() < 2 * BLOCKS {
+        return Err(Error::Scene(format!(
+            "{} force samples after the first diameter of travel: at least {} are needed (drag further, or sample more often)",
+            window.len(),
+            2 * BLOCKS
+        )));
+    }
+    let drag: Vec<Real> = window.iter().map(|s| -s.force.x * dir).collect();
+    let lift: Vec<Real> = window.iter().map(|s| s.force.y).collect();
+    let (drag, drag_stderr) = block_mean(&drag);
+    let (lift, lift_stderr) = block_mean(&lift);
+    let torque = window.iter().map(|s| s.torque).sum::<Real>() / window.len() as Real;
+    Ok(DragMeasurement {
+        drag,
+        drag_stderr,
+        lift,
+        lift_stderr,
+        torque,
+        samples: window.len(),
+        blocks: BLOCKS,
+        window: (diameter, distance),
+    })
+}
+
+/// One point of a sweep: the frictions and the measured F* with its error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweepPoint {
+    /// Wall friction μ_w.
+    pub mu_w: Real,
+    /// Grain friction μ_g.
+    pub mu_g: Real,
+    /// The measured F*.
+    pub f_star: Real,
+    /// Its standard error (weights the fit; 0 or NaN counts as equal weights).
+    pub f_star_err: Real,
+}
+
+/// The course's law with parameters p = (A, B, C, D, E); `gaussian` false drops its second term.
+pub fn law(p: &[Real; 5], mu_w: Real, mu_g: Real, gaussian: bool) -> Real {
+    let first = p[0] * mu_w / (p[1] + mu_g);
+    if gaussian { first + p[2] * exp(-p[3] * (mu_w - p[4]) * (mu_w - p[4])) } else { first }
+}
+
+/// A fit of the law to a sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LawFit {
+    /// A, B, C, D, E (C, D, E zero without the Gaussian term).
+    pub params: [Real; 5],
+    /// Their standard errors.
+    pub errors: [Real; 5],
+    /// Whether the Gaussian term was fitted.
+    pub gaussian: bool,
+    /// Weighted residual sum of squares χ².
+    pub chi2: Real,
+    /// Root-mean-square residual of F* (unweighted).
+    pub rms: Real,
+    /// Degrees of freedom (points − parameters).
+    pub dof: usize,
+}
+
+fn weights(points: &[SweepPoint]) -> Vec<Real> {
+    let ok = points.iter().all(|p| p.f_star_err.is_finite() && p.f_star_err > 0.0);
+    points.iter().map(|p| if ok { 1.0 / (p.f_star_err * p.f_star_err) } else { 1.0 }).collect()
+}
+
+/// Solves the symmetric positive system `a` x = `b` (n ≤ 5) by Gaussian elimination with partial
+/// pivoting; `None` if singular.
+fn solve(mut a: Vec<Vec<Real>>, mut b: Vec<Real>) -> Option<Vec<Real>> {
+    let n = b.len();
+    for c in 0..n {
+        let piv = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[piv][c].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(c, piv);
+        b.swap(c, piv);
+        for r in c + 1..n {
+            let f = a[r][c] / a[c][c];
+            for k in c..n {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: Real = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+/// Fits the law to `points` from the start `p0` (with `gaussian`, all five parameters; without,
+/// A and B), by Levenberg–Marquardt on the weighted residuals.
+pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<LawFit> {
+    let m = if gaussian { 5 } else { 2 };
+    if points.len() <= m {
+        return Err(Error::Scene(format!("{} sweep points cannot fit {m} parameters: at least {} are needed", points.len(), m + 1)));
+    }
+    let w = weights(points);
+    let mut p = p0;
+    if !gaussian {
+        (p[2], p[3], p[4]) = (0.0, 0.0, 0.0);
+    }
+    let chi2 = |p: &[Real; 5]| -> Real {
+        points.iter().zip(&w).map(|(q, w)| w * (q.f_star - law(p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum()
+    };
+    let jacobian = |p: &[Real; 5]| -> Vec<Vec<Real>> {
+        points
+            .iter()
+            .map(|q| {
+                (0..m)
+                    .map(|k| {
+                        let h = 1e-7 * p[k].abs().max(1e-4);
+                        let (mut a, mut b) = (*p, *p);
+                        a[k] += h;
+                        b[k] -= h;
+                        (law(&a, q.mu_w, q.mu_g, gaussian) - law(&b, q.mu_w, q.mu_g, gaussian)) / (2.0 * h)
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let normal = |p: &[Real; 5]| {
+        let j = jacobian(p);
+        let mut jtj = vec![vec![0.0; m]; m];
+        let mut jtr = vec![0.0; m];
+        for (i, q) in points.iter().enumerate() {
+            let r = q.f_star - law(p, q.mu_w, q.mu_g, gaussian);
+            for a in 0..m {
+                jtr[a] += w[i] * j[i][a] * r;
+                for b in 0..m {
+                    jtj[a][b] += w[i] * j[i][a] * j[i][b];
+                }
+            }
+        }
+        (jtj, jtr)
+    };
+    let mut lambda = 1e-3;
+    let mut current = chi2(&p);
+    for _ in 0..500 {
+        let (jtj, jtr) = normal(&p);
+        let mut a = jtj.clone();
+        for k in 0..m {
+            a[k][k] *= 1.0 + lambda;
+        }
+        let Some(step) = solve(a, jtr) else { break };
+        let mut trial = p;
+        for k in 0..m {
+            trial[k] += step[k];
+        }
+        let next = chi2(&trial);
+        if next.is_finite() && next < current {
+            let gain = current - next;
+            p = trial;
+            current = next;
+            lambda = (lambda / 3.0).max(1e-12);
+            if gain < 1e-14 * current.max(1e-300) {
+                break;
+            }
+        } else {
+            lambda *= 4.0;
+            if lambda > 1e12 {
+                break;
+            }
+        }
+    }
+    let (jtj, _) = normal(&p);
+    let dof = points.len() - m;
+    // With measured errors as weights the covariance is (JᵀJ)⁻¹ scaled by the reduced χ² (so the
+    // errors also reflect a misfit beyond the measured noise); without them, s² (JᵀJ)⁻¹.
+    let s2 = current / dof as Real;
+    let mut errors = [0.0; 5];
+    for (k, e) in errors.iter_mut().enumerate().take(m) {
+        let mut unit = vec![0.0; m];
+        unit[k] = 1.0;
+        let col = solve(jtj.clone(), unit).ok_or_else(|| Error::Scene("the sweep does not determine the law's parameters (singular fit)".into()))?;
+        *e = (col[k] * s2).sqrt();
+    }
+    let rms = (points.iter().map(|q| (q.f_star - law(&p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum::<Real>() / points.len() as Real).sqrt();
+    Ok(LawFit { params: p, errors, gaussian, chi2: current, rms, dof })
+}
+
+/// The F statistic of adding the Gaussian term: ((χ²₂ − χ²₅)/3) / (χ²₅/dof₅). Above about 3–9
+/// (the 95 % point of F(3, dof) for dof from 10 down to 4), the data support the term.
+pub fn gaussian_f_statistic(without: &LawFit, with: &LawFit) -> Real {
+    ((without.chi2 - with.chi2) / 3.0) / (with.chi2 / with.dof as Real)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// Synthetic F* from known A…E on a 5 × 5 grid, with 2 % Gaussian noise: the fit recovers
+    /// each parameter within three of its standard errors, and the Gaussian term is supported.
+    #[test]
+    fn law_fit_recovers_known_parameters_from_noisy_data() {
+        let truth = [2.0, 0.3, 0.8, 12.0, 0.45];
+        let mut rng = Rng::new(11);
+        let mut points = Vec::new();
+        for &mu_w in &[0.1, 0.3, 0.5, 0.7, 0.9] {
+            for &mu_g in &[0.1, 0.3, 0.5, 0.7, 0.9] {
+                let f = law(&truth, mu_w, mu_g, true);
+                let err = 0.02 * f;
+                // Box–Muller from two uniforms.
+                let (u1, u2) = (rng.uniform().max(1e-12), rng.uniform());
+                let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                points.push(SweepPoint { mu_w, mu_g, f_star: f + err * z, f_star_err: err });
+            }
+        }
+        let with = fit_law(&points, [1.0, 0.5, 0.5, 8.0, 0.5], true).unwrap();
+        for k in 0..5 {
+            let (p, e) = (with.params[k], with.errors[k]);
+            assert!(e > 0.0 && e.is_finite(), "parameter {k}: error {e}");
+            assert!((p - truth[k]).abs() < 3.0 * e, "parameter {k}: {p:.4} ± {e:.4} vs {}", truth[k]);
+        }
+        let without = fit_law(&points, [1.0, 0.5, 0.0, 0.0, 0.0], false).unwrap();
+        assert!(gaussian_f_statistic(&without, &with) > 10.0, "F = {}", gaussian_f_statistic(&without, &with));
+        // Block means of white noise: the error of the mean is σ/√n within 40 %.
+        let v: Vec<Real> = (0..4000).map(|_| rng.uniform()).collect();
+        let (m, e) = block_mean(&v);
+        let expect = (1.0 / 12.0f64).sqrt() / (v.len() as Real).sqrt();
+        assert!((m - 0.5).abs() < 4.0 * expect && (e / expect - 1.0).abs() < 0.4, "{m} ± {e} vs {expect}");
+    }
+}

@@ -1,0 +1,153 @@
+//! `grainlab run drag`: a bed, its Janssen profile, an intruder dragged through it; the drag
+//! with its error and F* three ways (summary.json), the force against travel (force.csv,
+//! force.png) and the bed's profile (profile.csv).
+
+use crate::analysis::janssen::Janssen;
+use crate::error::{Error, Result};
+use crate::math::Real;
+use crate::scene::drag::{Drag, DragParams, DragResult};
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use serde_json::json;
+use std::path::Path;
+
+/// Runs a drag scene and writes its outputs to `out`; `packing` starts the bed from a settled
+/// packing instead of a pour.
+pub fn run_drag(params: DragParams, out: &Path, packing: Option<&[(crate::Vec3, Real)]>) -> Result<()> {
+    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
+    let start = std::time::Instant::now();
+    let mut drag = match packing {
+        Some(grains) => Drag::from_packing(params.clone(), grains)?,
+        None => Drag::new(params.clone())?,
+    };
+    let bar = ProgressBar::new(1000);
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg:>16} {bar:30} {percent}% {elapsed}").unwrap());
+    drag.run(500, &mut |d: &Drag| {
+        bar.set_position((1000.0 * d.progress()) as u64);
+        bar.set_message(format!("{} {:.1} mm", d.phase().name(), d.travel() * 1e3));
+    })?;
+    bar.finish_and_clear();
+    let r = drag.result()?;
+    let (profile, analysis) = drag.profile.as_ref().expect("a finished drag has its bed's profile");
+    let summary = summary(&params, &r, &drag, start.elapsed().as_secs_f64());
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
+    let mut csv = String::from("time,x,travel,Fx,Fy,Fz,torque_z\n");
+    for s in &drag.samples {
+        csv.push_str(&format!(
+            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+            s.time,
+            s.x,
+            (s.x - params.start).abs(),
+            s.force.x,
+            s.force.y,
+            s.force.z,
+            s.torque
+        ));
+    }
+    std::fs::write(out.join("force.csv"), csv).map_err(io)?;
+    let bed = &params.bed;
+    let theory = Janssen::theory_box(profile.packing_fraction, bed.material.density, bed.wall_friction, analysis.k, bed.length, bed.width);
+    let fit = analysis.fit.as_ref().ok();
+    std::fs::write(out.join("profile.csv"), super::silo::profile_csv(profile, &theory, fit, profile.top_pressure)).map_err(io)?;
+    force_png(&out.join("force.png"), &params, &drag, &r)?;
+    println!("{}", serde_json::to_string(&summary).unwrap());
+    Ok(())
+}
+
+/// The run's summary (what `sweep` collects, one row a point).
+pub fn summary(p: &DragParams, r: &DragResult, drag: &Drag, wall_seconds: Real) -> serde_json::Value {
+    let m = &r.measurement;
+    let opt = |x: Option<Real>| x.map_or(serde_json::Value::Null, |v| json!(v));
+    let w = drag.current_world();
+    json!({
+        "scene": "drag",
+        "intruder_shape": match p.shape { crate::scene::drag::IntruderShape::Cylinder => "cylinder", _ => "sphere" },
+        "intruder_diameter": p.diameter,
+        "intruder_depth": p.depth,
+        "intruder_start": p.start,
+        "intruder_speed": p.speed,
+        "drag_distance": p.distance,
+        "mu_w": p.bed.wall_friction,
+        "mu_g": p.bed.material.friction,
+        "mu_i": p.intruder_friction(),
+        "drag_force": m.drag,
+        "drag_force_stderr": m.drag_stderr,
+        "lift_force": m.lift,
+        "lift_force_stderr": m.lift_stderr,
+        "torque": m.torque,
+        "window": { "from_travel": m.window.0, "to_travel": m.window.1, "samples": m.samples, "blocks": m.blocks },
+        "F_star": opt(r.f_star),
+        "F_star_err": opt(r.f_star.map(|f| f * m.drag_stderr / m.drag)),
+        "F_star_formula": r.f_star_formula,
+        "F_star_local": r.f_star_local,
+        "sigma0_fit": opt(r.sigma0_fit),
+        "sigma0_theory": r.sigma0_theory,
+        "y0_fit": opt(r.y0_fit),
+        "K": r.k,
+        "sigma_yy_at_depth": r.sigma_yy_at_depth,
+        "frontal_area": r.frontal_area,
+        "inertial_number": r.inertial_number,
+        "grains": w.particles().len(),
+        "grains_removed": r.removed,
+        "box": { "length": p.bed.length, "width": p.bed.width },
+        "steps": w.steps(),
+        "sim_time": w.time(),
+        "wall_seconds": wall_seconds,
+    })
+}
+
+fn err<E: std::fmt::Display>(e: E) -> Error {
+    Error::Scene(format!("plot: {e}"))
+}
+
+/// The drag and the lift against travel, the steady window shaded, its mean and ± error.
+fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result<()> {
+    super::plot::ensure_font();
+    let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let dir = p.speed.signum();
+    let pts: Vec<(Real, Real, Real)> = drag.samples.iter().map(|s| ((s.x - p.start).abs() * 1e3, -s.force.x * dir, s.force.y)).collect();
+    let f_max = pts.iter().map(|q| q.1.abs().max(q.2.abs())).fold(1e-12, Real::max) * 1.1;
+    let travel_max = p.distance * 1e3;
+    let m = &r.measurement;
+    let (a, b) = (m.window.0 * 1e3, m.window.1 * 1e3);
+    let title = format!("Drag F = {:.3e} ± {:.1e} N over {a:.0}–{b:.0} mm; F* = {}", m.drag, m.drag_stderr, r.f_star.map_or("—".into(), |f| format!("{f:.2}")));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..travel_max, -f_max..f_max)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("travel of the intruder (mm)")
+        .y_desc("force of the grains on it (N)")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(err)?;
+    chart.draw_series(std::iter::once(Rectangle::new([(a, -f_max), (b, f_max)], RGBColor(230, 240, 255).filled()))).map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(pts.iter().map(|q| (q.0, q.1)), BLUE.stroke_width(1)))
+        .map_err(err)?
+        .label("drag (against the motion)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(pts.iter().map(|q| (q.0, q.2)), RED.mix(0.7).stroke_width(1)))
+        .map_err(err)?
+        .label("lift (up)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+    for (v, style) in [(m.drag, BLACK.stroke_width(2)), (m.drag + m.drag_stderr, BLACK.stroke_width(1)), (m.drag - m.drag_stderr, BLACK.stroke_width(1))] {
+        chart.draw_series(LineSeries::new([(a, v), (b, v)], style)).map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -1,0 +1,461 @@
+//! The drag on a rigid intruder moved through the grains (the course's last result): a bed is
+//! poured and prepared as the silo is (rain fill, settling, the side walls slid up to mobilise
+//! their friction) in a box long along x, its Janssen profile measured (σ0, y0, K); then a
+//! horizontal cylinder spanning the width W (or a sphere) is placed with its centre at a depth
+//! below the free surface, the grains it overlaps removed, the bed settled around it, and the
+//! intruder dragged along x at a constant speed while the force on it is recorded.
+//!
+//! Why the intruder is placed after the pour rather than poured around: the bed's Janssen profile,
+//! by which the drag is normalised (F* = F/(σ0 D W)), is then measured without the intruder, and
+//! the loosened ring its insertion leaves is swept away in the first diameter of travel, which
+//! the steady window leaves out.
+
+use super::params::{Kind, KeySpec, SceneParams, Value, real_key};
+use super::silo::{Silo, SiloParams};
+use crate::analysis::drag::{DragMeasurement, ForceSample, measure};
+use crate::analysis::janssen::{self, Analysis, Janssen};
+use crate::analysis::profile::Profile;
+use crate::error::{Error, Result, check};
+use crate::math::{Real, Vec3};
+use crate::sim::body::{Body, Motion, Shape};
+use crate::sim::{Particles, World};
+
+/// The intruder's shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum IntruderShape {
+    /// A horizontal cylinder of diameter D whose axis runs along z across the whole width W.
+    Cylinder,
+    /// A sphere of diameter D.
+    Sphere,
+}
+
+/// Parameters of the drag scene. Defaults: a bed of 3,000 grains (r = 1 mm) in a 60 × 10 mm box,
+/// a cylinder of D = 6 mm at 15 mm below the free surface, dragged 30 mm at 0.02 m/s.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DragParams {
+    /// The bed: the silo's parameters (grains, box, pour, mobilisation, profile). Default: the
+    /// silo's, with `count` = 3000, `length` = 0.06 m, `width` = 0.01 m.
+    pub bed: SiloParams,
+    /// The intruder's shape. Default: cylinder.
+    pub shape: IntruderShape,
+    /// Its diameter D (m). Default: `6e-3`.
+    pub diameter: Real,
+    /// The depth of its centre below the bed's free surface (m). Default: `0.015`.
+    pub depth: Real,
+    /// The x of its centre at the start (m). Default: `0.012` (2 D from the wall at x = 0).
+    pub start: Real,
+    /// Its speed along +x (m/s; negative drags towards x = 0). Default: `0.02`.
+    pub speed: Real,
+    /// Its friction μ_i; `None` (default) takes the wall friction μ_w.
+    pub friction: Option<Real>,
+    /// How far it is dragged (m). Default: `0.03` (5 D).
+    pub distance: Real,
+    /// Steps between force samples. Default: `10`.
+    pub sample_every: u64,
+}
+
+impl Default for DragParams {
+    fn default() -> Self {
+        DragParams {
+            bed: SiloParams { count: 3000, length: 0.06, width: 0.01, ..SiloParams::default() },
+            shape: IntruderShape::Cylinder,
+            diameter: 6e-3,
+            depth: 0.015,
+            start: 0.012,
+            speed: 0.02,
+            friction: None,
+            distance: 0.03,
+            sample_every: 10,
+        }
+    }
+}
+
+/// The drag's own keys (the bed takes every silo key besides).
+fn keys() -> Vec<KeySpec<DragParams>> {
+    vec![
+        KeySpec {
+            name: "intruder_shape",
+            unit: "text",
+            doc: "a horizontal cylinder across the width W, or a sphere",
+            kind: Kind::Choice(&["cylinder", "sphere"]),
+            slider: None,
+            get: |p| Some(Value::Choice(p.shape as usize)),
+            set: |p, v| p.shape = if v.choice() == 0 { IntruderShape::Cylinder } else { IntruderShape::Sphere },
+        },
+        real_key!("intruder_diameter", "m", Kind::positive(), "the intruder's diameter D", diameter),
+        real_key!("intruder_depth", "m", Kind::positive(), "depth of its centre below the bed's free surface", depth),
+        real_key!("intruder_start", "m", Kind::positive(), "x of its centre at the start", start),
+        real_key!(
+            "intruder_speed",
+            "m/s",
+            Kind::Real { min: Real::NEG_INFINITY, max: Real::INFINITY, min_open: true, max_open: true },
+            "its speed along x (negative: towards x = 0; not 0)",
+            speed,
+            slider: super::params::Slider { min: 0.005, max: 0.08, log: true }
+        ),
+        KeySpec {
+            name: "intruder_friction",
+            unit: "",
+            doc: "its friction μ_i (default: the wall friction μ_w)",
+            kind: Kind::non_negative(),
+            slider: Some(super::params::Slider { min: 0.0, max: 1.0, log: false }),
+            get: |p| p.friction.map(Value::Real),
+            set: |p, v| p.friction = Some(v.real()),
+        },
+        real_key!("drag_distance", "m", Kind::positive(), "how far it is dragged", distance),
+        crate::count_key!("sample_every", Kind::count(1, 1_000_000), "steps between force samples", sample_every),
+    ]
+}
+
+impl SceneParams for DragParams {
+    const SCENE: &'static str = "drag";
+    fn keys() -> &'static [KeySpec<DragParams>] {
+        static KEYS: std::sync::LazyLock<Vec<KeySpec<DragParams>>> = std::sync::LazyLock::new(keys);
+        &KEYS
+    }
+    fn defaults() -> DragParams {
+        DragParams::default()
+    }
+    /// A drag key, or else a key of the bed (every silo key).
+    fn set(&mut self, key: &str, value: &str) -> Result<()> {
+        let Some(k) = Self::key(key) else {
+            return self.bed.set(key, value).map_err(|e| match e {
+                Error::UnknownKey { key, mut valid } => {
+                    valid.extend(Self::keys().iter().map(|k| k.name.to_string()));
+                    Error::UnknownKey { key, valid }
+                }
+                e => e,
+            });
+        };
+        let v = k.kind.parse(value).map_err(|()| Error::InvalidParameter {
+            name: key.to_string(),
+            value: value.to_string(),
+            valid: k.kind.describe(k.unit),
+        })?;
+        (k.set)(self, v);
+        Ok(())
+    }
+}
+
+impl DragParams {
+    /// The intruder's friction μ_i.
+    pub fn intruder_friction(&self) -> Real {
+        self.friction.unwrap_or(self.bed.wall_friction)
+    }
+
+    /// The intruder's frontal area (m²): D W for the cylinder across the width, π D²/4 for the
+    /// sphere.
+    pub fn frontal_area(&self) -> Real {
+        match self.shape {
+            IntruderShape::Cylinder => self.diameter * self.bed.width,
+            IntruderShape::Sphere => std::f64::consts::PI * self.diameter * self.diameter / 4.0,
+        }
+    }
+
+    /// The x where the drag ends (m).
+    pub fn end(&self) -> Real {
+        self.start + self.distance * self.speed.signum()
+    }
+
+    /// Checks every parameter against its range, and those that depend on the box.
+    pub fn check(&self) -> Result<()> {
+        self.bed.check()?;
+        self.check_keys()?;
+        let (d, l, w) = (self.diameter, self.bed.length, self.bed.width);
+        let r = self.bed.radius;
+        check("intruder_speed", self.speed, self.speed != 0.0, "≠ 0 m/s")?;
+        check("intruder_diameter", d, d >= 2.0 * r, &format!("≥ the grain diameter {:.3e} m", 2.0 * r))?;
+        if self.shape == IntruderShape::Sphere {
+            check("intruder_diameter", d, d < w, &format!("< the box width W = {w:.3e} m"))?;
+        }
+        let margin = 0.5 * d + 2.0 * r;
+        check("intruder_start", self.start, self.start >= margin && self.start <= l - margin, &format!("{margin:.3e} ≤ x ≤ {:.3e} m (a grain diameter clear of the walls)", l - margin))?;
+        let end = self.end();
+        check(
+            "drag_distance",
+            self.distance,
+            end >= margin && end <= l - margin,
+            &format!("ending {margin:.3e} m or more from the walls (it ends at x = {end:.3e} m in a box {l:.3e} m long)"),
+        )?;
+        check("intruder_depth", self.depth, self.depth >= 0.5 * d + 2.0 * r, &format!("≥ D/2 + d = {:.3e} m (buried)", 0.5 * d + 2.0 * r))?;
+        Ok(())
+    }
+
+    fn body_shape(&self) -> Shape {
+        let radius = 0.5 * self.diameter;
+        match self.shape {
+            IntruderShape::Cylinder => Shape::Cylinder { radius },
+            IntruderShape::Sphere => Shape::Sphere { radius },
+        }
+    }
+}
+
+/// The phases of a drag run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DragPhase {
+    /// Preparing the bed and measuring its profile (the silo's phases).
+    Bed,
+    /// Settling the bed around the inserted intruder.
+    Settling,
+    /// Dragging.
+    Dragging,
+    /// Finished.
+    Done,
+}
+
+impl DragPhase {
+    /// A short name.
+    pub fn name(self) -> &'static str {
+        match self {
+            DragPhase::Bed => "bed",
+            DragPhase::Settling => "settling",
+            DragPhase::Dragging => "dragging",
+            DragPhase::Done => "done",
+        }
+    }
+}
+
+/// A drag run, advanced in chunks (for progress bars and the app's frame budget).
+pub struct Drag {
+    /// The parameters.
+    pub params: DragParams,
+    /// The bed while it is prepared (its silo run).
+    pub bed: Silo,
+    /// The world of the drag (the bed with the intruder), once the intruder is in.
+    pub world: Option<World>,
+    /// The bed's profile and its Janssen analysis, once measured.
+    pub profile: Option<(Profile, Analysis)>,
+    /// The force samples of the drag.
+    pub samples: Vec<ForceSample>,
+    /// Grains the intruder displaced at its insertion.
+    pub removed: usize,
+    phase: DragPhase,
+    phase_start: Real,
+}
+
+impl Drag {
+    /// A drag run that first pours its bed.
+    pub fn new(params: DragParams) -> Result<Drag> {
+        params.check()?;
+        let bed = Silo::new(params.bed.clone())?;
+        Ok(Drag::with_bed(params, bed))
+    }
+
+    /// A drag run whose bed starts from a settled packing (another code's, or a saved one): the
+    /// bed settles, its walls slide up and its profile is measured as after a pour.
+    pub fn from_packing(params: DragParams, grains: &[(Vec3, Real)]) -> Result<Drag> {
+        params.check()?;
+        let mut bed_params = params.bed.clone();
+        bed_params.count = grains.len() as u64;
+        let bed = Silo::from_packing(bed_params, grains)?;
+        Ok(Drag::with_bed(params, bed))
+    }
+
+    fn with_bed(params: DragParams, bed: Silo) -> Drag {
+        Drag { params, bed, world: None, profile: None, samples: Vec::new(), removed: 0, phase: DragPhase::Bed, phase_start: 0.0 }
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> DragPhase {
+        self.phase
+    }
+
+    /// The world now: the bed's, then the drag's.
+    pub fn current_world(&self) -> &World {
+        self.world.as_ref().unwrap_or(&self.bed.world)
+    }
+
+    /// Fraction of the run done, roughly (for progress bars): the bed is half.
+    pub fn progress(&self) -> Real {
+        match self.phase {
+            DragPhase::Bed => 0.5 * self.bed.progress(),
+            DragPhase::Settling => 0.5,
+            DragPhase::Dragging => 0.55 + 0.45 * (self.travel() / self.params.distance).clamp(0.0, 1.0),
+            DragPhase::Done => 1.0,
+        }
+    }
+
+    /// How far the intruder has travelled (m).
+    pub fn travel(&self) -> Real {
+        self.world.as_ref().map_or(0.0, |w| (w.bodies()[0].position.x - self.params.start).abs())
+    }
+
+    /// Advances up to `max_steps` steps through the phases; returns the phase reached.
+    pub fn advance(&mut self, max_steps: u64) -> Result<DragPhase> {
+        let mut done = 0;
+        while done < max_steps && self.phase != DragPhase::Done {
+            match self.phase {
+                DragPhase::Bed => {
+                    let before = self.bed.world.steps();
+                    self.bed.advance(max_steps - done)?;
+                    done += self.bed.world.steps() - before;
+                    if self.bed.phase() == super::silo::Phase::Done {
+                        self.insert()?;
+                    }
+                }
+                DragPhase::Settling => {
+                    let w = self.world.as_mut().expect("the intruder is in");
+                    let n = (50 - w.steps() % 50).min(max_steps - done);
+                    w.run(n)?;
+                    done += n;
+                    if w.steps() % 50 == 0 {
+                        let calm = w.particles().kinetic_energy() / (w.particles().len().max(1) as Real) < self.params.bed.settle_threshold();
+                        let timeout = w.time() - self.phase_start > self.params.bed.max_settle_time;
+                        if calm || timeout {
+                            self.start_drag()?;
+                        }
+                    }
+                }
+                DragPhase::Dragging => {
+                    let every = self.params.sample_every;
+                    let w = self.world.as_mut().expect("the intruder is in");
+                    let n = (every - w.steps() % every).min(max_steps - done);
+                    w.run(n)?;
+                    done += n;
+                    if w.steps() % every == 0 {
+                        let b = &w.bodies()[0];
+                        self.samples.push(ForceSample { time: w.time(), x: b.position.x, force: b.force, torque: b.torque.z });
+                        if self.travel() >= self.params.distance {
+                            self.phase = DragPhase::Done;
+                        }
+                    }
+                }
+                DragPhase::Done => break,
+            }
+        }
+        Ok(self.phase)
+    }
+
+    /// Runs to the end, calling `progress` every `chunk` steps.
+    pub fn run(&mut self, chunk: u64, progress: &mut dyn FnMut(&Drag)) -> Result<()> {
+        while self.phase != DragPhase::Done {
+            self.advance(chunk)?;
+            progress(self);
+        }
+        Ok(())
+    }
+
+    /// Measures the bed's profile, then puts the intruder in: the grains it overlaps are removed
+    /// (a new world of the others, with their velocities and spins; contact springs start anew)
+    /// and the bed settles around it.
+    fn insert(&mut self) -> Result<()> {
+        let profile = self.bed.profile()?;
+        let analysis = janssen::analyse(&profile);
+        let p = &self.params;
+        let centre = Vec3::new(p.start, profile.surface - p.depth, 0.5 * p.bed.width);
+        let mut body = Body::new(p.body_shape(), centre, Motion { velocity: Vec3::ZERO, ramp: 0.0, start: 0.0 }, p.intruder_friction());
+        body.material = Some(0);
+        let old = &self.bed.world;
+        let q = old.particles();
+        let mut grains = Particles::default();
+        for i in 0..q.len() {
+            if body.gap(q.x[i], q.radius[i]) >= 0.0 {
+                grains.push(q.x[i], q.v[i], q.omega[i], q.radius[i], old.materials()[q.material[i] as usize].density, q.material[i]);
+            }
+        }
+        self.removed = q.len() - grains.len();
+        let mut walls = old.walls().to_vec();
+        for w in &mut walls {
+            w.velocity = Vec3::ZERO;
+        }
+        let mut config = old.config().clone();
+        config.record_forces = false;
+        let mut world = World::new(config, old.materials().to_vec(), grains, walls)?;
+        world.add_body(body)?;
+        self.world = Some(world);
+        self.profile = Some((profile, analysis));
+        self.phase = DragPhase::Settling;
+        self.phase_start = self.world.as_ref().map_or(0.0, |w| w.time());
+        Ok(())
+    }
+
+    fn start_drag(&mut self) -> Result<()> {
+        let p = &self.params;
+        let w = self.world.as_mut().expect("the intruder is in");
+        // A short ramp (the time to travel a tenth of a grain diameter) spares the bed a shock.
+        let ramp = 0.2 * p.bed.radius / p.speed.abs();
+        w.set_body_motion(0, Motion { velocity: Vec3::new(p.speed, 0.0, 0.0), ramp, start: w.time() })?;
+        self.phase = DragPhase::Dragging;
+        self.phase_start = w.time();
+        Ok(())
+    }
+
+    /// What the run measured: the drag over the steady window with its error, and F* three
+    /// ways (see [`DragResult`]). Needs a finished (or at least started) drag.
+    pub fn result(&self) -> Result<DragResult> {
+        let (profile, analysis) = self.profile.as_ref().ok_or_else(|| Error::Scene("the bed's profile is not measured yet".into()))?;
+        let p = &self.params;
+        let m = measure(&self.samples, p.start, p.diameter, p.distance)?;
+        let sigma0_fit = analysis.fit.as_ref().map(|f| f.sigma0).ok();
+        let rho = p.bed.material.density;
+        let theory = Janssen::theory_box(profile.packing_fraction, rho, p.bed.wall_friction, analysis.k, p.bed.length, p.bed.width);
+        let sigma_yy_at_depth = profile_sigma_yy_at(profile, p.depth);
+        let area = p.frontal_area();
+        let d_grain = 2.0 * p.bed.radius;
+        let inertial_number = (p.speed.abs() / p.diameter) * d_grain / (sigma_yy_at_depth / rho).sqrt();
+        Ok(DragResult {
+            measurement: m,
+            sigma0_fit,
+            sigma0_theory: theory.sigma0,
+            y0_fit: analysis.fit.as_ref().map(|f| f.y0).ok(),
+            k: analysis.k,
+            sigma_yy_at_depth,
+            f_star: sigma0_fit.map(|s| m.drag / (s * area)),
+            f_star_formula: m.drag / (theory.sigma0 * area),
+            f_star_local: m.drag / (sigma_yy_at_depth * area),
+            inertial_number,
+            frontal_area: area,
+            removed: self.removed,
+        })
+    }
+}
+
+/// σ_yy at `depth` below the free surface (Pa): linear between the slabs' centres.
+pub fn profile_sigma_yy_at(profile: &Profile, depth: Real) -> Real {
+    let pts = janssen::profile_points(profile);
+    let mut best = (Real::INFINITY, 0.0);
+    for w in pts.windows(2) {
+        let ((z0, s0), (z1, s1)) = (w[0], w[1]);
+        let (lo, hi) = if z0 < z1 { ((z0, s0), (z1, s1)) } else { ((z1, s1), (z0, s0)) };
+        if depth >= lo.0 && depth <= hi.0 && hi.0 > lo.0 {
+            return lo.1 + (hi.1 - lo.1) * (depth - lo.0) / (hi.0 - lo.0);
+        }
+    }
+    // Outside the slabs: the nearest slab's value.
+    for &(z, s) in &pts {
+        if (z - depth).abs() < best.0 {
+            best = ((z - depth).abs(), s);
+        }
+    }
+    best.1
+}
+
+/// What a drag run measured.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DragResult {
+    /// The drag, lift and torque over the steady window, with their errors.
+    pub measurement: DragMeasurement,
+    /// σ0 of the bed's fitted Janssen profile (Pa), when the profile determines it.
+    pub sigma0_fit: Option<Real>,
+    /// σ0 of Janssen's formula with the bed's measured φ and K, μ_w and the box (Pa).
+    pub sigma0_theory: Real,
+    /// y0 of the fit (m), when determined.
+    pub y0_fit: Option<Real>,
+    /// K = σ_rr/σ_yy of the bed's saturated slabs.
+    pub k: Real,
+    /// The bed's σ_yy at the intruder's depth (Pa).
+    pub sigma_yy_at_depth: Real,
+    /// F* = F/(σ0 A) with the fitted σ0 (A the frontal area: D W for the cylinder).
+    pub f_star: Option<Real>,
+    /// F* with Janssen's formula's σ0.
+    pub f_star_formula: Real,
+    /// F* with the measured σ_yy at the intruder's depth.
+    pub f_star_local: Real,
+    /// The inertial number I = γ̇ d / √(σ_yy/ρ) with γ̇ = v/D (quasi-static below about 1e-3).
+    pub inertial_number: Real,
+    /// The frontal area A (m²).
+    pub frontal_area: Real,
+    /// Grains removed to place the intruder.
+    pub removed: usize,
+}
