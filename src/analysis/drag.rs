@@ -171,9 +171,8 @@ pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<L
     if !gaussian {
         (p[2], p[3], p[4]) = (0.0, 0.0, 0.0);
     }
-    let chi2 = |p: &[Real; 5]| -> Real {
-        points.iter().zip(&w).map(|(q, w)| w * (q.f_star - law(p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum()
-    };
+    let chi2 =
+        |p: &[Real; 5]| -> Real { points.iter().zip(&w).map(|(q, w)| w * (q.f_star - law(p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum() };
     let jacobian = |p: &[Real; 5]| -> Vec<Vec<Real>> {
         points
             .iter()
@@ -243,7 +242,8 @@ pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<L
     for (k, e) in errors.iter_mut().enumerate().take(m) {
         let mut unit = vec![0.0; m];
         unit[k] = 1.0;
-        let col = solve(jtj.clone(), unit).ok_or_else(|| Error::Scene("the sweep does not determine the law's parameters (singular fit)".into()))?;
+        let col = solve(jtj.clone(), unit)
+            .ok_or_else(|| Error::Scene("the sweep does not determine the law's parameters (singular fit)".into()))?;
         *e = (col[k] * s2).sqrt();
     }
     let rms = (points.iter().map(|q| (q.f_star - law(&p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum::<Real>() / points.len() as Real).sqrt();

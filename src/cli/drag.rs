@@ -111,7 +111,12 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
     let travel_max = p.distance * 1e3;
     let m = &r.measurement;
     let (a, b) = (m.window.0 * 1e3, m.window.1 * 1e3);
-    let title = format!("Drag F = {:.3e} ± {:.1e} N over {a:.0}–{b:.0} mm; F* = {}", m.drag, m.drag_stderr, r.f_star.map_or("—".into(), |f| format!("{f:.2}")));
+    let title = format!(
+        "Drag F = {:.3e} ± {:.1e} N over {a:.0}–{b:.0} mm; F* = {}",
+        m.drag,
+        m.drag_stderr,
+        r.f_star.map_or("—".into(), |f| format!("{f:.2}"))
+    );
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(15)
@@ -137,7 +142,9 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
         .map_err(err)?
         .label("lift (up)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-    for (v, style) in [(m.drag, BLACK.stroke_width(2)), (m.drag + m.drag_stderr, BLACK.stroke_width(1)), (m.drag - m.drag_stderr, BLACK.stroke_width(1))] {
+    for (v, style) in
+        [(m.drag, BLACK.stroke_width(2)), (m.drag + m.drag_stderr, BLACK.stroke_width(1)), (m.drag - m.drag_stderr, BLACK.stroke_width(1))]
+    {
         chart.draw_series(LineSeries::new([(a, v), (b, v)], style)).map_err(err)?;
     }
     chart

@@ -10,6 +10,7 @@ pub mod bench;
 mod drag;
 pub mod plot;
 mod silo;
+mod sweep;
 mod tradeoff;
 use crate::scene::params::split_assignment;
 use crate::validate::{self, Check, ErrorKind};
@@ -52,6 +53,8 @@ pub enum Command {
     },
     /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
     Bench(bench::BenchArgs),
+    /// Sweep a scene over frictions, one run per point, and fit the course's law of F*.
+    Sweep(sweep::SweepArgs),
     /// Run time against error: sweep dt (fraction of the critical step) and E; CSV, PNG, Pareto front.
     Tradeoff {
         /// Output folder.
@@ -141,6 +144,7 @@ pub fn main_with(cli: Cli) -> i32 {
         }
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
         Command::Bench(args) => bench::bench(&args),
+        Command::Sweep(args) => sweep::sweep(&args),
         Command::Validate { json, only } => return validate_cmd(json, &only),
         Command::Keys { scene } => keys_cmd(&scene),
         Command::Cpu => {

@@ -10,7 +10,13 @@ use serde_json::json;
 use std::path::Path;
 
 /// Runs a silo scene and writes DIR/summary.json, DIR/profile.csv and DIR/profile.png.
-pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option<&Path>, packing: Option<&[(crate::Vec3, crate::Real)]>) -> Result<()> {
+pub fn run_silo(
+    name: &str,
+    params: SiloParams,
+    out: &Path,
+    save_packing: Option<&Path>,
+    packing: Option<&[(crate::Vec3, crate::Real)]>,
+) -> Result<()> {
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     let start = std::time::Instant::now();
     let mut silo = match packing {
@@ -92,7 +98,12 @@ pub fn run_silo(name: &str, params: SiloParams, out: &Path, save_packing: Option
 
 /// The profile's slabs as CSV, with Janssen's curve (`theory`) and the fit (when determined) at
 /// each slab's depth.
-pub fn profile_csv(profile: &crate::analysis::profile::Profile, theory: &Janssen, fit: Option<&janssen::Fit>, q0: crate::math::Real) -> String {
+pub fn profile_csv(
+    profile: &crate::analysis::profile::Profile,
+    theory: &Janssen,
+    fit: Option<&janssen::Fit>,
+    q0: crate::math::Real,
+) -> String {
     let mut csv = String::from(
         "depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit\n",
     );

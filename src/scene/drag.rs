@@ -10,7 +10,7 @@
 //! the loosened ring its insertion leaves is swept away in the first diameter of travel, which
 //! the steady window leaves out.
 
-use super::params::{Kind, KeySpec, SceneParams, Value, real_key};
+use super::params::{KeySpec, Kind, SceneParams, Value, real_key};
 use super::silo::{Silo, SiloParams};
 use crate::analysis::drag::{DragMeasurement, ForceSample, measure};
 use crate::analysis::janssen::{self, Analysis, Janssen};
@@ -170,7 +170,12 @@ impl DragParams {
             check("intruder_diameter", d, d < w, &format!("< the box width W = {w:.3e} m"))?;
         }
         let margin = 0.5 * d + 2.0 * r;
-        check("intruder_start", self.start, self.start >= margin && self.start <= l - margin, &format!("{margin:.3e} ≤ x ≤ {:.3e} m (a grain diameter clear of the walls)", l - margin))?;
+        check(
+            "intruder_start",
+            self.start,
+            self.start >= margin && self.start <= l - margin,
+            &format!("{margin:.3e} ≤ x ≤ {:.3e} m (a grain diameter clear of the walls)", l - margin),
+        )?;
         let end = self.end();
         check(
             "drag_distance",
@@ -300,7 +305,8 @@ impl Drag {
                     w.run(n)?;
                     done += n;
                     if w.steps() % 50 == 0 {
-                        let calm = w.particles().kinetic_energy() / (w.particles().len().max(1) as Real) < self.params.bed.settle_threshold();
+                        let calm =
+                            w.particles().kinetic_energy() / (w.particles().len().max(1) as Real) < self.params.bed.settle_threshold();
                         let timeout = w.time() - self.phase_start > self.params.bed.max_settle_time;
                         if calm || timeout {
                             self.start_drag()?;

@@ -1,0 +1,394 @@
+//! `grainlab sweep drag`: one drag run per point of a μ_w × μ_g (× μ_i) grid, N at once, each a
+//! `grainlab run drag` of its own (deterministic: the same numbers whatever N), resumable (a point
+//! whose summary exists is never run again), and the fit of the course's law of F* to the grid.
+
+use crate::analysis::drag::{LawFit, SweepPoint, fit_law, gaussian_f_statistic, law};
+use crate::error::{Error, Result};
+use crate::math::Real;
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::*;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+/// The options of `grainlab sweep drag`.
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// The scene swept (only `drag`).
+    pub scene: String,
+    /// Wall frictions μ_w, comma-separated.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub mu_w: Vec<Real>,
+    /// Grain frictions μ_g, comma-separated.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub mu_g: Vec<Real>,
+    /// Intruder frictions μ_i, comma-separated (default: each point's μ_w).
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub mu_i: Vec<Real>,
+    /// Parameter overrides of every point, `key=value` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Points run at once (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Print one `grainlab run drag` line per point (for GNU parallel or a job array) and stop.
+    #[arg(long)]
+    pub emit_commands: bool,
+    /// Merge these output folders (points run elsewhere) instead of running.
+    #[arg(long, num_args = 1..)]
+    pub collect: Vec<PathBuf>,
+    /// Output folder: points/, sweep.csv, fit.json, sweep.png.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// One point of the grid.
+#[derive(Clone, Debug, PartialEq)]
+struct Point {
+    mu_w: Real,
+    mu_g: Real,
+    mu_i: Option<Real>,
+}
+
+impl Point {
+    fn name(&self) -> String {
+        let mut s = format!("mu_w={}_mu_g={}", self.mu_w, self.mu_g);
+        if let Some(i) = self.mu_i {
+            s.push_str(&format!("_mu_i={i}"));
+        }
+        s
+    }
+    fn sets(&self) -> Vec<String> {
+        let mut v = vec![format!("wall_friction={}", self.mu_w), format!("friction={}", self.mu_g)];
+        if let Some(i) = self.mu_i {
+            v.push(format!("intruder_friction={i}"));
+        }
+        v
+    }
+}
+
+fn grid(a: &SweepArgs) -> Result<Vec<Point>> {
+    let check = |name: &str, v: &[Real]| -> Result<()> {
+        if v.is_empty() && name != "mu_i" {
+            return Err(Error::InvalidParameter {
+                name: name.into(),
+                value: "none".into(),
+                valid: "a comma-separated list of frictions ≥ 0".into(),
+            });
+        }
+        if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+            return Err(Error::InvalidParameter { name: name.into(), value: x.to_string(), valid: "frictions ≥ 0".into() });
+        }
+        Ok(())
+    };
+    check("mu_w", &a.mu_w)?;
+    check("mu_g", &a.mu_g)?;
+    check("mu_i", &a.mu_i)?;
+    let mu_i: Vec<Option<Real>> = if a.mu_i.is_empty() { vec![None] } else { a.mu_i.iter().map(|x| Some(*x)).collect() };
+    let mut points = Vec::new();
+    for &mu_w in &a.mu_w {
+        for &mu_g in &a.mu_g {
+            for &mu_i in &mu_i {
+                points.push(Point { mu_w, mu_g, mu_i });
+            }
+        }
+    }
+    Ok(points)
+}
+
+fn command_line(exe: &str, a: &SweepArgs, p: &Point, out: &Path) -> Vec<String> {
+    let mut v = vec![exe.to_string(), "run".into(), "drag".into()];
+    for s in a.set.iter().cloned().chain(p.sets()) {
+        v.push("--set".into());
+        v.push(s);
+    }
+    v.push("--out".into());
+    v.push(out.display().to_string());
+    v
+}
+
+/// Runs the sweep (or prints its commands, or collects finished points) and writes its outputs.
+pub fn sweep(a: &SweepArgs) -> Result<()> {
+    if a.scene != "drag" {
+        return Err(Error::Scene(format!("unknown sweep `{}`; valid sweeps are: drag", a.scene)));
+    }
+    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", a.out.display()));
+    if !a.collect.is_empty() {
+        let mut summaries = Vec::new();
+        for dir in &a.collect {
+            summaries.extend(read_summaries(dir)?);
+        }
+        std::fs::create_dir_all(&a.out).map_err(io)?;
+        return write_outputs(&a.out, &summaries);
+    }
+    let points = grid(a)?;
+    let dir = a.out.join("points");
+    if a.emit_commands {
+        for p in &points {
+            let line = command_line("grainlab", a, p, &dir.join(p.name()));
+            println!("{}", line.iter().map(|s| shell_quote(s)).collect::<Vec<_>>().join(" "));
+        }
+        return Ok(());
+    }
+    // Check the shared keys once, before anything runs.
+    let mut probe = crate::scene::drag::DragParams::default();
+    for s in &a.set {
+        let (k, v) = crate::scene::params::split_assignment(s)?;
+        crate::scene::SceneParams::set(&mut probe, k, v)?;
+    }
+    probe.check()?;
+    std::fs::create_dir_all(&dir).map_err(io)?;
+    let exe = std::env::current_exe().map_err(|e| Error::Scene(format!("cannot find grainlab's own executable: {e}")))?;
+    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let todo: Vec<&Point> = points.iter().filter(|p| !dir.join(p.name()).join("summary.json").is_file()).collect();
+    let bar = ProgressBar::new(points.len() as u64);
+    bar.set_style(ProgressStyle::with_template("sweep {bar:30} {pos}/{len} points, {elapsed} elapsed, about {eta} left {msg}").unwrap());
+    bar.set_position((points.len() - todo.len()) as u64);
+    bar.reset_eta();
+    let mut running: Vec<(std::process::Child, &Point, PathBuf)> = Vec::new();
+    let mut next = 0;
+    let mut failures = Vec::new();
+    while next < todo.len() || !running.is_empty() {
+        while running.len() < jobs && next < todo.len() {
+            let p = todo[next];
+            next += 1;
+            // A point runs into a folder of its own and is renamed when it finished: an interrupted
+            // point leaves no summary and runs again from the start.
+            let tmp = dir.join(format!("{}.running", p.name()));
+            let _ = std::fs::remove_dir_all(&tmp);
+            std::fs::create_dir_all(&tmp).map_err(io)?;
+            let args = command_line("", a, p, &tmp);
+            let log = std::fs::File::create(tmp.join("log.txt")).map_err(io)?;
+            let child = std::process::Command::new(&exe)
+                .args(&args[1..])
+                .stdout(log.try_clone().map_err(io)?)
+                .stderr(log)
+                .spawn()
+                .map_err(|e| Error::Scene(format!("cannot start a point's run: {e}")))?;
+            running.push((child, p, tmp));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let mut k = 0;
+        while k < running.len() {
+            if let Some(status) = running[k].0.try_wait().map_err(io)? {
+                let (_, p, tmp) = running.remove(k);
+                if status.success() {
+                    let done = dir.join(p.name());
+                    let _ = std::fs::remove_dir_all(&done);
+                    std::fs::rename(&tmp, &done).map_err(io)?;
+                } else {
+                    let log = std::fs::read_to_string(tmp.join("log.txt")).unwrap_or_default();
+                    failures.push(format!("{}: {}", p.name(), log.lines().rev().find(|l| l.starts_with("error")).unwrap_or("failed")));
+                }
+                bar.inc(1);
+            } else {
+                k += 1;
+            }
+        }
+    }
+    bar.finish_and_clear();
+    if !failures.is_empty() {
+        return Err(Error::Scene(format!("{} of {} points failed:\n{}", failures.len(), points.len(), failures.join("\n"))));
+    }
+    let summaries = points.iter().map(|p| read_summary(&dir.join(p.name()))).collect::<Result<Vec<_>>>()?;
+    write_outputs(&a.out, &summaries)
+}
+
+fn shell_quote(s: &str) -> String {
+    if s.chars().all(|c| c.is_ascii_alphanumeric() || "-_=./,:".contains(c)) {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+fn read_summary(dir: &Path) -> Result<Value> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::Scene(format!("cannot read {}: {e}", path.display())))?;
+    serde_json::from_str(&text).map_err(|e| Error::Scene(format!("{}: {e}", path.display())))
+}
+
+/// The summaries under `dir`: its own, or its points' (a sweep's folder or a folder of points).
+fn read_summaries(dir: &Path) -> Result<Vec<Value>> {
+    if dir.join("summary.json").is_file() {
+        return Ok(vec![read_summary(dir)?]);
+    }
+    let base = if dir.join("points").is_dir() { dir.join("points") } else { dir.to_path_buf() };
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&base)
+        .map_err(|e| Error::Scene(format!("cannot read {}: {e}", base.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("summary.json").is_file())
+        .collect();
+    names.sort();
+    names.iter().map(|p| read_summary(p)).collect()
+}
+
+/// The summary's scalars as columns (nested objects flattened with a dot), in a fixed order.
+fn flatten(v: &Value, prefix: &str, out: &mut Vec<(String, String)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                flatten(x, &if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, out);
+            }
+        }
+        Value::String(s) => out.push((prefix.into(), s.clone())),
+        Value::Null => out.push((prefix.into(), String::new())),
+        x => out.push((prefix.into(), x.to_string())),
+    }
+}
+
+fn num(v: &Value, key: &str) -> Real {
+    v[key].as_f64().unwrap_or(Real::NAN)
+}
+
+fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
+    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
+    // Rows in grid order (μ_w, μ_g, μ_i), whatever order the points finished in.
+    let mut rows: Vec<&Value> = summaries.iter().collect();
+    rows.sort_by(|a, b| {
+        let key = |v: &Value| (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"));
+        key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut csv = String::new();
+    let mut header: Vec<String> = Vec::new();
+    for (k, v) in rows.iter().enumerate() {
+        let mut cols = Vec::new();
+        flatten(v, "", &mut cols);
+        cols.retain(|(name, _)| name != "wall_seconds");
+        if k == 0 {
+            header = cols.iter().map(|c| c.0.clone()).collect();
+            csv.push_str(&header.join(","));
+            csv.push('\n');
+        }
+        let line: Vec<String> = header.iter().map(|h| cols.iter().find(|c| &c.0 == h).map_or(String::new(), |c| c.1.clone())).collect();
+        csv.push_str(&line.join(","));
+        csv.push('\n');
+    }
+    std::fs::write(out.join("sweep.csv"), csv).map_err(io)?;
+    let points: Vec<SweepPoint> = rows
+        .iter()
+        .filter(|v| v["F_star"].is_number())
+        .map(|v| SweepPoint { mu_w: num(v, "mu_w"), mu_g: num(v, "mu_g"), f_star: num(v, "F_star"), f_star_err: num(v, "F_star_err") })
+        .collect();
+    let mu_i: Vec<Real> = rows.iter().map(|v| num(v, "mu_i") - num(v, "mu_w")).collect();
+    let intruder_as_walls = mu_i.iter().all(|d| d.abs() < 1e-12);
+    let (with, without) = if intruder_as_walls { fit_both(&points) } else { (Err(MU_I_WHY.into()), Err(MU_I_WHY.into())) };
+    let fit_json = fit_json(&with, &without, points.len());
+    std::fs::write(out.join("fit.json"), serde_json::to_string_pretty(&fit_json).unwrap()).map_err(io)?;
+    let fit = with.ok();
+    sweep_png(&out.join("sweep.png"), &rows, fit.as_ref())?;
+    println!("{}", serde_json::to_string(&fit_json).unwrap());
+    Ok(())
+}
+
+const MU_I_WHY: &str = "μ_i differs from μ_w at some points: the law F*(μ_w, μ_g) is fitted to sweeps with μ_i = μ_w";
+
+/// The law with its Gaussian term (all five parameters; needs six points or more) and without it
+/// (A and B), each or why it could not be fitted.
+fn fit_both(points: &[SweepPoint]) -> (std::result::Result<LawFit, String>, std::result::Result<LawFit, String>) {
+    let without = fit_law(points, [1.0, 0.5, 0.0, 0.0, 0.0], false).map_err(|e| e.to_string());
+    let (a, b) = without.as_ref().map_or((1.0, 0.5), |f| (f.params[0], f.params[1]));
+    // Start the Gaussian at the residuals' peak in μ_w.
+    let mut best = (Real::NEG_INFINITY, 0.5);
+    for p in points {
+        let r = p.f_star - law(&[a, b, 0.0, 0.0, 0.0], p.mu_w, p.mu_g, false);
+        if r > best.0 {
+            best = (r, p.mu_w);
+        }
+    }
+    let with = fit_law(points, [a, b, best.0.max(0.1), 10.0, best.1], true).map_err(|e| e.to_string());
+    (with, without)
+}
+
+fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::Result<LawFit, String>, n: usize) -> Value {
+    let names = ["A", "B", "C", "D", "E"];
+    let one = |fit: &std::result::Result<LawFit, String>, k: usize| match fit {
+        Ok(fit) => json!({
+            "params": (0..k).map(|i| (names[i].to_string(), json!({ "value": fit.params[i], "stderr": fit.errors[i] }))).collect::<serde_json::Map<_, _>>(),
+            "chi2": fit.chi2, "rms": fit.rms, "dof": fit.dof,
+        }),
+        Err(why) => json!({ "fitted": false, "why": why }),
+    };
+    let f = match (with, without) {
+        (Ok(w), Ok(wo)) => Some(gaussian_f_statistic(wo, w)),
+        _ => None,
+    };
+    json!({
+        "law": "F* = A mu_w/(B + mu_g) + C exp(-D (mu_w - E)^2)",
+        "points": n,
+        "with_gaussian": one(with, 5),
+        "without_gaussian": one(without, 2),
+        "gaussian_F_statistic": f,
+        "gaussian_supported": f.map(|f| f > 4.0),
+        "note": "gaussian_supported: the F statistic of the three added parameters exceeds 4 (about the 95 % point of F(3, dof) for dof of 10 or more; larger for fewer points)",
+    })
+}
+
+fn err<E: std::fmt::Display>(e: E) -> Error {
+    Error::Scene(format!("plot: {e}"))
+}
+
+/// F* against μ_w, one curve per μ_g, with error bars and the fitted law; and F against μ_w.
+fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
+    super::plot::ensure_font();
+    let root = BitMapBackend::new(path, (1300, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (left, right) = root.split_horizontally(650);
+    let mut mu_g: Vec<Real> = rows.iter().map(|v| num(v, "mu_g")).collect();
+    mu_g.sort_by(Real::total_cmp);
+    mu_g.dedup();
+    let mu_w_max = rows.iter().map(|v| num(v, "mu_w")).fold(0.0, Real::max).max(0.1) * 1.1;
+    let colour = |k: usize| Palette99::pick(k).to_rgba();
+    for (panel, key, err_key, label) in
+        [(&left, "F_star", "F_star_err", "F* = F/(σ0 D W)"), (&right, "drag_force", "drag_force_stderr", "drag F (N)")]
+    {
+        let y_max =
+            rows.iter().map(|v| num(v, key) + num(v, err_key).max(0.0)).filter(|x| x.is_finite()).fold(0.0, Real::max).max(1e-12) * 1.15;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("{label} against μ_w, one curve per μ_g"), ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(65)
+            .build_cartesian_2d(0.0..mu_w_max, 0.0..y_max)
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("wall friction μ_w").y_desc(label).label_style(("sans-serif", 14)).draw().map_err(err)?;
+        for (k, &g) in mu_g.iter().enumerate() {
+            let c = colour(k);
+            let mut pts: Vec<(Real, Real, Real)> = rows
+                .iter()
+                .filter(|v| num(v, "mu_g") == g)
+                .map(|v| (num(v, "mu_w"), num(v, key), num(v, err_key)))
+                .filter(|p| p.1.is_finite())
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(pts.iter().map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2.max(0.0), p.1, p.1 + p.2.max(0.0), c.filled(), 6)))
+                .map_err(err)?
+                .label(format!("μ_g = {g}"))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+            chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
+            if key == "F_star" {
+                if let Some(f) = fit {
+                    let curve: Vec<(Real, Real)> = (0..=100)
+                        .map(|i| {
+                            let w = mu_w_max * i as Real / 100.0;
+                            (w, law(&f.params, w, g, true))
+                        })
+                        .collect();
+                    chart.draw_series(LineSeries::new(curve, c.stroke_width(2))).map_err(err)?;
+                }
+            } else {
+                chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(1))).map_err(err)?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
