@@ -2,15 +2,15 @@
 //! measurement, top load. The 2,000-grain scenes share one pour: the default silo is poured once,
 //! the world kept when its pour has settled, and every other case goes on from a copy of that
 //! world with its own wall friction or lid (settled again, then the walls slide up and the stress
-//! is measured, as after a pour). The deep-column checks run the default 10,000-grain scene. The
-//! silos run one at a time on two threads each (the same bits as on one).
+//! is measured, as after a pour). The deep-column checks run the default 10,000-grain scene, on
+//! the other test thread meanwhile.
 
 use grainlab::analysis::janssen::{self, Fit, Janssen};
 use grainlab::analysis::profile::{Profile, WallMobilization, wall_mobilization};
 use grainlab::scene::SceneParams;
 use grainlab::scene::silo::{ForceBalance, Phase, Silo, SiloParams};
 use grainlab::sim::{STANDARD_GRAVITY, World};
-use std::sync::{Mutex, OnceLock};
+use std::sync::OnceLock;
 
 struct Outcome {
     params: SiloParams,
@@ -39,19 +39,12 @@ impl Outcome {
     }
 }
 
-/// One silo at a time: each runs on both cores.
-fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static SERIAL: Mutex<()> = Mutex::new(());
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
 /// The default 2,000-grain silo, poured, and its world when the pour had settled.
 fn default_2k() -> &'static (Outcome, World) {
     static O: OnceLock<(Outcome, World)> = OnceLock::new();
     O.get_or_init(|| {
-        let _serial = one_at_a_time();
         let mut params = SiloParams::default();
-        params.set_all([("count", "2000"), ("threads", "2")]).unwrap();
+        params.set("count", "2000").unwrap();
         let mut silo = Silo::new(params.clone()).unwrap();
         let mut settled = None;
         silo.run(1000, &mut |s: &Silo| {
@@ -68,9 +61,8 @@ fn default_2k() -> &'static (Outcome, World) {
 /// loaded silo if `loaded`).
 fn from_default_pour(pairs: &[(&str, &str)], loaded: bool) -> Outcome {
     let settled = default_2k().1.clone();
-    let _serial = one_at_a_time();
     let mut params = if loaded { SiloParams::loaded() } else { SiloParams::default() };
-    params.set_all([("count", "2000"), ("threads", "2")]).unwrap();
+    params.set("count", "2000").unwrap();
     params.set_all(pairs.iter().copied()).unwrap();
     let mut silo = Silo::from_settled(params.clone(), settled).unwrap();
     silo.run(1000, &mut |_| {}).unwrap();
@@ -133,8 +125,7 @@ fn outcome(params: SiloParams, silo: &Silo) -> Outcome {
 fn default_10k() -> &'static Outcome {
     static O: OnceLock<Outcome> = OnceLock::new();
     O.get_or_init(|| {
-        let _serial = one_at_a_time();
-        let params = SiloParams { threads: 2, ..SiloParams::default() };
+        let params = SiloParams::default();
         let mut silo = Silo::new(params.clone()).unwrap();
         silo.run(1000, &mut |_| {}).unwrap();
         outcome(params, &silo)

@@ -257,6 +257,18 @@ impl Drag {
         Ok(Drag::with_bed(params, bed))
     }
 
+    /// A drag run through `bed`, a finished silo run of this scene's bed (its profile measured):
+    /// several drags (depths, directions, speeds) can share one bed.
+    pub fn from_bed(params: DragParams, bed: Silo) -> Result<Drag> {
+        params.check()?;
+        if bed.phase() != super::silo::Phase::Done {
+            return Err(Error::Scene(format!("the bed is still {}: a drag starts from a finished bed", bed.phase().name())));
+        }
+        let mut drag = Drag::with_bed(params, bed);
+        drag.insert()?;
+        Ok(drag)
+    }
+
     fn with_bed(params: DragParams, bed: Silo) -> Drag {
         Drag { params, bed, world: None, profile: None, samples: Vec::new(), removed: 0, phase: DragPhase::Bed, phase_start: 0.0 }
     }

@@ -58,6 +58,7 @@ impl Phase {
 }
 
 /// A silo run, advanced in chunks so that the CLI shows progress and the app keeps its frame rate.
+#[derive(Clone)]
 pub struct Silo {
     /// The parameters.
     pub params: SiloParams,
