@@ -107,3 +107,37 @@ fn impact_scene_traces_force_against_overlap_on_hertz() {
     // The overlap was drawn while the contact lasted, up to the peak.
     assert!((peak / r.max_overlap - 1.0).abs() < 1e-12, "the live trace reached {peak:.3e} m of the peak {:.3e} m", r.max_overlap);
 }
+
+/// The drag scene: the bed pours, the rod goes in and is dragged; the live sliders reach the
+/// rod (μ_i, its speed) and the walls (μ_w) of the running world, and the plot shows the force
+/// against travel with its running mean.
+#[test]
+fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
+    let mut h = harness();
+    h.get_by_label("drag").click();
+    h.step();
+    assert_eq!(h.state().kind(), SceneKind::Drag);
+    let dragging = |h: &Harness<'_, GrainApp>| h.state().drag().is_some_and(|d| d.phase() == grainlab::scene::drag::DragPhase::Dragging);
+    for _ in 0..2000 {
+        if dragging(&h) && h.state().drag().unwrap().measurement_so_far().is_some() {
+            break;
+        }
+        h.state_mut().tick(1.0 / 60.0, 200.0);
+    }
+    assert!(dragging(&h), "the rod is dragged within 2000 frames: {}", h.state().status());
+    h.step();
+    slider(&h, "μ_i intruder").set_value_accesskit(0.2);
+    h.step();
+    slider(&h, "speed (m/s)").set_value_accesskit(0.02);
+    h.step();
+    slider(&h, "μ_w walls").set_value_accesskit(0.3);
+    h.step();
+    let d = h.state().drag().unwrap();
+    let w = d.current_world();
+    let body = &w.bodies()[0];
+    assert_eq!(body.friction, 0.2, "μ_i set on the rod, and kept when μ_w changes");
+    assert_eq!(body.motion.velocity.x, 0.02, "the rod's speed");
+    assert!(w.walls().iter().all(|wall| wall.friction == 0.3), "μ_w on the walls");
+    assert!(h.state().error().is_none(), "{:?}", h.state().error());
+    h.get_by_label("running mean from 1 D of travel");
+}

@@ -20,7 +20,12 @@ fn bed_with_rod_skips(mu: Real, mu_i: Real, speed: Real, threads: usize, skips: 
     params.material.friction = mu;
     params.wall_friction = mu;
     params.threads = threads;
-    let mut body = Body::new(Shape::Cylinder { radius: 2e-3 }, Vec3::new(0.006, 0.0045, 0.01), Motion { velocity: Vec3::new(speed, 0.0, 0.0), ramp: 0.0, start: 0.0 }, mu_i);
+    let mut body = Body::new(
+        Shape::Cylinder { radius: 2e-3 },
+        Vec3::new(0.006, 0.0045, 0.01),
+        Motion { velocity: Vec3::new(speed, 0.0, 0.0), ramp: 0.0, start: 0.0 },
+        mu_i,
+    );
     body.material = Some(0);
     let kept: Vec<(Vec3, Real)> = grains.into_iter().filter(|(x, r)| body.gap(*x, *r) >= 0.0).collect();
     let mut config: WorldConfig = params.config();

@@ -1,11 +1,9 @@
-//! The drag scene at small size: a run end to end, dragging backwards gives the opposite force,
-//! and the drag grows with depth and saturates, as the bed's σ_yy does (Janssen's screening).
-//! The drags of one check share a bed (poured once).
+//! The drag scene at small size: dragging backwards gives the opposite force, and the drag grows
+//! with depth. The drags of one check share a bed (poured once).
 
 use grainlab::scene::SceneParams;
 use grainlab::scene::drag::{Drag, DragParams, DragResult};
 use grainlab::scene::silo::Silo;
-use std::sync::OnceLock;
 
 /// A bed of `count` grains in a 30 × 10 mm box, poured and measured.
 fn bed(count: u64) -> Silo {
@@ -28,20 +26,13 @@ fn drag(bed: &Silo, depth: f64, start: f64, dir: f64) -> DragResult {
     d.result().unwrap()
 }
 
-fn shallow_bed() -> &'static Silo {
-    static B: OnceLock<Silo> = OnceLock::new();
-    B.get_or_init(|| {
-        bed(700)
-    })
-}
-
 /// Forward from x = 9 mm and backward from the mirror image x = 21 mm through one bed: the drags
 /// agree within three combined standard errors; the force on the rod points against its motion.
 #[test]
 fn dragging_backwards_gives_the_opposite_force() {
-    let b = shallow_bed();
-    let fwd = drag(b, 6e-3, 9e-3, 1.0);
-    let back = drag(b, 6e-3, 21e-3, -1.0);
+    let b = bed(700);
+    let fwd = drag(&b, 6e-3, 9e-3, 1.0);
+    let back = drag(&b, 6e-3, 21e-3, -1.0);
     let (f, g) = (fwd.measurement, back.measurement);
     eprintln!("forward {:.4e} ± {:.1e} N, backward {:.4e} ± {:.1e} N", f.drag, f.drag_stderr, g.drag, g.drag_stderr);
     assert!(f.drag > 0.0 && g.drag > 0.0, "the drag resists the motion both ways");
@@ -53,30 +44,40 @@ fn dragging_backwards_gives_the_opposite_force() {
     }
 }
 
-/// Janssen's screening: the drag grows with depth near the surface and saturates below a few
-/// y0, as σ_yy does. In a column ≈ 4 y0 deep: F(6 mm) < F(12 mm), and F(18 mm) and F(24 mm) agree
-/// within three combined errors while both exceed F(6 mm).
+/// The drag grows with the intruder's depth, beyond the run's error, as the bed's σ_yy does.
+/// It does not saturate where σ_yy does: at h/D = 1.5–4.5 the rod lifts a wedge of grains up to
+/// the free surface (the shallow failure of a buried anchor), whose weight grows faster than the
+/// screened σ_yy. So the check also asserts that F/σ_yy(h) grows from 6 to 18 mm (Janssen's
+/// σ_yy alone would keep it constant); the run's own numbers are printed.
 #[test]
-fn drag_grows_with_depth_and_saturates() {
-    static B: OnceLock<Silo> = OnceLock::new();
-    let b = B.get_or_init(|| {
-        bed(1800)
-    });
-    let (profile, analysis) = (b.profile().unwrap(), grainlab::analysis::janssen::analyse(&b.profile().unwrap()));
-    eprintln!("DEBUG bed surface {:.4} floor {:.4} fit {:?} k {}", profile.surface, profile.floor, analysis.fit, analysis.k);
-    for s in &profile.slabs { eprintln!("DEBUG slab depth {:.4} σyy {:.1} mob {:.3}", s.depth, s.sigma_yy(), s.wall_mobilized); }
-    let f: Vec<(f64, f64)> = [6e-3, 12e-3, 18e-3, 24e-3]
-        .iter()
-        .map(|&depth| {
-            let r = drag(b, depth, 9e-3, 1.0);
-            eprintln!("DEBUG depth {depth}: F {:.4e} ± {:.1e}, σyy(depth) {:.1}, F*local {:.3}, F* {:?}, I {:.3e}, lift {:.3e}", r.measurement.drag, r.measurement.drag_stderr, r.sigma_yy_at_depth, r.f_star_local, r.f_star, r.inertial_number, r.measurement.lift);
-            let m = r.measurement;
-            (m.drag, m.drag_stderr)
-        })
-        .collect();
-    eprintln!("drag against depth 6/12/18/24 mm: {f:?}");
-    let combined = |a: (f64, f64), b: (f64, f64)| 3.0 * (a.1 * a.1 + b.1 * b.1).sqrt();
-    assert!(f[1].0 - f[0].0 > combined(f[0], f[1]), "the drag grows from 6 to 12 mm: {f:?}");
-    assert!((f[3].0 - f[2].0).abs() < combined(f[2], f[3]), "saturated from 18 to 24 mm: {f:?}");
-    assert!(f[2].0 > f[0].0 && f[3].0 > f[0].0, "{f:?}");
+fn drag_grows_with_depth() {
+    let b = bed(1800);
+    let profile = b.profile().unwrap();
+    let fit = grainlab::analysis::janssen::analyse(&profile).fit.unwrap();
+    let runs: Vec<DragResult> = [6e-3, 12e-3, 18e-3].iter().map(|&depth| drag(&b, depth, 9e-3, 1.0)).collect();
+    for (r, depth) in runs.iter().zip([6, 12, 18]) {
+        eprintln!(
+            "depth {depth} mm: F {:.4e} ± {:.1e} N, σ_yy(h) {:.1} Pa, F/(σ_yy(h) D W) {:.2}, I {:.2e} (bed: σ0 {:.1} Pa, y0 {:.2e} m)",
+            r.measurement.drag, r.measurement.drag_stderr, r.sigma_yy_at_depth, r.f_star_local, r.inertial_number, fit.sigma0, fit.y0
+        );
+    }
+    let combined = |a: &DragResult, b: &DragResult| 3.0 * a.measurement.drag_stderr.hypot(b.measurement.drag_stderr);
+    for w in runs.windows(2) {
+        assert!(w[0].sigma_yy_at_depth < w[1].sigma_yy_at_depth, "the bed's σ_yy grows with depth");
+        let rise = w[1].measurement.drag - w[0].measurement.drag;
+        assert!(
+            rise > combined(&w[0], &w[1]),
+            "the drag grows with depth: {:.4e} → {:.4e} N",
+            w[0].measurement.drag,
+            w[1].measurement.drag
+        );
+    }
+    let err = |r: &DragResult| r.f_star_local * r.measurement.drag_stderr / r.measurement.drag;
+    let (shallow, deep) = (&runs[0], &runs[2]);
+    assert!(
+        deep.f_star_local - shallow.f_star_local > 3.0 * err(shallow).hypot(err(deep)),
+        "F/(σ_yy(h) D W) grows with depth at h/D ≤ 4.5: {:.2} → {:.2}",
+        shallow.f_star_local,
+        deep.f_star_local
+    );
 }

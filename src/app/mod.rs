@@ -29,6 +29,7 @@ pub use view3d::{Camera, ColorBy};
 
 use crate::Real;
 use crate::analysis::profile::Profile;
+use crate::scene::drag::{Drag, DragParams};
 use crate::scene::impact::ImpactParams;
 use crate::scene::silo::{Silo, SiloParams};
 use crate::sim::World;
@@ -45,6 +46,8 @@ pub enum SceneKind {
     LoadedSilo,
     /// One sphere on a wall (or two spheres), in slow motion, with F(δ) over Hertz.
     Impact,
+    /// A rod dragged through a bed, with the force on it against its travel.
+    Drag,
 }
 
 /// The app.
@@ -68,6 +71,8 @@ pub struct GrainApp {
     gpu: bool,
     impact_params: ImpactParams,
     impact: Option<ImpactDemo>,
+    drag_params: DragParams,
+    drag: Option<Drag>,
     frames: FrameClock,
     view_rect: Option<egui::Rect>,
     #[cfg(not(target_arch = "wasm32"))]
@@ -111,6 +116,8 @@ impl GrainApp {
             gpu: false,
             impact_params: demo_impact_params(),
             impact: None,
+            drag_params: DragParams::demo(),
+            drag: None,
             frames: FrameClock::new(),
             view_rect: None,
             #[cfg(not(target_arch = "wasm32"))]
@@ -123,6 +130,16 @@ impl GrainApp {
     /// The running silo.
     pub fn silo(&self) -> Option<&Silo> {
         self.silo.as_ref()
+    }
+
+    /// The running drag (scene `Drag`).
+    pub fn drag(&self) -> Option<&Drag> {
+        self.drag.as_ref()
+    }
+
+    /// The silo whose box is drawn: the silo's, or the drag's bed.
+    fn bed(&self) -> Option<&Silo> {
+        self.silo.as_ref().or(self.drag.as_ref().map(|d| &d.bed))
     }
 
     /// The current parameters.
@@ -144,6 +161,7 @@ impl GrainApp {
     pub fn world(&self) -> Option<&World> {
         match self.kind {
             SceneKind::Impact => self.impact.as_ref().map(|d| &d.world),
+            SceneKind::Drag => self.drag.as_ref().map(|d| d.current_world()),
             _ => self.silo.as_ref().map(|s| &s.world),
         }
     }

@@ -5,6 +5,7 @@ use super::{ColorBy, GrainApp, SceneKind};
 use crate::analysis::profile::wall_mobilization;
 use crate::analysis::stress::grain_contacts;
 use crate::scene::SceneParams;
+use crate::scene::drag::{DragPhase, IntruderShape};
 use crate::scene::impact::Target;
 use crate::scene::params::Value;
 use crate::scene::silo::SiloParams;
@@ -18,6 +19,7 @@ impl GrainApp {
             ui.selectable_value(&mut kind, SceneKind::Silo, "silo");
             ui.selectable_value(&mut kind, SceneKind::LoadedSilo, "loaded silo");
             ui.selectable_value(&mut kind, SceneKind::Impact, "impact");
+            ui.selectable_value(&mut kind, SceneKind::Drag, "drag");
             self.set_kind(kind);
         });
         ui.horizontal(|ui| {
@@ -25,9 +27,10 @@ impl GrainApp {
                 self.running = !self.running;
             }
             if ui.button("step").clicked() {
-                let r = match (&mut self.impact, &mut self.silo) {
-                    (Some(d), _) => d.world.step(),
-                    (None, Some(s)) => s.advance(1).map(|_| ()),
+                let r = match (&mut self.impact, &mut self.silo, &mut self.drag) {
+                    (Some(d), _, _) => d.world.step(),
+                    (None, Some(s), _) => s.advance(1).map(|_| ()),
+                    (None, None, Some(d)) => d.advance(1).map(|_| ()),
                     _ => Ok(()),
                 };
                 if let Err(e) = r {
@@ -38,10 +41,10 @@ impl GrainApp {
                 self.reset();
             }
         });
-        if self.kind == SceneKind::Impact {
-            self.impact_panel(ui);
-        } else {
-            self.silo_panel(ui);
+        match self.kind {
+            SceneKind::Impact => self.impact_panel(ui),
+            SceneKind::Drag => self.drag_panel(ui),
+            _ => self.silo_panel(ui),
         }
         ui.separator();
         ui.horizontal(|ui| {
@@ -143,6 +146,62 @@ impl GrainApp {
             ui.label(format!("phase: {}   grains: {}", s.phase().name(), s.world.particles().len()));
             let m = wall_mobilization(&s.world, &s.box_walls().sides());
             ui.label(format!("wall friction mobilised: {:.2}", m.vertical));
+        }
+    }
+
+    fn drag_panel(&mut self, ui: &mut egui::Ui) {
+        ui.separator();
+        ui.label("Friction and speed (live)");
+        let mut p = self.drag_params.clone();
+        if key_slider(ui, &mut p.bed, "friction", "μ_g grains").changed() {
+            self.set_grain_friction(p.bed.material.friction);
+        }
+        if key_slider(ui, &mut p.bed, "wall_friction", "μ_w walls").changed() {
+            self.set_wall_friction(p.bed.wall_friction);
+        }
+        let mut mu_i = p.intruder_friction();
+        if ui.add(egui::Slider::new(&mut mu_i, 0.0..=1.0).text("μ_i intruder")).changed() {
+            self.set_intruder_friction(mu_i);
+        }
+        let mut v = p.speed.abs();
+        if ui.add(egui::Slider::new(&mut v, 0.005..=0.08).logarithmic(true).text("speed (m/s)")).changed() {
+            self.set_intruder_speed(v);
+        }
+        ui.separator();
+        ui.label("Bed and intruder (restart)");
+        let mut restart = false;
+        let mut count = self.drag_params.bed.count as u32;
+        restart |= ui.add(egui::Slider::new(&mut count, 300..=4000).text("count")).drag_stopped();
+        self.drag_params.bed.count = count as u64;
+        let mut depth = self.drag_params.depth * 1e3;
+        restart |= ui.add(egui::Slider::new(&mut depth, 6.0..=30.0).text("depth (mm)")).drag_stopped();
+        self.drag_params.depth = depth * 1e-3;
+        ui.horizontal(|ui| {
+            ui.label("shape");
+            let shape = &mut self.drag_params.shape;
+            restart |= ui.selectable_value(shape, IntruderShape::Cylinder, "cylinder").changed();
+            restart |= ui.selectable_value(shape, IntruderShape::Sphere, "sphere").changed();
+        });
+        if restart {
+            self.reset();
+        }
+        let Some(d) = &self.drag else { return };
+        ui.separator();
+        let phase = if d.phase() == DragPhase::Bed { format!("bed: {}", d.bed.phase().name()) } else { d.phase().name().to_string() };
+        ui.label(format!("phase: {phase}   travel: {:.1} mm", d.travel() * 1e3));
+        if let Some((_, a)) = &d.profile {
+            match &a.fit {
+                Ok(f) => ui.label(format!("bed: σ0 = {:.0} Pa, y0 = {:.1} mm, K = {:.2}", f.sigma0, f.y0 * 1e3, a.k)),
+                Err(why) => ui.label(format!("bed: no Janssen fit ({why})")),
+            };
+        }
+        if let Some(m) = d.measurement_so_far() {
+            ui.label(format!("drag F = {:.3e} ± {:.1e} N (lift {:.2e} N)", m.drag, m.drag_stderr, m.lift));
+            if let Some(f) = d.f_star_of(&m) {
+                ui.label(format!("F* = F/(σ0 D W) = {f:.2}"));
+            }
+        } else if d.phase() == DragPhase::Dragging {
+            ui.label("drag F: after the first diameter of travel");
         }
     }
 

@@ -5,6 +5,7 @@ use super::GrainApp;
 use super::impact_demo::ImpactDemo;
 use crate::Real;
 use crate::analysis::janssen;
+use crate::scene::drag::{Drag, DragPhase};
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
@@ -13,6 +14,12 @@ impl GrainApp {
         if let Some(d) = &self.impact {
             Self::impact_plot(d, ui);
             return;
+        }
+        if let Some(d) = &self.drag {
+            if d.phase() != DragPhase::Bed {
+                Self::drag_plot(d, ui);
+                return;
+            }
         }
         let Some(theory) = self.theory() else {
             ui.label("stress profile: waiting for grains");
@@ -60,6 +67,43 @@ impl GrainApp {
                         format!("fit: y0 = {:.1} mm", f.y0 * 1e3),
                         curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z)),
                     ));
+                }
+            });
+    }
+
+    /// The drag on the intruder against its travel, its running mean over the window (from one
+    /// diameter of travel) and the mean's ± standard error (block averages).
+    fn drag_plot(d: &Drag, ui: &mut egui::Ui) {
+        let p = &d.params;
+        let dir = p.speed.signum();
+        let travel = |x: Real| (x - p.start).abs() * 1e3;
+        let force: PlotPoints = d.samples.iter().map(|s| [travel(s.x), -s.force.x * dir]).collect();
+        let (mut sum, mut n) = (0.0, 0.0);
+        let mut running = Vec::new();
+        for s in d.samples.iter().filter(|s| (s.x - p.start).abs() >= p.diameter) {
+            (sum, n) = (sum + -s.force.x * dir, n + 1.0);
+            running.push([travel(s.x), sum / n]);
+        }
+        let m = d.measurement_so_far();
+        Plot::new("drag-travel")
+            .legend(Legend::default())
+            .include_x(0.0)
+            .include_x(p.distance * 1e3)
+            .include_y(0.0)
+            .x_axis_label("travel (mm)")
+            .y_axis_label("drag on the intruder (N)")
+            .height(ui.available_height())
+            .show(ui, |plot| {
+                plot.line(Line::new("drag (against the motion)", force));
+                plot.line(Line::new("running mean from 1 D of travel", PlotPoints::new(running)).width(2.5));
+                if let Some(m) = m {
+                    let (a, b) = (p.diameter * 1e3, d.travel() * 1e3);
+                    // Both lines under one name: egui_plot gives them one colour and one legend entry.
+                    let name = format!("mean ± error: {:.2e} ± {:.1e} N", m.drag, m.drag_stderr);
+                    for v in [m.drag + m.drag_stderr, m.drag - m.drag_stderr] {
+                        let line = Line::new(name.clone(), PlotPoints::new(vec![[a, v], [b, v]]));
+                        plot.line(line.color(egui::Color32::GRAY).style(egui_plot::LineStyle::dashed_dense()));
+                    }
                 }
             });
     }

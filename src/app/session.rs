@@ -6,6 +6,7 @@ use super::{GrainApp, SceneKind};
 use crate::Real;
 use crate::analysis::janssen::Janssen;
 use crate::analysis::profile::ProfileAccumulator;
+use crate::scene::drag::{Drag, DragPhase};
 use crate::scene::impact::Target;
 use crate::scene::silo::{Silo, SiloParams};
 use web_time::Instant;
@@ -28,6 +29,25 @@ impl GrainApp {
         self.profile = None;
         self.selected = None;
         self.error = None;
+        self.drag = None;
+        if self.kind == SceneKind::Drag {
+            (self.silo, self.impact) = (None, None);
+            let mut p = self.drag_params.clone();
+            if let Ok(q) = p.bed.clone().with_dt_within(0.2) {
+                p.bed = q;
+            }
+            match Drag::new(p) {
+                Ok(mut d) => {
+                    d.set_record_forces(true);
+                    self.drag = Some(d);
+                }
+                Err(e) => self.error = Some(e.to_string()),
+            }
+            let b = &self.drag_params.bed;
+            self.camera.target = glam::Vec3::new(0.5 * b.length as f32, 0.012, 0.5 * b.width as f32);
+            self.camera.distance = 0.09;
+            return;
+        }
         if self.kind == SceneKind::Impact {
             self.silo = None;
             match ImpactDemo::new(self.impact_params.clone()) {
@@ -67,6 +87,13 @@ impl GrainApp {
 
     /// Sets the wall friction μ_w live (next step).
     pub fn set_wall_friction(&mut self, mu: Real) {
+        if let Some(d) = &mut self.drag {
+            self.drag_params.bed.wall_friction = mu;
+            if let Err(e) = d.set_wall_friction(mu) {
+                self.error = Some(e.to_string());
+            }
+            return;
+        }
         self.params.wall_friction = mu;
         if let Some(s) = &mut self.silo {
             if let Err(e) = s.world.set_wall_friction(mu) {
@@ -78,12 +105,35 @@ impl GrainApp {
 
     /// Sets the grain friction μ_g live (next step).
     pub fn set_grain_friction(&mut self, mu: Real) {
+        if let Some(d) = &mut self.drag {
+            self.drag_params.bed.material.friction = mu;
+            if let Err(e) = d.set_grain_friction(mu) {
+                self.error = Some(e.to_string());
+            }
+            return;
+        }
         self.params.material.friction = mu;
         if let Some(s) = &mut self.silo {
             if let Err(e) = s.world.set_grain_friction(mu) {
                 self.error = Some(e.to_string());
             }
             s.params.material.friction = mu;
+        }
+    }
+
+    /// Sets the intruder's friction μ_i live (next step).
+    pub fn set_intruder_friction(&mut self, mu: Real) {
+        self.drag_params.friction = Some(mu);
+        if let Some(Err(e)) = self.drag.as_mut().map(|d| d.set_intruder_friction(mu)) {
+            self.error = Some(e.to_string());
+        }
+    }
+
+    /// Sets the intruder's speed live (m/s).
+    pub fn set_intruder_speed(&mut self, speed: Real) {
+        self.drag_params.speed = speed;
+        if let Some(Err(e)) = self.drag.as_mut().map(|d| d.set_speed(speed)) {
+            self.error = Some(e.to_string());
         }
     }
 
@@ -103,6 +153,15 @@ impl GrainApp {
             match d.advance(frame_dt) {
                 Ok(n) => steps = n,
                 Err(e) => failed = Some(e),
+            }
+        } else if let Some(d) = &mut self.drag {
+            while start.elapsed().as_secs_f64() * 1e3 < budget_ms && d.phase() != DragPhase::Done {
+                let before = d.current_world().steps();
+                if let Err(e) = d.advance(20) {
+                    failed = Some(e);
+                    break;
+                }
+                steps += d.current_world().steps().saturating_sub(before);
             }
         } else if let Some(s) = &mut self.silo {
             let chunk = 20;
@@ -134,7 +193,12 @@ impl GrainApp {
     }
 
     pub(super) fn update_profile(&mut self) {
-        let Some(s) = &self.silo else { return };
+        // The drag's bed: its measured profile once the intruder is in (the bed is then fixed).
+        if let Some(p) = self.drag.as_ref().and_then(|d| d.profile.as_ref()) {
+            self.profile = Some(p.0.clone());
+            return;
+        }
+        let Some(s) = self.bed() else { return };
         if s.world.particles().len() < 20 {
             return;
         }
@@ -146,7 +210,7 @@ impl GrainApp {
     /// The Janssen curve drawn over the profile: the panel's K, the live μ_w and box size, and the
     /// measured packing fraction.
     pub fn theory(&self) -> Option<Janssen> {
-        let (p, s) = (self.profile.as_ref()?, self.silo.as_ref()?);
+        let (p, s) = (self.profile.as_ref()?, self.bed()?);
         let sp = &s.params;
         let (l, w) = s.box_size();
         Some(Janssen::theory_box(p.packing_fraction.max(0.1), sp.material.density, sp.wall_friction.max(1e-3), self.k_theory, l, w))
@@ -167,6 +231,9 @@ impl GrainApp {
         let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
         let phase = match self.kind {
             SceneKind::Impact => "impact",
+            SceneKind::Drag => {
+                self.drag.as_ref().map_or("none", |d| if d.phase() == DragPhase::Bed { d.bed.phase().name() } else { d.phase().name() })
+            }
             _ => self.silo.as_ref().map_or("none", |s| s.phase().name()),
         };
         format!(

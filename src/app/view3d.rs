@@ -4,6 +4,7 @@
 use super::{GrainApp, render};
 use crate::analysis::stress::grain_stress_yy;
 use crate::scene::impact::Target;
+use crate::sim::body::Shape;
 use crate::{Real, Vec3};
 use eframe::egui;
 use std::sync::Arc;
@@ -49,6 +50,37 @@ impl Camera {
 }
 
 impl GrainApp {
+    /// The intruder, drawn over the grains (as if the bed were transparent, so that it is seen
+    /// inside): the cylinder as its two end discs at z = 0 and z = W joined along its length, the
+    /// sphere as its outline.
+    fn draw_intruder(&self, world: &crate::sim::World, painter: &egui::Painter, to_screen: &dyn Fn(Vec3) -> Option<egui::Pos2>) {
+        let Some(b) = world.bodies().first() else { return };
+        let fill = egui::Color32::from_rgba_unmultiplied(90, 90, 100, 150);
+        let edge = egui::Stroke::new(1.5, egui::Color32::from_rgb(40, 40, 48));
+        let ring = |z: Real, r: Real| -> Option<Vec<egui::Pos2>> {
+            (0..40)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as Real / 40.0;
+                    to_screen(Vec3::new(b.position.x + r * a.cos(), b.position.y + r * a.sin(), z))
+                })
+                .collect()
+        };
+        match b.shape {
+            Shape::Cylinder { radius } => {
+                let w = self.bed().map_or(0.0, |s| s.box_size().1);
+                let (Some(front), Some(back)) = (ring(0.0, radius), ring(w, radius)) else { return };
+                // The hull of both rims is the cylinder's outline from any view.
+                let mut pts: Vec<egui::Pos2> = front.iter().chain(&back).copied().collect();
+                painter.add(egui::Shape::convex_polygon(convex_hull(&mut pts), fill, edge));
+                painter.add(egui::Shape::closed_line(front, edge));
+            }
+            Shape::Sphere { radius } => {
+                let (Some(c), Some(top)) = (to_screen(b.position), to_screen(b.position + Vec3::new(0.0, radius, 0.0))) else { return };
+                painter.circle(c, c.distance(top), fill, edge);
+            }
+        }
+    }
+
     /// The translucent walls to draw: the silo's box (floor and four sides, 10 % above the top
     /// grain), or the impact's wall as a square of 8 radii.
     fn wall_quads(&self) -> Vec<[Vec3; 4]> {
@@ -59,7 +91,7 @@ impl GrainApp {
             let a = 4.0 * d.params.radius;
             return vec![[Vec3::new(-a, 0.0, -a), Vec3::new(a, 0.0, -a), Vec3::new(a, 0.0, a), Vec3::new(-a, 0.0, a)]];
         }
-        let Some(s) = &self.silo else { return Vec::new() };
+        let Some(s) = self.bed() else { return Vec::new() };
         let (l, w) = s.box_size();
         let floor = s.world.walls()[s.box_walls().floor].point.y;
         let h = (s.top() - floor).max(0.01) * 1.1;
@@ -160,6 +192,7 @@ impl GrainApp {
                 painter.add(egui::Shape::convex_polygon(pts, fill, edge));
             }
         }
+        self.draw_intruder(world, &painter, &to_screen);
         if self.chains {
             let pairs = world.pairs();
             let fmax = pairs.normal.iter().copied().fold(1e-30, Real::max);
@@ -233,4 +266,23 @@ fn colormap(t: f32) -> [f32; 4] {
     let f = x - k as f32;
     let (a, b) = (stops[k], stops[k + 1]);
     [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f, 1.0]
+}
+
+/// The convex hull of `pts` (Andrew's monotone chain), counter-clockwise on screen.
+fn convex_hull(pts: &mut [egui::Pos2]) -> Vec<egui::Pos2> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: egui::Pos2, a: egui::Pos2, b: egui::Pos2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    let mut hull: Vec<egui::Pos2> = Vec::with_capacity(pts.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &egui::Pos2>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
 }

@@ -12,8 +12,9 @@ use serde_json::json;
 use std::path::Path;
 
 /// Runs a drag scene and writes its outputs to `out`; `packing` starts the bed from a settled
-/// packing instead of a pour.
-pub fn run_drag(params: DragParams, out: &Path, packing: Option<&[(crate::Vec3, Real)]>) -> Result<()> {
+/// packing instead of a pour; `save_packing` writes the bed's settled pour (before its walls
+/// slide), as `run silo` does.
+pub fn run_drag(params: DragParams, out: &Path, save_packing: Option<&Path>, packing: Option<&[(crate::Vec3, Real)]>) -> Result<()> {
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     let start = std::time::Instant::now();
     let mut drag = match packing {
@@ -22,19 +23,29 @@ pub fn run_drag(params: DragParams, out: &Path, packing: Option<&[(crate::Vec3, 
     };
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{spinner} {msg:>16} {bar:30} {percent}% {elapsed}").unwrap());
+    let mut saved = save_packing.is_none();
+    let mut save_error = None;
     drag.run(500, &mut |d: &Drag| {
         bar.set_position((1000.0 * d.progress()) as u64);
         bar.set_message(format!("{} {:.1} mm", d.phase().name(), d.travel() * 1e3));
+        if !saved && d.bed.mobilization_before.is_some() {
+            save_error = save_packing.and_then(|path| super::silo::save_packing_of(&d.bed, "drag", path).err());
+            saved = true;
+        }
     })?;
+    if let Some(e) = save_error {
+        return Err(e);
+    }
     bar.finish_and_clear();
     let r = drag.result()?;
     let (profile, analysis) = drag.profile.as_ref().expect("a finished drag has its bed's profile");
     let summary = summary(&params, &r, &drag, start.elapsed().as_secs_f64());
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
+    // Every figure to its last bit (the shortest text that reads back the same f64).
     let mut csv = String::from("time,x,travel,Fx,Fy,Fz,torque_z\n");
     for s in &drag.samples {
         csv.push_str(&format!(
-            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
             s.time,
             s.x,
             (s.x - params.start).abs(),

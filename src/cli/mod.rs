@@ -70,7 +70,7 @@ pub enum Command {
     /// Open the interactive app (the same as no arguments); optionally screenshot it and close.
     #[cfg(feature = "app")]
     App {
-        /// Scene to start with: silo, loaded-silo or impact.
+        /// Scene to start with: silo, silo-loaded, impact or drag (the names of `run`).
         #[arg(long, default_value = "silo")]
         scene: String,
         /// Save a PNG of the window here after `--seconds`, print the frame rate (JSON), and exit.
@@ -116,10 +116,11 @@ fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &st
     };
     let kind = match scene {
         "silo" => SceneKind::Silo,
-        "loaded-silo" => SceneKind::LoadedSilo,
+        "silo-loaded" => SceneKind::LoadedSilo,
         "impact" => SceneKind::Impact,
+        "drag" => SceneKind::Drag,
         other => {
-            eprintln!("error: --scene = \"{other}\" is not a scene of the app (valid: silo, loaded-silo, impact)");
+            eprintln!("error: --scene = \"{other}\" is not a scene of the app (valid: silo, silo-loaded, impact, drag)");
             return 2;
         }
     };
@@ -228,6 +229,9 @@ fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>, pac
     std::fs::create_dir_all(out).map_err(io)?;
     match name.as_str() {
         "impact" => {
+            if save_packing.is_some() || packing.is_some() {
+                return Err(Error::Scene("--packing and --save-packing are for the silo and the drag, not the impact".into()));
+            }
             let mut p = ImpactParams::default();
             p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
             let start = std::time::Instant::now();
@@ -259,7 +263,7 @@ fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>, pac
         "drag" => {
             let mut p = DragParams::default();
             p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
-            drag::run_drag(p, out, packing.as_deref())
+            drag::run_drag(p, out, save_packing, packing.as_deref())
         }
         other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: drag, impact, silo, silo-loaded"))),
     }
@@ -271,7 +275,7 @@ pub fn scene_keys(scene: &str) -> Result<Vec<String>> {
         "silo" | "silo-loaded" => Ok(SiloParams::describe_keys()),
         "impact" => Ok(ImpactParams::describe_keys()),
         "drag" => Ok(DragParams::describe_keys()),
-        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: impact, silo, silo-loaded"))),
+        other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: drag, impact, silo, silo-loaded"))),
     }
 }
 

@@ -36,14 +36,7 @@ pub fn run_silo(
         bar.set_message(format!("{} {}", s.phase().name(), s.world.particles().len()));
         if !saved && s.mobilization_before.is_some() {
             if let Some(path) = save_packing {
-                let p = s.world.particles();
-                let text = format_packing(
-                    (0..p.len()).map(|i| (p.x[i], p.radius[i])),
-                    &format!("grainlab packing: {} grains, settled pour of scene `{name}` (seed {})", p.len(), s.params.seed),
-                );
-                if let Err(e) = std::fs::write(path, text) {
-                    save_error = Some(Error::Scene(format!("cannot write the packing to {}: {e}", path.display())));
-                }
+                save_error = save_packing_of(s, name, path).err();
             }
             saved = true;
         }
@@ -125,4 +118,14 @@ pub fn profile_csv(
         ));
     }
     csv
+}
+
+/// Writes the settled pour of `silo` (scene `name`) to `path` as a packing file.
+pub fn save_packing_of(silo: &Silo, name: &str, path: &Path) -> Result<()> {
+    let p = silo.world.particles();
+    let text = format_packing(
+        (0..p.len()).map(|i| (p.x[i], p.radius[i])),
+        &format!("grainlab packing: {} grains, settled pour of scene `{name}` (seed {})", p.len(), silo.params.seed),
+    );
+    std::fs::write(path, text).map_err(|e| Error::Scene(format!("cannot write the packing to {}: {e}", path.display())))
 }

@@ -139,6 +139,15 @@ impl SceneParams for DragParams {
 }
 
 impl DragParams {
+    /// The app's drag: soft grains (E = 1e6 Pa, dt = 2e-5 s, as the app's silo), 1,200 of them in
+    /// a 40 × 8 mm box, a 6 mm rod 12 mm deep dragged 20 mm at 0.04 m/s: it pours, settles and
+    /// drags in well under a minute of a browser's time.
+    pub fn demo() -> DragParams {
+        let mut bed = SiloParams::demo();
+        (bed.count, bed.length, bed.width, bed.samples) = (1200, 0.04, 0.008, 4);
+        DragParams { bed, depth: 0.012, start: 0.01, speed: 0.04, distance: 0.02, ..DragParams::default() }
+    }
+
     /// The intruder's friction μ_i.
     pub fn intruder_friction(&self) -> Real {
         self.friction.unwrap_or(self.bed.wall_friction)
@@ -235,6 +244,7 @@ pub struct Drag {
     pub samples: Vec<ForceSample>,
     /// Grains the intruder displaced at its insertion.
     pub removed: usize,
+    record_forces: bool,
     phase: DragPhase,
     phase_start: Real,
 }
@@ -270,7 +280,17 @@ impl Drag {
     }
 
     fn with_bed(params: DragParams, bed: Silo) -> Drag {
-        Drag { params, bed, world: None, profile: None, samples: Vec::new(), removed: 0, phase: DragPhase::Bed, phase_start: 0.0 }
+        Drag {
+            params,
+            bed,
+            world: None,
+            profile: None,
+            samples: Vec::new(),
+            removed: 0,
+            record_forces: false,
+            phase: DragPhase::Bed,
+            phase_start: 0.0,
+        }
     }
 
     /// The current phase.
@@ -354,6 +374,70 @@ impl Drag {
         Ok(())
     }
 
+    /// The world the run steps now (the bed's, then the drag's), for live changes.
+    fn world_mut(&mut self) -> &mut World {
+        self.world.as_mut().unwrap_or(&mut self.bed.world)
+    }
+
+    /// Keeps each contact's force for the analysis and the app's views (force chains, the bed's
+    /// live profile), in the bed and, once it is in, around the intruder. Default: off.
+    pub fn set_record_forces(&mut self, on: bool) {
+        self.record_forces = on;
+        self.world_mut().set_record_forces(on);
+    }
+
+    /// Sets the wall friction μ_w live (next step); the intruder's too while μ_i follows μ_w.
+    pub fn set_wall_friction(&mut self, mu: Real) -> Result<()> {
+        self.world_mut().set_wall_friction(mu)?;
+        (self.params.bed.wall_friction, self.bed.params.wall_friction) = (mu, mu);
+        if self.params.friction.is_none() && self.world.is_some() {
+            self.world_mut().set_body_friction(0, mu)?;
+        }
+        Ok(())
+    }
+
+    /// Sets the grain friction μ_g live (next step).
+    pub fn set_grain_friction(&mut self, mu: Real) -> Result<()> {
+        self.world_mut().set_grain_friction(mu)?;
+        (self.params.bed.material.friction, self.bed.params.material.friction) = (mu, mu);
+        Ok(())
+    }
+
+    /// Sets the intruder's friction μ_i live (it no longer follows μ_w).
+    pub fn set_intruder_friction(&mut self, mu: Real) -> Result<()> {
+        check("intruder_friction", mu, mu.is_finite() && mu >= 0.0, "≥ 0")?;
+        self.params.friction = Some(mu);
+        if let Some(w) = &mut self.world {
+            w.set_body_friction(0, mu)?;
+        }
+        Ok(())
+    }
+
+    /// Sets the intruder's speed live (m/s along the drag's direction, > 0): while dragging it
+    /// changes at once (the measurement then mixes speeds; the app shows it live).
+    pub fn set_speed(&mut self, speed: Real) -> Result<()> {
+        check("intruder_speed", speed, speed.is_finite() && speed > 0.0, "> 0 m/s")?;
+        self.params.speed = speed * self.params.speed.signum();
+        if self.phase == DragPhase::Dragging {
+            let v = self.params.speed;
+            let w = self.world.as_mut().expect("the intruder is in");
+            w.set_body_motion(0, Motion { velocity: Vec3::new(v, 0.0, 0.0), ramp: 0.0, start: w.time() })?;
+        }
+        Ok(())
+    }
+
+    /// The drag measured so far (the window from one diameter of travel to now), once it has
+    /// enough samples.
+    pub fn measurement_so_far(&self) -> Option<DragMeasurement> {
+        measure(&self.samples, self.params.start, self.params.diameter, self.travel().max(self.params.diameter)).ok()
+    }
+
+    /// F* = F/(σ0 A) of a measurement, with σ0 of the bed's fitted profile (when it determines it).
+    pub fn f_star_of(&self, m: &DragMeasurement) -> Option<Real> {
+        let sigma0 = self.profile.as_ref()?.1.fit.as_ref().ok()?.sigma0;
+        Some(m.drag / (sigma0 * self.params.frontal_area()))
+    }
+
     /// Measures the bed's profile, then puts the intruder in: the grains it overlaps are removed
     /// (a new world of the others, with their velocities and spins; contact springs start anew)
     /// and the bed settles around it.
@@ -378,7 +462,7 @@ impl Drag {
             w.velocity = Vec3::ZERO;
         }
         let mut config = old.config().clone();
-        config.record_forces = false;
+        config.record_forces = self.record_forces;
         let mut world = World::new(config, old.materials().to_vec(), grains, walls)?;
         world.add_body(body)?;
         self.world = Some(world);

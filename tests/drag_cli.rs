@@ -1,0 +1,144 @@
+//! The drag on the command line at small size: `run drag` writes what it measured, consistently
+//! with its own force record, and `sweep drag` interrupted and resumed gives the same sweep as an
+//! unbroken one, never running a finished point again.
+#![cfg(all(feature = "cli", unix))]
+
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A 400-grain bed in a 20 × 10 mm box and a 3 mm rod dragged 8 mm at 5 cm/s, 5 mm deep.
+const SMALL: [&str; 8] = [
+    "count=400",
+    "length=0.02",
+    "intruder_diameter=3e-3",
+    "intruder_depth=5e-3",
+    "intruder_start=5e-3",
+    "drag_distance=8e-3",
+    "intruder_speed=0.05",
+    "sample_every=5",
+];
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("grainlab-drag-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn with_small(mut args: Vec<String>) -> Vec<String> {
+    for s in SMALL {
+        args.extend(["--set".to_string(), s.to_string()]);
+    }
+    args
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The summary's drag is the mean of −Fx over force.csv's rows after one diameter of travel
+/// (recomputed here from the samples, printed to their last bit), and its F* are that drag over
+/// σ D W with the σ it names; every output is written and the drag resists the motion.
+#[test]
+fn run_drag_writes_a_drag_consistent_with_its_force_record() {
+    let out = scratch("run");
+    let args = with_small(vec!["run".into(), "drag".into(), "--out".into(), out.display().to_string()]);
+    let o = Command::new(env!("CARGO_BIN_EXE_grainlab")).args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["summary.json", "force.csv", "force.png", "profile.csv"] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
+    let s = summary(&out);
+    let csv = std::fs::read_to_string(out.join("force.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("time,x,travel,Fx,Fy,Fz,torque_z"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let window: Vec<&Vec<f64>> = rows.iter().filter(|r| r[2] >= 3e-3).collect();
+    let mean = window.iter().map(|r| -r[3]).sum::<f64>() / window.len() as f64;
+    let drag = s["drag_force"].as_f64().unwrap();
+    eprintln!("drag {drag:.4e} N over {} samples, recomputed {mean:.4e}", window.len());
+    assert_eq!(s["window"]["samples"].as_u64().unwrap() as usize, window.len());
+    assert!((mean - drag).abs() <= 1e-12 * drag.abs(), "{mean} vs {drag}");
+    assert!(drag > 3.0 * s["drag_force_stderr"].as_f64().unwrap(), "the drag resists the motion, beyond its error");
+    let area = 3e-3 * 0.01;
+    for (f_star, sigma) in [("F_star", "sigma0_fit"), ("F_star_formula", "sigma0_theory"), ("F_star_local", "sigma_yy_at_depth")] {
+        let (f, sig) = (s[f_star].as_f64().unwrap(), s[sigma].as_f64().unwrap());
+        assert!((f * sig * area - drag).abs() < 1e-9 * drag, "{f_star} = F/({sigma} D W)");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+fn sweep_args(out: &Path) -> Vec<String> {
+    let args = vec!["sweep", "drag", "--mu-w", "0.2,0.6", "--mu-g", "0.2,0.6", "--jobs", "2", "--out"];
+    with_small(args.into_iter().map(String::from).chain([out.display().to_string()]).collect())
+}
+
+/// The points the sweep has finished (renamed from NAME.running once their run exited).
+fn finished_points(out: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(out.join("points"))
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.join("summary.json").is_file() && p.extension().is_none_or(|e| e != "running"))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// A 2 × 2 sweep stopped (its process group killed, as Ctrl-C does) once a point has finished,
+/// then run again, gives the same sweep.csv as an unbroken sweep, and the points finished before
+/// the stop are not run again (their summaries untouched). fit.json is written with the A…E names.
+#[test]
+fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
+    let exe = env!("CARGO_BIN_EXE_grainlab");
+    let whole = scratch("whole");
+    let o = Command::new(exe).args(sweep_args(&whole)).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let broken = scratch("broken");
+    let mut child = Command::new(exe).args(sweep_args(&broken)).process_group(0).spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    while finished_points(&broken).is_empty() {
+        assert!(t0.elapsed().as_secs() < 900, "no point finished in 900 s");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let group = format!("-{}", child.id());
+    Command::new("kill").args(["-INT", "--", &group]).status().unwrap();
+    child.wait().unwrap();
+    let before = finished_points(&broken);
+    assert!(before.len() < 4, "stopped before the end");
+    let stamps: Vec<_> = before.iter().map(|p| std::fs::metadata(p.join("summary.json")).unwrap().modified().unwrap()).collect();
+    let o = Command::new(exe).args(sweep_args(&broken)).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (p, t) in before.iter().zip(&stamps) {
+        assert_eq!(std::fs::metadata(p.join("summary.json")).unwrap().modified().unwrap(), *t, "{} ran again", p.display());
+    }
+    let csv = |d: &Path| std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    assert_eq!(csv(&whole), csv(&broken), "resumed sweep.csv equals the unbroken one");
+    assert_eq!(csv(&whole).lines().count(), 5, "a header and four points");
+    let fit: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(whole.join("fit.json")).unwrap()).unwrap();
+    eprintln!("{} points finished before the stop; fit.json: {fit}", before.len());
+    // Four points fit A and B (the Gaussian's five parameters need six): the fit's rms is the
+    // rms of F* − A μ_w/(B + μ_g) over the rows of sweep.csv.
+    assert_eq!(fit["with_gaussian"]["fitted"], false);
+    let ab = &fit["without_gaussian"]["params"];
+    let (a, b) = (ab["A"]["value"].as_f64().unwrap(), ab["B"]["value"].as_f64().unwrap());
+    let text = csv(&whole);
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("sweep.csv has {name}"));
+    let (w, g, f) = (col("mu_w"), col("mu_g"), col("F_star"));
+    let residuals: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            c[f] - a * c[w] / (b + c[g])
+        })
+        .collect();
+    let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / 4.0).sqrt();
+    let fitted = fit["without_gaussian"]["rms"].as_f64().unwrap();
+    assert!((rms - fitted).abs() <= 1e-6 * fitted.max(1e-12), "rms {rms} vs fit.json {fitted}");
+    assert!(whole.join("sweep.png").is_file());
+    let _ = (std::fs::remove_dir_all(&whole), std::fs::remove_dir_all(&broken));
+}
