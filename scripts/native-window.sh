@@ -2,7 +2,7 @@
 # The desktop window under Xvfb (software Vulkan: Mesa lavapipe): start the app, let it run,
 # take its own screenshot, and check that the 3D view is drawn (pixels vary) and that the plot has
 # data. Prints the screenshot's path and the measured frame rate. Installs Xvfb and Mesa if missing.
-#   scripts/native-window.sh [seconds] [scene]     (scene: silo | loaded-silo | impact)
+#   scripts/native-window.sh [seconds] [scene]     (scene: silo | silo-loaded | impact | drag)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-15}

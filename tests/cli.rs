@@ -81,7 +81,7 @@ fn validate_reports_its_checks_as_json() {
 #[test]
 fn readme_lists_every_scene_key_as_the_table_does() {
     let readme = include_str!("../README.md");
-    for scene in ["silo", "impact"] {
+    for scene in ["silo", "impact", "drag"] {
         let (code, out, err) = grainlab(&["keys", scene]);
         assert_eq!(code, 0, "{err}");
         let begin = format!("<!-- keys {scene} -->\n");

@@ -117,13 +117,22 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
     let csv = |d: &Path| std::fs::read_to_string(d.join("sweep.csv")).unwrap();
     assert_eq!(csv(&whole), csv(&broken), "resumed sweep.csv equals the unbroken one");
     assert_eq!(csv(&whole).lines().count(), 5, "a header and four points");
+    assert!(whole.join("sweep.png").is_file());
     let fit: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(whole.join("fit.json")).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&broken);
     eprintln!("{} points finished before the stop; fit.json: {fit}", before.len());
-    // Four points fit A and B (the Gaussian's five parameters need six): the fit's rms is the
-    // rms of F* − A μ_w/(B + μ_g) over the rows of sweep.csv.
+    // Four points fit A and B (the Gaussian's five parameters need six), unless F* does not fall
+    // with μ_g at this small size, when the fit must say that A and B are not determined. When
+    // fitted, its rms is the rms of F* − A μ_w/(B + μ_g) over the rows of sweep.csv.
     assert_eq!(fit["with_gaussian"]["fitted"], false);
-    let ab = &fit["without_gaussian"]["params"];
+    let without = &fit["without_gaussian"];
+    if without["fitted"] == false {
+        assert!(without["why"].as_str().unwrap().contains("does not determine"), "{without}");
+        return;
+    }
+    let ab = &without["params"];
     let (a, b) = (ab["A"]["value"].as_f64().unwrap(), ab["B"]["value"].as_f64().unwrap());
+    assert!(ab["A"]["stderr"].as_f64().unwrap().is_finite() && ab["B"]["stderr"].as_f64().unwrap().is_finite(), "{ab}");
     let text = csv(&whole);
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("sweep.csv has {name}"));
@@ -137,8 +146,6 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
         })
         .collect();
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / 4.0).sqrt();
-    let fitted = fit["without_gaussian"]["rms"].as_f64().unwrap();
+    let fitted = without["rms"].as_f64().unwrap();
     assert!((rms - fitted).abs() <= 1e-6 * fitted.max(1e-12), "rms {rms} vs fit.json {fitted}");
-    assert!(whole.join("sweep.png").is_file());
-    let _ = (std::fs::remove_dir_all(&whole), std::fs::remove_dir_all(&broken));
 }

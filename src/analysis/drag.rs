@@ -245,6 +245,24 @@ pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<L
         let col = solve(jtj.clone(), unit)
             .ok_or_else(|| Error::Scene("the sweep does not determine the law's parameters (singular fit)".into()))?;
         *e = (col[k] * s2).sqrt();
+        if !e.is_finite() {
+            return Err(Error::Scene(format!(
+                "the sweep does not determine {} (fitted {:.3e}, its error not finite)",
+                ["A", "B", "C", "D", "E"][k],
+                p[k]
+            )));
+        }
+    }
+    // When F* does not fall with μ_g, the fit runs off along A/B fixed, B → ∞: once B is a
+    // thousand times the largest μ_g, 1/(B + μ_g) is flat to 0.1 % over the sweep and A and B
+    // are not determined apart, only A/B. Say so rather than give numbers that mean nothing.
+    let mu_g_max = points.iter().map(|q| q.mu_g.abs()).fold(0.0, Real::max);
+    if p[1].abs() > 1e3 * mu_g_max.max(1e-3) {
+        return Err(Error::Scene(format!(
+            "the sweep does not determine A and B apart (B = {:.3e} ≫ μ_g: F* does not fall with μ_g as A μ_w/(B + μ_g) needs; A/B = {:.4})",
+            p[1],
+            p[0] / p[1]
+        )));
     }
     let rms = (points.iter().map(|q| (q.f_star - law(&p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum::<Real>() / points.len() as Real).sqrt();
     Ok(LawFit { params: p, errors, gaussian, chi2: current, rms, dof })
@@ -258,6 +276,18 @@ pub fn gaussian_f_statistic(without: &LawFit, with: &LawFit) -> Real {
 
 #[cfg(test)]
 mod tests {
+    /// F* = 2 μ_w, whatever μ_g: A μ_w/(B + μ_g) fits it only as B → ∞ with A/B = 2, so A and B
+    /// are not determined, and the fit says so instead of giving numbers.
+    #[test]
+    fn a_law_the_points_leave_free_is_reported_undetermined() {
+        let pts: Vec<SweepPoint> = [(0.2, 0.1), (0.2, 0.6), (0.6, 0.1), (0.6, 0.6), (0.4, 0.3)]
+            .iter()
+            .map(|&(mu_w, mu_g)| SweepPoint { mu_w, mu_g, f_star: 2.0 * mu_w, f_star_err: 0.01 })
+            .collect();
+        let e = fit_law(&pts, [1.0, 0.5, 0.0, 0.0, 0.0], false).unwrap_err().to_string();
+        assert!(e.contains("does not determine"), "{e}");
+    }
+
     use super::*;
     use crate::rng::Rng;
 

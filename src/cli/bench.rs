@@ -39,6 +39,12 @@ pub struct BenchArgs {
     /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
     #[arg(long, default_value = "1x1")]
     pub replicate: String,
+    /// Put a rigid intruder in, as the drag scene does: a horizontal cylinder of this diameter (m)
+    /// across the width, its centre at half the grains' height and at x = L/4, dragged along +x
+    /// at 0.02 m/s with the wall friction (the grains it overlaps are left out). Its stage is
+    /// timed as `bodies`.
+    #[arg(long)]
+    pub intruder: Option<f64>,
     /// Silo parameter overrides, `key=value` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -46,7 +52,7 @@ pub struct BenchArgs {
 
 /// Steps the packing `steps` times and prints one JSON line.
 pub fn bench(args: &BenchArgs) -> Result<()> {
-    let BenchArgs { packing, steps, threads, replicate, set, record_forces: record, no_skips, simd, gathers } = args;
+    let BenchArgs { packing, steps, threads, replicate, set, record_forces: record, no_skips, simd, gathers, intruder } = args;
     let (steps, threads, record, no_skips) = (*steps, *threads, *record, *no_skips);
     let gathers = match gathers.as_str() {
         "on" => Some(true),
@@ -82,7 +88,14 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     if no_skips {
         config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false, uniform_grains: false };
     }
+    let body = intruder.map(|d| intruder_body(d, &grains, &p)).transpose()?;
+    if let Some(b) = &body {
+        grains.retain(|&(x, r)| b.gap(x, r) >= 0.0);
+    }
     let mut world = p.world_from_packing_with(&grains, config)?;
+    if let Some(b) = body {
+        world.add_body(b)?;
+    }
     world.set_timing(true);
     let bar = ProgressBar::new(steps);
     bar.set_style(ProgressStyle::with_template("bench {bar:30} {pos}/{len} steps {per_sec}").unwrap());
@@ -119,8 +132,25 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         "bytes_per_particle": world.heap_bytes() as f64 / n as f64,
         "checkpoint_bytes_per_particle": world.checkpoint_bytes() as f64 / n as f64,
         "rebuilds": st.rebuilds,
-        "stages": { "neighbours": t.neighbours, "contacts": t.contacts, "walls": t.walls, "integration": t.integration, "analysis": t.analysis },
+        "stages": { "neighbours": t.neighbours, "contacts": t.contacts, "walls": t.walls, "bodies": t.bodies, "integration": t.integration, "analysis": t.analysis },
     });
     println!("{line}");
     Ok(())
+}
+
+/// The drag scene's intruder for `bench --intruder D`.
+fn intruder_body(diameter: f64, grains: &[(crate::Vec3, f64)], p: &SiloParams) -> Result<crate::sim::body::Body> {
+    use crate::sim::body::{Body, Motion, Shape};
+    crate::error::check(
+        "intruder",
+        diameter,
+        diameter.is_finite() && diameter > 0.0 && diameter < p.length / 2.0,
+        &format!("0 < D < L/2 = {:.3e} m", p.length / 2.0),
+    )?;
+    let top = grains.iter().map(|(x, r)| x.y + r).fold(0.0, f64::max);
+    let centre = crate::Vec3::new(0.25 * p.length, 0.5 * top, 0.5 * p.width);
+    let motion = Motion { velocity: crate::Vec3::new(0.02, 0.0, 0.0), ramp: 0.0, start: 0.0 };
+    let mut body = Body::new(Shape::Cylinder { radius: 0.5 * diameter }, centre, motion, p.wall_friction);
+    body.material = Some(0);
+    Ok(body)
 }
