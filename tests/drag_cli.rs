@@ -126,6 +126,16 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
     // fitted, its rms is the rms of F* − A μ_w/(B + μ_g) over the rows of sweep.csv.
     assert_eq!(fit["with_gaussian"]["fitted"], false);
     let without = &fit["without_gaussian"];
+    // What the app reads of a shipped sweep: the four points, and the law fit.json gives.
+    let points = grainlab::analysis::drag::read_sweep_points(&csv(&whole));
+    assert_eq!(points.len(), 4);
+    let law = grainlab::analysis::drag::read_law_csv(&std::fs::read_to_string(whole.join("fit.csv")).unwrap());
+    assert_eq!(law.is_some(), without["fitted"] != false, "fit.csv has a law exactly when fit.json does");
+    if let Some((p, gaussian)) = law {
+        assert!(!gaussian);
+        assert_eq!(p[0], without["params"]["A"]["value"].as_f64().unwrap());
+        assert_eq!(p[1], without["params"]["B"]["value"].as_f64().unwrap());
+    }
     if without["fitted"] == false {
         assert!(without["why"].as_str().unwrap().contains("does not determine"), "{without}");
         return;

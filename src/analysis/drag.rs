@@ -233,6 +233,17 @@ pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<L
             }
         }
     }
+    // When F* does not fall with μ_g, the fit runs off along A/B fixed, B → ∞: once B is a
+    // thousand times the largest μ_g, 1/(B + μ_g) is flat to 0.1 % over the sweep and A and B
+    // are not determined apart, only A/B. Say so rather than give numbers that mean nothing.
+    let mu_g_max = points.iter().map(|q| q.mu_g.abs()).fold(0.0, Real::max);
+    if p[1].abs() > 1e3 * mu_g_max.max(1e-3) {
+        return Err(Error::Scene(format!(
+            "the sweep does not determine A and B apart (B = {:.3e}, |B| ≫ μ_g: F* does not fall with μ_g as A μ_w/(B + μ_g) needs; A/B = {:.4})",
+            p[1],
+            p[0] / p[1]
+        )));
+    }
     let (jtj, _) = normal(&p);
     let dof = points.len() - m;
     // With measured errors as weights the covariance is (JᵀJ)⁻¹ scaled by the reduced χ² (so the
@@ -253,17 +264,6 @@ pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<L
             )));
         }
     }
-    // When F* does not fall with μ_g, the fit runs off along A/B fixed, B → ∞: once B is a
-    // thousand times the largest μ_g, 1/(B + μ_g) is flat to 0.1 % over the sweep and A and B
-    // are not determined apart, only A/B. Say so rather than give numbers that mean nothing.
-    let mu_g_max = points.iter().map(|q| q.mu_g.abs()).fold(0.0, Real::max);
-    if p[1].abs() > 1e3 * mu_g_max.max(1e-3) {
-        return Err(Error::Scene(format!(
-            "the sweep does not determine A and B apart (B = {:.3e} ≫ μ_g: F* does not fall with μ_g as A μ_w/(B + μ_g) needs; A/B = {:.4})",
-            p[1],
-            p[0] / p[1]
-        )));
-    }
     let rms = (points.iter().map(|q| (q.f_star - law(&p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum::<Real>() / points.len() as Real).sqrt();
     Ok(LawFit { params: p, errors, gaussian, chi2: current, rms, dof })
 }
@@ -272,6 +272,45 @@ pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<L
 /// (the 95 % point of F(3, dof) for dof from 10 down to 4), the data support the term.
 pub fn gaussian_f_statistic(without: &LawFit, with: &LawFit) -> Real {
     ((without.chi2 - with.chi2) / 3.0) / (with.chi2 / with.dof as Real)
+}
+
+/// The points of a sweep's `sweep.csv` (its `mu_w`, `mu_g`, `F_star` and `F_star_err` columns;
+/// rows without an F* are left out).
+pub fn read_sweep_points(csv: &str) -> Vec<SweepPoint> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(w), Some(g), Some(f), e) = (col("mu_w"), col("mu_g"), col("F_star"), col("F_star_err")) else { return Vec::new() };
+    lines
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            let num = |k: usize| c.get(k).and_then(|x| x.parse::<Real>().ok());
+            Some(SweepPoint { mu_w: num(w)?, mu_g: num(g)?, f_star: num(f)?, f_star_err: e.and_then(num).unwrap_or(Real::NAN) })
+        })
+        .collect()
+}
+
+/// The law of a sweep's `fit.csv`: the parameters A…E of the full law if it was fitted, else of
+/// the law without its Gaussian term (C = D = E = 0), with whether the Gaussian is in; `None`
+/// when neither was determined.
+pub fn read_law_csv(csv: &str) -> Option<([Real; 5], bool)> {
+    for (model, k) in [("with_gaussian", 5), ("without_gaussian", 2)] {
+        let mut p = [0.0; 5];
+        let mut found = 0;
+        for l in csv.lines().skip(1) {
+            let c: Vec<&str> = l.split(',').collect();
+            if c.len() >= 3 && c[0] == model {
+                if let (Some(i), Ok(v)) = (["A", "B", "C", "D", "E"].iter().position(|n| *n == c[1]), c[2].parse::<Real>()) {
+                    p[i] = v;
+                    found += 1;
+                }
+            }
+        }
+        if found == k {
+            return Some((p, k == 5));
+        }
+    }
+    None
 }
 
 #[cfg(test)]

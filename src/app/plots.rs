@@ -4,6 +4,7 @@
 use super::GrainApp;
 use super::impact_demo::ImpactDemo;
 use crate::Real;
+use crate::analysis::drag::{SweepPoint, law, read_law_csv, read_sweep_points};
 use crate::analysis::janssen;
 use crate::scene::drag::{Drag, DragPhase};
 use eframe::egui;
@@ -17,7 +18,9 @@ impl GrainApp {
         }
         if let Some(d) = &self.drag {
             if d.phase() != DragPhase::Bed {
-                Self::drag_plot(d, ui);
+                let h = ui.available_height();
+                ui.allocate_ui(egui::vec2(ui.available_width(), 0.55 * h), |ui| Self::drag_plot(d, ui));
+                Self::shipped_sweep_plot(d, ui);
                 return;
             }
         }
@@ -108,6 +111,54 @@ impl GrainApp {
             });
     }
 
+    /// The shipped sweep's fitted F*(μ_w), one curve per μ_g, its points, and the live run's
+    /// F* at its μ_w: where the student's run lands on the course's law.
+    fn shipped_sweep_plot(d: &Drag, ui: &mut egui::Ui) {
+        let sweep = shipped_sweep();
+        let mut mu_g: Vec<Real> = sweep.points.iter().map(|p| p.mu_g).collect();
+        mu_g.sort_by(Real::total_cmp);
+        mu_g.dedup();
+        let w_max = sweep.points.iter().map(|p| p.mu_w).fold(1.0, Real::max);
+        let live = d.measurement_so_far().and_then(|m| Some((d.params.bed.wall_friction, d.f_star_of(&m)?, m)));
+        ui.label(format!("F* of the shipped sweep ({}) and of this run:", sweep.what));
+        Plot::new("sweep-fstar")
+            .legend(Legend::default().position(egui_plot::Corner::LeftTop))
+            .include_x(0.0)
+            .include_y(0.0)
+            .x_axis_label("wall friction μ_w")
+            .y_axis_label("F* = F/(σ0 D W)")
+            .height(ui.available_height())
+            .show(ui, |plot| {
+                for &g in &mu_g {
+                    let name = format!("μ_g = {g}");
+                    if let Some((p, gaussian)) = sweep.law {
+                        let curve: PlotPoints = (0..=60)
+                            .map(|k| {
+                                let w = w_max * k as Real / 60.0;
+                                [w, law(&p, w, g, gaussian)]
+                            })
+                            .collect();
+                        plot.line(Line::new(name.clone(), curve));
+                    }
+                    let pts: PlotPoints = sweep.points.iter().filter(|p| p.mu_g == g).map(|p| [p.mu_w, p.f_star]).collect();
+                    plot.points(Points::new(name, pts).radius(3.5));
+                }
+                if let Some((w, f, m)) = live {
+                    let err = f * m.drag_stderr / m.drag;
+                    let name = format!("this run: F* = {f:.2} ± {err:.2} (μ_g = {})", d.params.bed.material.friction);
+                    plot.line(
+                        Line::new(name.clone(), PlotPoints::new(vec![[w, f - err], [w, f + err]])).color(egui::Color32::WHITE).width(2.0),
+                    );
+                    plot.points(
+                        Points::new(name, PlotPoints::new(vec![[w, f]]))
+                            .radius(6.0)
+                            .color(egui::Color32::WHITE)
+                            .shape(egui_plot::MarkerShape::Diamond),
+                    );
+                }
+            });
+    }
+
     /// Force against overlap of the current (or last) contact over Hertz's elastic curve.
     fn impact_plot(d: &ImpactDemo, ui: &mut egui::Ui) {
         let trace = d.shown_trace();
@@ -131,4 +182,21 @@ impl GrainApp {
                 ));
             });
     }
+}
+
+/// The sweep that ships with the app (`data/sweeps/drag-default/`, made by the command in its
+/// README): its points and fitted law.
+struct ShippedSweep {
+    points: Vec<SweepPoint>,
+    law: Option<([Real; 5], bool)>,
+    what: &'static str,
+}
+
+fn shipped_sweep() -> &'static ShippedSweep {
+    static S: std::sync::OnceLock<ShippedSweep> = std::sync::OnceLock::new();
+    S.get_or_init(|| ShippedSweep {
+        points: read_sweep_points(include_str!("../../data/sweeps/drag-default/sweep.csv")),
+        law: read_law_csv(include_str!("../../data/sweeps/drag-default/fit.csv")),
+        what: "default drag, 3,000 grains, E = 1e7 Pa",
+    })
 }

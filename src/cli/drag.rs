@@ -118,7 +118,9 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
     root.fill(&WHITE).map_err(err)?;
     let dir = p.speed.signum();
     let pts: Vec<(Real, Real, Real)> = drag.samples.iter().map(|s| ((s.x - p.start).abs() * 1e3, -s.force.x * dir, s.force.y)).collect();
-    let f_max = pts.iter().map(|q| q.1.abs().max(q.2.abs())).fold(1e-12, Real::max) * 1.1;
+    // From the lowest value (or 0) to the highest: the drag and mostly the lift are positive.
+    let f_max = pts.iter().map(|q| q.1.max(q.2)).fold(1e-12, Real::max) * 1.1;
+    let f_min = pts.iter().map(|q| q.1.min(q.2)).fold(0.0, Real::min) * 1.1;
     let travel_max = p.distance * 1e3;
     let m = &r.measurement;
     let (a, b) = (m.window.0 * 1e3, m.window.1 * 1e3);
@@ -133,7 +135,7 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..travel_max, -f_max..f_max)
+        .build_cartesian_2d(0.0..travel_max, f_min..f_max)
         .map_err(err)?;
     chart
         .configure_mesh()
@@ -142,7 +144,7 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(err)?;
-    chart.draw_series(std::iter::once(Rectangle::new([(a, -f_max), (b, f_max)], RGBColor(230, 240, 255).filled()))).map_err(err)?;
+    chart.draw_series(std::iter::once(Rectangle::new([(a, f_min), (b, f_max)], RGBColor(230, 240, 255).filled()))).map_err(err)?;
     chart
         .draw_series(LineSeries::new(pts.iter().map(|q| (q.0, q.1)), BLUE.stroke_width(1)))
         .map_err(err)?

@@ -274,8 +274,10 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
     let (with, without) = if intruder_as_walls { fit_both(&points) } else { (Err(MU_I_WHY.into()), Err(MU_I_WHY.into())) };
     let fit_json = fit_json(&with, &without, points.len());
     std::fs::write(out.join("fit.json"), serde_json::to_string_pretty(&fit_json).unwrap()).map_err(io)?;
-    let fit = with.ok();
-    sweep_png(&out.join("sweep.png"), &rows, fit.as_ref())?;
+    std::fs::write(out.join("fit.csv"), fit_csv(&with, &without)).map_err(io)?;
+    // The surface drawn: the full law if fitted, else the law without its Gaussian term.
+    let fit = with.as_ref().ok().or(without.as_ref().ok());
+    sweep_png(&out.join("sweep.png"), &rows, fit)?;
     println!("{}", serde_json::to_string(&fit_json).unwrap());
     Ok(())
 }
@@ -321,6 +323,21 @@ fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::R
         "gaussian_supported": f.map(|f| f > 4.0),
         "note": "gaussian_supported: the F statistic of the three added parameters exceeds 4 (about the 95 % point of F(3, dof) for dof of 10 or more; larger for fewer points)",
     })
+}
+
+/// The fitted parameters as CSV (`model,parameter,value,stderr`; `model` is `with_gaussian` or
+/// `without_gaussian`; a model the sweep does not determine has no rows), for spreadsheets and
+/// for the app, which draws the shipped sweep's law ([`crate::analysis::drag::read_law_csv`]).
+fn fit_csv(with: &std::result::Result<LawFit, String>, without: &std::result::Result<LawFit, String>) -> String {
+    let mut csv = String::from("model,parameter,value,stderr\n");
+    for (model, fit, k) in [("with_gaussian", with, 5), ("without_gaussian", without, 2)] {
+        if let Ok(f) = fit {
+            for (i, name) in ["A", "B", "C", "D", "E"].iter().enumerate().take(k) {
+                csv.push_str(&format!("{model},{name},{:e},{:e}\n", f.params[i], f.errors[i]));
+            }
+        }
+    }
+    csv
 }
 
 fn err<E: std::fmt::Display>(e: E) -> Error {

@@ -1,0 +1,193 @@
+//! The drag scene's parameters: its own keys (the intruder, its motion, the sampling) beside
+//! the bed's (every silo key), their defaults and checks.
+
+use super::super::params::{KeySpec, Kind, SceneParams, Slider, Value, real_key};
+use super::super::silo::SiloParams;
+use crate::error::{Error, Result, check};
+use crate::math::Real;
+use crate::sim::body::Shape;
+
+/// The intruder's shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum IntruderShape {
+    /// A horizontal cylinder of diameter D whose axis runs along z across the whole width W.
+    Cylinder,
+    /// A sphere of diameter D.
+    Sphere,
+}
+
+/// Parameters of the drag scene. Defaults: a bed of 3,000 grains (r = 1 mm) in a 60 × 10 mm box,
+/// a cylinder of D = 6 mm at 15 mm below the free surface, dragged 30 mm at 0.02 m/s.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DragParams {
+    /// The bed: the silo's parameters (grains, box, pour, mobilisation, profile). Default: the
+    /// silo's, with `count` = 3000, `length` = 0.06 m, `width` = 0.01 m.
+    pub bed: SiloParams,
+    /// The intruder's shape. Default: cylinder.
+    pub shape: IntruderShape,
+    /// Its diameter D (m). Default: `6e-3`.
+    pub diameter: Real,
+    /// The depth of its centre below the bed's free surface (m). Default: `0.015`.
+    pub depth: Real,
+    /// The x of its centre at the start (m). Default: `0.012` (2 D from the wall at x = 0).
+    pub start: Real,
+    /// Its speed along +x (m/s; negative drags towards x = 0). Default: `0.02`.
+    pub speed: Real,
+    /// Its friction μ_i; `None` (default) takes the wall friction μ_w.
+    pub friction: Option<Real>,
+    /// How far it is dragged (m). Default: `0.03` (5 D).
+    pub distance: Real,
+    /// Steps between force samples. Default: `10`.
+    pub sample_every: u64,
+}
+
+impl Default for DragParams {
+    fn default() -> Self {
+        DragParams {
+            bed: SiloParams { count: 3000, length: 0.06, width: 0.01, ..SiloParams::default() },
+            shape: IntruderShape::Cylinder,
+            diameter: 6e-3,
+            depth: 0.015,
+            start: 0.012,
+            speed: 0.02,
+            friction: None,
+            distance: 0.03,
+            sample_every: 10,
+        }
+    }
+}
+
+/// The drag's own keys (the bed takes every silo key besides).
+fn keys() -> Vec<KeySpec<DragParams>> {
+    vec![
+        KeySpec {
+            name: "intruder_shape",
+            unit: "text",
+            doc: "a horizontal cylinder across the width W, or a sphere",
+            kind: Kind::Choice(&["cylinder", "sphere"]),
+            slider: None,
+            get: |p| Some(Value::Choice(p.shape as usize)),
+            set: |p, v| p.shape = if v.choice() == 0 { IntruderShape::Cylinder } else { IntruderShape::Sphere },
+        },
+        real_key!("intruder_diameter", "m", Kind::positive(), "the intruder's diameter D", diameter),
+        real_key!("intruder_depth", "m", Kind::positive(), "depth of its centre below the bed's free surface", depth),
+        real_key!("intruder_start", "m", Kind::positive(), "x of its centre at the start", start),
+        real_key!(
+            "intruder_speed",
+            "m/s",
+            Kind::Real { min: Real::NEG_INFINITY, max: Real::INFINITY, min_open: true, max_open: true },
+            "its speed along x (negative: towards x = 0; not 0)",
+            speed,
+            slider: Slider { min: 0.005, max: 0.08, log: true }
+        ),
+        KeySpec {
+            name: "intruder_friction",
+            unit: "",
+            doc: "its friction μ_i (default: the wall friction μ_w)",
+            kind: Kind::non_negative(),
+            slider: Some(Slider { min: 0.0, max: 1.0, log: false }),
+            get: |p| p.friction.map(Value::Real),
+            set: |p, v| p.friction = Some(v.real()),
+        },
+        real_key!("drag_distance", "m", Kind::positive(), "how far it is dragged", distance),
+        crate::count_key!("sample_every", Kind::count(1, 1_000_000), "steps between force samples", sample_every),
+    ]
+}
+
+impl SceneParams for DragParams {
+    const SCENE: &'static str = "drag";
+    fn keys() -> &'static [KeySpec<DragParams>] {
+        static KEYS: std::sync::LazyLock<Vec<KeySpec<DragParams>>> = std::sync::LazyLock::new(keys);
+        &KEYS
+    }
+    fn defaults() -> DragParams {
+        DragParams::default()
+    }
+    /// A drag key, or else a key of the bed (every silo key).
+    fn set(&mut self, key: &str, value: &str) -> Result<()> {
+        let Some(k) = Self::key(key) else {
+            return self.bed.set(key, value).map_err(|e| match e {
+                Error::UnknownKey { key, mut valid } => {
+                    valid.extend(Self::keys().iter().map(|k| k.name.to_string()));
+                    Error::UnknownKey { key, valid }
+                }
+                e => e,
+            });
+        };
+        let v = k.kind.parse(value).map_err(|()| Error::InvalidParameter {
+            name: key.to_string(),
+            value: value.to_string(),
+            valid: k.kind.describe(k.unit),
+        })?;
+        (k.set)(self, v);
+        Ok(())
+    }
+}
+
+impl DragParams {
+    /// The app's drag: soft grains (E = 1e6 Pa, dt = 2e-5 s, as the app's silo), 1,200 of them in
+    /// a 40 × 8 mm box, a 6 mm rod 12 mm deep dragged 20 mm at 0.04 m/s: it pours, settles and
+    /// drags in well under a minute of a browser's time.
+    pub fn demo() -> DragParams {
+        let mut bed = SiloParams::demo();
+        (bed.count, bed.length, bed.width, bed.samples) = (1200, 0.04, 0.008, 4);
+        DragParams { bed, depth: 0.012, start: 0.01, speed: 0.04, distance: 0.02, ..DragParams::default() }
+    }
+
+    /// The intruder's friction μ_i.
+    pub fn intruder_friction(&self) -> Real {
+        self.friction.unwrap_or(self.bed.wall_friction)
+    }
+
+    /// The intruder's frontal area (m²): D W for the cylinder across the width, π D²/4 for the
+    /// sphere.
+    pub fn frontal_area(&self) -> Real {
+        match self.shape {
+            IntruderShape::Cylinder => self.diameter * self.bed.width,
+            IntruderShape::Sphere => std::f64::consts::PI * self.diameter * self.diameter / 4.0,
+        }
+    }
+
+    /// The x where the drag ends (m).
+    pub fn end(&self) -> Real {
+        self.start + self.distance * self.speed.signum()
+    }
+
+    /// Checks every parameter against its range, and those that depend on the box.
+    pub fn check(&self) -> Result<()> {
+        self.bed.check()?;
+        self.check_keys()?;
+        let (d, l, w) = (self.diameter, self.bed.length, self.bed.width);
+        let r = self.bed.radius;
+        check("intruder_speed", self.speed, self.speed != 0.0, "≠ 0 m/s")?;
+        check("intruder_diameter", d, d >= 2.0 * r, &format!("≥ the grain diameter {:.3e} m", 2.0 * r))?;
+        if self.shape == IntruderShape::Sphere {
+            check("intruder_diameter", d, d < w, &format!("< the box width W = {w:.3e} m"))?;
+        }
+        let margin = 0.5 * d + 2.0 * r;
+        check(
+            "intruder_start",
+            self.start,
+            self.start >= margin && self.start <= l - margin,
+            &format!("{margin:.3e} ≤ x ≤ {:.3e} m (a grain diameter clear of the walls)", l - margin),
+        )?;
+        let end = self.end();
+        check(
+            "drag_distance",
+            self.distance,
+            end >= margin && end <= l - margin,
+            &format!("ending {margin:.3e} m or more from the walls (it ends at x = {end:.3e} m in a box {l:.3e} m long)"),
+        )?;
+        check("intruder_depth", self.depth, self.depth >= 0.5 * d + 2.0 * r, &format!("≥ D/2 + d = {:.3e} m (buried)", 0.5 * d + 2.0 * r))?;
+        Ok(())
+    }
+
+    pub(super) fn body_shape(&self) -> Shape {
+        let radius = 0.5 * self.diameter;
+        match self.shape {
+            IntruderShape::Cylinder => Shape::Cylinder { radius },
+            IntruderShape::Sphere => Shape::Sphere { radius },
+        }
+    }
+}
