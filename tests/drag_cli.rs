@@ -118,6 +118,23 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
     assert_eq!(csv(&whole), csv(&broken), "resumed sweep.csv equals the unbroken one");
     assert_eq!(csv(&whole).lines().count(), 5, "a header and four points");
     assert!(whole.join("sweep.png").is_file());
+    // --collect merges points run elsewhere: the two halves of the grid, from their folders,
+    // give the same sweep.csv.
+    let merged = scratch("merged");
+    let names = finished_points(&whole);
+    let (a, b) = (scratch("half-a"), scratch("half-b"));
+    for (half, points) in [(&a, &names[..2]), (&b, &names[2..])] {
+        std::fs::create_dir_all(half).unwrap();
+        for p in points {
+            let to = half.join(p.file_name().unwrap());
+            std::fs::create_dir_all(&to).unwrap();
+            std::fs::copy(p.join("summary.json"), to.join("summary.json")).unwrap();
+        }
+    }
+    let o = Command::new(exe).args(["sweep", "drag", "--out"]).arg(&merged).arg("--collect").arg(&a).arg(&b).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(csv(&merged), csv(&whole), "collected sweep.csv equals the sweep's own");
+    let _ = (std::fs::remove_dir_all(&a), std::fs::remove_dir_all(&b), std::fs::remove_dir_all(&merged));
     let fit: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(whole.join("fit.json")).unwrap()).unwrap();
     let _ = std::fs::remove_dir_all(&broken);
     eprintln!("{} points finished before the stop; fit.json: {fit}", before.len());
@@ -158,4 +175,25 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / 4.0).sqrt();
     let fitted = without["rms"].as_f64().unwrap();
     assert!((rms - fitted).abs() <= 1e-6 * fitted.max(1e-12), "rms {rms} vs fit.json {fitted}");
+}
+
+/// `--emit-commands` prints one `grainlab run drag` line per point, with the shared keys, the
+/// point's frictions and its folder, and runs nothing.
+#[test]
+fn sweep_emits_one_command_per_point() {
+    let out = scratch("emit");
+    let mut args = sweep_args(&out);
+    args.push("--emit-commands".into());
+    let o = Command::new(env!("CARGO_BIN_EXE_grainlab")).args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 4, "{text}");
+    for (line, (w, g)) in lines.iter().zip([("0.2", "0.2"), ("0.2", "0.6"), ("0.6", "0.2"), ("0.6", "0.6")]) {
+        assert!(line.starts_with("grainlab run drag "), "{line}");
+        assert!(line.contains("--set count=400") && line.contains("--set intruder_speed=0.05"), "{line}");
+        assert!(line.contains(&format!("--set wall_friction={w} --set friction={g}")), "{line}");
+        assert!(line.contains(&format!("points/mu_w={w}_mu_g={g}")), "{line}");
+    }
+    assert!(!out.join("points").exists(), "nothing ran");
 }

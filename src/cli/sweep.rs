@@ -353,7 +353,11 @@ fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
     let mut mu_g: Vec<Real> = rows.iter().map(|v| num(v, "mu_g")).collect();
     mu_g.sort_by(Real::total_cmp);
     mu_g.dedup();
-    let mu_w_max = rows.iter().map(|v| num(v, "mu_w")).fold(0.0, Real::max).max(0.1) * 1.1;
+    // Against μ_w; against μ_i when only the intruder's friction varies (an `--mu-i` sweep).
+    let varies = |key: &str| rows.iter().any(|v| num(v, key) != num(rows[0], key));
+    let (x_key, x_name, x_desc) =
+        if !varies("mu_w") && varies("mu_i") { ("mu_i", "μ_i", "intruder friction μ_i") } else { ("mu_w", "μ_w", "wall friction μ_w") };
+    let x_max = rows.iter().map(|v| num(v, x_key)).fold(0.0, Real::max).max(0.1) * 1.1;
     let colour = |k: usize| Palette99::pick(k).to_rgba();
     for (panel, key, err_key, label) in
         [(&left, "F_star", "F_star_err", "F* = F/(σ0 D W)"), (&right, "drag_force", "drag_force_stderr", "drag F (N)")]
@@ -361,19 +365,19 @@ fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
         let y_max =
             rows.iter().map(|v| num(v, key) + num(v, err_key).max(0.0)).filter(|x| x.is_finite()).fold(0.0, Real::max).max(1e-12) * 1.15;
         let mut chart = ChartBuilder::on(panel)
-            .caption(format!("{label} against μ_w, one curve per μ_g"), ("sans-serif", 18))
+            .caption(format!("{label} against {x_name}, one curve per μ_g"), ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(65)
-            .build_cartesian_2d(0.0..mu_w_max, 0.0..y_max)
+            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
             .map_err(err)?;
-        chart.configure_mesh().x_desc("wall friction μ_w").y_desc(label).label_style(("sans-serif", 14)).draw().map_err(err)?;
+        chart.configure_mesh().x_desc(x_desc).y_desc(label).label_style(("sans-serif", 14)).draw().map_err(err)?;
         for (k, &g) in mu_g.iter().enumerate() {
             let c = colour(k);
             let mut pts: Vec<(Real, Real, Real)> = rows
                 .iter()
                 .filter(|v| num(v, "mu_g") == g)
-                .map(|v| (num(v, "mu_w"), num(v, key), num(v, err_key)))
+                .map(|v| (num(v, x_key), num(v, key), num(v, err_key)))
                 .filter(|p| p.1.is_finite())
                 .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -383,11 +387,11 @@ fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
                 .label(format!("μ_g = {g}"))
                 .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
             chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
-            if key == "F_star" {
+            if key == "F_star" && x_key == "mu_w" && fit.is_some() {
                 if let Some(f) = fit {
                     let curve: Vec<(Real, Real)> = (0..=100)
                         .map(|i| {
-                            let w = mu_w_max * i as Real / 100.0;
+                            let w = x_max * i as Real / 100.0;
                             (w, law(&f.params, w, g, true))
                         })
                         .collect();

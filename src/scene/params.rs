@@ -316,6 +316,18 @@ pub fn material_keys<P: HasMaterial>(youngs_slider: Slider) -> Vec<KeySpec<P>> {
     ]
 }
 
+/// Sets the key `k` of `p` from its text `value`: a value out of range is an error that names
+/// the key, the value and the valid range.
+pub fn set_from_text<P>(p: &mut P, k: &KeySpec<P>, value: &str) -> Result<()> {
+    let v = k.kind.parse(value).map_err(|()| Error::InvalidParameter {
+        name: k.name.to_string(),
+        value: value.to_string(),
+        valid: k.kind.describe(k.unit),
+    })?;
+    (k.set)(p, v);
+    Ok(())
+}
+
 /// A scene's parameters, settable by key through its table.
 pub trait SceneParams: Sized + 'static {
     /// The scene's name on the command line.
@@ -334,13 +346,7 @@ pub trait SceneParams: Sized + 'static {
     /// names the key, the value and the valid range.
     fn set(&mut self, key: &str, value: &str) -> Result<()> {
         let k = Self::key(key).ok_or_else(|| Self::unknown(key))?;
-        let v = k.kind.parse(value).map_err(|()| Error::InvalidParameter {
-            name: key.to_string(),
-            value: value.to_string(),
-            valid: k.kind.describe(k.unit),
-        })?;
-        (k.set)(self, v);
-        Ok(())
+        set_from_text(self, k, value)
     }
 
     /// Sets several `key=value` pairs in order.

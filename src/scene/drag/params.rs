@@ -115,13 +115,7 @@ impl SceneParams for DragParams {
                 e => e,
             });
         };
-        let v = k.kind.parse(value).map_err(|()| Error::InvalidParameter {
-            name: key.to_string(),
-            value: value.to_string(),
-            valid: k.kind.describe(k.unit),
-        })?;
-        (k.set)(self, v);
-        Ok(())
+        super::super::params::set_from_text(self, k, value)
     }
 }
 
