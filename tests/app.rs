@@ -4,7 +4,7 @@
 #![cfg(feature = "app")]
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use grainlab::app::{GrainApp, SceneKind};
 
 /// The slider with this label (its number box carries the same label).
@@ -140,4 +140,131 @@ fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
     assert!(w.walls().iter().all(|wall| wall.friction == 0.3), "μ_w on the walls");
     assert!(h.state().error().is_none(), "{:?}", h.state().error());
     h.get_by_label("running mean from 1 D of travel");
+}
+
+/// A link opens the app with its values: the panel's sliders show them and the world runs with
+/// them; the link the app writes back opens the same state.
+#[test]
+fn link_opens_with_its_values_and_the_app_writes_it_back() {
+    let mut h = harness();
+    let messages = h.state_mut().apply_link("?scene=silo&mu_g=0.3&mu_w=0.8&count=2000&K=0.6&theme=projector");
+    assert!(messages.is_empty(), "{messages:?}");
+    h.step();
+    h.step();
+    let value = |h: &Harness<'_, GrainApp>, label: &str| slider(h, label).accesskit_node().numeric_value().expect("a slider has a value");
+    assert_eq!(value(&h, "μ_g grains"), 0.3);
+    assert_eq!(value(&h, "μ_w walls"), 0.8);
+    assert_eq!(value(&h, "count"), 2000.0);
+    assert_eq!(value(&h, "K (theory curve)"), 0.6);
+    let app = h.state();
+    assert_eq!(app.theme, grainlab::app::Theme::Projector);
+    assert_eq!(h.ctx.theme(), egui::Theme::Light, "projector mode is egui's light theme");
+    let w = &app.silo().unwrap().world;
+    assert!(w.walls().iter().all(|wall| wall.friction == 0.8) && w.pair_params(0, 0).friction == 0.3);
+    assert_eq!(app.params().count, 2000);
+    let link = app.link();
+    for part in ["scene=silo", "mu_g=0.3", "mu_w=0.8", "count=2000", "K=0.6", "theme=projector"] {
+        assert!(link.split('&').any(|p| p == part), "{part} missing from {link}");
+    }
+    // The written link opens the same state in a fresh app.
+    let mut again = GrainApp::headless();
+    assert!(again.apply_link(&link).is_empty());
+    assert_eq!(again.link(), link);
+    assert_eq!(again.params(), app.params());
+}
+
+/// Unknown keys and values out of range give a message naming the key and the valid range; that
+/// key keeps its default and the others apply.
+#[test]
+fn a_bad_link_value_keeps_that_keys_default_only() {
+    let mut app = GrainApp::headless();
+    let start = app.params().clone();
+    let m = app.apply_link("scene=silo&mu_g=abc&mu_w=0.7&count=99999&colour=red&K=9&friction=-1&theme=neon");
+    let has = |key: &str, range: &str| m.iter().any(|s| s.contains(key) && s.contains(range));
+    assert!(has("friction", "≥ 0"), "{m:?}");
+    assert!(has("count", "5000"), "{m:?}");
+    assert!(has("colour", "known keys"), "{m:?}");
+    assert!(has("K", "0.2 to 1.5"), "{m:?}");
+    assert!(has("theme", "standard, projector"), "{m:?}");
+    assert_eq!(m.len(), 6, "one message per bad value: {m:?}");
+    assert_eq!(app.params().material.friction, start.material.friction, "μ_g keeps its default");
+    assert_eq!(app.params().count, start.count);
+    assert_eq!(app.params().wall_friction, 0.7, "the good value applies");
+    assert_eq!(app.k_theory, GrainApp::DEFAULT_K);
+    assert_eq!(app.link_messages(), &m[..], "the panel shows them");
+    // An unknown scene falls back to the silo.
+    let m = app.apply_link("scene=volcano");
+    assert_eq!(app.kind(), SceneKind::Silo);
+    assert!(m[0].contains("volcano") && m[0].contains("silo-loaded"), "{m:?}");
+}
+
+/// Each preset is a link the app takes without a message, and sets what its name says.
+#[test]
+fn presets_set_the_course_cases() {
+    let mut h = harness();
+    for p in grainlab::app::PRESETS {
+        h.get_by_label(p.name).click();
+        h.step();
+        assert!(h.state().link_messages().is_empty(), "{}: {:?}", p.name, h.state().link_messages());
+        assert!(h.state().error().is_none(), "{}: {:?}", p.name, h.state().error());
+        let app = h.state();
+        match p.name {
+            "frictionless walls" => assert!(app.silo().unwrap().world.walls().iter().all(|w| w.friction == 0.0)),
+            "very rough grains" => assert_eq!(app.silo().unwrap().world.pair_params(0, 0).friction, 1.0),
+            "heavy lid" => {
+                assert_eq!(app.kind(), SceneKind::LoadedSilo);
+                let p = app.params();
+                assert_eq!(p.top_pressure, p.loaded_pressure(), "Q0 = 2 σ0 of the estimate");
+            }
+            "rod dragged" => assert_eq!(app.kind(), SceneKind::Drag),
+            _ => assert_eq!(app.link(), "scene=silo", "Janssen's silo is the start state"),
+        }
+    }
+}
+
+/// Keys: space pauses and plays, s steps once, r resets, h opens the help overlay.
+#[test]
+fn keys_play_step_reset_and_help() {
+    let mut h = harness();
+    let time = |h: &Harness<'_, GrainApp>| h.state().world().unwrap().time();
+    let steps = |h: &Harness<'_, GrainApp>| h.state().world().unwrap().steps();
+    h.key_press(egui::Key::Space);
+    h.step();
+    let paused = steps(&h);
+    h.step();
+    h.step();
+    assert_eq!(steps(&h), paused, "space pauses");
+    h.key_press(egui::Key::S);
+    h.step();
+    assert_eq!(steps(&h), paused + 1, "s steps once");
+    h.key_press(egui::Key::Space);
+    h.step();
+    h.step();
+    assert!(steps(&h) > paused + 1, "space plays again");
+    assert!(time(&h) > 0.0);
+    h.key_press(egui::Key::R);
+    h.step();
+    assert!(time(&h) < 0.05, "r resets: {} s", time(&h));
+    assert!(h.query_by_label("Keys").is_none());
+    h.key_press(egui::Key::H);
+    h.step();
+    h.get_by_label("Keys");
+    h.get_by_label_contains("one step");
+    h.key_press(egui::Key::H);
+    h.step();
+    assert!(h.query_by_label("Keys").is_none(), "h closes the help");
+}
+
+/// The copy-link button puts the state's link on the clipboard.
+#[test]
+fn copy_link_copies_the_state() {
+    let mut h = harness();
+    slider(&h, "μ_w walls").set_value_accesskit(0.25);
+    h.step();
+    h.get_by_label("copy link").click();
+    h.step();
+    let copied = h.state().copied_link().expect("copied").to_string();
+    assert!(copied.ends_with("?scene=silo&mu_w=0.25"), "{copied}");
+    let copied_out = h.output().platform_output.commands.iter().any(|c| matches!(c, egui::OutputCommand::CopyText(t) if *t == copied));
+    assert!(copied_out, "egui was asked to copy it: {:?}", h.output().platform_output.commands);
 }

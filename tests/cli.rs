@@ -90,3 +90,72 @@ fn readme_lists_every_scene_key_as_the_table_does() {
         assert_eq!(readme[start..end].trim_end(), out.trim_end(), "the README's {scene} keys differ from `grainlab keys {scene}`");
     }
 }
+
+/// The columns of a CSV file by name.
+fn csv_columns(path: &std::path::Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols: std::collections::HashMap<String, Vec<f64>> = names.iter().map(|n| (n.clone(), Vec::new())).collect();
+    for l in lines {
+        for (n, v) in names.iter().zip(l.split(',')) {
+            cols.get_mut(n).unwrap().push(v.parse().unwrap_or(f64::NAN));
+        }
+    }
+    cols
+}
+
+/// A column too short to fit Janssen's curve (300 grains, one slab below the surface) still
+/// writes its summary, profile, stress field and plots; the fit is null with its reason. The
+/// profile's principal stresses are those of its tensor (σ1 ≥ σ2 ≥ σ3, their sum the trace, to
+/// the CSV's six digits), and each row of the stress field's cells averages to its slab (the
+/// same contacts shared by branch length, counted by two independent partitions).
+#[test]
+fn a_short_column_writes_everything_and_its_stresses_agree() {
+    let out = scratch("short");
+    let o = out.to_str().unwrap();
+    let (code, _, err) = grainlab(&["run", "silo", "--set", "count=300", "--out", o]);
+    assert_eq!(code, 0, "{err}");
+    for f in ["summary.json", "profile.csv", "profile.png", "stress-field.csv", "stress-field.png"] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let j = &v["janssen"];
+    assert!(j["y0_fit"].is_null() && j["sigma0_fit"].is_null(), "{j}");
+    let why = j["fit_undetermined"].as_str().expect("a reason");
+    assert!(why.contains("at least 3"), "{why}");
+    let p = csv_columns(&out.join("profile.csv"));
+    let n = p["depth"].len();
+    assert!(n >= 2);
+    for k in 0..n {
+        let (s1, s2, s3) = (p["sigma_1"][k], p["sigma_2"][k], p["sigma_3"][k]);
+        let trace = p["sigma_xx"][k] + p["sigma_yy"][k] + p["sigma_zz"][k];
+        let scale = s1.abs().max(1e-9);
+        assert!(s1 >= s2 && s2 >= s3, "slab {k}: {s1} {s2} {s3}");
+        assert!((s1 + s2 + s3 - trace).abs() < 1e-5 * scale, "slab {k}: Σσ_i {} vs trace {trace}", s1 + s2 + s3);
+        let angle = p["major_angle_deg"][k];
+        assert!((0.0..=90.0).contains(&angle), "{angle}");
+    }
+    assert_eq!(v["principal_stresses"].as_array().unwrap().len(), p["depth"].iter().filter(|d| **d > 0.0).count().min(n));
+    let f = csv_columns(&out.join("stress-field.csv"));
+    let rows: Vec<f64> = {
+        let mut y = f["y"].clone();
+        y.dedup();
+        y
+    };
+    let nx = f["y"].len() / rows.len();
+    assert!(nx >= 4, "cells of about 2 d across a 20 mm box: {nx}");
+    for (iy, _) in rows.iter().enumerate() {
+        // Slabs are listed from the floor up, as the rows.
+        let k = iy;
+        if k >= n {
+            break;
+        }
+        for (cell_col, slab_col) in [("sigma_yy", "sigma_yy"), ("sigma_xx", "sigma_xx"), ("sigma_zz", "sigma_zz")] {
+            let mean = f[cell_col][iy * nx..(iy + 1) * nx].iter().sum::<f64>() / nx as f64;
+            let slab = p[slab_col][k];
+            assert!((mean - slab).abs() < 1e-5 * p["sigma_yy"][0].abs(), "row {iy} {cell_col}: cells {mean} vs slab {slab}");
+        }
+    }
+}

@@ -1,7 +1,9 @@
 //! Read-only views of a world: the stress tensor from contacts, its principal stresses, slab
-//! profiles against depth, wall stresses, and Janssen's theory and fit.
+//! profiles against depth, the stress field on a grid, wall stresses, Janssen's theory and fit,
+//! and the drag on an intruder.
 
 pub mod drag;
+pub mod field;
 pub mod janssen;
 pub mod profile;
 pub mod stress;

@@ -3,7 +3,7 @@
 //! each), the side walls' normal stress and friction mobilised, the packing fraction, and the free
 //! surface; averaged over samples.
 
-use super::stress::{at, for_each_contact, outer, sphere_slab_volume};
+use super::stress::{at, for_each_contact, outer, principal, sphere_slab_volume};
 use crate::math::Real;
 use crate::sim::{BoxWalls, World};
 use glam::DMat3;
@@ -43,7 +43,7 @@ pub fn wall_mobilization(world: &World, walls: &[usize]) -> WallMobilization {
 }
 
 /// One slab of a profile.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Slab {
     /// Bottom and top of the slab (m).
     pub y_lo: Real,
@@ -61,6 +61,22 @@ pub struct Slab {
     pub packing_fraction: Real,
     /// Mean number of grains with their centre in the slab.
     pub grains: Real,
+}
+
+impl Default for Slab {
+    /// An empty slab: every sum zero (glam's `DMat3::default()` is the identity, not zero).
+    fn default() -> Slab {
+        Slab {
+            y_lo: 0.0,
+            y_hi: 0.0,
+            depth: 0.0,
+            sigma: DMat3::ZERO,
+            wall_sigma_rr: 0.0,
+            wall_mobilized: 0.0,
+            packing_fraction: 0.0,
+            grains: 0.0,
+        }
+    }
 }
 
 impl Slab {
@@ -83,6 +99,12 @@ impl Slab {
     /// K = σ_rr/σ_yy in the bulk of the slab.
     pub fn k_local(&self) -> Real {
         self.sigma_rr() / self.sigma_yy()
+    }
+    /// The principal stresses σ1 ≥ σ2 ≥ σ3 (Pa) and the angle of the major direction from the
+    /// vertical (degrees, 0 to 90).
+    pub fn principal(&self) -> ([Real; 3], Real) {
+        let (values, dirs) = principal(&self.sigma);
+        (values, dirs[0].y.abs().min(1.0).acos().to_degrees())
     }
 }
 

@@ -12,6 +12,7 @@
 
 pub mod clock;
 pub mod impact_demo;
+pub mod link;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod native;
 mod panel;
@@ -23,6 +24,7 @@ pub mod view3d;
 pub mod web;
 
 pub use clock::{FrameClock, MAX_BUDGET_MS, SLOW_BUDGET_MS, TARGET_FPS};
+pub use link::{PRESETS, Preset, Theme};
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::{NativeRun, run_native, run_native_with};
 pub use view3d::{Camera, ColorBy};
@@ -75,6 +77,16 @@ pub struct GrainApp {
     drag: Option<Drag>,
     frames: FrameClock,
     view_rect: Option<egui::Rect>,
+    /// The look (set by the panel or the link's `theme`).
+    pub theme: Theme,
+    /// The theme last given to egui (it is set again when `theme` changes).
+    applied_theme: Option<Theme>,
+    /// What the last link could not take (shown in the panel until the next link or preset).
+    link_messages: Vec<String>,
+    /// The help overlay (key h).
+    pub show_help: bool,
+    /// The last text the "copy link" button put on the clipboard.
+    copied: Option<String>,
     #[cfg(not(target_arch = "wasm32"))]
     capture: Option<native::capture::Capture>,
 }
@@ -105,7 +117,7 @@ impl GrainApp {
             silo: None,
             running: true,
             error: None,
-            k_theory: 0.8,
+            k_theory: GrainApp::DEFAULT_K,
             color_by: ColorBy::Speed,
             chains: false,
             camera: Camera { yaw: 0.6, pitch: 0.35, distance: 0.12, target: glam::Vec3::new(0.01, 0.02, 0.01) },
@@ -120,11 +132,39 @@ impl GrainApp {
             drag: None,
             frames: FrameClock::new(),
             view_rect: None,
+            theme: Theme::Standard,
+            applied_theme: None,
+            link_messages: Vec::new(),
+            show_help: false,
+            copied: None,
             #[cfg(not(target_arch = "wasm32"))]
             capture: None,
         };
         app.reset();
         app
+    }
+
+    /// K of the theory curve at start.
+    pub const DEFAULT_K: Real = 0.8;
+
+    /// The parameters each scene starts from in the app: the demo silo (with the loaded silo's
+    /// lid for `LoadedSilo`), the demo drag and the slow-motion impact.
+    pub fn fresh_params(kind: SceneKind) -> (SiloParams, DragParams, ImpactParams) {
+        let mut silo = SiloParams::demo();
+        if kind == SceneKind::LoadedSilo {
+            silo.top_pressure = silo.loaded_pressure();
+        }
+        (silo, DragParams::demo(), demo_impact_params())
+    }
+
+    /// What the last link or preset could not take.
+    pub fn link_messages(&self) -> &[String] {
+        &self.link_messages
+    }
+
+    /// The last link the "copy link" button copied.
+    pub fn copied_link(&self) -> Option<&str> {
+        self.copied.as_deref()
     }
 
     /// The running silo.
@@ -184,6 +224,8 @@ impl GrainApp {
     /// One frame: move the walls, step within the budget, refresh the profile, draw the panel, the
     /// plot and the 3D view. The desktop window, the browser and the UI tests all call this.
     pub fn frame(&mut self, ui: &mut egui::Ui) {
+        self.apply_theme(ui.ctx());
+        self.keyboard(ui.ctx());
         let frame_dt = ui.input(|i| i.stable_dt as Real);
         let sim_start = Instant::now();
         if self.running {
@@ -199,12 +241,100 @@ impl GrainApp {
         });
         egui::Panel::right("plot").resizable(true).default_size(340.0).show(ui, |ui| self.plot(ui));
         egui::CentralPanel::default().show(ui, |ui| self.view3d(ui));
+        if self.show_help {
+            self.help(ui.ctx());
+        }
         self.frames.tick(sim_ms);
         #[cfg(target_arch = "wasm32")]
         self.publish_status();
         #[cfg(not(target_arch = "wasm32"))]
         self.capture_frame(ui.ctx());
         ui.ctx().request_repaint();
+    }
+}
+
+impl GrainApp {
+    /// Gives egui the theme when it changed: standard is egui's dark style; projector is the light
+    /// one with black text, stronger lines and text 1.3 times larger. Both are set explicitly, so
+    /// the desktop and the browser start alike whatever the system's preference.
+    fn apply_theme(&mut self, ctx: &egui::Context) {
+        if self.applied_theme == Some(self.theme) {
+            return;
+        }
+        match self.theme {
+            Theme::Standard => {
+                ctx.set_style_of(egui::Theme::Light, egui::Style { visuals: egui::Visuals::light(), ..Default::default() });
+                ctx.set_theme(egui::Theme::Dark);
+            }
+            Theme::Projector => {
+                let mut style = egui::Style { visuals: egui::Visuals::light(), ..Default::default() };
+                for font in style.text_styles.values_mut() {
+                    font.size *= 1.3;
+                }
+                let v = &mut style.visuals;
+                v.override_text_color = Some(egui::Color32::BLACK);
+                v.panel_fill = egui::Color32::WHITE;
+                v.window_fill = egui::Color32::WHITE;
+                v.extreme_bg_color = egui::Color32::WHITE;
+                for w in [&mut v.widgets.inactive, &mut v.widgets.hovered, &mut v.widgets.active, &mut v.widgets.noninteractive] {
+                    w.fg_stroke = egui::Stroke::new(w.fg_stroke.width.max(1.5), egui::Color32::BLACK);
+                    w.bg_stroke.color = egui::Color32::from_gray(60);
+                }
+                v.selection.bg_fill = egui::Color32::from_rgb(0, 90, 200);
+                v.selection.stroke = egui::Stroke::new(2.0, egui::Color32::WHITE);
+                ctx.set_style_of(egui::Theme::Light, style);
+                ctx.set_theme(egui::Theme::Light);
+            }
+        }
+        self.applied_theme = Some(self.theme);
+    }
+
+    /// The keys: space play/pause, s one step, r reset, h the help overlay (not while a text
+    /// field has the keyboard).
+    fn keyboard(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let (space, s, r, h) = ctx.input(|i| {
+            (i.key_pressed(egui::Key::Space), i.key_pressed(egui::Key::S), i.key_pressed(egui::Key::R), i.key_pressed(egui::Key::H))
+        });
+        if space {
+            self.running = !self.running;
+        }
+        if s {
+            self.single_step();
+        }
+        if r {
+            self.reset();
+        }
+        if h {
+            self.show_help = !self.show_help;
+        }
+    }
+
+    /// The help overlay: the keys, and what each control does.
+    fn help(&mut self, ctx: &egui::Context) {
+        let mut open = true;
+        egui::Window::new("Help").open(&mut open).collapsible(false).default_width(460.0).show(ctx, |ui| {
+            ui.strong("Keys");
+            for (k, what) in [("space", "play / pause"), ("s", "one step"), ("r", "reset (re-pour)"), ("h", "this help")] {
+                ui.label(format!("{k:>6}   {what}"));
+            }
+            ui.separator();
+            ui.strong("Controls");
+            for line in [
+                "μ_g, μ_w: the grains' and the walls' friction, changed live (next step)",
+                "K: the stress ratio σ_rr/σ_yy of the Janssen curve drawn on the plot",
+                "L, W: the container's size; the walls move there at 2 cm/s",
+                "count, E, restitution, Q0: the grains and the lid (re-pour)",
+                "presets: the course's cases in one click; copy link: this state as a URL",
+                "colour by, force chains, stress crosses: what the 3D view shows",
+                "drag the view to turn it, scroll to zoom, click a grain for its contacts",
+            ] {
+                ui.label(line);
+            }
+        });
+        self.show_help &= open;
     }
 }
 

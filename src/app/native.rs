@@ -15,6 +15,9 @@ pub struct NativeRun {
     pub seconds: f64,
     /// How grains are coloured at start.
     pub color_by: Option<ColorBy>,
+    /// A link's query to start from (as the web app's URL; see [`super::link`]); its messages
+    /// go to stderr.
+    pub link: Option<String>,
 }
 
 /// Runs the desktop window.
@@ -35,6 +38,11 @@ pub fn run_native_with(run: NativeRun) -> eframe::Result<()> {
             let mut app = GrainApp::new(cc);
             if let Some(kind) = run.scene {
                 app.set_kind(kind);
+            }
+            if let Some(q) = &run.link {
+                for m in app.apply_link(q) {
+                    eprintln!("warning: link: {m} (default kept)");
+                }
             }
             if let Some(c) = run.color_by {
                 app.color_by = c;

@@ -1,7 +1,7 @@
 //! The side panel: scene, play/pause/step/reset, the scene's live controls, colouring, readouts,
 //! and the selected grain's contacts.
 
-use super::{ColorBy, GrainApp, SceneKind};
+use super::{ColorBy, GrainApp, PRESETS, SceneKind, Theme};
 use crate::analysis::profile::wall_mobilization;
 use crate::analysis::stress::grain_contacts;
 use crate::scene::SceneParams;
@@ -27,20 +27,13 @@ impl GrainApp {
                 self.running = !self.running;
             }
             if ui.button("step").clicked() {
-                let r = match (&mut self.impact, &mut self.silo, &mut self.drag) {
-                    (Some(d), _, _) => d.world.step(),
-                    (None, Some(s), _) => s.advance(1).map(|_| ()),
-                    (None, None, Some(d)) => d.advance(1).map(|_| ()),
-                    _ => Ok(()),
-                };
-                if let Err(e) = r {
-                    self.error = Some(e.to_string());
-                }
+                self.single_step();
             }
             if ui.button("reset").clicked() {
                 self.reset();
             }
         });
+        self.presets_panel(ui);
         match self.kind {
             SceneKind::Impact => self.impact_panel(ui),
             SceneKind::Drag => self.drag_panel(ui),
@@ -66,6 +59,51 @@ impl GrainApp {
             ui.colored_label(egui::Color32::RED, e);
         }
         self.selected_panel(ui);
+    }
+
+    /// One step of the running scene (the step button and the key s).
+    pub(super) fn single_step(&mut self) {
+        let r = match (&mut self.impact, &mut self.silo, &mut self.drag) {
+            (Some(d), _, _) => d.world.step(),
+            (None, Some(s), _) => s.advance(1).map(|_| ()),
+            (None, None, Some(d)) => d.advance(1).map(|_| ()),
+            _ => Ok(()),
+        };
+        if let Err(e) = r {
+            self.error = Some(e.to_string());
+        }
+    }
+
+    /// Presets, the link, the theme and the help.
+    fn presets_panel(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label("presets:");
+            for p in PRESETS {
+                if ui.button(p.name).on_hover_text(p.shows).clicked() {
+                    self.apply_link(p.query);
+                }
+            }
+        });
+        ui.horizontal(|ui| {
+            if ui.button("copy link").on_hover_text("copy a link that opens the app in this state").clicked() {
+                let url = format!("{}?{}", page_address(), self.link());
+                ui.ctx().copy_text(url.clone());
+                self.copied = Some(url);
+            }
+            let mut projector = self.theme == Theme::Projector;
+            if ui.checkbox(&mut projector, "projector").on_hover_text("light, high-contrast theme with larger text").changed() {
+                self.theme = if projector { Theme::Projector } else { Theme::Standard };
+            }
+            if ui.button("help (h)").clicked() {
+                self.show_help = !self.show_help;
+            }
+        });
+        if let Some(url) = &self.copied {
+            ui.label(egui::RichText::new(format!("copied: {url}")).small());
+        }
+        for m in &self.link_messages {
+            ui.colored_label(egui::Color32::from_rgb(200, 60, 0), format!("link: {m} (default kept)"));
+        }
     }
 
     fn impact_panel(&mut self, ui: &mut egui::Ui) {
@@ -214,6 +252,16 @@ impl GrainApp {
             }
         }
     }
+}
+
+/// The page's address without its query (the browser's location), or the documented base of
+/// the web app for the desktop window.
+fn page_address() -> String {
+    #[cfg(target_arch = "wasm32")]
+    if let Some(l) = web_sys::window().map(|w| w.location()) {
+        return format!("{}{}", l.origin().unwrap_or_default(), l.pathname().unwrap_or_default());
+    }
+    "index.html".to_string()
 }
 
 /// A slider for the real key `name` of `P` over the range its table gives the app (logarithmic

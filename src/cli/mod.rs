@@ -82,6 +82,13 @@ pub enum Command {
         /// Colour grains by: speed, force, stress (their σ_yy) or height.
         #[arg(long, default_value = "speed")]
         color_by: String,
+        /// Start from a link's state, as the web app's URL: "mu_g=0.3&mu_w=0.8&count=2000" (its
+        /// `scene` replaces --scene).
+        #[arg(long)]
+        link: Option<String>,
+        /// The look: standard (dark) or projector (light, high contrast, larger text).
+        #[arg(long, default_value = "standard")]
+        theme: String,
     },
     /// List a scene's keys: name, unit, default, valid range and what each sets (Markdown).
     Keys {
@@ -102,8 +109,8 @@ pub enum Command {
 }
 
 #[cfg(feature = "app")]
-fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &str) -> i32 {
-    use crate::app::{ColorBy, NativeRun, SceneKind};
+fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &str, link: Option<&str>, theme: &str) -> i32 {
+    use crate::app::{ColorBy, NativeRun};
     let color_by = match color_by {
         "speed" => ColorBy::Speed,
         "force" => ColorBy::Force,
@@ -114,21 +121,26 @@ fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &st
             return 2;
         }
     };
-    let kind = match scene {
-        "silo" => SceneKind::Silo,
-        "silo-loaded" => SceneKind::LoadedSilo,
-        "impact" => SceneKind::Impact,
-        "drag" => SceneKind::Drag,
-        other => {
-            eprintln!("error: --scene = \"{other}\" is not a scene of the app (valid: silo, silo-loaded, impact, drag)");
-            return 2;
-        }
-    };
+    if crate::app::link::scene_kind(scene).is_none() {
+        eprintln!("error: --scene = \"{scene}\" is not a scene of the app (valid: silo, silo-loaded, impact, drag)");
+        return 2;
+    }
     if !(seconds.is_finite() && seconds >= 0.0) {
         eprintln!("error: --seconds = {seconds} is out of range (valid: a finite number ≥ 0)");
         return 2;
     }
-    match crate::app::run_native_with(NativeRun { scene: Some(kind), screenshot, seconds, color_by: Some(color_by) }) {
+    if !["standard", "projector"].contains(&theme) {
+        eprintln!("error: --theme = \"{theme}\" is not a theme (valid: standard, projector)");
+        return 2;
+    }
+    // The scene and theme go into the link; the link's own keys come after, so its scene wins.
+    let mut query = format!("scene={scene}&theme={theme}");
+    if let Some(l) = link {
+        query.push('&');
+        query.push_str(l.trim_start_matches('?'));
+    }
+    match crate::app::run_native_with(NativeRun { link: Some(query), screenshot, seconds, color_by: Some(color_by), ..Default::default() })
+    {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: the app could not start: {e} (it needs a display: DISPLAY or WAYLAND_DISPLAY)");
@@ -154,7 +166,9 @@ pub fn main_with(cli: Cli) -> i32 {
             auto.map(|auto| println!("{}", json!({ "cpu": crate::sim::simd::cpu_model(), "simd_available": paths, "simd_auto": auto })))
         }
         #[cfg(feature = "app")]
-        Command::App { scene, screenshot, seconds, color_by } => return app_cmd(&scene, screenshot, seconds, &color_by),
+        Command::App { scene, screenshot, seconds, color_by, link, theme } => {
+            return app_cmd(&scene, screenshot, seconds, &color_by, link.as_deref(), &theme);
+        }
     };
     match r {
         Ok(()) => 0,

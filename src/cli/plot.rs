@@ -1,5 +1,6 @@
 //! PNG plots (plotters, with a bundled font so that no system fonts are needed).
 
+use crate::analysis::field::StressField;
 use crate::analysis::janssen::{self, Fit, Janssen};
 use crate::analysis::profile::Profile;
 use crate::error::{Error, Result};
@@ -21,26 +22,89 @@ fn err<E: std::fmt::Display>(e: E) -> Error {
     Error::Scene(format!("plot: {e}"))
 }
 
+/// A log axis's label: 1, 2 and 5 × 10^k written plainly (decimals from 0.001 to 1000,
+/// otherwise "2e-5"), every other tick blank, so that a log axis reads without clutter.
+pub fn log_tick(v: &f64) -> String {
+    if !(*v > 0.0) {
+        return String::new();
+    }
+    let k = v.log10().floor();
+    let m = v / 10f64.powf(k);
+    let (m, k) = if (m - 10.0).abs() < 1e-6 { (1.0, k + 1.0) } else { (m, k) };
+    let r = m.round();
+    if (m - r).abs() > 1e-6 * m || ![1.0, 2.0, 5.0].contains(&r) {
+        return String::new();
+    }
+    let k = k as i32;
+    if (-3..=3).contains(&k) { format!("{:.*}", (-k).max(0) as usize, r * 10f64.powi(k)) } else { format!("{r}e{k}") }
+}
+
+/// A linear axis's label with at most four significant digits and no floating-point noise.
+pub fn tick(v: &f64) -> String {
+    if *v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.2e}").replace(".00e", "e");
+    }
+    let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+    let t = format!("{v:.decimals$}");
+    if t.contains('.') { t.trim_end_matches('0').trim_end_matches('.').to_string() } else { t }
+}
+
+/// Splits `text` at a space into lines of at most `width` characters.
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = vec![String::new()];
+    for word in text.split(' ') {
+        let last = lines.last_mut().unwrap();
+        if !last.is_empty() && last.chars().count() + 1 + word.chars().count() > width {
+            lines.push(word.to_string());
+        } else {
+            if !last.is_empty() {
+                last.push(' ');
+            }
+            last.push_str(word);
+        }
+    }
+    lines
+}
+
 /// σ_yy and σ_rr against depth, with Janssen's curve (measured K, with μ_w and with the mobilised
-/// friction) and the fit.
-pub fn profile_png(path: &Path, p: &Profile, theory: &Janssen, mobilized: &Janssen, fit: &Fit, q0: Real) -> Result<()> {
+/// friction) and the fit; each curve's y0 and σ0 are in the legend. A fit the profile does not
+/// determine (`Err(reason)`) is left out and its reason written under the plot.
+pub fn profile_png(
+    path: &Path,
+    p: &Profile,
+    theory: &Janssen,
+    mobilized: &Janssen,
+    fit: std::result::Result<&Fit, &str>,
+    q0: Real,
+) -> Result<()> {
     ensure_font();
     let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
+    let (plot_area, note_area) = root.split_vertically(if fit.is_ok() { 700 } else { 640 });
     let depth_max = (p.surface - p.floor).max(1e-9) * 1e3;
-    let s_max =
-        p.slabs.iter().map(|s| s.sigma_yy().max(s.sigma_rr())).fold(0.0, Real::max).max(theory.sigma0).max(fit.sigma0).max(q0) * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "Janssen silo: y0 fit {:.1} ± {:.1} mm; theory {:.1} mm (μ_w), {:.1} mm (mobilised μ_w, box A/P)",
-                fit.y0 * 1e3,
-                fit.y0_err * 1e3,
-                theory.y0 * 1e3,
-                mobilized.y0 * 1e3
-            ),
-            ("sans-serif", 20),
-        )
+    let fit_s0 = fit.map_or(0.0, |f| f.sigma0);
+    let s_max = p
+        .slabs
+        .iter()
+        .map(|s| s.sigma_yy().max(s.sigma_rr()))
+        .fold(0.0, Real::max)
+        .max(theory.sigma0)
+        .max(mobilized.sigma0)
+        .max(fit_s0)
+        .max(q0)
+        * 1.1;
+    let grains = p.slabs.iter().map(|s| s.grains).sum::<Real>().round();
+    let title = if q0 > 0.0 {
+        format!("Janssen silo, {grains} grains, top load Q0 = {q0:.0} Pa")
+    } else {
+        format!("Janssen silo, {grains} grains")
+    };
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption(title, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -50,6 +114,8 @@ pub fn profile_png(path: &Path, p: &Profile, theory: &Janssen, mobilized: &Janss
         .configure_mesh()
         .x_desc("stress (Pa)")
         .y_desc("depth below the free surface (mm)")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(err)?;
@@ -66,29 +132,180 @@ pub fn profile_png(path: &Path, p: &Profile, theory: &Janssen, mobilized: &Janss
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 5, RED.filled()));
     let zs: Vec<Real> = (0..=200).map(|k| depth_max * 1e-3 * k as Real / 200.0).collect();
     let line = |f: &dyn Fn(Real) -> Real| zs.iter().map(|z| (f(*z), z * 1e3)).collect::<Vec<_>>();
+    let figures = |j: &Janssen| format!("y0 = {:.1} mm, σ0 = {:.0} Pa", j.y0 * 1e3, j.sigma0);
     chart
         .draw_series(LineSeries::new(line(&|z| theory.sigma_yy(z, q0)), BLACK.stroke_width(2)))
         .map_err(err)?
-        .label("Janssen, measured K, μ_w (course formula)")
+        .label(format!("Janssen, μ_w (course): {}", figures(theory)))
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     chart
         .draw_series(LineSeries::new(line(&|z| mobilized.sigma_yy(z, q0)), GREEN.stroke_width(2)))
         .map_err(err)?
-        .label("Janssen, measured K, mobilised μ_w (A = LW, P = 2(L+W))")
+        .label(format!("Janssen, mobilised μ_w (box): {}", figures(mobilized)))
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(line(&|z| janssen::curve(fit.sigma0, fit.y0, q0, z)), BLUE.stroke_width(1)))
-        .map_err(err)?
-        .label("fit σ0 (1 − e^(−z/y0)) + Q0 e^(−z/y0)")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(1)));
+    if let Ok(f) = fit {
+        chart
+            .draw_series(LineSeries::new(line(&|z| janssen::curve(f.sigma0, f.y0, q0, z)), BLUE.stroke_width(1)))
+            .map_err(err)?
+            .label(format!("fit: y0 = {:.1} ± {:.1} mm, σ0 = {:.0} ± {:.0} Pa", f.y0 * 1e3, f.y0_err * 1e3, f.sigma0, f.sigma0_err))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(1)));
+    }
     chart
         .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
+        .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(err)?;
+    if let Err(reason) = fit {
+        let style = ("sans-serif", 14).into_font().color(&RED);
+        for (k, l) in wrap(&format!("No Janssen fit: {reason}."), 110).iter().enumerate() {
+            note_area.draw_text(l, &style, (20, 4 + 18 * k as i32)).map_err(err)?;
+        }
+    }
     root.present().map_err(err)?;
     Ok(())
+}
+
+/// A colour from blue (0) through white-ish to red (1).
+fn heat(t: Real) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let lerp = |a: u8, b: u8, u: Real| (a as Real + (b as Real - a as Real) * u).round() as u8;
+    if t < 0.5 {
+        let u = t / 0.5;
+        RGBColor(lerp(40, 150, u), lerp(70, 150, u), lerp(200, 150, u))
+    } else {
+        let u = (t - 0.5) / 0.5;
+        RGBColor(lerp(150, 215, u), lerp(150, 40, u), lerp(150, 30, u))
+    }
+}
+
+/// The stress field: in each cell below the free surface `surface`, a cross along the in-plane
+/// principal directions, each arm as long as its stress over the largest major stress and the
+/// cross coloured by the major stress; beside it, the major direction's angle from the vertical
+/// against depth, one line per column of cells (the columns at the walls turn away from the
+/// vertical: arching).
+pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &str) -> Result<()> {
+    ensure_font();
+    let g = &field.grid;
+    let (w_mm, h_mm) = (g.nx as Real * g.cell_x * 1e3, (surface - g.y0).max(g.cell_y) * 1e3);
+    let rows = g.ny.min(((surface - g.y0) / g.cell_y).floor().max(1.0) as usize);
+    let (height, plot_h) = (1000u32, 880.0);
+    let field_w = ((plot_h * w_mm / h_mm).round() as u32).clamp(60, 520);
+    let root = BitMapBackend::new(path, (field_w + 150 + 520, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (title_area, body) = root.split_vertically(50);
+    title_area
+        .draw_text(
+            &format!("Stress field, {what}: principal directions in the x–y plane ({:.0} mm cells)", g.cell_y * 1e3),
+            &("sans-serif", 20).into_font().color(&BLACK),
+            (15, 15),
+        )
+        .map_err(err)?;
+    let (left, right) = body.split_horizontally(field_w + 150);
+    let (left, bar) = left.split_horizontally(field_w + 80);
+    let s_max = field.cells().take(rows * g.nx).map(|c| c.major.abs()).fold(0.0, Real::max).max(1e-300);
+    let mut chart = ChartBuilder::on(&left)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .right_y_label_area_size(0)
+        .build_cartesian_2d(0.0..w_mm, h_mm..0.0)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (mm)")
+        .y_desc("depth (mm)")
+        .x_labels(3)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    let half = 0.45 * g.cell_x.min(g.cell_y) * 1e3;
+    for iy in 0..rows {
+        for ix in 0..g.nx {
+            let c = field.cell(ix, iy);
+            let (cx, cz) = ((c.x - g.x0) * 1e3, (surface - c.y) * 1e3);
+            let a = c.angle_deg.to_radians();
+            // Major along (sin a, cos a) in (x, y); depth runs down, so its y arm flips sign.
+            let (ux, uy) = (a.sin(), -a.cos());
+            let colour = heat(c.major / s_max);
+            let arm = |len: Real, dx: Real, dy: Real| {
+                PathElement::new(vec![(cx - len * dx, cz - len * dy), (cx + len * dx, cz + len * dy)], colour.stroke_width(3))
+            };
+            let lm = half * (c.major / s_max).clamp(0.0, 1.0);
+            let ln = half * (c.minor / s_max).clamp(0.0, 1.0);
+            chart.draw_series([arm(lm, ux, uy), arm(ln, -uy, ux)]).map_err(err)?;
+        }
+    }
+    // Colour bar.
+    let bar = bar.margin(40, 55, 8, 0);
+    let (bw, bh) = bar.dim_in_pixel();
+    let n = 100;
+    for k in 0..n {
+        let y0 = (bh as Real * (1.0 - (k + 1) as Real / n as Real)) as i32;
+        let y1 = (bh as Real * (1.0 - k as Real / n as Real)) as i32;
+        bar.draw(&Rectangle::new([(0, y0), (14.min(bw as i32), y1)], heat(k as Real / (n - 1) as Real).filled())).map_err(err)?;
+    }
+    let style = ("sans-serif", 13).into_font().color(&BLACK);
+    for (frac, v) in [(0.0, s_max), (0.5, 0.5 * s_max), (1.0, 0.0)] {
+        bar.draw_text(&tick(&v), &style, (17, (bh as Real * frac) as i32 - 6)).map_err(err)?;
+    }
+    bar.draw_text("σ_major (Pa)", &style, (-10, -24)).map_err(err)?;
+    // The angle against depth, column by column.
+    let mut ang = ChartBuilder::on(&right)
+        .caption("major direction's angle from the vertical", ("sans-serif", 17))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(-90.0..90.0, h_mm..0.0)
+        .map_err(err)?;
+    ang.configure_mesh()
+        .x_desc("angle (°, + leaning towards +x going up)")
+        .y_desc("depth (mm)")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    for ix in 0..g.nx {
+        let t = if g.nx > 1 { ix as Real / (g.nx - 1) as Real } else { 0.5 };
+        let colour = RGBColor((40.0 + 175.0 * t) as u8, 60, (200.0 - 170.0 * t) as u8);
+        let pts: Vec<(Real, Real)> = (0..rows).map(|iy| field.cell(ix, iy)).map(|c| (c.angle_deg, (surface - c.y) * 1e3)).collect();
+        // Points only: where σ_major ≈ σ_minor the direction is ill-defined and jumps by 180°.
+        let size = if ix == 0 || ix + 1 == g.nx { 5 } else { 3 };
+        ang.draw_series(pts.iter().map(|p| Circle::new(*p, size, colour.filled())))
+            .map_err(err)?
+            .label(format!("column x = {:.0} mm", (field.cell(ix, 0).x - g.x0) * 1e3))
+            .legend(move |(x, y)| Circle::new((x + 10, y), size, colour.filled()));
+    }
+    ang.configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_have_no_floating_point_noise() {
+        assert_eq!(log_tick(&9.999999999999e-5), "1e-4");
+        assert_eq!(log_tick(&2.0000000000001e-4), "2e-4");
+        assert_eq!(log_tick(&0.002), "0.002");
+        assert_eq!(log_tick(&5.0), "5");
+        assert_eq!(log_tick(&3e-4), "");
+        assert_eq!(tick(&0.30000000000000004), "0.3");
+        assert_eq!(tick(&120.0), "120");
+        assert_eq!(tick(&1.5e-5), "1.50e-5");
+    }
 }

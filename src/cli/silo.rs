@@ -1,4 +1,5 @@
-//! `grainlab run silo | silo-loaded`: pour, settle, mobilise, measure; summary, profile, plot.
+//! `grainlab run silo | silo-loaded`: pour, settle, mobilise, measure; summary, profile, stress
+//! field, plots.
 
 use crate::analysis::janssen::{self, Janssen};
 use crate::analysis::profile::wall_mobilization;
@@ -9,7 +10,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::Path;
 
-/// Runs a silo scene and writes DIR/summary.json, DIR/profile.csv and DIR/profile.png.
+/// Runs a silo scene and writes DIR/summary.json, DIR/profile.csv, DIR/profile.png,
+/// DIR/stress-field.csv and DIR/stress-field.png. A Janssen fit the profile does not determine
+/// is reported (null, and `fit_undetermined` says why) and the rest is written.
 pub fn run_silo(
     name: &str,
     params: SiloParams,
@@ -47,9 +50,10 @@ pub fn run_silo(
     }
     let wall_seconds = start.elapsed().as_secs_f64();
     let profile = silo.profile()?;
+    let field = silo.stress_field()?;
     let q0 = profile.top_pressure;
     let analysis = janssen::analyse(&profile);
-    let fit = analysis.fit.clone().map_err(|why| Error::Scene(format!("the Janssen fit: {why}")))?;
+    let fit = analysis.fit.as_ref().ok();
     let (k_bulk, k_wall, k_slabs) = (analysis.k, analysis.k_wall, analysis.k_slabs);
     let after = wall_mobilization(&silo.world, &silo.box_walls().sides());
     let before = silo.mobilization_before.unwrap_or_default();
@@ -59,6 +63,18 @@ pub fn run_silo(
     let theory_mob = Janssen::theory(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width, params.radius);
     let box_mob = Janssen::theory_box(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width);
     let fb = silo.force_balance();
+    // A value the run cannot give (an undetermined fit, K of a column too short) is null.
+    let num = |x: crate::Real| if x.is_finite() { json!(x) } else { json!(null) };
+    let fitted = |f: fn(&janssen::Fit) -> crate::Real| fit.map_or(json!(null), |v| num(f(v)));
+    let principal: Vec<_> = profile
+        .slabs
+        .iter()
+        .filter(|s| s.y_hi <= profile.surface)
+        .map(|s| {
+            let ([s1, s2, s3], angle) = s.principal();
+            json!({ "depth": s.depth, "sigma_1": s1, "sigma_2": s2, "sigma_3": s3, "major_angle_deg": angle })
+        })
+        .collect();
     let summary = json!({
         "scene": name,
         "particles": silo.world.particles().len(),
@@ -72,19 +88,29 @@ pub fn run_silo(
         "force_balance": { "floor": fb.floor, "wall_friction": fb.wall_friction, "lid": fb.lid, "weight": fb.weight, "residual": fb.residual() },
         "wall_mobilization": { "before": before.vertical, "after": after.vertical, "magnitude_before": before.magnitude, "magnitude_after": after.magnitude },
         "janssen": {
-            "K_measured": k_bulk, "K_wall": k_wall, "K_slabs": k_slabs,
-            "y0_fit": fit.y0, "y0_fit_err": fit.y0_err, "sigma0_fit": fit.sigma0, "sigma0_fit_err": fit.sigma0_err, "fit_rms": fit.rms,
-            "y0_theory": theory.y0, "sigma0_theory": theory.sigma0,
-            "y0_theory_mobilized": theory_mob.y0, "sigma0_theory_mobilized": theory_mob.sigma0,
-            "y0_theory_mobilized_box": box_mob.y0, "sigma0_theory_mobilized_box": box_mob.sigma0,
-            "K_from_y0_fit": theory.y0 * k_bulk / fit.y0,
-            "K_from_y0_fit_mobilized": theory_mob.y0 * k_bulk / fit.y0,
+            "K_measured": num(k_bulk), "K_wall": num(k_wall), "K_slabs": k_slabs,
+            "fit_undetermined": analysis.fit.as_ref().err(),
+            "y0_fit": fitted(|f| f.y0), "y0_fit_err": fitted(|f| f.y0_err),
+            "sigma0_fit": fitted(|f| f.sigma0), "sigma0_fit_err": fitted(|f| f.sigma0_err), "fit_rms": fitted(|f| f.rms),
+            "y0_theory": num(theory.y0), "sigma0_theory": num(theory.sigma0),
+            "y0_theory_mobilized": num(theory_mob.y0), "sigma0_theory_mobilized": num(theory_mob.sigma0),
+            "y0_theory_mobilized_box": num(box_mob.y0), "sigma0_theory_mobilized_box": num(box_mob.sigma0),
+            "K_from_y0_fit": fit.map_or(json!(null), |f| num(theory.y0 * k_bulk / f.y0)),
+            "K_from_y0_fit_mobilized": fit.map_or(json!(null), |f| num(theory_mob.y0 * k_bulk / f.y0)),
         },
+        "principal_stresses": principal,
     });
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
-    let csv = profile_csv(&profile, &theory, Some(&fit), q0);
+    let csv = profile_csv(&profile, &theory, fit, q0);
     std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
-    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, &fit, q0)?;
+    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, analysis.fit.as_ref().map_err(|e| e.as_str()), q0)?;
+    std::fs::write(out.join("stress-field.csv"), field_csv(&field, profile.surface)).map_err(io)?;
+    super::plot::stress_field_png(
+        &out.join("stress-field.png"),
+        &field,
+        profile.surface,
+        &format!("{name}, {} grains", silo.world.particles().len()),
+    )?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())
 }
@@ -98,11 +124,13 @@ pub fn profile_csv(
     q0: crate::math::Real,
 ) -> String {
     let mut csv = String::from(
-        "depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit\n",
+        "depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit,\
+         sigma_1,sigma_2,sigma_3,major_angle_deg\n",
     );
     for s in &profile.slabs {
+        let ([s1, s2, s3], angle) = s.principal();
         csv.push_str(&format!(
-            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.2},{:.5},{:.5},{:.6e},{:.6e}\n",
+            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.2},{:.5},{:.5},{:.6e},{:.6e},{s1:.6e},{s2:.6e},{s3:.6e},{angle:.3}\n",
             s.depth,
             s.sigma_yy(),
             s.sigma_xx(),
@@ -115,6 +143,29 @@ pub fn profile_csv(
             s.wall_mobilized,
             theory.sigma_yy(s.depth, q0),
             fit.map_or(f64::NAN, |f| janssen::curve(f.sigma0, f.y0, q0, s.depth))
+        ));
+    }
+    csv
+}
+
+/// The stress field's cells as CSV: centre, depth below the free surface `surface`, the tensor's
+/// x–y block and σ_zz, and the in-plane principal stresses with the major direction's angle.
+pub fn field_csv(field: &crate::analysis::field::StressField, surface: crate::Real) -> String {
+    let mut csv = String::from("x,y,depth,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_major,sigma_minor,major_angle_deg\n");
+    for c in field.cells() {
+        let at = |i, j| crate::analysis::stress::at(&c.sigma, i, j);
+        csv.push_str(&format!(
+            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.3}\n",
+            c.x,
+            c.y,
+            surface - c.y,
+            at(0, 0),
+            at(1, 1),
+            at(2, 2),
+            0.5 * (at(0, 1) + at(1, 0)),
+            c.major,
+            c.minor,
+            c.angle_deg
         ));
     }
     csv

@@ -193,12 +193,16 @@ fn plot(path: &Path, points: &[Point]) -> Result<()> {
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d((tmin / 2.0..tmax * 2.0).log_scale(), (emin / 2.0..emax * 2.0).log_scale())
+            .build_cartesian_2d((tmin / 2.0..tmax * 2.0).log_scale(), (emin / 2.0..emax * 20.0).log_scale())
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
             .x_desc("wall time (s)")
             .y_desc("relative error")
+            .x_label_formatter(&super::plot::log_tick)
+            .y_label_formatter(&super::plot::log_tick)
+            .x_labels(30)
+            .y_labels(30)
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(|e| err(&e))?;

@@ -121,6 +121,15 @@ impl BoxWalls {
         [self.x[0], self.x[1], self.z[0], self.z[1]]
     }
 
+    /// The box's inner corners now: (x0, floor, z0) and (x1, lid or +∞, z1) (m).
+    pub fn bounds(&self, walls: &[Wall]) -> (Vec3, Vec3) {
+        let top = self.lid.map_or(Real::INFINITY, |l| walls[l].point.y);
+        (
+            Vec3::new(walls[self.x[0]].point.x, walls[self.floor].point.y, walls[self.z[0]].point.z),
+            Vec3::new(walls[self.x[1]].point.x, top, walls[self.z[1]].point.z),
+        )
+    }
+
     /// The box's length L along x and width W along z now (m).
     pub fn size(&self, walls: &[Wall]) -> (Real, Real) {
         (walls[self.x[1]].point.x - walls[self.x[0]].point.x, walls[self.z[1]].point.z - walls[self.z[0]].point.z)

@@ -78,6 +78,8 @@ pub struct Silo {
     next_sample: u64,
     /// Accumulated profile samples.
     pub accumulator: crate::analysis::profile::ProfileAccumulator,
+    /// Accumulated stress-field samples (cells as tall as the slabs, rows on them).
+    pub field: crate::analysis::field::FieldAccumulator,
     balance: ForceBalance,
 }
 
@@ -107,6 +109,7 @@ impl Silo {
     fn with_world(params: SiloParams, world: World, phase: Phase) -> Silo {
         let rng = Rng::new(params.seed);
         let accumulator = crate::analysis::profile::ProfileAccumulator::new(params.slab);
+        let field = crate::analysis::field::FieldAccumulator::new(params.slab);
         Silo {
             params,
             world,
@@ -120,6 +123,7 @@ impl Silo {
             samples_taken: 0,
             next_sample: 0,
             accumulator,
+            field,
             balance: ForceBalance::default(),
         }
     }
@@ -256,6 +260,8 @@ impl Silo {
                     if self.world.steps() >= self.next_sample {
                         let mut sw = crate::sim::timers::Stopwatch::start(self.world.config().timing);
                         self.accumulator.add(&self.world, &self.walls);
+                        let (lo, hi) = self.walls.bounds(self.world.walls());
+                        self.field.add(&self.world, lo, hi);
                         let b = ForceBalance::of(self);
                         self.balance.floor += b.floor;
                         self.balance.wall_friction += b.wall_friction;
@@ -382,6 +388,11 @@ impl Silo {
         let n = self.samples_taken as Real;
         let b = self.balance;
         ForceBalance { floor: b.floor / n, wall_friction: b.wall_friction / n, lid: b.lid / n, weight: b.weight / n }
+    }
+
+    /// The measured stress field (average of the samples taken).
+    pub fn stress_field(&self) -> Result<crate::analysis::field::StressField> {
+        self.field.field().ok_or_else(|| Error::Scene("no stress samples taken yet".into()))
     }
 
     /// The measured profile (average of the samples taken).

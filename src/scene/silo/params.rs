@@ -184,12 +184,22 @@ impl SiloParams {
         p
     }
 
-    /// The lid pressure Q0 of the loaded silo of these grains and box (Pa): σ0 of Janssen's theory
-    /// with K = 0.5 (σ0 = φ ρ g y0, φ = 0.6 assumed before the packing exists). The command line's
-    /// `silo-loaded` and the app's loaded silo both take it.
+    /// The lid pressure Q0 of the loaded silo of these grains and box (Pa): twice σ0 as Janssen's
+    /// theory estimates it before the packing exists (K = 0.5, φ = 0.6, σ0 = φ ρ g y0), so that
+    /// the stress relaxes from Q0 down to σ0 with depth, the course's Q0 e^{−z/y0}. (With Q0 close
+    /// to σ0 the profile is flat and y0 cannot be fitted.) The command line's `silo-loaded` and
+    /// the app's loaded silo both take it.
     pub fn loaded_pressure(&self) -> Real {
-        crate::analysis::janssen::Janssen::theory(0.6, self.material.density, self.wall_friction, 0.5, self.length, self.width, self.radius)
-            .sigma0
+        2.0 * crate::analysis::janssen::Janssen::theory(
+            0.6,
+            self.material.density,
+            self.wall_friction,
+            0.5,
+            self.length,
+            self.width,
+            self.radius,
+        )
+        .sigma0
     }
 
     /// The app's silo, chosen from `grainlab tradeoff`: 1,500 soft grains (E = 1e6 Pa) with
