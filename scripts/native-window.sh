@@ -2,20 +2,24 @@
 # The desktop window under Xvfb (software Vulkan: Mesa lavapipe): start the app, let it run,
 # take its own screenshot, and check that the 3D view is drawn (pixels vary) and that the plot has
 # data. Prints the screenshot's path and the measured frame rate. Installs Xvfb and Mesa if missing.
-#   scripts/native-window.sh [seconds] [scene]     (scene: silo | silo-loaded | impact | drag)
+#   scripts/native-window.sh [seconds] [scene] [link]   (scene: silo | silo-loaded | impact | drag;
+#   link: the app's state as in the web app's URL, e.g. "theme=projector&crosses=on")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-15}
 scene=${2:-silo}
+link=${3:-}
 ./scripts/apt-missing.sh xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 libvulkan1 libxkbcommon-x11-0 \
   libx11-xcb1 libxcursor1 libxrandr2 libxi6 imagemagick
 cargo build --release --quiet
 out=target/screenshots
 mkdir -p "$out"
-shot="$PWD/$out/app-native-$scene.png"
+suffix=""
+case "$link" in *theme=projector*) suffix="-projector" ;; esac
+shot="$PWD/$out/app-native-$scene$suffix.png"
 XDG_RUNTIME_DIR=$(mktemp -d)
 export XDG_RUNTIME_DIR
-line=$(xvfb-run -a -s "-screen 0 1280x800x24" target/release/grainlab app --scene "$scene" --screenshot "$shot" --seconds "$seconds" 2>/dev/null | grep '^{"screenshot"')
+line=$(xvfb-run -a -s "-screen 0 1280x800x24" target/release/grainlab app --scene "$scene" ${link:+--link "$link"} --screenshot "$shot" --seconds "$seconds" 2>/dev/null | grep '^{"screenshot"')
 echo "$line"
 echo "screenshot: $shot"
 # The 3D view sits between the panel (300 px) and the plot (340 px): its pixels must vary.
@@ -23,6 +27,12 @@ sd=$(/usr/bin/convert "$shot" -crop 560x600+340+100 -colorspace Gray -format '%[
 echo "3D view pixel standard deviation: $sd"
 fail=0
 awk -v sd="$sd" 'BEGIN { exit !(sd > 0.05) }' || { echo "the 3D view looks blank (standard deviation $sd)"; fail=1; }
+if [ -n "$suffix" ]; then
+  # Projector mode is light: the side panel's mean brightness is high.
+  mean=$(/usr/bin/convert "$shot" -crop 280x700+5+50 -colorspace Gray -format '%[fx:mean]' info:)
+  echo "panel mean brightness (projector): $mean"
+  awk -v m="$mean" 'BEGIN { exit !(m > 0.75) }' || { echo "projector mode is not light (mean brightness $mean)"; fail=1; }
+fi
 grains=$(sed -n 's/.*: \([0-9]*\) grains, \([0-9]*\) profile slabs.*/\1/p' <<<"$line")
 slabs=$(sed -n 's/.*: \([0-9]*\) grains, \([0-9]*\) profile slabs.*/\2/p' <<<"$line")
 if [ "$scene" = impact ]; then

@@ -268,3 +268,40 @@ fn copy_link_copies_the_state() {
     let copied_out = h.output().platform_output.commands.iter().any(|c| matches!(c, egui::OutputCommand::CopyText(t) if *t == copied));
     assert!(copied_out, "egui was asked to copy it: {:?}", h.output().platform_output.commands);
 }
+
+/// The principal stresses: the crosses (toggle) come from a field whose rows average to the
+/// profile's slabs; the plot's data exports as the command line's profile.csv, with σ1 ≥ σ2 ≥ σ3.
+#[test]
+fn stress_crosses_and_the_csv_export() {
+    let mut h = harness();
+    assert!(h.state().stress_field().is_none(), "no field computed while the crosses are off");
+    h.get_by_label("stress crosses").click();
+    h.step();
+    for _ in 0..40 {
+        h.state_mut().tick(1.0 / 60.0, 20.0);
+    }
+    h.step();
+    let app = h.state();
+    let (f, p) = (app.stress_field().expect("a field while the crosses are on"), app.profile().unwrap());
+    // One snapshot each, taken at the same step: rows of cells average to slabs.
+    for (k, slab) in p.slabs.iter().enumerate().take(f.grid.ny.min(p.slabs.len())) {
+        let mean = (0..f.grid.nx).map(|ix| f.cell(ix, k).sigma.col(1).y).sum::<f64>() / f.grid.nx as f64;
+        assert!((mean - slab.sigma_yy()).abs() <= 1e-9 * slab.sigma_yy().abs().max(1.0), "row {k}: {mean} vs {}", slab.sigma_yy());
+    }
+    h.get_by_label("σ1 (major)");
+    h.get_by_label("angle of σ1");
+    let dir = std::env::temp_dir().join(format!("grainlab-app-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    h.state_mut().export_dir = dir.clone();
+    h.get_by_label("export CSV").click();
+    h.step();
+    assert!(h.state().exported().unwrap().starts_with("CSV saved"), "{:?}", h.state().exported());
+    let text = std::fs::read_to_string(dir.join("grainlab-profile.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    assert_eq!(text.lines().count() - 1, h.state().profile().unwrap().slabs.len(), "one row per slab");
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+        assert!(v[col("sigma_1")] >= v[col("sigma_2")] && v[col("sigma_2")] >= v[col("sigma_3")], "{line}");
+    }
+}

@@ -7,3 +7,4 @@ pub mod field;
 pub mod janssen;
 pub mod profile;
 pub mod stress;
+pub mod tables;

@@ -1,6 +1,7 @@
 //! The app's state as a link: `?scene=silo&mu_g=0.3&mu_w=0.8&count=2000&K=0.6&theme=projector`.
 //! A link sets the scene, any key of that scene's table (the names of `grainlab keys SCENE`, with
-//! `mu_g`, `mu_w` and `mu_i` for the frictions), the theory curve's `K` and the theme. Each value
+//! `mu_g`, `mu_w` and `mu_i` for the frictions), the theory curve's `K`, the stress crosses
+//! (`crosses=on`) and the theme. Each value
 //! is checked on its own: an unknown key, or a value outside its key's range or outside the range
 //! of the app's control for it, gives a message naming it, and that key keeps its default while
 //! the others apply. The presets are links too.
@@ -140,7 +141,7 @@ fn decode(s: &str) -> String {
 fn set_checked<P: SceneParams + Clone>(p: &mut P, key: &str, value: &str, kind: SceneKind) -> Result<(), String> {
     let spec: &KeySpec<P> = P::key(key).ok_or_else(|| {
         let known: Vec<&str> = P::keys().iter().map(|k| link_key(k.name)).collect();
-        format!("unknown key `{key}` for scene {}: known keys are {}, K and theme", scene_name(kind), known.join(", "))
+        format!("unknown key `{key}` for scene {}: known keys are {}, K, crosses and theme", scene_name(kind), known.join(", "))
     })?;
     let before = p.clone();
     p.set(key, value).map_err(|e| e.to_string())?;
@@ -194,6 +195,7 @@ impl GrainApp {
         let mut app = GrainApp::fresh_params(kind);
         let mut k_theory = GrainApp::DEFAULT_K;
         let mut theme = Theme::Standard;
+        let mut crosses = false;
         for (key, value) in pairs.iter().filter(|(k, _)| k != "scene") {
             let r = match key.as_str() {
                 "K" => match value.parse::<Real>() {
@@ -202,6 +204,11 @@ impl GrainApp {
                         Ok(())
                     }
                     _ => Err(format!("`K` = {value}: valid {} to {}", K_RANGE.0, K_RANGE.1)),
+                },
+                "crosses" => match value.as_str() {
+                    "on" => Ok(crosses = true),
+                    "off" => Ok(crosses = false),
+                    _ => Err(format!("`crosses` = {value}: valid on, off")),
                 },
                 "theme" => match value.as_str() {
                     "standard" => Ok(theme = Theme::Standard),
@@ -224,6 +231,7 @@ impl GrainApp {
         (self.params, self.drag_params, self.impact_params) = app;
         self.k_theory = k_theory;
         self.theme = theme;
+        self.crosses = crosses;
         self.kind = kind;
         self.reset();
         self.link_messages = messages.clone();
@@ -257,6 +265,9 @@ impl GrainApp {
         }
         if self.k_theory != GrainApp::DEFAULT_K {
             parts.push(format!("K={}", self.k_theory));
+        }
+        if self.crosses {
+            parts.push("crosses=on".into());
         }
         if self.theme != Theme::Standard {
             parts.push(format!("theme={}", self.theme.name()));

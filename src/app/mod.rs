@@ -11,6 +11,7 @@
 //! its own: it calls the scenes and the analysis.
 
 pub mod clock;
+mod export;
 pub mod impact_demo;
 pub mod link;
 #[cfg(not(target_arch = "wasm32"))]
@@ -87,6 +88,16 @@ pub struct GrainApp {
     pub show_help: bool,
     /// The last text the "copy link" button put on the clipboard.
     copied: Option<String>,
+    /// Where the desktop app writes exports (the working directory by default).
+    pub export_dir: std::path::PathBuf,
+    /// A screenshot on its way for "save view PNG".
+    view_shot: std::sync::Arc<std::sync::Mutex<Option<std::sync::Arc<egui::ColorImage>>>>,
+    /// Where the last export went (or why it did not).
+    exported: Option<String>,
+    /// Principal-stress crosses over the 3D view's mid-plane.
+    pub crosses: bool,
+    /// The stress field the crosses show (computed only while they are on).
+    field: Option<crate::analysis::field::StressField>,
     #[cfg(not(target_arch = "wasm32"))]
     capture: Option<native::capture::Capture>,
 }
@@ -137,6 +148,11 @@ impl GrainApp {
             link_messages: Vec::new(),
             show_help: false,
             copied: None,
+            export_dir: std::path::PathBuf::from("."),
+            view_shot: Default::default(),
+            exported: None,
+            crosses: false,
+            field: None,
             #[cfg(not(target_arch = "wasm32"))]
             capture: None,
         };
@@ -160,6 +176,16 @@ impl GrainApp {
     /// What the last link or preset could not take.
     pub fn link_messages(&self) -> &[String] {
         &self.link_messages
+    }
+
+    /// Where the last export went, or why it did not.
+    pub fn exported(&self) -> Option<&str> {
+        self.exported.as_deref()
+    }
+
+    /// The stress field the crosses show (while they are on).
+    pub fn stress_field(&self) -> Option<&crate::analysis::field::StressField> {
+        self.field.as_ref()
     }
 
     /// The last link the "copy link" button copied.
@@ -226,6 +252,7 @@ impl GrainApp {
     pub fn frame(&mut self, ui: &mut egui::Ui) {
         self.apply_theme(ui.ctx());
         self.keyboard(ui.ctx());
+        self.finish_view_png(ui.ctx());
         let frame_dt = ui.input(|i| i.stable_dt as Real);
         let sim_start = Instant::now();
         if self.running {

@@ -47,7 +47,25 @@ impl GrainApp {
             ui.selectable_value(&mut self.color_by, ColorBy::Stress, "σ_yy");
             ui.selectable_value(&mut self.color_by, ColorBy::Height, "height");
         });
-        ui.checkbox(&mut self.chains, "force chains");
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.chains, "force chains");
+            ui.checkbox(&mut self.crosses, "stress crosses")
+                .on_hover_text("the principal stresses on cells of 2 d in the mid-plane: arms along σ_major and σ_minor");
+        });
+        ui.horizontal(|ui| {
+            if ui.button("export CSV").on_hover_text("the plot's data").clicked() {
+                self.exported = Some(match self.export_csv() {
+                    Ok(w) => format!("CSV saved: {w}"),
+                    Err(e) => format!("CSV not saved: {e}"),
+                });
+            }
+            if ui.button("save view PNG").clicked() {
+                self.request_view_png(ui.ctx());
+            }
+        });
+        if let Some(m) = &self.exported {
+            ui.label(egui::RichText::new(m).small());
+        }
         ui.separator();
         if let Some(w) = self.world() {
             let n = w.particles().len();

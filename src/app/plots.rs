@@ -48,12 +48,14 @@ impl GrainApp {
                 })
                 .collect()
         };
+        let total = ui.available_height();
         Plot::new("profile")
             .legend(Legend::default())
             .include_x(0.0)
             .x_axis_label("stress (Pa)")
             .y_axis_label("−depth (mm)")
-            .height(ui.available_height())
+            .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
+            .height(0.58 * total)
             .show(ui, |plot| {
                 plot.points(Points::new("σ_yy measured", pts.iter().map(|(z, sy)| [*sy, -z * 1e3]).collect::<PlotPoints>()).radius(3.0));
                 plot.points(
@@ -71,6 +73,39 @@ impl GrainApp {
                         curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z)),
                     ));
                 }
+            });
+        Self::principal_plots(p, ui);
+    }
+
+    /// The principal stresses σ1 and σ3 of each slab and the major direction's angle from the
+    /// vertical, against depth (the course's "eigenvalues and eigenvectors of σ").
+    fn principal_plots(p: &crate::analysis::profile::Profile, ui: &mut egui::Ui) {
+        let slabs: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| (s.depth, s.principal())).collect();
+        let h = 0.5 * (ui.available_height() - 8.0).max(60.0);
+        Plot::new("principal")
+            .legend(Legend::default())
+            .include_x(0.0)
+            .x_axis_label("principal stress (Pa)")
+            .y_axis_label("−depth (mm)")
+            .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
+            .height(h)
+            .show(ui, |plot| {
+                for (k, name) in [(0, "σ1 (major)"), (2, "σ3 (minor)")] {
+                    let pts: PlotPoints = slabs.iter().map(|(z, (v, _))| [v[k], -z * 1e3]).collect();
+                    plot.line(Line::new(name, pts).width(2.0));
+                }
+            });
+        Plot::new("principal-angle")
+            .legend(Legend::default())
+            .include_x(0.0)
+            .include_x(90.0)
+            .x_axis_label("major direction from the vertical (°)")
+            .y_axis_label("−depth (mm)")
+            .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
+            .height(h)
+            .show(ui, |plot| {
+                let pts: PlotPoints = slabs.iter().map(|(z, (_, a))| [*a, -z * 1e3]).collect();
+                plot.points(Points::new("angle of σ1", pts).radius(3.0));
             });
     }
 

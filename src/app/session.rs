@@ -5,6 +5,7 @@ use super::impact_demo::ImpactDemo;
 use super::{GrainApp, SceneKind};
 use crate::Real;
 use crate::analysis::janssen::Janssen;
+use crate::analysis::field::FieldAccumulator;
 use crate::analysis::profile::ProfileAccumulator;
 use crate::scene::drag::{Drag, DragPhase};
 use crate::scene::impact::Target;
@@ -204,7 +205,17 @@ impl GrainApp {
         }
         let mut acc = ProfileAccumulator::new(s.params.slab);
         acc.add(&s.world, s.box_walls());
-        self.profile = acc.profile();
+        let profile = acc.profile();
+        // The field only while its crosses are shown: one snapshot, cells as tall as the slabs.
+        let field = if self.crosses {
+            let mut f = FieldAccumulator::new(s.params.slab);
+            let (lo, hi) = s.box_walls().bounds(s.world.walls());
+            f.add(&s.world, lo, hi);
+            f.field()
+        } else {
+            None
+        };
+        (self.profile, self.field) = (profile, field);
     }
 
     /// The Janssen curve drawn over the profile: the panel's K, the live μ_w and box size, and the

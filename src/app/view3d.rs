@@ -83,6 +83,31 @@ impl GrainApp {
 
     /// The translucent walls to draw: the silo's box (floor and four sides, 10 % above the top
     /// grain), or the impact's wall as a square of 8 radii.
+    /// The stress field's principal directions as crosses in the box's mid-plane (z = W/2): in
+    /// each cell below the free surface, arms along σ_major and σ_minor, each as long as its stress
+    /// over the largest σ_major (at most 0.45 of a cell), magenta for compression.
+    fn draw_crosses(&self, painter: &egui::Painter, to_screen: &dyn Fn(Vec3) -> Option<egui::Pos2>) {
+        let (Some(f), Some(p)) = (&self.field, &self.profile) else { return };
+        let g = &f.grid;
+        let z = 0.5 * (g.z0 + g.z1);
+        let cells: Vec<_> = f.cells().filter(|c| c.y + 0.5 * g.cell_y <= p.surface).collect();
+        let s_max = cells.iter().map(|c| c.major.abs()).fold(1e-300, Real::max);
+        let half = 0.45 * g.cell_x.min(g.cell_y);
+        let ink = egui::Color32::from_rgb(230, 40, 200);
+        for c in cells {
+            let a = c.angle_deg.to_radians();
+            let major = Vec3::new(a.sin(), a.cos(), 0.0);
+            let minor = Vec3::new(a.cos(), -a.sin(), 0.0);
+            let centre = Vec3::new(c.x, c.y, z);
+            for (dir, s) in [(major, c.major), (minor, c.minor)] {
+                let len = half * (s / s_max).clamp(0.0, 1.0);
+                if let (Some(a), Some(b)) = (to_screen(centre - dir * len), to_screen(centre + dir * len)) {
+                    painter.line_segment([a, b], egui::Stroke::new(2.5, ink));
+                }
+            }
+        }
+    }
+
     fn wall_quads(&self) -> Vec<[Vec3; 4]> {
         if let Some(d) = &self.impact {
             if d.params.target != Target::Wall {
@@ -205,6 +230,9 @@ impl GrainApp {
                     }
                 }
             }
+        }
+        if self.crosses {
+            self.draw_crosses(&painter, &to_screen);
         }
         // Colour bar with units.
         let bar = egui::Rect::from_min_size(rect.right_top() + egui::vec2(-40.0, 20.0), egui::vec2(14.0, 160.0));

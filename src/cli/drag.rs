@@ -41,25 +41,12 @@ pub fn run_drag(params: DragParams, out: &Path, save_packing: Option<&Path>, pac
     let (profile, analysis) = drag.profile.as_ref().expect("a finished drag has its bed's profile");
     let summary = summary(&params, &r, &drag, start.elapsed().as_secs_f64());
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
-    // Every figure to its last bit (the shortest text that reads back the same f64).
-    let mut csv = String::from("time,x,travel,Fx,Fy,Fz,torque_z\n");
-    for s in &drag.samples {
-        csv.push_str(&format!(
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-            s.time,
-            s.x,
-            (s.x - params.start).abs(),
-            s.force.x,
-            s.force.y,
-            s.force.z,
-            s.torque
-        ));
-    }
+    let csv = crate::analysis::tables::force_csv(&drag.samples, params.start);
     std::fs::write(out.join("force.csv"), csv).map_err(io)?;
     let bed = &params.bed;
     let theory = Janssen::theory_box(profile.packing_fraction, bed.material.density, bed.wall_friction, analysis.k, bed.length, bed.width);
     let fit = analysis.fit.as_ref().ok();
-    std::fs::write(out.join("profile.csv"), super::silo::profile_csv(profile, &theory, fit, profile.top_pressure)).map_err(io)?;
+    std::fs::write(out.join("profile.csv"), crate::analysis::tables::profile_csv(profile, &theory, fit, profile.top_pressure)).map_err(io)?;
     force_png(&out.join("force.png"), &params, &drag, &r)?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())

@@ -2,6 +2,7 @@
 //! field, plots.
 
 use crate::analysis::janssen::{self, Janssen};
+use crate::analysis::tables;
 use crate::analysis::profile::wall_mobilization;
 use crate::error::{Error, Result};
 use crate::scene::packing::format_packing;
@@ -101,10 +102,10 @@ pub fn run_silo(
         "principal_stresses": principal,
     });
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
-    let csv = profile_csv(&profile, &theory, fit, q0);
+    let csv = tables::profile_csv(&profile, &theory, fit, q0);
     std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
     super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, analysis.fit.as_ref().map_err(|e| e.as_str()), q0)?;
-    std::fs::write(out.join("stress-field.csv"), field_csv(&field, profile.surface)).map_err(io)?;
+    std::fs::write(out.join("stress-field.csv"), tables::field_csv(&field, profile.surface)).map_err(io)?;
     super::plot::stress_field_png(
         &out.join("stress-field.png"),
         &field,
@@ -113,62 +114,6 @@ pub fn run_silo(
     )?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())
-}
-
-/// The profile's slabs as CSV, with Janssen's curve (`theory`) and the fit (when determined) at
-/// each slab's depth.
-pub fn profile_csv(
-    profile: &crate::analysis::profile::Profile,
-    theory: &Janssen,
-    fit: Option<&janssen::Fit>,
-    q0: crate::math::Real,
-) -> String {
-    let mut csv = String::from(
-        "depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit,\
-         sigma_1,sigma_2,sigma_3,major_angle_deg\n",
-    );
-    for s in &profile.slabs {
-        let ([s1, s2, s3], angle) = s.principal();
-        csv.push_str(&format!(
-            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.2},{:.5},{:.5},{:.6e},{:.6e},{s1:.6e},{s2:.6e},{s3:.6e},{angle:.3}\n",
-            s.depth,
-            s.sigma_yy(),
-            s.sigma_xx(),
-            s.sigma_zz(),
-            s.sigma_rr(),
-            s.wall_sigma_rr,
-            s.k_local(),
-            s.grains,
-            s.packing_fraction,
-            s.wall_mobilized,
-            theory.sigma_yy(s.depth, q0),
-            fit.map_or(f64::NAN, |f| janssen::curve(f.sigma0, f.y0, q0, s.depth))
-        ));
-    }
-    csv
-}
-
-/// The stress field's cells as CSV: centre, depth below the free surface `surface`, the tensor's
-/// x–y block and σ_zz, and the in-plane principal stresses with the major direction's angle.
-pub fn field_csv(field: &crate::analysis::field::StressField, surface: crate::Real) -> String {
-    let mut csv = String::from("x,y,depth,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_major,sigma_minor,major_angle_deg\n");
-    for c in field.cells() {
-        let at = |i, j| crate::analysis::stress::at(&c.sigma, i, j);
-        csv.push_str(&format!(
-            "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.3}\n",
-            c.x,
-            c.y,
-            surface - c.y,
-            at(0, 0),
-            at(1, 1),
-            at(2, 2),
-            0.5 * (at(0, 1) + at(1, 0)),
-            c.major,
-            c.minor,
-            c.angle_deg
-        ));
-    }
-    csv
 }
 
 /// Writes the settled pour of `silo` (scene `name`) to `path` as a packing file.
