@@ -5,6 +5,7 @@
 //! is measured, as after a pour). The deep-column checks run the default 10,000-grain scene, on
 //! the other test thread meanwhile.
 
+use grainlab::analysis::field::StressField;
 use grainlab::analysis::janssen::{self, Fit, Janssen};
 use grainlab::analysis::profile::{Profile, WallMobilization, wall_mobilization};
 use grainlab::scene::SceneParams;
@@ -21,6 +22,7 @@ struct Outcome {
     before: WallMobilization,
     after: WallMobilization,
     balance: ForceBalance,
+    field: StressField,
 }
 
 impl Outcome {
@@ -79,6 +81,7 @@ fn outcome(params: SiloParams, silo: &Silo) -> Outcome {
         before: silo.mobilization_before.unwrap(),
         after: wall_mobilization(&silo.world, &silo.box_walls().sides()),
         balance: silo.force_balance(),
+        field: silo.stress_field().unwrap(),
         profile,
     };
     let (t, tm) = (o.theory(false), o.theory(true));
@@ -221,6 +224,11 @@ fn top_load_decays_towards_the_saturation_stress() {
     // The shallowest slab carries the lid's pressure; the theory's curve goes from Q0 to σ0.
     let top = under.last().unwrap().sigma_yy();
     assert!((top / q0 - 1.0).abs() < 0.25, "top slab {top:.1} Pa vs Q0 {q0:.1} Pa");
+    // Q0 = 2 σ0 (estimated): the stress relaxes with depth, by Janssen to σ0 + (Q0 − σ0) e^{−H/y0}
+    // near the floor, 0.54 Q0 with the mobilised theory at 2,000 grains (`run silo-loaded --set
+    // count=2000` measures 0.55); 0.75 Q0 leaves room for the scatter of a slab.
+    let bottom = o.deep_stress();
+    assert!(bottom < 0.75 * q0, "the deep stress {bottom:.1} Pa has not relaxed from Q0 = {q0:.1} Pa");
     assert!(rms < 0.25 * q0, "profile departs from Janssen's curve by {rms:.1} Pa rms");
 }
 
@@ -250,4 +258,32 @@ fn default_silo_saturates_without_a_mid_depth_peak() {
         assert!(*s > 0.85 * shallow_max, "σ_yy falls with depth: {s:.1} Pa below {shallow_max:.1} Pa");
         shallow_max = shallow_max.max(*s);
     }
+}
+
+/// The stress field of the default scene in its saturated part (deeper than 3 y0, above the two
+/// slabs at the floor): at the side walls x = 0 and x = L the major principal direction turns
+/// away from the vertical, to opposite sides (arching by the wall friction), while the middle
+/// column's direction scatters about the vertical. Each column has ~30 cells; their angles scatter
+/// by ±14° at the walls and ±50° in the middle (measured), so the means are known to ±3° and ±9°:
+/// the thresholds below sit at 10, 4 and 3 of those errors.
+#[test]
+fn the_major_direction_turns_away_from_the_vertical_at_the_walls() {
+    let o = default_10k();
+    let (f, p) = (&o.field, &o.profile);
+    let y0 = o.fit.expect("the default scene determines y0").y0;
+    let g = &f.grid;
+    let column = |ix: usize| -> (f64, usize) {
+        let a: Vec<f64> = (0..g.ny)
+            .map(|iy| f.cell(ix, iy))
+            .filter(|c| c.y + 0.5 * g.cell_y <= p.surface && p.surface - c.y > 3.0 * y0 && c.y - g.y0 > 2.0 * g.cell_y)
+            .map(|c| c.angle_deg)
+            .collect();
+        (a.iter().sum::<f64>() / a.len() as f64, a.len())
+    };
+    let ((left, n), (right, _), (middle, _)) = (column(0), column(g.nx - 1), column(g.nx / 2));
+    eprintln!("major direction from the vertical: x = 0 wall {left:.1}°, middle {middle:.1}°, x = L wall {right:.1}° ({n} cells each)");
+    assert!(n >= 15, "{n} cells in the saturated part");
+    assert!(left > 30.0 && right < -30.0, "the walls' columns lean {left:.1}° and {right:.1}°");
+    assert!((left + right).abs() < 15.0, "mirror images: {left:.1}° and {right:.1}°");
+    assert!(middle.abs() < 30.0, "the middle column leans {middle:.1}°");
 }

@@ -10,9 +10,9 @@ rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup targe
 wb_version=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')
 wasm-bindgen --version 2>/dev/null | grep -qF "$wb_version" || cargo install wasm-bindgen-cli --version "$wb_version"
 RUSTFLAGS="${RUSTFLAGS:-} -C target-feature=+simd128" \
-  cargo build --release --lib --target wasm32-unknown-unknown --no-default-features --features app
+  cargo build --profile web --lib --target wasm32-unknown-unknown --no-default-features --features app
 rm -rf web/dist && mkdir -p web/dist
-wasm-bindgen --target web --no-typescript --out-dir web/dist target/wasm32-unknown-unknown/release/grainlab.wasm
+wasm-bindgen --target web --no-typescript --out-dir web/dist target/wasm32-unknown-unknown/web/grainlab.wasm
 wasm=web/dist/grainlab_bg.wasm
 if [ "${WASM_OPT:-1}" != 0 ]; then
   [ -x web/node_modules/.bin/wasm-opt ] || npm ci --prefix web --no-audit --no-fund

@@ -1,10 +1,12 @@
 // Browser end-to-end check of web/dist: serve it on 127.0.0.1, load it in headless Chromium
 // (playwright-core driving Debian's /usr/bin/chromium), let it run, take a screenshot, and check
-// that the grains are drawn and the stress plot has data (the page title carries the app's status).
+// that the grains are drawn and the stress plot has data (the page title carries the app's status);
+// then open a link with parameters (the app's state comes back in its status), in projector mode,
+// press space and h, and download the plot's CSV with e. Prints the wasm size and the time to first frame.
 //   node web/e2e.mjs [seconds]      (after web/build.sh; prints the screenshot's path)
 import { chromium } from 'playwright-core';
 import { createServer } from 'http';
-import { readFileSync, mkdtempSync } from 'fs';
+import { readFileSync, mkdtempSync, statSync } from 'fs';
 import { join, extname } from 'path';
 import { tmpdir } from 'os';
 import { execFileSync } from 'child_process';
@@ -30,7 +32,12 @@ const ctx = await chromium.launchPersistentContext(ud, {
 const page = await ctx.newPage();
 const errors = [];
 page.on('pageerror', e => errors.push(String(e)));
+const tGoto = Date.now();
 await page.goto(url);
+// Time to first frame: until the app's first frame has set the page title (its status).
+await page.waitForFunction(() => document.title.startsWith('grainlab:'), null, { timeout: 120000, polling: 50 });
+const firstFrame = (Date.now() - tGoto) / 1000;
+const wasmBytes = statSync(join(dist, 'grainlab_bg.wasm')).size;
 // Poll the status once a second: when the pour has filled and settled (phase past "settling").
 const t0 = Date.now();
 let settledAfter = null;
@@ -42,9 +49,37 @@ while (Date.now() - t0 < seconds * 1000) {
 const shot = join(ud, 'grainlab-browser.png');
 await page.screenshot({ path: shot });
 const title = await page.title();
+
+// A link with parameters opens with them (the status carries the app's own link back), in
+// projector mode (light); the keys act; e downloads the plot's CSV.
+const linkPage = await ctx.newPage();
+linkPage.on('pageerror', e => errors.push(String(e)));
+const query = 'scene=silo&mu_g=0.3&mu_w=0.8&count=800&K=0.6&theme=projector&mu_x=2';
+await linkPage.goto(`${url}?${query}`);
+await linkPage.waitForFunction(() => /profile slabs/.test(document.title) && / link /.test(document.title), null, { timeout: 120000, polling: 100 });
+await linkPage.waitForTimeout(3000);
+const linked = await linkPage.title();
+const linkShot = join(ud, 'grainlab-browser-projector.png');
+await linkPage.screenshot({ path: linkShot });
+const panelMean = Number(execFileSync('/usr/bin/convert', [linkShot, '-crop', '280x700+5+50', '-colorspace', 'Gray', '-format', '%[fx:mean]', 'info:']).toString());
+const status = async () => linkPage.title();
+await linkPage.mouse.click(640, 400);  // focus the canvas (the 3D view)
+await linkPage.keyboard.press('Space');
+await linkPage.waitForTimeout(1500);
+const paused = await status();
+await linkPage.keyboard.press('h');
+await linkPage.waitForTimeout(1500);
+const helped = await status();
+const downloadP = linkPage.waitForEvent('download', { timeout: 30000 });
+await linkPage.keyboard.press('e');
+const download = await downloadP;
+const csvPath = join(ud, download.suggestedFilename());
+await download.saveAs(csvPath);
+const csv = readFileSync(csvPath, 'utf8').trim().split('\n');
 await ctx.close();
 server.close();
 console.log(`screenshot: ${shot}`);
+console.log(`wasm: ${wasmBytes} bytes; time to first frame: ${firstFrame.toFixed(2)} s (served from 127.0.0.1)`);
 console.log(`status: ${title}`);
 console.log(settledAfter === null ? `not yet filled and settled after ${seconds} s` : `filled and settled after ${settledAfter.toFixed(0)} s of wall time`);
 // The 3D view (middle of the page) must not be blank: its pixels must vary.
@@ -56,5 +91,19 @@ if (errors.length) fail.push(`page errors: ${errors.join('; ')}`);
 if (!m || Number(m[1]) < 100) fail.push(`too few grains: "${title}"`);
 if (!m || Number(m[2]) < 3) fail.push(`the plot has no data: "${title}"`);
 if (!(sd > 0.05)) fail.push(`the 3D view looks blank (standard deviation ${sd})`);
+console.log(`link page: ${linked}`);
+console.log(`projector screenshot: ${linkShot} (panel mean brightness ${panelMean.toFixed(3)})`);
+console.log(`after space: ${paused.replace(/.* (running|paused).*/, '$1')}; after h: ${/help shown/.test(helped) ? 'help shown' : 'no help'}`);
+console.log(`download: ${download.suggestedFilename()}, ${csv.length - 1} rows, header ${csv[0].slice(0, 60)}…`);
+const own = (linked.match(/ link (\S+)$/) || [])[1] || '';
+for (const part of ['scene=silo', 'mu_g=0.3', 'mu_w=0.8', 'count=800', 'K=0.6', 'theme=projector']) {
+  if (!own.split('&').includes(part)) fail.push(`the link's ${part} is not in the app's state: "${own}"`);
+}
+if (own.includes('mu_x')) fail.push(`the unknown key mu_x was taken: "${own}"`);
+if (!/ 800 grains/.test(linked) && !/ [1-7]\d\d grains/.test(linked)) fail.push(`count=800 not applied: "${linked}"`);
+if (!(panelMean > 0.75)) fail.push(`projector mode is not light (panel mean ${panelMean})`);
+if (!/ paused/.test(paused)) fail.push(`space did not pause: "${paused}"`);
+if (!/help shown/.test(helped)) fail.push(`h did not show the help: "${helped}"`);
+if (download.suggestedFilename() !== 'grainlab-profile.csv' || !csv[0].includes('sigma_1') || csv.length < 3) fail.push(`the CSV download: ${download.suggestedFilename()}, ${csv.length} lines`);
 if (fail.length) { console.error(fail.join('\n')); process.exit(1); }
-console.log('browser end-to-end: 1 passed, 0 failed');
+console.log('browser end-to-end: 2 passed, 0 failed');

@@ -41,6 +41,14 @@ impl GrainApp {
         deliver(&self.export_dir, &name, csv.as_bytes(), "text/csv")
     }
 
+    /// Exports the plot's CSV and says where it went (or why not) under the buttons.
+    pub(super) fn export_csv_and_report(&mut self) {
+        self.exported = Some(match self.export_csv() {
+            Ok(w) => format!("CSV saved: {w}"),
+            Err(e) => format!("CSV not saved: {e}"),
+        });
+    }
+
     /// Asks for a screenshot; the next frames crop it to the 3D view and deliver it as PNG.
     pub(super) fn request_view_png(&mut self, ctx: &egui::Context) {
         let slot = self.view_shot.clone();

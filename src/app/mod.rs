@@ -316,15 +316,19 @@ impl GrainApp {
         self.applied_theme = Some(self.theme);
     }
 
-    /// The keys: space play/pause, s one step, r reset, h the help overlay (not while a text
-    /// field has the keyboard).
+    /// The keys: space play/pause, s one step, r reset, h the help overlay, e export the plot's
+    /// CSV (not while a text field has the keyboard).
     fn keyboard(&mut self, ctx: &egui::Context) {
         if ctx.egui_wants_keyboard_input() {
             return;
         }
-        let (space, s, r, h) = ctx.input(|i| {
-            (i.key_pressed(egui::Key::Space), i.key_pressed(egui::Key::S), i.key_pressed(egui::Key::R), i.key_pressed(egui::Key::H))
+        let (space, s, r, h, e) = ctx.input(|i| {
+            let k = |key| i.key_pressed(key);
+            (k(egui::Key::Space), k(egui::Key::S), k(egui::Key::R), k(egui::Key::H), k(egui::Key::E))
         });
+        if e {
+            self.export_csv_and_report();
+        }
         if space {
             self.running = !self.running;
         }
@@ -344,7 +348,7 @@ impl GrainApp {
         let mut open = true;
         egui::Window::new("Help").open(&mut open).collapsible(false).default_width(460.0).show(ctx, |ui| {
             ui.strong("Keys");
-            for (k, what) in [("space", "play / pause"), ("s", "one step"), ("r", "reset (re-pour)"), ("h", "this help")] {
+            for (k, what) in [("space", "play / pause"), ("s", "one step"), ("r", "reset (re-pour)"), ("e", "export the plot's data (CSV)"), ("h", "this help")] {
                 ui.label(format!("{k:>6}   {what}"));
             }
             ui.separator();

@@ -53,11 +53,8 @@ impl GrainApp {
                 .on_hover_text("the principal stresses on cells of 2 d in the mid-plane: arms along σ_major and σ_minor");
         });
         ui.horizontal(|ui| {
-            if ui.button("export CSV").on_hover_text("the plot's data").clicked() {
-                self.exported = Some(match self.export_csv() {
-                    Ok(w) => format!("CSV saved: {w}"),
-                    Err(e) => format!("CSV not saved: {e}"),
-                });
+            if ui.button("export CSV").on_hover_text("the plot's data (key e)").clicked() {
+                self.export_csv_and_report();
             }
             if ui.button("save view PNG").clicked() {
                 self.request_view_png(ui.ctx());

@@ -52,7 +52,7 @@ impl GrainApp {
         Plot::new("profile")
             .legend(Legend::default())
             .include_x(0.0)
-            .x_axis_label("stress (Pa)")
+            .custom_x_axes(vec![x_axis("stress (Pa)")])
             .y_axis_label("−depth (mm)")
             .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
             .height(0.58 * total)
@@ -85,7 +85,7 @@ impl GrainApp {
         Plot::new("principal")
             .legend(Legend::default())
             .include_x(0.0)
-            .x_axis_label("principal stress (Pa)")
+            .custom_x_axes(vec![x_axis("principal stress (Pa)")])
             .y_axis_label("−depth (mm)")
             .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
             .height(h)
@@ -99,7 +99,7 @@ impl GrainApp {
             .legend(Legend::default())
             .include_x(0.0)
             .include_x(90.0)
-            .x_axis_label("major direction from the vertical (°)")
+            .custom_x_axes(vec![x_axis("major direction from the vertical (°)")])
             .y_axis_label("−depth (mm)")
             .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
             .height(h)
@@ -128,7 +128,7 @@ impl GrainApp {
             .include_x(0.0)
             .include_x(p.distance * 1e3)
             .include_y(0.0)
-            .x_axis_label("travel (mm)")
+            .custom_x_axes(vec![x_axis("travel (mm)")])
             .y_axis_label("drag on the intruder (N)")
             .height(ui.available_height())
             .show(ui, |plot| {
@@ -160,7 +160,7 @@ impl GrainApp {
             .legend(Legend::default().position(egui_plot::Corner::LeftTop))
             .include_x(0.0)
             .include_y(0.0)
-            .x_axis_label("wall friction μ_w")
+            .custom_x_axes(vec![x_axis("wall friction μ_w")])
             .y_axis_label("F* = F/(σ0 D W)")
             .height(ui.available_height())
             .show(ui, |plot| {
@@ -206,7 +206,7 @@ impl GrainApp {
             .collect();
         Plot::new("force-overlap")
             .legend(Legend::default())
-            .x_axis_label("overlap δ (µm)")
+            .custom_x_axes(vec![x_axis("overlap δ (µm)")])
             .y_axis_label("normal force f_n (N)")
             .height(ui.available_height())
             .show(ui, |plot| {
@@ -217,6 +217,12 @@ impl GrainApp {
                 ));
             });
     }
+}
+
+/// An x axis for the narrow plot panel: tick labels from 32 px apart (egui_plot's default, 60 px,
+/// leaves a 300 px plot with its "0" alone).
+fn x_axis(label: &str) -> egui_plot::AxisHints<'static> {
+    egui_plot::AxisHints::new_x().label(label.to_string()).label_spacing(32.0..=48.0)
 }
 
 /// The sweep that ships with the app (`data/sweeps/drag-default/`, made by the command in its

@@ -236,7 +236,8 @@ impl GrainApp {
         self.update_profile();
     }
 
-    /// A one-line status for pages and end-to-end tests: grains, slabs with data, particle-steps/s.
+    /// A one-line status for pages and end-to-end tests: grains, slabs with data, particle-steps/s,
+    /// frame rate, phase, simulated time, running or paused, the help overlay, and the link.
     pub fn status(&self) -> String {
         let n = self.world().map_or(0, |w| w.particles().len());
         let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
@@ -248,10 +249,13 @@ impl GrainApp {
             _ => self.silo.as_ref().map_or("none", |s| s.phase().name()),
         };
         format!(
-            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps, phase {phase}, {:.3} s simulated",
+            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps, phase {phase}, {:.3} s simulated, {}{}, link {}",
             self.steps_per_second * n as f64,
             self.frames.fps,
             self.world().map_or(0.0, |w| w.time()),
+            if self.running { "running" } else { "paused" },
+            if self.show_help { ", help shown" } else { "" },
+            self.link(),
         )
     }
 
