@@ -48,10 +48,11 @@ wasm-pack test --headless --chrome --release --mode no-install --chromedriver "$
 
 step "the desktop window under Xvfb: screenshot, grains drawn, plot has data, frame rate"
 ./scripts/native-window.sh 15 silo
+./scripts/native-window.sh 15 silo "theme=projector&crosses=on"
 ./scripts/native-window.sh 4 impact
 ./scripts/native-window.sh 30 drag
 
-step "browser end-to-end: build web/dist (wasm-opt), load it in headless Chromium, screenshot, check grains and plot"
+step "browser end-to-end: build web/dist (wasm-opt), load it in headless Chromium, screenshot, check grains and plot; a link with parameters, projector mode, keys, the CSV download"
 ./web/build.sh
 node web/e2e.mjs 25
 

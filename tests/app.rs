@@ -183,7 +183,7 @@ fn a_bad_link_value_keeps_that_keys_default_only() {
     let has = |key: &str, range: &str| m.iter().any(|s| s.contains(key) && s.contains(range));
     assert!(has("friction", "≥ 0"), "{m:?}");
     assert!(has("count", "5000"), "{m:?}");
-    assert!(has("colour", "known keys"), "{m:?}");
+    assert!(has("colour", "grainlab keys silo"), "{m:?}");
     assert!(has("K", "0.2 to 1.5"), "{m:?}");
     assert!(has("theme", "standard, projector"), "{m:?}");
     assert_eq!(m.len(), 6, "one message per bad value: {m:?}");

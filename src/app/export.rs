@@ -69,13 +69,46 @@ impl GrainApp {
                 rgba.extend_from_slice(&img.pixels[y * img.size[0] + x].to_array());
             }
         }
-        let mut png = Vec::new();
-        let r = image::RgbaImage::from_raw(w as u32, h as u32, rgba)
-            .ok_or_else(|| "the screenshot has the wrong size".to_string())
-            .and_then(|im| im.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).map_err(|e| e.to_string()))
-            .and_then(|()| deliver(&self.export_dir, &format!("grainlab-{}.png", super::link::scene_name(self.kind)), &png, "image/png"));
+        let name = format!("grainlab-{}.png", super::link::scene_name(self.kind));
+        let r = deliver_png(&self.export_dir, &name, rgba, w as u32, h as u32);
         self.exported = Some(r.map_or_else(|e| format!("PNG not saved: {e}"), |w| format!("view saved: {w}")));
     }
+}
+
+/// An RGBA image as a PNG for the user: on the desktop encoded by `image` and written to `dir`; in
+/// the browser drawn on a 2D canvas whose `toDataURL` gives the PNG, then downloaded.
+fn deliver_png(dir: &std::path::Path, name: &str, rgba: Vec<u8>, w: u32, h: u32) -> Result<String, String> {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        let mut png = Vec::new();
+        image::RgbaImage::from_raw(w, h, rgba)
+            .ok_or_else(|| "the screenshot has the wrong size".to_string())?
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| e.to_string())?;
+        deliver(dir, name, &png, "image/png")
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        let _ = dir;
+        canvas_png_download(name, &rgba, w, h).map(|()| format!("{name} (download)")).map_err(|e| format!("{e:?}"))
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+fn canvas_png_download(name: &str, rgba: &[u8], w: u32, h: u32) -> Result<(), wasm_bindgen::JsValue> {
+    use wasm_bindgen::JsCast;
+    let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
+    let canvas: web_sys::HtmlCanvasElement = document.create_element("canvas")?.dyn_into()?;
+    (canvas.set_width(w), canvas.set_height(h));
+    let ctx: web_sys::CanvasRenderingContext2d = canvas.get_context("2d")?.ok_or("no 2d context")?.dyn_into()?;
+    let data = web_sys::ImageData::new_with_u8_clamped_array_and_sh(wasm_bindgen::Clamped(rgba), w, h)?;
+    ctx.put_image_data(&data, 0.0, 0.0)?;
+    let url = canvas.to_data_url_with_type("image/png")?;
+    let a: web_sys::HtmlAnchorElement = document.create_element("a")?.dyn_into()?;
+    a.set_href(&url);
+    a.set_download(name);
+    a.click();
+    Ok(())
 }
 
 /// A file for the user: downloaded in the browser, written to `dir` on the desktop.

@@ -140,8 +140,10 @@ fn decode(s: &str) -> String {
 /// app has a slider for it, the slider's range.
 fn set_checked<P: SceneParams + Clone>(p: &mut P, key: &str, value: &str, kind: SceneKind) -> Result<(), String> {
     let spec: &KeySpec<P> = P::key(key).ok_or_else(|| {
-        let known: Vec<&str> = P::keys().iter().map(|k| link_key(k.name)).collect();
-        format!("unknown key `{key}` for scene {}: known keys are {}, K, crosses and theme", scene_name(kind), known.join(", "))
+        format!(
+            "unknown key `{key}` for scene {0}: the keys are those of `grainlab keys {0}` (mu_g, mu_w, mu_i for the frictions), K, crosses and theme",
+            P::SCENE
+        )
     })?;
     let before = p.clone();
     p.set(key, value).map_err(|e| e.to_string())?;

@@ -128,6 +128,8 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
         .configure_mesh()
         .x_desc("travel of the intruder (mm)")
         .y_desc("force of the grains on it (N)")
+        .x_label_formatter(&super::plot::tick)
+        .y_label_formatter(&super::plot::tick)
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(err)?;

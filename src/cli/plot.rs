@@ -193,15 +193,14 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
     let rows = g.ny.min(((surface - g.y0) / g.cell_y).floor().max(1.0) as usize);
     let (height, plot_h) = (1000u32, 880.0);
     let field_w = ((plot_h * w_mm / h_mm).round() as u32).clamp(60, 520);
-    let root = BitMapBackend::new(path, (field_w + 150 + 520, height)).into_drawing_area();
+    let right_w = 520.max(900 - (field_w + 150).min(900 - 520));
+    let root = BitMapBackend::new(path, (field_w + 150 + right_w, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let (title_area, body) = root.split_vertically(50);
+    let (title_area, body) = root.split_vertically(60);
+    let title_font = ("sans-serif", 19).into_font().color(&BLACK);
+    title_area.draw_text("Stress field: the principal directions in the x–y plane", &title_font, (15, 8)).map_err(err)?;
     title_area
-        .draw_text(
-            &format!("Stress field, {what}: principal directions in the x–y plane ({:.0} mm cells)", g.cell_y * 1e3),
-            &("sans-serif", 20).into_font().color(&BLACK),
-            (15, 15),
-        )
+        .draw_text(&format!("{what}, cells of {:.0} mm through the width", g.cell_y * 1e3), &title_font, (15, 32))
         .map_err(err)?;
     let (left, right) = body.split_horizontally(field_w + 150);
     let (left, bar) = left.split_horizontally(field_w + 80);

@@ -358,7 +358,10 @@ fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
     let (x_key, x_name, x_desc) =
         if !varies("mu_w") && varies("mu_i") { ("mu_i", "μ_i", "intruder friction μ_i") } else { ("mu_w", "μ_w", "wall friction μ_w") };
     let x_max = rows.iter().map(|v| num(v, x_key)).fold(0.0, Real::max).max(0.1) * 1.1;
-    let colour = |k: usize| Palette99::pick(k).to_rgba();
+    // Dark colours that read on white (Palette99 starts with a pale yellow at its third).
+    const INKS: [RGBColor; 6] =
+        [RGBColor(200, 30, 30), RGBColor(0, 125, 60), RGBColor(30, 60, 200), RGBColor(160, 90, 0), RGBColor(120, 0, 160), RGBColor(0, 0, 0)];
+    let colour = |k: usize| INKS[k % INKS.len()].to_rgba();
     for (panel, key, err_key, label) in
         [(&left, "F_star", "F_star_err", "F* = F/(σ0 D W)"), (&right, "drag_force", "drag_force_stderr", "drag F (N)")]
     {
@@ -371,7 +374,15 @@ fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
             .y_label_area_size(65)
             .build_cartesian_2d(0.0..x_max, 0.0..y_max)
             .map_err(err)?;
-        chart.configure_mesh().x_desc(x_desc).y_desc(label).label_style(("sans-serif", 14)).draw().map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(label)
+            .x_label_formatter(&super::plot::tick)
+            .y_label_formatter(&super::plot::tick)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
         for (k, &g) in mu_g.iter().enumerate() {
             let c = colour(k);
             let mut pts: Vec<(Real, Real, Real)> = rows

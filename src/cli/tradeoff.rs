@@ -201,8 +201,9 @@ fn plot(path: &Path, points: &[Point]) -> Result<()> {
             .y_desc("relative error")
             .x_label_formatter(&super::plot::log_tick)
             .y_label_formatter(&super::plot::log_tick)
-            .x_labels(30)
-            .y_labels(30)
+            .x_labels(15)
+            .y_labels(15)
+            .light_line_style(RGBColor(238, 238, 238))
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(|e| err(&e))?;
@@ -222,6 +223,7 @@ fn plot(path: &Path, points: &[Point]) -> Result<()> {
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|e| err(&e))?;
     }
