@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The desktop window under Xvfb (software Vulkan: Mesa lavapipe): start the app, let it run,
-# take its own screenshot, and check that the 3D view is drawn (pixels vary) and that the plot has
-# data. Prints the screenshot's path and the measured frame rate. Installs Xvfb and Mesa if missing.
+# take its own screenshot (and the 3D view alone, as "save view PNG" writes it), and check that the
+# 3D view is drawn (pixels vary) and that the plot has data. Prints the screenshot's path and the measured frame rate. Installs Xvfb and Mesa if missing.
 #   scripts/native-window.sh [seconds] [scene] [link]   (scene: silo | silo-loaded | impact | drag;
 #   link: the app's state as in the web app's URL, e.g. "theme=projector&crosses=on")
 set -euo pipefail
@@ -27,6 +27,12 @@ sd=$(/usr/bin/convert "$shot" -crop 560x600+340+100 -colorspace Gray -format '%[
 echo "3D view pixel standard deviation: $sd"
 fail=0
 awk -v sd="$sd" 'BEGIN { exit !(sd > 0.05) }' || { echo "the 3D view looks blank (standard deviation $sd)"; fail=1; }
+# "save view PNG" wrote the 3D view alone beside the screenshot: narrower than the window, not blank.
+view="$out/grainlab-$scene.png"
+vw=$(/usr/bin/convert "$view" -format '%w' info: 2>/dev/null || echo 0)
+vsd=$(/usr/bin/convert "$view" -colorspace Gray -format '%[fx:standard_deviation]' info: 2>/dev/null || echo 0)
+echo "view PNG: $view, $vw px wide, pixel standard deviation $vsd"
+awk -v w="$vw" -v sd="$vsd" 'BEGIN { exit !(w > 200 && w < 1280 && sd > 0.05) }' || { echo "the view PNG is missing, full-width or blank"; fail=1; }
 if [ -n "$suffix" ]; then
   # Projector mode is light: the side panel's mean brightness is high.
   mean=$(/usr/bin/convert "$shot" -crop 280x700+5+50 -colorspace Gray -format '%[fx:mean]' info:)

@@ -58,8 +58,13 @@ impl GrainApp {
     /// Delivers a screenshot that has arrived, cropped to the 3D view.
     pub(super) fn finish_view_png(&mut self, ctx: &egui::Context) {
         let Some(img) = self.view_shot.lock().expect("screenshot slot").take() else { return };
-        let ppp = ctx.pixels_per_point();
-        let rect = self.view_rect.unwrap_or(egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(img.size[0] as f32, img.size[1] as f32) / ppp));
+        self.save_view_png(&img, ctx.pixels_per_point());
+    }
+
+    /// Crops a screenshot of the window to the 3D view and delivers it as PNG; says where it went.
+    pub(super) fn save_view_png(&mut self, img: &egui::ColorImage, ppp: f32) {
+        let full = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(img.size[0] as f32, img.size[1] as f32) / ppp);
+        let rect = self.view_rect.unwrap_or(full);
         let (x0, y0) = ((rect.left() * ppp).max(0.0) as usize, (rect.top() * ppp).max(0.0) as usize);
         let (x1, y1) = (((rect.right() * ppp) as usize).min(img.size[0]), ((rect.bottom() * ppp) as usize).min(img.size[1]));
         let (w, h) = (x1.saturating_sub(x0), y1.saturating_sub(y0));

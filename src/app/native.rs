@@ -58,7 +58,8 @@ pub fn run_native_with(run: NativeRun) -> eframe::Result<()> {
 #[cfg(not(target_arch = "wasm32"))]
 pub(crate) mod capture {
     //! Self-screenshot of the desktop window (for the Xvfb test): after the given seconds, ask
-    //! eframe for the frame, write it as PNG, print one JSON line of what was measured, close.
+    //! eframe for the frame, write it as PNG (and the 3D view alone, as "save view PNG" does), print
+    //! one JSON line of what was measured, close.
     use super::{GrainApp, egui};
     use std::path::PathBuf;
     use std::sync::{Arc, Mutex};
@@ -94,13 +95,19 @@ pub(crate) mod capture {
             }
             let Some(img) = c.slot.lock().expect("screenshot slot").take() else { return };
             let secs = c.start.elapsed().as_secs_f64();
+            let path = c.path.clone();
+            // The view alone too, as "save view PNG" writes it (beside the screenshot).
+            self.export_dir = path.parent().map_or_else(|| ".".into(), |d| d.to_path_buf());
+            self.save_view_png(&img, ctx.pixels_per_point());
+            let view = self.exported.clone().unwrap_or_default();
+            let c = self.capture.as_mut().expect("capturing");
             let rgba: Vec<u8> = img.pixels.iter().flat_map(|p| p.to_array()).collect();
             let saved = image::RgbaImage::from_raw(img.size[0] as u32, img.size[1] as u32, rgba)
                 .ok_or_else(|| "screenshot buffer has the wrong size".to_string())
                 .and_then(|im| im.save(&c.path).map_err(|e| e.to_string()));
             match saved {
                 Ok(()) => println!(
-                    "{{\"screenshot\": \"{}\", \"size\": [{}, {}], \"seconds\": {:.1}, \"frames\": {}, \"fps_mean\": {:.1}, \"fps_recent\": {:.1}, \"status\": \"{}\"}}",
+                    "{{\"screenshot\": \"{}\", \"size\": [{}, {}], \"seconds\": {:.1}, \"frames\": {}, \"fps_mean\": {:.1}, \"fps_recent\": {:.1}, \"status\": \"{}\", \"view\": \"{}\"}}",
                     c.path.display(),
                     img.size[0],
                     img.size[1],
@@ -108,7 +115,8 @@ pub(crate) mod capture {
                     frames - first,
                     (frames - first) as f64 / secs,
                     self.frames.fps,
-                    summary
+                    summary,
+                    view
                 ),
                 Err(e) => {
                     eprintln!("error: could not write the screenshot {}: {e}", c.path.display());
