@@ -305,3 +305,20 @@ fn stress_crosses_and_the_csv_export() {
         assert!(v[col("sigma_1")] >= v[col("sigma_2")] && v[col("sigma_2")] >= v[col("sigma_3")], "{line}");
     }
 }
+
+/// The key f and the fullscreen button toggle the window's fullscreen (the browser uses the page's
+/// Fullscreen API instead).
+#[test]
+fn fullscreen_key_and_button() {
+    let mut h = harness();
+    assert_eq!(h.state().fullscreen_asked(), None);
+    h.key_press(egui::Key::F);
+    h.step();
+    let first = h.state().fullscreen_asked().expect("the key f asks the window");
+    h.get_by_label("fullscreen").click();
+    h.step();
+    let second = h.state().fullscreen_asked().unwrap();
+    assert!(first && (second || h.ctx.input(|i| i.viewport().fullscreen == Some(true))), "{first} then {second}");
+    let asked = h.output().viewport_output.values().any(|v| v.commands.iter().any(|c| matches!(c, egui::ViewportCommand::Fullscreen(_))));
+    assert!(asked, "the button's command reaches the window");
+}

@@ -76,6 +76,9 @@ const download = await downloadP;
 const csvPath = join(ud, download.suggestedFilename());
 await download.saveAs(csvPath);
 const csv = readFileSync(csvPath, 'utf8').trim().split('\n');
+await linkPage.keyboard.press('f');
+await linkPage.waitForTimeout(1500);
+const fullscreen = await linkPage.evaluate(() => document.fullscreenElement !== null);
 await ctx.close();
 server.close();
 console.log(`screenshot: ${shot}`);
@@ -102,6 +105,8 @@ for (const part of ['scene=silo', 'mu_g=0.3', 'mu_w=0.8', 'count=800', 'K=0.6', 
 if (own.includes('mu_x')) fail.push(`the unknown key mu_x was taken: "${own}"`);
 if (!/ 800 grains/.test(linked) && !/ [1-7]\d\d grains/.test(linked)) fail.push(`count=800 not applied: "${linked}"`);
 if (!(panelMean > 0.75)) fail.push(`projector mode is not light (panel mean ${panelMean})`);
+console.log(`after f: fullscreen ${fullscreen}`);
+if (!fullscreen) fail.push('f did not make the page fullscreen');
 if (!/ paused/.test(paused)) fail.push(`space did not pause: "${paused}"`);
 if (!/help shown/.test(helped)) fail.push(`h did not show the help: "${helped}"`);
 if (download.suggestedFilename() !== 'grainlab-profile.csv' || !csv[0].includes('sigma_1') || csv.length < 3) fail.push(`the CSV download: ${download.suggestedFilename()}, ${csv.length} lines`);

@@ -2,21 +2,16 @@
 //! with Janssen's curves and the principal stresses, the stress field's cells, and the force on
 //! a dragged intruder against its travel.
 
+use super::drag::ForceSample;
 use super::field::StressField;
 use super::janssen::{self, Fit, Janssen};
 use super::profile::Profile;
 use super::stress::at;
 use crate::math::Real;
-use super::drag::ForceSample;
 
 /// The profile's slabs as CSV, with Janssen's curve (`theory`) and the fit (when determined) at
 /// each slab's depth.
-pub fn profile_csv(
-    profile: &Profile,
-    theory: &Janssen,
-    fit: Option<&Fit>,
-    q0: Real,
-) -> String {
+pub fn profile_csv(profile: &Profile, theory: &Janssen, fit: Option<&Fit>, q0: Real) -> String {
     let mut csv = String::from(
         "depth,sigma_yy,sigma_xx,sigma_zz,sigma_rr,wall_sigma_rr,K_local,grains,packing_fraction,wall_mobilized,janssen_theory,janssen_fit,\
          sigma_1,sigma_2,sigma_3,major_angle_deg\n",

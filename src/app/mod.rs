@@ -94,6 +94,8 @@ pub struct GrainApp {
     view_shot: std::sync::Arc<std::sync::Mutex<Option<std::sync::Arc<egui::ColorImage>>>>,
     /// Where the last export went (or why it did not).
     exported: Option<String>,
+    /// The fullscreen state last asked of the window (desktop).
+    fullscreen_asked: Option<bool>,
     /// Principal-stress crosses over the 3D view's mid-plane.
     pub crosses: bool,
     /// The stress field the crosses show (computed only while they are on).
@@ -153,6 +155,7 @@ impl GrainApp {
             exported: None,
             crosses: false,
             field: None,
+            fullscreen_asked: None,
             #[cfg(not(target_arch = "wasm32"))]
             capture: None,
         };
@@ -181,6 +184,11 @@ impl GrainApp {
     /// Where the last export went, or why it did not.
     pub fn exported(&self) -> Option<&str> {
         self.exported.as_deref()
+    }
+
+    /// The fullscreen state the app last asked of the desktop window, if any.
+    pub fn fullscreen_asked(&self) -> Option<bool> {
+        self.fullscreen_asked
     }
 
     /// The stress field the crosses show (while they are on).
@@ -317,15 +325,20 @@ impl GrainApp {
     }
 
     /// The keys: space play/pause, s one step, r reset, h the help overlay, e export the plot's
-    /// CSV (not while a text field has the keyboard).
+    /// CSV, f fullscreen (not while a text field has the keyboard; a focused button does not
+    /// take them).
     fn keyboard(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() {
+        if ctx.text_edit_focused() {
             return;
         }
-        let (space, s, r, h, e) = ctx.input(|i| {
-            let k = |key| i.key_pressed(key);
-            (k(egui::Key::Space), k(egui::Key::S), k(egui::Key::R), k(egui::Key::H), k(egui::Key::E))
+        // Consumed, so that a focused button does not also take the space bar.
+        let (space, s, r, h, e, f) = ctx.input_mut(|i| {
+            let mut k = |key| i.consume_key(egui::Modifiers::NONE, key);
+            (k(egui::Key::Space), k(egui::Key::S), k(egui::Key::R), k(egui::Key::H), k(egui::Key::E), k(egui::Key::F))
         });
+        if f {
+            self.toggle_fullscreen(ctx);
+        }
         if e {
             self.export_csv_and_report();
         }
@@ -343,12 +356,44 @@ impl GrainApp {
         }
     }
 
+    /// Fullscreen on or off: the page in the browser (the Fullscreen API), the window natively.
+    pub(super) fn toggle_fullscreen(&mut self, ctx: &egui::Context) {
+        #[cfg(target_arch = "wasm32")]
+        {
+            let _ = ctx;
+            if let Some(doc) = web_sys::window().and_then(|w| w.document()) {
+                let r = if doc.fullscreen_element().is_some() {
+                    doc.exit_fullscreen();
+                    Ok(())
+                } else {
+                    doc.document_element().map_or(Ok(()), |e| e.request_fullscreen())
+                };
+                if let Err(e) = r {
+                    self.error = Some(format!("fullscreen refused by the browser: {e:?}"));
+                }
+            }
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let now = ctx.input(|i| i.viewport().fullscreen.unwrap_or(false));
+            ctx.send_viewport_cmd(egui::ViewportCommand::Fullscreen(!now));
+            self.fullscreen_asked = Some(!now);
+        }
+    }
+
     /// The help overlay: the keys, and what each control does.
     fn help(&mut self, ctx: &egui::Context) {
         let mut open = true;
         egui::Window::new("Help").open(&mut open).collapsible(false).default_width(460.0).show(ctx, |ui| {
             ui.strong("Keys");
-            for (k, what) in [("space", "play / pause"), ("s", "one step"), ("r", "reset (re-pour)"), ("e", "export the plot's data (CSV)"), ("h", "this help")] {
+            for (k, what) in [
+                ("space", "play / pause"),
+                ("s", "one step"),
+                ("r", "reset (re-pour)"),
+                ("e", "export the plot's data (CSV)"),
+                ("f", "fullscreen"),
+                ("h", "this help"),
+            ] {
                 ui.label(format!("{k:>6}   {what}"));
             }
             ui.separator();

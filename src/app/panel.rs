@@ -109,6 +109,9 @@ impl GrainApp {
             if ui.checkbox(&mut projector, "projector").on_hover_text("light, high-contrast theme with larger text").changed() {
                 self.theme = if projector { Theme::Projector } else { Theme::Standard };
             }
+            if ui.button("fullscreen").on_hover_text("key f").clicked() {
+                self.toggle_fullscreen(ui.ctx());
+            }
             if ui.button("help (h)").clicked() {
                 self.show_help = !self.show_help;
             }

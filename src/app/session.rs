@@ -4,8 +4,8 @@
 use super::impact_demo::ImpactDemo;
 use super::{GrainApp, SceneKind};
 use crate::Real;
-use crate::analysis::janssen::Janssen;
 use crate::analysis::field::FieldAccumulator;
+use crate::analysis::janssen::Janssen;
 use crate::analysis::profile::ProfileAccumulator;
 use crate::scene::drag::{Drag, DragPhase};
 use crate::scene::impact::Target;

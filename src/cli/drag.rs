@@ -46,7 +46,8 @@ pub fn run_drag(params: DragParams, out: &Path, save_packing: Option<&Path>, pac
     let bed = &params.bed;
     let theory = Janssen::theory_box(profile.packing_fraction, bed.material.density, bed.wall_friction, analysis.k, bed.length, bed.width);
     let fit = analysis.fit.as_ref().ok();
-    std::fs::write(out.join("profile.csv"), crate::analysis::tables::profile_csv(profile, &theory, fit, profile.top_pressure)).map_err(io)?;
+    std::fs::write(out.join("profile.csv"), crate::analysis::tables::profile_csv(profile, &theory, fit, profile.top_pressure))
+        .map_err(io)?;
     force_png(&out.join("force.png"), &params, &drag, &r)?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())

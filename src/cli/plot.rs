@@ -199,9 +199,7 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
     let (title_area, body) = root.split_vertically(60);
     let title_font = ("sans-serif", 19).into_font().color(&BLACK);
     title_area.draw_text("Stress field: the principal directions in the x–y plane", &title_font, (15, 8)).map_err(err)?;
-    title_area
-        .draw_text(&format!("{what}, cells of {:.0} mm through the width", g.cell_y * 1e3), &title_font, (15, 32))
-        .map_err(err)?;
+    title_area.draw_text(&format!("{what}, cells of {:.0} mm through the width", g.cell_y * 1e3), &title_font, (15, 32)).map_err(err)?;
     let (left, right) = body.split_horizontally(field_w + 150);
     let (left, bar) = left.split_horizontally(field_w + 80);
     let s_max = field.cells().take(rows * g.nx).map(|c| c.major.abs()).fold(0.0, Real::max).max(1e-300);

@@ -2,8 +2,8 @@
 //! field, plots.
 
 use crate::analysis::janssen::{self, Janssen};
-use crate::analysis::tables;
 use crate::analysis::profile::wall_mobilization;
+use crate::analysis::tables;
 use crate::error::{Error, Result};
 use crate::scene::packing::format_packing;
 use crate::scene::silo::{Silo, SiloParams};

@@ -359,8 +359,14 @@ fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
         if !varies("mu_w") && varies("mu_i") { ("mu_i", "μ_i", "intruder friction μ_i") } else { ("mu_w", "μ_w", "wall friction μ_w") };
     let x_max = rows.iter().map(|v| num(v, x_key)).fold(0.0, Real::max).max(0.1) * 1.1;
     // Dark colours that read on white (Palette99 starts with a pale yellow at its third).
-    const INKS: [RGBColor; 6] =
-        [RGBColor(200, 30, 30), RGBColor(0, 125, 60), RGBColor(30, 60, 200), RGBColor(160, 90, 0), RGBColor(120, 0, 160), RGBColor(0, 0, 0)];
+    const INKS: [RGBColor; 6] = [
+        RGBColor(200, 30, 30),
+        RGBColor(0, 125, 60),
+        RGBColor(30, 60, 200),
+        RGBColor(160, 90, 0),
+        RGBColor(120, 0, 160),
+        RGBColor(0, 0, 0),
+    ];
     let colour = |k: usize| INKS[k % INKS.len()].to_rgba();
     for (panel, key, err_key, label) in
         [(&left, "F_star", "F_star_err", "F* = F/(σ0 D W)"), (&right, "drag_force", "drag_force_stderr", "drag F (N)")]
