@@ -7,6 +7,7 @@ use crate::Real;
 use crate::analysis::drag::{SweepPoint, law, read_law_csv, read_sweep_points};
 use crate::analysis::janssen;
 use crate::scene::drag::{Drag, DragPhase};
+use crate::scene::silo::Phase;
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
@@ -31,9 +32,11 @@ impl GrainApp {
         let Some(p) = &self.profile else { return };
         let pts = janssen::profile_points(p);
         let depth_max = (p.surface - p.floor).max(1e-3);
-        // The fit only once the column determines it (see `janssen::analyse`).
+        // The fit only once the column determines it (see `janssen::analyse`) and the pour has
+        // settled: a column still filling is no Janssen profile yet.
         let analysis = janssen::analyse(p);
-        let fit = analysis.fit.as_ref().ok().copied();
+        let poured = self.bed().is_none_or(|s| !matches!(s.phase(), Phase::Pouring | Phase::Settling));
+        let fit = analysis.fit.as_ref().ok().copied().filter(|_| poured);
         let (k_measured, k_slabs) = (analysis.k, analysis.k_slabs);
         let rr_name = if k_slabs > 0 && k_measured.is_finite() {
             format!("σ_rr measured; K = σ_rr/σ_yy = {k_measured:.2}")
@@ -50,7 +53,7 @@ impl GrainApp {
         };
         let total = ui.available_height();
         Plot::new("profile")
-            .legend(Legend::default())
+            .legend(Legend::default().position(egui_plot::Corner::LeftBottom))
             .include_x(0.0)
             .custom_x_axes(vec![x_axis("stress (Pa)")])
             .y_axis_label("−depth (mm)")
