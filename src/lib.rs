@@ -30,6 +30,7 @@
 pub mod analysis;
 pub mod error;
 pub mod math;
+pub mod persist;
 pub mod rng;
 pub mod scene;
 pub mod sim;

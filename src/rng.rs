@@ -44,3 +44,5 @@ impl Rng {
         lo + (hi - lo) * self.uniform()
     }
 }
+
+crate::persist::persist_fields!(Rng { s });

@@ -159,3 +159,36 @@ fn a_short_column_writes_everything_and_its_stresses_agree() {
         }
     }
 }
+
+/// A run split in two jobs (`--stop-after` with `--save-state`, then `--load-state`) writes the
+/// same files as the unbroken run, byte for byte (the summary but for its wall-clock time); a
+/// continued run keeps its saved parameters, and the state files are for the silo scenes.
+#[test]
+fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
+    let (whole, split) = (scratch("whole"), scratch("split"));
+    let state = scratch("state").with_extension("state");
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let (code, _, err) = grainlab(&["run", "silo", "--set", "count=300", "--out", &s(&whole)]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) =
+        grainlab(&["run", "silo", "--set", "count=300", "--out", &s(&split), "--save-state", &s(&state), "--stop-after", "90001"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"stopped_at_step\":90001") && !split.join("summary.json").exists(), "{out}");
+    let (code, _, err) = grainlab(&["run", "silo", "--set", "count=300", "--load-state", &s(&state), "--out", &s(&split)]);
+    assert!(code == 2 && err.contains("--set count") && err.contains("only `threads`"), "{err}");
+    let (code, _, err) = grainlab(&["run", "silo-loaded", "--load-state", &s(&state), "--out", &s(&split)]);
+    assert!(code == 2 && err.contains("a state of a `silo` run, not of `silo-loaded`"), "{err}");
+    let (code, _, err) = grainlab(&["run", "drag", "--save-state", &s(&state), "--out", &s(&split)]);
+    assert!(code == 2 && err.contains("for the silo scenes"), "{err}");
+    let (code, _, err) = grainlab(&["run", "silo", "--set", "threads=2", "--load-state", &s(&state), "--out", &s(&split)]);
+    assert_eq!(code, 0, "{err}");
+    for f in ["profile.csv", "stress-field.csv"] {
+        assert!(std::fs::read(whole.join(f)).unwrap() == std::fs::read(split.join(f)).unwrap(), "{f} differs");
+    }
+    let summary = |d: &std::path::Path| {
+        let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("wall_seconds");
+        v
+    };
+    assert_eq!(summary(&whole), summary(&split));
+}

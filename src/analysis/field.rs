@@ -214,6 +214,9 @@ fn add_branch(g: &FieldGrid, sum: &mut [DMat3], force: Vec3, start: Vec3, end: V
     }
 }
 
+crate::persist::persist_fields!(FieldGrid { x0, y0, cell_x, cell_y, nx, ny, z0, z1 });
+crate::persist::persist_fields!(FieldAccumulator { cell, grid, sum, samples });
+
 #[cfg(test)]
 mod tests {
     use super::*;

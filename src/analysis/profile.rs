@@ -258,3 +258,7 @@ impl ProfileAccumulator {
         Some(Profile { slabs, floor, surface, packing_fraction: phi, top_pressure: self.lid_pressure * s })
     }
 }
+
+crate::persist::persist_fields!(Slab { y_lo, y_hi, depth, sigma, wall_sigma_rr, wall_mobilized, packing_fraction, grains });
+crate::persist::persist_fields!(ProfileAccumulator { thickness, sum, samples, floor, grain_volume, lid_pressure, area });
+crate::persist::persist_fields!(WallMobilization { magnitude, vertical, normal_force, vertical_friction });

@@ -50,6 +50,18 @@ pub enum Command {
         /// The vertical axis of the packing file: y (grainlab's) or z (LAMMPS's and LIGGGHTS's).
         #[arg(long, default_value = "y", value_parser = ["y", "z"])]
         packing_up: String,
+        /// Keep the run's whole state in this file (silo): written every 5 minutes, at
+        /// `--stop-after` and at the end, so that `--load-state` continues it with the same bits.
+        #[arg(long, value_name = "FILE")]
+        save_state: Option<PathBuf>,
+        /// Continue the run saved in this state file (its scene and parameters; `--set` may give
+        /// only `threads`).
+        #[arg(long, value_name = "FILE")]
+        load_state: Option<PathBuf>,
+        /// Stop when the run has taken this many steps in all, write `--save-state` and no results
+        /// (a run split into jobs that fit a queue's time limit).
+        #[arg(long, value_name = "STEPS", requires = "save_state")]
+        stop_after: Option<u64>,
     },
     /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
     Bench(bench::BenchArgs),
@@ -152,8 +164,9 @@ fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &st
 /// Runs the command line; returns the process exit code.
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
-        Command::Run { scene, set, out, save_packing, packing, packing_up } => {
-            run(&scene, &set, &out, save_packing.as_deref(), packing.as_deref(), &packing_up)
+        Command::Run { scene, set, out, save_packing, packing, packing_up, save_state, load_state, stop_after } => {
+            let state = StateFiles { save: save_state.as_deref(), load: load_state.as_deref(), stop_after };
+            run(&scene, &set, &out, save_packing.as_deref(), packing.as_deref(), &packing_up, state)
         }
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
         Command::Bench(args) => bench::bench(&args),
@@ -236,8 +249,42 @@ pub fn read_packing(path: &Path, up: &str) -> Result<Vec<(crate::Vec3, crate::Re
     Ok(grains)
 }
 
-fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>, packing: Option<&Path>, up: &str) -> Result<()> {
+/// The state-file options of `run` (see [`Command::Run`]).
+#[derive(Clone, Copy, Default)]
+pub struct StateFiles<'a> {
+    /// Where the run's state is kept.
+    pub save: Option<&'a Path>,
+    /// The state to continue from.
+    pub load: Option<&'a Path>,
+    /// The step count at which the run stops and saves.
+    pub stop_after: Option<u64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run(
+    scene: &str,
+    set: &[String],
+    out: &Path,
+    save_packing: Option<&Path>,
+    packing: Option<&Path>,
+    up: &str,
+    state: StateFiles,
+) -> Result<()> {
     let (name, pairs) = scene_pairs(scene, set)?;
+    let uses_state = state.save.is_some() || state.load.is_some();
+    if uses_state && !matches!(name.as_str(), "silo" | "silo-loaded") {
+        return Err(Error::Scene(format!("--save-state and --load-state are for the silo scenes (silo, silo-loaded), not `{name}`")));
+    }
+    if state.load.is_some() {
+        if packing.is_some() {
+            return Err(Error::Scene("--load-state continues a run: it cannot also start from --packing".into()));
+        }
+        if let Some((k, _)) = pairs.iter().find(|(k, _)| k != "threads") {
+            return Err(Error::Scene(format!(
+                "--set {k}: a run continued from a state file keeps its saved parameters (only `threads` may change)"
+            )));
+        }
+    }
     let packing = packing.map(|p| read_packing(p, up)).transpose()?;
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     std::fs::create_dir_all(out).map_err(io)?;
@@ -272,7 +319,7 @@ fn run(scene: &str, set: &[String], out: &Path, save_packing: Option<&Path>, pac
         "silo" | "silo-loaded" => {
             let mut p = if name == "silo" { SiloParams::default() } else { SiloParams::loaded() };
             p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
-            silo::run_silo(&name, p, out, save_packing, packing.as_deref())
+            silo::run_silo(&name, p, out, save_packing, packing.as_deref(), state)
         }
         "drag" => {
             let mut p = DragParams::default();

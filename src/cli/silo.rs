@@ -6,7 +6,7 @@ use crate::analysis::profile::wall_mobilization;
 use crate::analysis::tables;
 use crate::error::{Error, Result};
 use crate::scene::packing::format_packing;
-use crate::scene::silo::{Silo, SiloParams};
+use crate::scene::silo::{Phase, Silo, SiloParams};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::Path;
@@ -20,34 +20,64 @@ pub fn run_silo(
     out: &Path,
     save_packing: Option<&Path>,
     packing: Option<&[(crate::Vec3, crate::Real)]>,
+    state: super::StateFiles,
 ) -> Result<()> {
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     let start = std::time::Instant::now();
-    let mut silo = match packing {
-        Some(grains) => {
+    let mut silo = match (state.load, packing) {
+        (Some(path), _) => {
+            let bytes = std::fs::read(path).map_err(|e| Error::Scene(format!("cannot read the state file {}: {e}", path.display())))?;
+            let (saved, silo) = Silo::load_state(&bytes, &path.display().to_string(), Some(params.threads))?;
+            if saved != name {
+                return Err(Error::Scene(format!("{}: a state of a `{saved}` run, not of `{name}`", path.display())));
+            }
+            silo
+        }
+        (None, Some(grains)) => {
             let mut p = params.clone();
             p.count = grains.len() as u64;
             Silo::from_packing(p, grains)?
         }
-        None => Silo::new(params.clone())?,
+        (None, None) => Silo::new(params.clone())?,
     };
+    let params = silo.params.clone();
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{spinner} {msg:>10} {bar:30} {percent}% {elapsed}").unwrap());
-    let mut saved = false;
-    let mut save_error = None;
-    silo.run(500, &mut |s: &Silo| {
-        bar.set_position((1000.0 * s.progress()) as u64);
-        bar.set_message(format!("{} {}", s.phase().name(), s.world.particles().len()));
-        if !saved && s.mobilization_before.is_some() {
+    // A packing saved by the run that this one continues is not written again.
+    let mut saved = silo.mobilization_before.is_some();
+    let mut last_save = std::time::Instant::now();
+    while silo.phase() != Phase::Done {
+        let chunk = state.stop_after.map_or(500, |n| n.saturating_sub(silo.world.steps()).min(500));
+        if chunk == 0 {
+            break;
+        }
+        silo.advance(chunk)?;
+        bar.set_position((1000.0 * silo.progress()) as u64);
+        bar.set_message(format!("{} {}", silo.phase().name(), silo.world.particles().len()));
+        if !saved && silo.mobilization_before.is_some() {
             if let Some(path) = save_packing {
-                save_error = save_packing_of(s, name, path).err();
+                save_packing_of(&silo, name, path)?;
             }
             saved = true;
         }
-    })?;
+        if let Some(path) = state.save
+            && last_save.elapsed().as_secs() >= STATE_SAVE_INTERVAL_S
+        {
+            save_state_of(&silo, name, path)?;
+            last_save = std::time::Instant::now();
+        }
+    }
     bar.finish_and_clear();
-    if let Some(e) = save_error {
-        return Err(e);
+    if let Some(path) = state.save {
+        save_state_of(&silo, name, path)?;
+    }
+    if silo.phase() != Phase::Done {
+        let path = state.save.expect("--stop-after requires --save-state").display();
+        println!(
+            "{}",
+            json!({ "scene": name, "stopped_at_step": silo.world.steps(), "phase": silo.phase().name(), "state": path.to_string() })
+        );
+        return Ok(());
     }
     let wall_seconds = start.elapsed().as_secs_f64();
     let profile = silo.profile()?;
@@ -114,6 +144,20 @@ pub fn run_silo(
     )?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())
+}
+
+/// Wall-clock seconds between two writes of `--save-state` during a run.
+const STATE_SAVE_INTERVAL_S: u64 = 300;
+
+/// Writes the state of `silo` (scene `name`) to `path`, through a temporary file renamed over it,
+/// so that a run killed while writing leaves the previous state whole.
+fn save_state_of(silo: &Silo, name: &str, path: &Path) -> Result<()> {
+    let err = |e: std::io::Error| Error::Scene(format!("cannot write the state file {}: {e}", path.display()));
+    let bytes = silo.save_state(name)?;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    std::fs::write(&tmp, bytes).map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(err)
 }
 
 /// Writes the settled pour of `silo` (scene `name`) to `path` as a packing file.

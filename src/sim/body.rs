@@ -181,3 +181,37 @@ impl Body {
         Some(BodyTouch { normal: d / distance, distance, overlap, r_star: self.effective_radius(r) })
     }
 }
+
+crate::persist::persist_fields!(Motion { velocity, ramp, start });
+crate::persist::persist_fields!(Body {
+    shape,
+    position,
+    motion,
+    velocity,
+    friction,
+    material,
+    force,
+    torque,
+    normal_force_sum,
+    tangential_force_sum
+});
+
+impl crate::persist::Persist for Shape {
+    fn put(&self, w: &mut crate::persist::Writer) {
+        let (tag, radius) = match *self {
+            Shape::Cylinder { radius } => (0u8, radius),
+            Shape::Sphere { radius } => (1u8, radius),
+        };
+        w.put(&tag);
+        w.put(&radius);
+    }
+    fn get(r: &mut crate::persist::Reader) -> crate::error::Result<Self> {
+        let tag: u8 = r.get("shape")?;
+        let radius: Real = r.get("shape.radius")?;
+        match tag {
+            0 => Ok(Shape::Cylinder { radius }),
+            1 => Ok(Shape::Sphere { radius }),
+            _ => Err(r.invalid("is not a shape (0 cylinder, 1 sphere)")),
+        }
+    }
+}

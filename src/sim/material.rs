@@ -235,3 +235,5 @@ impl PairParams {
         }
     }
 }
+
+crate::persist::persist_fields!(Material { youngs_modulus, poisson_ratio, density, restitution, friction, shear_strength });

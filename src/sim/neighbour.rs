@@ -379,6 +379,9 @@ pub fn build_body_pairs(x: &[Vec3], radius: &[Real], bodies: &[Body], skin: Real
     pairs.finish(record);
 }
 
+crate::persist::persist_fields!(PairList { a, b, hist, force, normal; carry });
+crate::persist::persist_fields!(SkinReference { x, x_err, walls, bodies, stale });
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -100,3 +100,5 @@ impl Particles {
 }
 
 super::clone_by_field!(vecs Particles { x, v, omega, force, torque, radius, inv_mass, inv_inertia, material });
+
+crate::persist::persist_fields!(Particles { x, v, omega, force, torque, radius, inv_mass, inv_inertia, material });

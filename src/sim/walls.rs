@@ -147,3 +147,43 @@ pub fn open_box(length: Real, width: Real, wall_friction: Real) -> Vec<Wall> {
         Wall::new("z1", Vec3::new(0.0, 0.0, width), -Vec3::Z, wall_friction),
     ]
 }
+
+crate::persist::persist_fields!(Servo { target_force, max_speed });
+crate::persist::persist_fields!(BoxWalls { floor, x, z, lid });
+
+/// The names the scenes give walls (a state file stores a wall's name as text).
+const WALL_NAMES: &[&str] = &["floor", "x0", "x1", "z0", "z1", "lid", "wall", "incline"];
+
+impl crate::persist::Persist for Wall {
+    fn put(&self, w: &mut crate::persist::Writer) {
+        w.put(&self.name.to_string());
+        w.put(&self.point);
+        w.put(&self.normal);
+        w.put(&self.velocity);
+        w.put(&self.friction);
+        w.put(&self.material);
+        w.put(&self.servo);
+        w.put(&self.force);
+        w.put(&self.normal_force_sum);
+        w.put(&self.tangential_force_sum);
+    }
+    fn get(r: &mut crate::persist::Reader) -> crate::error::Result<Self> {
+        let name: String = r.get("wall.name")?;
+        let name = match WALL_NAMES.iter().find(|n| **n == name) {
+            Some(n) => *n,
+            None => return Err(r.invalid(&format!("is `{name}`, not one of {}", WALL_NAMES.join(", ")))),
+        };
+        Ok(Wall {
+            name,
+            point: r.get("wall.point")?,
+            normal: r.get("wall.normal")?,
+            velocity: r.get("wall.velocity")?,
+            friction: r.get("wall.friction")?,
+            material: r.get("wall.material")?,
+            servo: r.get("wall.servo")?,
+            force: r.get("wall.force")?,
+            normal_force_sum: r.get("wall.normal_force_sum")?,
+            tangential_force_sum: r.get("wall.tangential_force_sum")?,
+        })
+    }
+}

@@ -12,10 +12,12 @@
 //! leaves the top unmobilised and a mid-depth peak).
 
 mod params;
+mod persist;
 
 use super::params::SceneParams;
 
 pub use params::{Mobilize, SiloParams};
+pub use persist::STATE_KIND;
 
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3};

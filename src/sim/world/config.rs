@@ -162,6 +162,16 @@ pub(crate) fn check_grain_count(n: usize) -> Result<()> {
     Ok(())
 }
 
+crate::persist::persist_fields!(StepStats {
+    rebuilds,
+    contacts,
+    wall_contacts,
+    body_contacts,
+    sliding,
+    max_overlap_ratio,
+    max_step_travel_per_skin
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,8 +20,8 @@
 //! and a deterministic replay, [`checkpoint`]) and returns [`crate::Error::Unstable`].
 //!
 //! The rest of the world's concerns have a file each: its settings ([`config`]), construction
-//! ([`build`]), live changes ([`edit`]), the critical step ([`critical_step`]) and the energy
-//! ledger ([`energy`]).
+//! ([`build`]), live changes ([`edit`]), the critical step ([`critical_step`]), the energy
+//! ledger ([`energy`]) and its part of a state file ([`persist`]).
 
 mod build;
 mod checkpoint;
@@ -29,6 +29,7 @@ mod config;
 mod critical_step;
 mod edit;
 mod energy;
+mod persist;
 mod step;
 
 pub use build::WorldBuilder;

@@ -336,7 +336,14 @@ impl World {
         let lists = Lists { pairs: &mut s.pairs, walls: &mut s.wall_pairs, bodies: &mut s.body_pairs };
         rebuild_lists(&mut self.grid, p, &s.walls, &s.bodies, self.skin, lists, &mut s.skin, record);
         s.stats.rebuilds += 1;
-        let p = &s.particles;
+        self.find_uniform();
+        let s = &self.state;
+        self.threads.rebuild(s.particles.len(), &s.pairs, &s.wall_pairs);
+    }
+
+    /// Finds whether every grain has the same radius and mass (see [`World::uniform_grains`]).
+    pub(in crate::sim) fn find_uniform(&mut self) {
+        let p = &self.state.particles;
         let same = |r: Real, im: Real| {
             p.radius.iter().all(|&x| x.to_bits() == r.to_bits()) && p.inv_mass.iter().all(|&x| x.to_bits() == im.to_bits())
         };
@@ -344,6 +351,5 @@ impl World {
             (Some(&r), Some(&im)) if self.config.skips.uniform_grains && same(r, im) => Some((r, im)),
             _ => None,
         };
-        self.threads.rebuild(s.particles.len(), &s.pairs, &s.wall_pairs);
     }
 }
