@@ -168,13 +168,14 @@ pub fn grain_contacts(world: &World, i: usize) -> Vec<ContactReadout> {
     out
 }
 
-/// Each grain's vertical stress σ_yy = (1/V) Σ_c f_y l_y (Pa), from the recorded contact forces,
-/// with l the branch from the contact point to the centre and V = (4/3)πR³/φ the grain's share of
-/// the packing (Christoffersen et al. 1981; the grain-level form of the tensor the profile uses).
-/// Needs recorded forces (zero without them).
-pub fn grain_stress_yy(world: &World, phi: Real) -> Vec<Real> {
+/// Each grain's stress tensor σ = (1/V) Σ_c f ⊗ l (Pa), from the recorded contact forces, with l
+/// the branch from the contact point to the centre and V = (4/3)πR³/φ the grain's share of the
+/// packing (φ = 1: the mean stress inside the solid grain). This is the grain-level form of the
+/// tensor the profile uses (Christoffersen et al. 1981): Σ_i V_i σ_i over all grains is
+/// Σ_c f ⊗ (x_i − x_j) plus the walls' terms. Needs recorded forces (zero without them).
+pub fn grain_stress(world: &World, phi: Real) -> Vec<DMat3> {
     let p = world.particles();
-    let mut s = vec![0.0; p.len()];
+    let mut s = vec![DMat3::ZERO; p.len()];
     for_each_contact(world, |b| {
         let (i, l) = (b.grain, b.end - b.start);
         match b.other {
@@ -183,19 +184,23 @@ pub fn grain_stress_yy(world: &World, phi: Real) -> Vec<Real> {
             Some(j) => {
                 let dist = l.length();
                 let (di, dj) = crate::sim::contact::contact_arms(dist, 1.0 / dist, p.radius[i], p.radius[j]);
-                let n_y = l.y / dist;
-                s[i] += b.force.y * di * n_y;
-                s[j] += b.force.y * dj * n_y;
+                let n = l / dist;
+                s[i] += outer(b.force, di * n);
+                s[j] += outer(b.force, dj * n);
             }
             // The branch already runs from the wall contact point to the centre.
-            None => s[i] += b.force.y * l.y,
+            None => s[i] += outer(b.force, l),
         }
     });
-    for (i, v) in s.iter_mut().enumerate() {
-        let r = p.radius[i];
-        *v *= phi / crate::math::sphere_volume(r);
+    for (i, m) in s.iter_mut().enumerate() {
+        *m *= phi / crate::math::sphere_volume(p.radius[i]);
     }
     s
+}
+
+/// Each grain's vertical stress σ_yy (Pa): the yy entry of [`grain_stress`].
+pub fn grain_stress_yy(world: &World, phi: Real) -> Vec<Real> {
+    grain_stress(world, phi).iter().map(|m| at(m, 1, 1)).collect()
 }
 
 /// Stress tensor of an axis-aligned box [lo, hi] (Pa): each contact weighted by the fraction of its

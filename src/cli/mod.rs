@@ -12,6 +12,7 @@ pub mod plot;
 mod silo;
 mod sweep;
 mod tradeoff;
+pub mod vtk;
 use crate::scene::params::split_assignment;
 use crate::validate::{self, Check, ErrorKind};
 use clap::{Parser, Subcommand};
@@ -62,6 +63,12 @@ pub enum Command {
         /// (a run split into jobs that fit a queue's time limit).
         #[arg(long, value_name = "STEPS", requires = "save_state")]
         stop_after: Option<u64>,
+        /// Write a ParaView time series here (silo): grains, contacts and walls, a `.pvd` each.
+        #[arg(long, value_name = "DIR")]
+        vtk: Option<PathBuf>,
+        /// Steps between two frames of `--vtk` (default 5000: 0.02 s at the default dt).
+        #[arg(long, value_name = "STEPS", default_value_t = 5000, requires = "vtk")]
+        vtk_every: u64,
     },
     /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
     Bench(bench::BenchArgs),
@@ -164,8 +171,8 @@ fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &st
 /// Runs the command line; returns the process exit code.
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
-        Command::Run { scene, set, out, save_packing, packing, packing_up, save_state, load_state, stop_after } => {
-            let state = StateFiles { save: save_state.as_deref(), load: load_state.as_deref(), stop_after };
+        Command::Run { scene, set, out, save_packing, packing, packing_up, save_state, load_state, stop_after, vtk, vtk_every } => {
+            let state = StateFiles { save: save_state.as_deref(), load: load_state.as_deref(), stop_after, vtk: vtk.as_deref(), vtk_every };
             run(&scene, &set, &out, save_packing.as_deref(), packing.as_deref(), &packing_up, state)
         }
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
@@ -258,6 +265,10 @@ pub struct StateFiles<'a> {
     pub load: Option<&'a Path>,
     /// The step count at which the run stops and saves.
     pub stop_after: Option<u64>,
+    /// Where the ParaView series goes.
+    pub vtk: Option<&'a Path>,
+    /// Steps between two of its frames.
+    pub vtk_every: u64,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -274,6 +285,9 @@ fn run(
     let uses_state = state.save.is_some() || state.load.is_some();
     if uses_state && !matches!(name.as_str(), "silo" | "silo-loaded") {
         return Err(Error::Scene(format!("--save-state and --load-state are for the silo scenes (silo, silo-loaded), not `{name}`")));
+    }
+    if state.vtk.is_some() && !matches!(name.as_str(), "silo" | "silo-loaded") {
+        return Err(Error::Scene(format!("--vtk is for the silo scenes (silo, silo-loaded), not `{name}`")));
     }
     if state.load.is_some() {
         if packing.is_some() {

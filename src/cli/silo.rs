@@ -46,10 +46,25 @@ pub fn run_silo(
     // A packing saved by the run that this one continues is not written again.
     let mut saved = silo.mobilization_before.is_some();
     let mut last_save = std::time::Instant::now();
+    let mut vtk = state.vtk.map(|dir| super::vtk::VtkSeries::new(dir, state.vtk_every)).transpose()?;
+    if vtk.is_some() {
+        // The contacts' forces for the frames (recording leaves the run's bits as they are).
+        silo.world.set_record_forces(true);
+    }
     while silo.phase() != Phase::Done {
-        let chunk = state.stop_after.map_or(500, |n| n.saturating_sub(silo.world.steps()).min(500));
+        let mut chunk = state.stop_after.map_or(500, |n| n.saturating_sub(silo.world.steps()).min(500));
         if chunk == 0 {
             break;
+        }
+        if let Some(series) = &mut vtk {
+            if series.steps_to_next(silo.world.steps()) == 0 {
+                series.write(&silo.world)?;
+            }
+            let next = match series.steps_to_next(silo.world.steps()) {
+                0 => series.every,
+                n => n,
+            };
+            chunk = chunk.min(next);
         }
         silo.advance(chunk)?;
         bar.set_position((1000.0 * silo.progress()) as u64);
@@ -68,6 +83,9 @@ pub fn run_silo(
         }
     }
     bar.finish_and_clear();
+    if let Some(series) = &mut vtk {
+        series.write(&silo.world)?;
+    }
     if let Some(path) = state.save {
         save_state_of(&silo, name, path)?;
     }
