@@ -15,9 +15,9 @@ for target in wasm32-unknown-unknown aarch64-unknown-linux-gnu; do
 done
 # Debian: Chromium and its driver (browser suites), ImageMagick's /usr/bin/convert (screenshot
 # checks), Xvfb and Mesa's software Vulkan/GL (the desktop window), meshio (the ParaView output's
-# independent reader). Not Debian's binaryen: its
+# independent reader), LAMMPS (the cross-validation of the exported deck). Not Debian's binaryen: its
 # wasm-opt 108 breaks the app (web/build.sh takes wasm-opt 132 from npm).
-./scripts/apt-missing.sh chromium chromium-driver imagemagick xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 python3-meshio \
+./scripts/apt-missing.sh chromium chromium-driver imagemagick xvfb xauth mesa-vulkan-drivers libgl1-mesa-dri libegl1 python3-meshio lammps \
   libvulkan1 libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6
 # wasm-bindgen-cli must be the version of wasm-bindgen in Cargo.lock (no --locked: see toolchain notes).
 wb_version=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')

@@ -8,6 +8,7 @@ use crate::scene::silo::SiloParams;
 
 pub mod bench;
 mod drag;
+pub mod lammps;
 pub mod plot;
 mod silo;
 mod sweep;
@@ -69,6 +70,33 @@ pub enum Command {
         /// Steps between two frames of `--vtk` (default 5000: 0.02 s at the default dt).
         #[arg(long, value_name = "STEPS", default_value_t = 5000, requires = "vtk")]
         vtk_every: u64,
+    },
+    /// Write a scene for another code: `export lammps silo --packing FILE --out DIR` writes a
+    /// LAMMPS deck (DIR/in.grainlab) and data file (DIR/grains.data) with the same contact law.
+    Export {
+        /// The code: lammps.
+        #[arg(value_parser = ["lammps"])]
+        code: String,
+        /// The scene: silo (a TOML file of the silo works too).
+        scene: String,
+        /// The settled packing to start from (`x y z r` per line).
+        #[arg(long)]
+        packing: PathBuf,
+        /// The vertical axis of the packing file: y (grainlab's) or z (LAMMPS's and LIGGGHTS's).
+        #[arg(long, default_value = "y", value_parser = ["y", "z"])]
+        packing_up: String,
+        /// Parameter overrides, `key=value` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Steps the deck runs (LAMMPS: `-var steps N`).
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Steps between its dumps (LAMMPS: `-var dump_every N`).
+        #[arg(long, default_value_t = 250)]
+        dump_every: u64,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
     Bench(bench::BenchArgs),
@@ -174,6 +202,9 @@ pub fn main_with(cli: Cli) -> i32 {
         Command::Run { scene, set, out, save_packing, packing, packing_up, save_state, load_state, stop_after, vtk, vtk_every } => {
             let state = StateFiles { save: save_state.as_deref(), load: load_state.as_deref(), stop_after, vtk: vtk.as_deref(), vtk_every };
             run(&scene, &set, &out, save_packing.as_deref(), packing.as_deref(), &packing_up, state)
+        }
+        Command::Export { code: _, scene, packing, packing_up, set, steps, dump_every, out } => {
+            export_lammps(&scene, &set, &packing, &packing_up, lammps::ExportRun { steps, dump_every }, &out)
         }
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
         Command::Bench(args) => bench::bench(&args),
@@ -342,6 +373,31 @@ fn run(
         }
         other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: drag, impact, silo, silo-loaded"))),
     }
+}
+
+fn export_lammps(scene: &str, set: &[String], packing: &Path, up: &str, run: lammps::ExportRun, out: &Path) -> Result<()> {
+    let (name, pairs) = scene_pairs(scene, set)?;
+    if name != "silo" {
+        return Err(Error::Scene(format!("export lammps: the scene `{name}` is not exported yet (valid: silo)")));
+    }
+    if run.dump_every == 0 {
+        return Err(Error::InvalidParameter {
+            name: "--dump-every".into(),
+            value: "0".into(),
+            valid: "a whole number of steps ≥ 1".into(),
+        });
+    }
+    let mut p = SiloParams::default();
+    p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+    let grains = read_packing(packing, up)?;
+    p.count = grains.len() as u64;
+    let world = p.world_from_packing(&grains)?;
+    lammps::export_silo(&p, &world, &run, out)?;
+    println!(
+        "{}",
+        json!({ "code": "lammps", "scene": name, "grains": grains.len(), "deck": out.join("in.grainlab"), "data": out.join("grains.data") })
+    );
+    Ok(())
 }
 
 /// The key list of `scene`, one Markdown item a line (the README's lists are these).
