@@ -75,3 +75,103 @@ fn lammps_gives_grainlabs_forces_after_the_first_step() {
     assert!(worst_v < 1e-6, "velocities differ by {worst_v:.3e} relative");
     assert!(spinning > 1000, "the tangential forces of the first step spin the grains in both codes");
 }
+
+/// The profile as `run silo` measures it, from the world after each of `samples` runs of `every` steps.
+fn grainlab_profile(world: &mut grainlab::sim::World, samples: usize, every: u64, slab: f64) -> grainlab::analysis::profile::Profile {
+    use grainlab::analysis::profile::ProfileAccumulator;
+    use grainlab::sim::BoxWalls;
+    world.set_record_forces(true);
+    let mut acc = ProfileAccumulator::new(slab);
+    for _ in 0..samples {
+        world.run(every).unwrap();
+        acc.add(world, &BoxWalls::OPEN_BOX);
+    }
+    acc.profile().unwrap()
+}
+
+/// 2,000 steps from the same packing in both codes, the stress profile sampled every 250 steps:
+/// grainlab's analysis of LAMMPS's dumped contact forces (`import lammps`) against grainlab's own
+/// run, slab by slab within 2 % of the deepest slab's σ_yy, and K within 2 %. The dumps also close
+/// per grain: LAMMPS's pair and wall contact forces read back, plus gravity, are its total force
+/// (to the dashpots' re-evaluation, see below).
+#[test]
+fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
+    let packing = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");
+    let dir = scratch("2000-steps");
+    let out = Command::new(env!("CARGO_BIN_EXE_grainlab"))
+        .args(["export", "lammps", "silo", "--packing", packing, "--steps", "2000", "--dump-every", "250", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let lmp = Command::new("lmp").args(["-in", "in.grainlab", "-log", "log.lammps", "-screen", "none"]).current_dir(&dir).output().unwrap();
+    assert!(lmp.status.success(), "LAMMPS failed");
+    let dumps: Vec<_> = (1..=8).map(|k| dir.join(format!("dump/grains.{}.txt", 250 * k))).collect();
+    let snapshots = grainlab::cli::lammps::read_snapshots(&dumps).unwrap();
+
+    // The dumps close: Σ contact forces + m g = LAMMPS's total force on each grain.
+    let mut params = SiloParams::default();
+    let last = snapshots.last().unwrap();
+    let world = grainlab::cli::lammps::snapshot_world(&mut params, last).unwrap();
+    let mut sum = vec![Vec3::ZERO; world.particles().len()];
+    grainlab::analysis::stress::for_each_contact(&world, |b| {
+        sum[b.grain] += b.force;
+        if let Some(j) = b.other {
+            sum[j] -= b.force;
+        }
+    });
+    let g = &last.grains;
+    let (id, mass, f) =
+        (g.column("id").unwrap(), g.column("mass").unwrap(), [g.column("fx").unwrap(), g.column("fy").unwrap(), g.column("fz").unwrap()]);
+    let mut worst = 0.0f64;
+    for row in &g.rows {
+        let i = row[id] as usize - 1;
+        let weight = row[mass] * grainlab::sim::STANDARD_GRAVITY;
+        let total = Vec3::new(row[f[0]], row[f[1]] + weight, row[f[2]]);
+        worst = worst.max((total - sum[i]).length() / weight);
+    }
+    println!("dumped contact forces against LAMMPS's total force: {worst:.2e} of the weight");
+    // Not to rounding: LAMMPS's `compute pair/local` re-evaluates each contact with the
+    // end-of-step velocities, while the step's force used the half-step ones (velocity Verlet),
+    // so the dashpots differ by γ ½Δt a. Measured 1.1e-3 of the weight on this packing.
+    assert!(worst < 5e-3, "the dumped contacts do not add up to LAMMPS's force: {worst:.3e} of a grain's weight");
+
+    let mut params = SiloParams::default();
+    let lammps = grainlab::cli::lammps::measure_snapshots(&mut params, &snapshots).unwrap().profile;
+    let grains = parse_packing(&std::fs::read_to_string(packing).unwrap()).unwrap();
+    let p = SiloParams { count: grains.len() as u64, ..SiloParams::default() };
+    let mut world = p.world_from_packing(&grains).unwrap();
+    let ours = grainlab_profile(&mut world, 8, 250, p.slab);
+
+    let under = |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
+    let (a, b) = (under(&lammps), under(&ours));
+    assert_eq!(a.len(), b.len(), "the same slabs under the free surface");
+    let scale = b.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
+    let mut worst = 0.0f64;
+    for (sa, sb) in a.iter().zip(&b) {
+        let d = (sa.sigma_yy() - sb.sigma_yy()).abs() / scale;
+        println!(
+            "depth {:5.1} mm: σ_yy LAMMPS {:8.3} Pa, grainlab {:8.3} Pa ({:+.2e} of the deepest)",
+            sb.depth * 1e3,
+            sa.sigma_yy(),
+            sb.sigma_yy(),
+            d
+        );
+        worst = worst.max(d);
+    }
+    assert!(worst < 0.02, "σ_yy differs by {worst:.3e} of the deepest slab's");
+    let (ja, jb) = (grainlab::analysis::janssen::analyse(&lammps), grainlab::analysis::janssen::analyse(&ours));
+    println!("K: LAMMPS {:.4}, grainlab {:.4}", ja.k, jb.k);
+    assert!((ja.k / jb.k - 1.0).abs() < 0.02, "K differs: LAMMPS {}, grainlab {}", ja.k, jb.k);
+    // The Janssen fit of this unmobilised bed (its walls never slid) is poorly determined, but the
+    // same in both: the same points give the same fit.
+    let (fa, fb) = (ja.fit.expect("LAMMPS's profile determines a fit"), jb.fit.expect("grainlab's profile determines a fit"));
+    println!(
+        "fit: LAMMPS y0 = {:.2} mm, σ0 = {:.1} Pa; grainlab y0 = {:.2} mm, σ0 = {:.1} Pa",
+        fa.y0 * 1e3,
+        fa.sigma0,
+        fb.y0 * 1e3,
+        fb.sigma0
+    );
+    assert!((fa.y0 / fb.y0 - 1.0).abs() < 0.02 && (fa.sigma0 / fb.sigma0 - 1.0).abs() < 0.02, "the Janssen fits differ by more than 2 %");
+}

@@ -93,7 +93,9 @@ pub fn export_silo(params: &SiloParams, world: &World, run: &ExportRun, out: &Pa
 #   mindlin k_t = 8 G* = {kt}, x_gammat = sqrt(4 G*/E*) = {xgt}, mu_g = {mug}, mu_w = {muw}
 #   walls: E/(1+nu) = {ewall} (this LAMMPS mixes a wall's modulus as E/(2(1-nu)))
 # Run: lmp -in in.grainlab [-var steps N] [-var dump_every N]; in parallel: mpirun -np P lmp -in in.grainlab
-# Dumps: dump/grains.STEP.txt (per grain), dump/pairs.STEP.txt (per grain-grain contact).
+# Dumps: dump/grains.STEP.txt (per grain: state, total force, and its wall contacts: flag, force on the
+#   grain, the x or z of the contact point), dump/pairs.STEP.txt (per grain-grain contact: the grains, the
+#   normal and the tangential force on the first). Read them back: grainlab import lammps dump/grains.*.txt --out DIR
 
 variable steps      index {steps}
 variable dump_every index {dump_every}
@@ -124,7 +126,8 @@ fix integr all nve/sphere
 
 compute pid all property/local patom1 patom2
 compute pf  all pair/local fx fy fz p1 p2 p3
-dump grains all custom ${{dump_every}} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz
+dump grains all custom ${{dump_every}} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz &
+  f_fl[1] f_fl[2] f_fl[3] f_fl[4] f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_xw[5] f_zw[1] f_zw[2] f_zw[3] f_zw[4] f_zw[7]
 dump_modify grains sort id format float %.17g
 dump pairs all local ${{dump_every}} dump/pairs.*.txt c_pid[1] c_pid[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
 dump_modify pairs format float %.17g
@@ -189,6 +192,8 @@ fn data_file(params: &SiloParams, world: &World) -> String {
 pub struct Dump {
     /// The step (`ITEM: TIMESTEP`).
     pub step: u64,
+    /// The box (`ITEM: BOX BOUNDS`): lower and upper bound along x, y, z (m).
+    pub bounds: Option<[[Real; 2]; 3]>,
     /// The column names (`ITEM: ATOMS …` or `ITEM: ENTRIES …`).
     pub columns: Vec<String>,
     /// The rows, as reals.
@@ -226,7 +231,18 @@ pub fn read_dump(text: &str, name: &str) -> Result<Vec<Dump>> {
         }
         let n: usize = lines.get(k + 3).and_then(|l| l.trim().parse().ok()).ok_or_else(|| err(k + 3, "expected the count"))?;
         k += 4;
+        let mut bounds = None;
         if lines.get(k).is_some_and(|l| l.starts_with("ITEM: BOX BOUNDS")) {
+            let mut b = [[0.0; 2]; 3];
+            for (a, row) in b.iter_mut().enumerate() {
+                let l = lines.get(k + 1 + a).copied().unwrap_or("");
+                let v: Vec<Real> = l.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+                if v.len() < 2 {
+                    return Err(err(k + 1 + a, "expected the box's bounds"));
+                }
+                *row = [v[0], v[1]];
+            }
+            bounds = Some(b);
             k += 4;
         }
         let header = lines.get(k).copied().unwrap_or("");
@@ -249,9 +265,122 @@ pub fn read_dump(text: &str, name: &str) -> Result<Vec<Dump>> {
             rows.push(row);
         }
         k += n;
-        out.push(Dump { step, columns, rows });
+        out.push(Dump { step, bounds, columns, rows });
     }
     Ok(out)
+}
+
+/// One snapshot of an exported deck's run: the grains' dump and its grain–grain contacts.
+pub struct Snapshot {
+    /// The grains (`dump/grains.STEP.txt`).
+    pub grains: Dump,
+    /// Their contacts (`dump/pairs.STEP.txt`).
+    pub pairs: Dump,
+}
+
+/// Reads the snapshots of the grain dumps `files` (`dump/grains.STEP.txt`, each with its
+/// `pairs.STEP.txt` beside it), in the order given.
+pub fn read_snapshots(files: &[std::path::PathBuf]) -> Result<Vec<Snapshot>> {
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::Scene(format!("cannot read {}: {e}", p.display())));
+    let mut out = Vec::new();
+    for f in files {
+        for grains in read_dump(&read(f)?, &f.display().to_string())? {
+            let pairs_file = f.with_file_name(format!("pairs.{}.txt", grains.step));
+            let mut pairs = read_dump(&read(&pairs_file)?, &pairs_file.display().to_string())?;
+            let k = pairs
+                .iter()
+                .position(|d| d.step == grains.step)
+                .ok_or_else(|| Error::Scene(format!("{} has no snapshot of step {}", pairs_file.display(), grains.step)))?;
+            out.push(Snapshot { grains, pairs: pairs.swap_remove(k) });
+        }
+    }
+    if out.is_empty() {
+        return Err(Error::Scene("import lammps: no snapshots in the dumps given".into()));
+    }
+    Ok(out)
+}
+
+/// The world of one snapshot, with the contact forces LAMMPS computed recorded in it: the silo
+/// `params` (its box from the dump's bounds), the grains as dumped (ids 1…N in order), and the
+/// grain–grain and grain–wall forces of the dumps.
+pub fn snapshot_world(params: &mut SiloParams, s: &Snapshot) -> Result<World> {
+    use crate::math::Vec3;
+    use crate::sim::RecordedContact;
+    let g = &s.grains;
+    let b = g.bounds.ok_or_else(|| Error::Scene(format!("the dump of step {} has no box bounds", g.step)))?;
+    (params.length, params.width) = (b[0][1] - b[0][0], b[2][1] - b[2][0]);
+    if b[0][0] != 0.0 || b[2][0] != 0.0 {
+        return Err(Error::Scene(format!("the dump's box starts at x = {}, z = {}: an exported silo's starts at 0", b[0][0], b[2][0])));
+    }
+    let c = |n: &str| g.column(n);
+    let (id, r, x, y, z) = (c("id")?, c("radius")?, c("x")?, c("y")?, c("z")?);
+    let n = g.rows.len();
+    let mut grains = vec![(Vec3::ZERO, 0.0); n];
+    for row in &g.rows {
+        let i = row[id] as usize;
+        if i == 0 || i > n || grains[i - 1].1 != 0.0 {
+            return Err(Error::Scene(format!("the dump of step {}: atom ids must be 1…{n}, each once (found {i})", g.step)));
+        }
+        grains[i - 1] = (Vec3::new(row[x], row[y], row[z]), row[r]);
+    }
+    params.count = n as u64;
+    let mut world = params.world_from_packing(&grains)?;
+    let pos = |i: usize| grains[i].0;
+    // Grain–grain: the force on patom1 is the normal part (fx, fy, fz) plus the tangential (p1…p3).
+    let d = &s.pairs;
+    let mut pairs = std::collections::BTreeMap::new();
+    for row in &d.rows {
+        let (i, j) = (row[0] as usize - 1, row[1] as usize - 1);
+        let normal = Vec3::new(row[2], row[3], row[4]);
+        let f = normal + Vec3::new(row[5], row[6], row[7]);
+        let fn_ = normal.dot((pos(i) - pos(j)).normalize());
+        // On the first of the pair in grainlab's order (i < j); one entry per pair (an MPI run
+        // with `newton off` lists a pair across two processes twice).
+        let (a, b, f) = if i < j { (i, j, f) } else { (j, i, -f) };
+        pairs.entry((a as u32, b as u32)).or_insert(RecordedContact { a: a as u32, b: b as u32, force: f, normal: fn_ });
+    }
+    // Grain–wall: the walls of `open_box` are floor, x0, x1, z0, z1.
+    let mut walls = Vec::new();
+    let (fl, xw, zw) = (c("f_fl[1]")?, c("f_xw[1]")?, c("f_zw[1]")?);
+    let (xc, zc) = (c("f_xw[5]")?, c("f_zw[7]")?);
+    for row in &g.rows {
+        let i = row[id] as u32 - 1;
+        let f = |k: usize| Vec3::new(row[k + 1], row[k + 2], row[k + 3]);
+        if row[fl] != 0.0 {
+            walls.push(RecordedContact { a: 0, b: i, force: f(fl), normal: f(fl).y });
+        }
+        if row[xw] != 0.0 {
+            let (w, sign) = if row[xc] < 0.5 * params.length { (1, 1.0) } else { (2, -1.0) };
+            walls.push(RecordedContact { a: w, b: i, force: f(xw), normal: sign * f(xw).x });
+        }
+        if row[zw] != 0.0 {
+            let (w, sign) = if row[zc] < 0.5 * params.width { (3, 1.0) } else { (4, -1.0) };
+            walls.push(RecordedContact { a: w, b: i, force: f(zw), normal: sign * f(zw).z });
+        }
+    }
+    walls.sort_by_key(|c| (c.a, c.b));
+    let pairs: Vec<_> = pairs.into_values().collect();
+    world.set_recorded_contacts(&pairs, &walls).map_err(|e| Error::Scene(format!("the dump of step {}: {e}", g.step)))?;
+    Ok(world)
+}
+
+/// The silo measurement of the snapshots, as `run silo` measures its own samples.
+pub fn measure_snapshots(params: &mut SiloParams, snapshots: &[Snapshot]) -> Result<super::silo::Measured> {
+    use crate::analysis::{field::FieldAccumulator, profile::ProfileAccumulator};
+    use crate::sim::BoxWalls;
+    let (mut acc, mut field) = (ProfileAccumulator::new(params.slab), FieldAccumulator::new(params.slab));
+    let mut after = Default::default();
+    let mut particles = 0;
+    for s in snapshots {
+        let world = snapshot_world(params, s)?;
+        acc.add(&world, &BoxWalls::OPEN_BOX);
+        let (lo, hi) = BoxWalls::OPEN_BOX.bounds(world.walls());
+        field.add(&world, lo, hi);
+        after = crate::analysis::profile::wall_mobilization(&world, &BoxWalls::OPEN_BOX.sides());
+        particles = world.particles().len();
+    }
+    let none = || Error::Scene("no snapshots".into());
+    Ok(super::silo::Measured { profile: acc.profile().ok_or_else(none)?, field: field.field().ok_or_else(none)?, after, particles })
 }
 
 #[cfg(test)]

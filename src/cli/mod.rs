@@ -98,6 +98,22 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Read another code's output: `import lammps DUMP... --out DIR` reads the exported deck's
+    /// grain dumps (and the contact dumps beside them) and writes what `run silo` writes.
+    Import {
+        /// The code: lammps.
+        #[arg(value_parser = ["lammps"])]
+        code: String,
+        /// The grain dumps (`dump/grains.STEP.txt`), each a sample of the profile.
+        #[arg(required = true)]
+        dumps: Vec<PathBuf>,
+        /// The silo's keys for the analysis (`slab`, `wall_friction`, …; the box comes from the dumps).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Step a settled packing with the silo's walls and parameters; prints one JSON line.
     Bench(bench::BenchArgs),
     /// Sweep a scene over frictions, one run per point, and fit the course's law of F*.
@@ -206,6 +222,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Command::Export { code: _, scene, packing, packing_up, set, steps, dump_every, out } => {
             export_lammps(&scene, &set, &packing, &packing_up, lammps::ExportRun { steps, dump_every }, &out)
         }
+        Command::Import { code: _, dumps, set, out } => import_lammps(&dumps, &set, &out),
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
         Command::Bench(args) => bench::bench(&args),
         Command::Sweep(args) => sweep::sweep(&args),
@@ -398,6 +415,20 @@ fn export_lammps(scene: &str, set: &[String], packing: &Path, up: &str, run: lam
         json!({ "code": "lammps", "scene": name, "grains": grains.len(), "deck": out.join("in.grainlab"), "data": out.join("grains.data") })
     );
     Ok(())
+}
+
+fn import_lammps(dumps: &[PathBuf], set: &[String], out: &Path) -> Result<()> {
+    let mut p = SiloParams::default();
+    for s in set {
+        let (k, v) = split_assignment(s)?;
+        p.set(k, v)?;
+    }
+    let snapshots = lammps::read_snapshots(dumps)?;
+    let measured = lammps::measure_snapshots(&mut p, &snapshots)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::Scene(format!("cannot write to {}: {e}", out.display())))?;
+    let steps: Vec<u64> = snapshots.iter().map(|s| s.grains.step).collect();
+    let run = json!({ "source": "lammps", "dumps": dumps, "steps": steps, "samples": snapshots.len() });
+    silo::write_outputs("lammps-import", &p, &measured, run, out)
 }
 
 /// The key list of `scene`, one Markdown item a line (the README's lists are these).

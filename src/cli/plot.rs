@@ -92,9 +92,9 @@ pub fn profile_png(
         .iter()
         .map(|s| s.sigma_yy().max(s.sigma_rr()))
         .fold(0.0, Real::max)
-        .max(theory.sigma0)
-        .max(mobilized.sigma0)
-        .max(fit_s0)
+        .max(finite(theory.sigma0))
+        .max(finite(mobilized.sigma0))
+        .max(finite(fit_s0))
         .max(q0)
         * 1.1;
     let grains = p.slabs.iter().map(|s| s.grains).sum::<Real>().round();
@@ -133,16 +133,22 @@ pub fn profile_png(
     let zs: Vec<Real> = (0..=200).map(|k| depth_max * 1e-3 * k as Real / 200.0).collect();
     let line = |f: &dyn Fn(Real) -> Real| zs.iter().map(|z| (f(*z), z * 1e3)).collect::<Vec<_>>();
     let figures = |j: &Janssen| format!("y0 = {:.1} mm, σ0 = {:.0} Pa", j.y0 * 1e3, j.sigma0);
-    chart
-        .draw_series(LineSeries::new(line(&|z| theory.sigma_yy(z, q0)), BLACK.stroke_width(2)))
-        .map_err(err)?
-        .label(format!("Janssen, μ_w (course): {}", figures(theory)))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(line(&|z| mobilized.sigma_yy(z, q0)), GREEN.stroke_width(2)))
-        .map_err(err)?
-        .label(format!("Janssen, mobilised μ_w (box): {}", figures(mobilized)))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2)));
+    // A Janssen curve the measurement leaves undefined (no wall friction mobilised upwards: σ0
+    // infinite) is not drawn.
+    if theory.sigma0.is_finite() {
+        chart
+            .draw_series(LineSeries::new(line(&|z| theory.sigma_yy(z, q0)), BLACK.stroke_width(2)))
+            .map_err(err)?
+            .label(format!("Janssen, μ_w (course): {}", figures(theory)))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    }
+    if mobilized.sigma0.is_finite() && mobilized.y0 > 0.0 {
+        chart
+            .draw_series(LineSeries::new(line(&|z| mobilized.sigma_yy(z, q0)), GREEN.stroke_width(2)))
+            .map_err(err)?
+            .label(format!("Janssen, mobilised μ_w (box): {}", figures(mobilized)))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2)));
+    }
     if let Ok(f) = fit {
         chart
             .draw_series(LineSeries::new(line(&|z| janssen::curve(f.sigma0, f.y0, q0, z)), BLUE.stroke_width(1)))
@@ -166,6 +172,11 @@ pub fn profile_png(
     }
     root.present().map_err(err)?;
     Ok(())
+}
+
+/// `x` if finite, else 0 (for axis ranges).
+fn finite(x: Real) -> Real {
+    if x.is_finite() { x } else { 0.0 }
 }
 
 /// A colour from blue (0) through white-ish to red (1).

@@ -22,7 +22,6 @@ pub fn run_silo(
     packing: Option<&[(crate::Vec3, crate::Real)]>,
     state: super::StateFiles,
 ) -> Result<()> {
-    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     let start = std::time::Instant::now();
     let mut silo = match (state.load, packing) {
         (Some(path), _) => {
@@ -98,20 +97,47 @@ pub fn run_silo(
         return Ok(());
     }
     let wall_seconds = start.elapsed().as_secs_f64();
-    let profile = silo.profile()?;
-    let field = silo.stress_field()?;
-    let q0 = profile.top_pressure;
-    let analysis = janssen::analyse(&profile);
-    let fit = analysis.fit.as_ref().ok();
-    let (k_bulk, k_wall, k_slabs) = (analysis.k, analysis.k_wall, analysis.k_slabs);
     let after = wall_mobilization(&silo.world, &silo.box_walls().sides());
     let before = silo.mobilization_before.unwrap_or_default();
+    let fb = silo.force_balance();
+    let run = json!({
+        "steps": silo.world.steps(),
+        "sim_time": silo.world.time(),
+        "wall_seconds": wall_seconds,
+        "settled": silo.settled,
+        "force_balance": { "floor": fb.floor, "wall_friction": fb.wall_friction, "lid": fb.lid, "weight": fb.weight, "residual": fb.residual() },
+        "wall_mobilization": { "before": before.vertical, "after": after.vertical, "magnitude_before": before.magnitude, "magnitude_after": after.magnitude },
+    });
+    let measured = Measured { profile: silo.profile()?, field: silo.stress_field()?, after, particles: silo.world.particles().len() };
+    write_outputs(name, &params, &measured, run, out)
+}
+
+/// What a silo's measurement gives, from a run or from another code's dumps.
+pub struct Measured {
+    /// The averaged profile.
+    pub profile: crate::analysis::profile::Profile,
+    /// The averaged stress field.
+    pub field: crate::analysis::field::StressField,
+    /// The side walls' friction mobilisation at the end.
+    pub after: crate::analysis::profile::WallMobilization,
+    /// Grains.
+    pub particles: usize,
+}
+
+/// Writes DIR/summary.json (the entries of `run` and the measurement's), DIR/profile.csv,
+/// DIR/profile.png, DIR/stress-field.csv and DIR/stress-field.png, and prints the summary.
+pub fn write_outputs(name: &str, params: &SiloParams, m: &Measured, run: serde_json::Value, out: &Path) -> Result<()> {
+    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
+    let (profile, field, after) = (&m.profile, &m.field, m.after);
+    let q0 = profile.top_pressure;
+    let analysis = janssen::analyse(profile);
+    let fit = analysis.fit.as_ref().ok();
+    let (k_bulk, k_wall, k_slabs) = (analysis.k, analysis.k_wall, analysis.k_slabs);
     let phi = profile.packing_fraction;
     let (rho, mu_w) = (params.material.density, params.wall_friction);
     let theory = Janssen::theory(phi, rho, mu_w, k_bulk, params.length, params.width, params.radius);
     let theory_mob = Janssen::theory(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width, params.radius);
     let box_mob = Janssen::theory_box(phi, rho, mu_w * after.vertical, k_bulk, params.length, params.width);
-    let fb = silo.force_balance();
     // A value the run cannot give (an undetermined fit, K of a column too short) is null.
     let num = |x: crate::Real| if x.is_finite() { json!(x) } else { json!(null) };
     let fitted = |f: fn(&janssen::Fit) -> crate::Real| fit.map_or(json!(null), |v| num(f(v)));
@@ -126,16 +152,10 @@ pub fn run_silo(
         .collect();
     let summary = json!({
         "scene": name,
-        "particles": silo.world.particles().len(),
-        "steps": silo.world.steps(),
-        "sim_time": silo.world.time(),
-        "wall_seconds": wall_seconds,
+        "particles": m.particles,
         "packing_fraction": phi,
         "fill_height": profile.surface - profile.floor,
-        "settled": silo.settled,
         "top_pressure": q0,
-        "force_balance": { "floor": fb.floor, "wall_friction": fb.wall_friction, "lid": fb.lid, "weight": fb.weight, "residual": fb.residual() },
-        "wall_mobilization": { "before": before.vertical, "after": after.vertical, "magnitude_before": before.magnitude, "magnitude_after": after.magnitude },
         "janssen": {
             "K_measured": num(k_bulk), "K_wall": num(k_wall), "K_slabs": k_slabs,
             "fit_undetermined": analysis.fit.as_ref().err(),
@@ -149,17 +169,16 @@ pub fn run_silo(
         },
         "principal_stresses": principal,
     });
+    let mut summary = summary;
+    if let (Some(s), serde_json::Value::Object(r)) = (summary.as_object_mut(), run) {
+        s.extend(r);
+    }
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
-    let csv = tables::profile_csv(&profile, &theory, fit, q0);
+    let csv = tables::profile_csv(profile, &theory, fit, q0);
     std::fs::write(out.join("profile.csv"), csv).map_err(io)?;
-    super::plot::profile_png(&out.join("profile.png"), &profile, &theory, &box_mob, analysis.fit.as_ref().map_err(|e| e.as_str()), q0)?;
-    std::fs::write(out.join("stress-field.csv"), tables::field_csv(&field, profile.surface)).map_err(io)?;
-    super::plot::stress_field_png(
-        &out.join("stress-field.png"),
-        &field,
-        profile.surface,
-        &format!("{name}, {} grains", silo.world.particles().len()),
-    )?;
+    super::plot::profile_png(&out.join("profile.png"), profile, &theory, &box_mob, analysis.fit.as_ref().map_err(|e| e.as_str()), q0)?;
+    std::fs::write(out.join("stress-field.csv"), tables::field_csv(field, profile.surface)).map_err(io)?;
+    super::plot::stress_field_png(&out.join("stress-field.png"), field, profile.surface, &format!("{name}, {} grains", m.particles))?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())
 }

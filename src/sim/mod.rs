@@ -23,7 +23,8 @@ pub use simd::{Simd, SimdPath};
 pub use timers::StageTimes;
 pub use walls::{BoxWalls, Wall, open_box};
 pub use world::{
-    CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, STANDARD_GRAVITY, Skips, StepStats, World, WorldBuilder, WorldConfig,
+    CriticalStep, EnergyBalance, EnergyLedger, Guard, MAX_GRAINS, RecordedContact, STANDARD_GRAVITY, Skips, StepStats, World, WorldBuilder,
+    WorldConfig,
 };
 
 /// Pushes onto a vector that grows by an eighth (not the standard doubling) when full: the

@@ -339,3 +339,45 @@ impl World {
             || !self.config.skips.frictionless_tangential;
     }
 }
+
+/// One contact force computed by another code, for [`World::set_recorded_contacts`]: members
+/// (grain i and grain j > i, or wall w and grain i), the force on the grain i (N) and the signed
+/// normal force (N).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecordedContact {
+    /// Grain i, or the wall's index.
+    pub a: u32,
+    /// Grain j (> i), or the grain on the wall.
+    pub b: u32,
+    /// Force on the grain `a` (grain–grain) or on the grain `b` (grain–wall) (N).
+    pub force: Vec3,
+    /// Signed normal force, compressive positive (N).
+    pub normal: Real,
+}
+
+impl World {
+    /// Replaces the recorded contact forces by those another code computed for this
+    /// configuration (a LAMMPS dump read back), so that the stress analysis runs on its forces;
+    /// every other candidate records none. A contact that is not a neighbour candidate of this
+    /// world (its grains farther apart than the skin allows) is an error. The next step
+    /// recomputes the forces with grainlab's law.
+    pub fn set_recorded_contacts(&mut self, pairs: &[RecordedContact], walls: &[RecordedContact]) -> Result<()> {
+        self.set_record_forces(true);
+        for (list, given, what) in [(&mut self.state.pairs, pairs, "grains"), (&mut self.state.wall_pairs, walls, "wall and grain")] {
+            list.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
+            list.normal.iter_mut().for_each(|f| *f = 0.0);
+            let index: std::collections::HashMap<(u32, u32), usize> = (0..list.len()).map(|k| ((list.a[k], list.b[k]), k)).collect();
+            for c in given {
+                let k = *index.get(&(c.a, c.b)).ok_or_else(|| {
+                    Error::Scene(format!(
+                        "a contact of {what} {} and {} that are not neighbours here (farther apart than the skin)",
+                        c.a, c.b
+                    ))
+                })?;
+                list.force[k] = c.force;
+                list.normal[k] = c.normal;
+            }
+        }
+        Ok(())
+    }
+}

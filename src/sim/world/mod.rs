@@ -36,6 +36,7 @@ pub use build::WorldBuilder;
 pub(in crate::sim) use checkpoint::State;
 pub use config::{Guard, MAX_GRAINS, STANDARD_GRAVITY, Skips, StepStats, WorldConfig};
 pub use critical_step::CriticalStep;
+pub use edit::RecordedContact;
 pub use energy::{EnergyBalance, EnergyLedger};
 
 use super::parallel::Parallel;
