@@ -162,7 +162,7 @@ fn a_short_column_writes_everything_and_its_stresses_agree() {
 
 /// A run split in two jobs (`--stop-after` with `--save-state`, then `--load-state`) writes the
 /// same files as the unbroken run, byte for byte (the summary but for its wall-clock time); a
-/// continued run keeps its saved parameters, and the state files are for the silo scenes.
+/// continued run keeps its saved parameters, and a state is continued only by its own scene.
 #[test]
 fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
     let (whole, split) = (scratch("whole"), scratch("split"));
@@ -178,8 +178,10 @@ fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
     assert!(code == 2 && err.contains("--set count") && err.contains("only `threads`"), "{err}");
     let (code, _, err) = grainlab(&["run", "silo-loaded", "--load-state", &s(&state), "--out", &s(&split)]);
     assert!(code == 2 && err.contains("a state of a `silo` run, not of `silo-loaded`"), "{err}");
-    let (code, _, err) = grainlab(&["run", "drag", "--save-state", &s(&state), "--out", &s(&split)]);
-    assert!(code == 2 && err.contains("for the silo scenes"), "{err}");
+    let (code, _, err) = grainlab(&["run", "impact", "--save-state", &s(&state), "--out", &s(&split)]);
+    assert!(code == 2 && err.contains("for silo, silo-loaded and drag, not `impact`"), "{err}");
+    let (code, _, err) = grainlab(&["run", "drag", "--load-state", &s(&state), "--out", &s(&split)]);
+    assert!(code == 2 && err.contains("a state of a `silo` run, not of a `drag` run"), "{err}");
     let (code, _, err) = grainlab(&["run", "silo", "--set", "threads=2", "--load-state", &s(&state), "--out", &s(&split)]);
     assert_eq!(code, 0, "{err}");
     for f in ["profile.csv", "stress-field.csv"] {

@@ -92,3 +92,52 @@ fn damaged_state_files_are_refused_with_the_reason() {
     assert!(e.contains("format version 2"), "{e}");
     assert!(Silo::load_state(&good, "run.state", None).is_ok());
 }
+
+/// A small drag (a 400-grain bed, a 4 mm rod dragged 6 mm) saved while the bed is prepared,
+/// while it settles around the rod and while the rod moves, continues with the same force
+/// samples, grains and result as the unbroken run.
+#[test]
+fn a_drag_saved_in_any_phase_continues_with_the_same_bits() {
+    use grainlab::scene::drag::{Drag, DragParams, DragPhase};
+    let mut p = DragParams::default();
+    p.set_all([
+        ("count", "400"),
+        ("length", "0.03"),
+        ("intruder_diameter", "4e-3"),
+        ("intruder_depth", "5e-3"),
+        ("intruder_start", "9e-3"),
+        ("intruder_speed", "0.05"),
+        ("drag_distance", "0.006"),
+        ("sample_every", "5"),
+    ])
+    .unwrap();
+    let outcome = |d: &Drag| {
+        let w = d.current_world();
+        format!("{:x} {} {:?} {:?} {:?}", w.state_hash(), w.steps(), w.bodies(), d.samples, d.result().unwrap())
+    };
+    let mut d = Drag::new(p).unwrap();
+    let mut states: Vec<(DragPhase, Vec<u8>)> = Vec::new();
+    while d.phase() != DragPhase::Done {
+        if states.last().map(|(p, _)| *p) != Some(d.phase()) {
+            d.advance(37).unwrap();
+            if d.phase() != DragPhase::Done {
+                states.push((d.phase(), d.save_state().unwrap()));
+            }
+        }
+        d.advance(500).unwrap();
+    }
+    let reference = outcome(&d);
+    let saved: Vec<_> = states.iter().map(|(p, _)| *p).collect();
+    assert_eq!(saved, [DragPhase::Bed, DragPhase::Settling, DragPhase::Dragging]);
+    for (k, (phase, bytes)) in states.iter().enumerate() {
+        let threads = 1 + k % 2;
+        let mut c = Drag::load_state(bytes, "drag.state", Some(threads)).unwrap();
+        assert_eq!(c.phase(), *phase);
+        while c.phase() != DragPhase::Done {
+            c.advance(211).unwrap();
+        }
+        assert!(outcome(&c) == reference, "continued from {} on {threads} threads: not the unbroken run's bits", phase.name());
+    }
+    let e = Silo::load_state(&states[0].1, "drag.state", None).err().unwrap().to_string();
+    assert!(e.contains("a state of a `drag` run, not of a `silo` run"), "{e}");
+}

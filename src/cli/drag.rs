@@ -5,7 +5,7 @@
 use crate::analysis::janssen::Janssen;
 use crate::error::{Error, Result};
 use crate::math::Real;
-use crate::scene::drag::{Drag, DragParams, DragResult};
+use crate::scene::drag::{Drag, DragParams, DragPhase, DragResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use serde_json::json;
@@ -14,29 +14,60 @@ use std::path::Path;
 /// Runs a drag scene and writes its outputs to `out`; `packing` starts the bed from a settled
 /// packing instead of a pour; `save_packing` writes the bed's settled pour (before its walls
 /// slide), as `run silo` does.
-pub fn run_drag(params: DragParams, out: &Path, save_packing: Option<&Path>, packing: Option<&[(crate::Vec3, Real)]>) -> Result<()> {
+pub fn run_drag(
+    params: DragParams,
+    out: &Path,
+    save_packing: Option<&Path>,
+    packing: Option<&[(crate::Vec3, Real)]>,
+    state: super::StateFiles,
+) -> Result<()> {
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     let start = std::time::Instant::now();
-    let mut drag = match packing {
-        Some(grains) => Drag::from_packing(params.clone(), grains)?,
-        None => Drag::new(params.clone())?,
+    let mut drag = match (state.load, packing) {
+        (Some(path), _) => {
+            let bytes = std::fs::read(path).map_err(|e| Error::Scene(format!("cannot read the state file {}: {e}", path.display())))?;
+            Drag::load_state(&bytes, &path.display().to_string(), Some(params.bed.threads))?
+        }
+        (None, Some(grains)) => Drag::from_packing(params.clone(), grains)?,
+        (None, None) => Drag::new(params.clone())?,
     };
+    let params = drag.params.clone();
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{spinner} {msg:>16} {bar:30} {percent}% {elapsed}").unwrap());
-    let mut saved = save_packing.is_none();
-    let mut save_error = None;
-    drag.run(500, &mut |d: &Drag| {
-        bar.set_position((1000.0 * d.progress()) as u64);
-        bar.set_message(format!("{} {:.1} mm", d.phase().name(), d.travel() * 1e3));
-        if !saved && d.bed.mobilization_before.is_some() {
-            save_error = save_packing.and_then(|path| super::silo::save_packing_of(&d.bed, "drag", path).err());
+    // A packing saved by the run that this one continues is not written again.
+    let mut saved = save_packing.is_none() || drag.bed.mobilization_before.is_some();
+    let mut last_save = std::time::Instant::now();
+    while drag.phase() != DragPhase::Done {
+        let chunk = state.stop_after.map_or(500, |n| n.saturating_sub(drag.current_world().steps()).min(500));
+        if chunk == 0 {
+            break;
+        }
+        drag.advance(chunk)?;
+        bar.set_position((1000.0 * drag.progress()) as u64);
+        bar.set_message(format!("{} {:.1} mm", drag.phase().name(), drag.travel() * 1e3));
+        if !saved && drag.bed.mobilization_before.is_some() {
+            if let Some(path) = save_packing {
+                super::silo::save_packing_of(&drag.bed, "drag", path)?;
+            }
             saved = true;
         }
-    })?;
-    if let Some(e) = save_error {
-        return Err(e);
+        if let Some(path) = state.save
+            && last_save.elapsed().as_secs() >= super::silo::STATE_SAVE_INTERVAL_S
+        {
+            super::silo::write_state(path, &drag.save_state()?)?;
+            last_save = std::time::Instant::now();
+        }
     }
     bar.finish_and_clear();
+    if let Some(path) = state.save {
+        super::silo::write_state(path, &drag.save_state()?)?;
+    }
+    if drag.phase() != DragPhase::Done {
+        let path = state.save.expect("--stop-after requires --save-state").display();
+        let steps = drag.current_world().steps();
+        println!("{}", json!({ "scene": "drag", "stopped_at_step": steps, "phase": drag.phase().name(), "state": path.to_string() }));
+        return Ok(());
+    }
     let r = drag.result()?;
     let (profile, analysis) = drag.profile.as_ref().expect("a finished drag has its bed's profile");
     let summary = summary(&params, &r, &drag, start.elapsed().as_secs_f64());

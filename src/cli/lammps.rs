@@ -84,8 +84,8 @@ pub fn export_silo(params: &SiloParams, world: &World, run: &ExportRun, out: &Pa
     let mut deck = String::new();
     let _ = write!(
         deck,
-        "# grainlab {version}: the silo scene for LAMMPS (pair_style granular), written by
-#   grainlab export lammps silo {args}
+        "# grainlab {version}: the silo scene of {grains} grains for LAMMPS (pair_style granular), written by
+#   grainlab export lammps silo --packing FILE ... (grains.data holds the packing)
 # Checked against LAMMPS 29 Sep 2021 (Update 2), Debian package 20220106.git7586adbb6a+ds1-2+b2.
 # y is vertical (gravity -y), as in grainlab. SI units. The mappings (see grainlab's src/cli/lammps.rs):
 #   hertz/material E e' nu, damping tsuji: e' = {e_tsuji_s} gives alpha(e') = sqrt(5)|beta(e = {rest})|,
@@ -139,7 +139,7 @@ thermo_modify lost error norm no
 run          ${{steps}}
 ",
         version = env!("CARGO_PKG_VERSION"),
-        args = format!("--set count={} ...", world.particles().len()),
+        grains = world.particles().len(),
         rest = m.restitution,
         steps = run.steps,
         dump_every = run.dump_every,

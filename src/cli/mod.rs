@@ -52,7 +52,7 @@ pub enum Command {
         /// The vertical axis of the packing file: y (grainlab's) or z (LAMMPS's and LIGGGHTS's).
         #[arg(long, default_value = "y", value_parser = ["y", "z"])]
         packing_up: String,
-        /// Keep the run's whole state in this file (silo): written every 5 minutes, at
+        /// Keep the run's whole state in this file (silo, drag): written every 5 minutes, at
         /// `--stop-after` and at the end, so that `--load-state` continues it with the same bits.
         #[arg(long, value_name = "FILE")]
         save_state: Option<PathBuf>,
@@ -331,8 +331,8 @@ fn run(
 ) -> Result<()> {
     let (name, pairs) = scene_pairs(scene, set)?;
     let uses_state = state.save.is_some() || state.load.is_some();
-    if uses_state && !matches!(name.as_str(), "silo" | "silo-loaded") {
-        return Err(Error::Scene(format!("--save-state and --load-state are for the silo scenes (silo, silo-loaded), not `{name}`")));
+    if uses_state && !matches!(name.as_str(), "silo" | "silo-loaded" | "drag") {
+        return Err(Error::Scene(format!("--save-state and --load-state are for silo, silo-loaded and drag, not `{name}`")));
     }
     if state.vtk.is_some() && !matches!(name.as_str(), "silo" | "silo-loaded") {
         return Err(Error::Scene(format!("--vtk is for the silo scenes (silo, silo-loaded), not `{name}`")));
@@ -386,7 +386,7 @@ fn run(
         "drag" => {
             let mut p = DragParams::default();
             p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
-            drag::run_drag(p, out, save_packing, packing.as_deref())
+            drag::run_drag(p, out, save_packing, packing.as_deref(), state)
         }
         other => Err(Error::Scene(format!("unknown scene `{other}`; valid scenes are: drag, impact, silo, silo-loaded"))),
     }

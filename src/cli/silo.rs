@@ -184,13 +184,17 @@ pub fn write_outputs(name: &str, params: &SiloParams, m: &Measured, run: serde_j
 }
 
 /// Wall-clock seconds between two writes of `--save-state` during a run.
-const STATE_SAVE_INTERVAL_S: u64 = 300;
+pub(super) const STATE_SAVE_INTERVAL_S: u64 = 300;
 
-/// Writes the state of `silo` (scene `name`) to `path`, through a temporary file renamed over it,
-/// so that a run killed while writing leaves the previous state whole.
+/// Writes the state of `silo` (scene `name`) to `path`.
 fn save_state_of(silo: &Silo, name: &str, path: &Path) -> Result<()> {
+    write_state(path, &silo.save_state(name)?)
+}
+
+/// Writes a state file through a temporary file renamed over it, so that a run killed while
+/// writing leaves the previous state whole.
+pub(super) fn write_state(path: &Path, bytes: &[u8]) -> Result<()> {
     let err = |e: std::io::Error| Error::Scene(format!("cannot write the state file {}: {e}", path.display()));
-    let bytes = silo.save_state(name)?;
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     std::fs::write(&tmp, bytes).map_err(err)?;

@@ -140,7 +140,7 @@ fn grains(world: &World) -> String {
     let stress = grain_stress(world, 1.0);
     let mut g = Grid { points: p.x.clone(), cells: (0..n).map(|i| (VERTEX, vec![i])).collect(), ..Default::default() };
     let d = &mut g.point_data;
-    d.push_str(&array_i64("id", (0..n as i64).map(|i| i)));
+    d.push_str(&array_i64("id", 0..n as i64));
     d.push_str(&array_f64("radius", 1, p.radius.iter().copied()));
     d.push_str(&array_f64("velocity", 3, p.v.iter().flat_map(|v| v.to_array())));
     d.push_str(&array_f64("spin", 3, p.omega.iter().flat_map(|v| v.to_array())));

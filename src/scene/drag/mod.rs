@@ -11,6 +11,7 @@
 //! the steady window leaves out.
 
 mod params;
+mod persist;
 
 pub use params::{DragParams, IntruderShape};
 

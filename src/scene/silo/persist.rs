@@ -69,6 +69,25 @@ impl Silo {
     pub fn save_state(&self, scene: &str) -> Result<Vec<u8>> {
         let mut w = Writer::default();
         w.put(&scene.to_string());
+        self.put_state(&mut w)?;
+        Ok(encode_file(STATE_KIND, w))
+    }
+
+    /// A run read from a state file (`name`, its path, is named in errors), with its scene's name.
+    /// `threads` replaces the saved thread count (results do not depend on it).
+    pub fn load_state(bytes: &[u8], name: &str, threads: Option<usize>) -> Result<(String, Silo)> {
+        let mut r = decode_file(bytes, STATE_KIND, name)?;
+        let in_file = |e: Error| Error::Scene(format!("{name}: {e}"));
+        let scene: String = r.get("scene").map_err(in_file)?;
+        let silo = Silo::get_state(&mut r, threads).map_err(in_file)?;
+        if !r.finished() {
+            return Err(in_file(Error::Scene("state file damaged: bytes left after the world".into())));
+        }
+        Ok((scene, silo))
+    }
+
+    /// Appends the run's parameters, scene state and world to a payload.
+    pub(crate) fn put_state(&self, w: &mut Writer) -> Result<()> {
         w.put(&self.params);
         w.put(&self.phase);
         w.put(&self.rng);
@@ -82,46 +101,34 @@ impl Silo {
         w.put(&self.accumulator);
         w.put(&self.field);
         w.put(&self.balance);
-        self.world.save_state(&mut w)?;
-        Ok(encode_file(STATE_KIND, w))
+        self.world.save_state(w)
     }
 
-    /// A run read from a state file (`name`, its path, is named in errors), with its scene's name.
-    /// `threads` replaces the saved thread count (results do not depend on it).
-    pub fn load_state(bytes: &[u8], name: &str, threads: Option<usize>) -> Result<(String, Silo)> {
-        let mut r = decode_file(bytes, STATE_KIND, name)?;
-        let in_file = |e: Error| Error::Scene(format!("{name}: {e}"));
-        let scene: String = r.get("scene").map_err(in_file)?;
-        let mut params: SiloParams = r.get("params").map_err(in_file)?;
+    /// Reads what [`Silo::put_state`] wrote.
+    pub(crate) fn get_state(r: &mut Reader, threads: Option<usize>) -> Result<Silo> {
+        let mut params: SiloParams = r.get("params")?;
         if let Some(t) = threads {
             params.threads = t;
         }
-        let mut silo = Silo::new(params).map_err(in_file)?;
-        let mut read = || -> Result<()> {
-            silo.phase = r.get("phase")?;
-            silo.rng = r.get("rng")?;
-            silo.next_batch = r.get("next_batch")?;
-            silo.phase_start = r.get("phase_start")?;
-            silo.settled = r.get("settled")?;
-            silo.mobilization_before = r.get("mobilization_before")?;
-            silo.walls = r.get("walls")?;
-            silo.samples_taken = r.get("samples_taken")?;
-            silo.next_sample = r.get("next_sample")?;
-            silo.accumulator = r.get("accumulator")?;
-            silo.field = r.get("field")?;
-            silo.balance = r.get("balance")?;
-            silo.world.load_state(&mut r)?;
-            if !r.finished() {
-                return Err(Error::Scene("state file damaged: bytes left after the world".into()));
-            }
-            Ok(())
-        };
-        read().map_err(in_file)?;
+        let mut silo = Silo::new(params)?;
+        silo.phase = r.get("phase")?;
+        silo.rng = r.get("rng")?;
+        silo.next_batch = r.get("next_batch")?;
+        silo.phase_start = r.get("phase_start")?;
+        silo.settled = r.get("settled")?;
+        silo.mobilization_before = r.get("mobilization_before")?;
+        silo.walls = r.get("walls")?;
+        silo.samples_taken = r.get("samples_taken")?;
+        silo.next_sample = r.get("next_sample")?;
+        silo.accumulator = r.get("accumulator")?;
+        silo.field = r.get("field")?;
+        silo.balance = r.get("balance")?;
+        silo.world.load_state(r)?;
         let n = silo.world.walls().len();
         let w = &silo.walls;
         if [w.floor, w.x[0], w.x[1], w.z[0], w.z[1]].iter().chain(&w.lid).any(|&k| k >= n) {
-            return Err(in_file(Error::Scene(format!("state file damaged: the box names a wall beyond the {n} walls"))));
+            return Err(Error::Scene(format!("state file damaged: the box names a wall beyond the {n} walls")));
         }
-        Ok((scene, silo))
+        Ok(silo)
     }
 }

@@ -1,0 +1,98 @@
+//! A drag run's state file (`run drag --save-state`, `--load-state`; layout in
+//! [`crate::persist`]): the parameters, the bed's whole silo run ([`Silo`]'s part), the phase and
+//! its clock, the force samples so far, and the drag's world with the intruder once it is in.
+//! The bed's profile and Janssen analysis are computed again from the bed's saved samples (the
+//! same bits). Loaded, the run goes on as if it had never stopped.
+
+use super::{Drag, DragParams, DragPhase, IntruderShape};
+use crate::analysis::drag::ForceSample;
+use crate::error::{Error, Result};
+use crate::persist::{Persist, Reader, Writer, decode_file, encode_file, persist_fields};
+use crate::scene::silo::Silo;
+
+/// The kind of state in a drag's state file.
+pub const STATE_KIND: &str = "drag";
+
+persist_fields!(DragParams { bed, shape, diameter, depth, start, speed, friction, distance, sample_every });
+persist_fields!(ForceSample { time, x, force, torque });
+
+impl Persist for IntruderShape {
+    fn put(&self, w: &mut Writer) {
+        w.put(&(*self as u8));
+    }
+    fn get(r: &mut Reader) -> Result<Self> {
+        match r.get::<u8>("intruder_shape")? {
+            0 => Ok(IntruderShape::Cylinder),
+            1 => Ok(IntruderShape::Sphere),
+            k => Err(r.invalid(&format!("is {k}, not 0 (cylinder) or 1 (sphere)"))),
+        }
+    }
+}
+
+const PHASES: [DragPhase; 4] = [DragPhase::Bed, DragPhase::Settling, DragPhase::Dragging, DragPhase::Done];
+
+impl Persist for DragPhase {
+    fn put(&self, w: &mut Writer) {
+        w.put(&(PHASES.iter().position(|p| p == self).expect("every phase is listed") as u8));
+    }
+    fn get(r: &mut Reader) -> Result<Self> {
+        let k: u8 = r.get("phase")?;
+        PHASES.get(k as usize).copied().ok_or_else(|| r.invalid(&format!("is {k}, not a phase (0 to {})", PHASES.len() - 1)))
+    }
+}
+
+impl Drag {
+    /// The run's state file.
+    pub fn save_state(&self) -> Result<Vec<u8>> {
+        let mut w = Writer::default();
+        w.put(&self.params);
+        self.bed.put_state(&mut w)?;
+        w.put(&self.phase);
+        w.put(&self.phase_start);
+        w.put(&self.samples);
+        w.put(&self.removed);
+        w.put(&self.record_forces);
+        w.put(&self.world.is_some());
+        if let Some(world) = &self.world {
+            world.save_state(&mut w)?;
+        }
+        Ok(encode_file(STATE_KIND, w))
+    }
+
+    /// A run read from a state file (`name`, its path, is named in errors); `threads` replaces
+    /// the saved thread count (results do not depend on it).
+    pub fn load_state(bytes: &[u8], name: &str, threads: Option<usize>) -> Result<Drag> {
+        let mut r = decode_file(bytes, STATE_KIND, name)?;
+        let in_file = |e: Error| Error::Scene(format!("{name}: {e}"));
+        let mut read = || -> Result<Drag> {
+            let mut params: DragParams = r.get("params")?;
+            if let Some(t) = threads {
+                params.bed.threads = t;
+            }
+            let bed = Silo::get_state(&mut r, threads)?;
+            let mut drag = Drag::with_bed(params, bed);
+            drag.phase = r.get("phase")?;
+            drag.phase_start = r.get("phase_start")?;
+            drag.samples = r.get("samples")?;
+            drag.removed = r.get("removed")?;
+            drag.record_forces = r.get("record_forces")?;
+            if r.get::<bool>("world")? {
+                // The drag's world has the bed's settings; its state (with the intruder) is read in.
+                let mut world = drag.bed.world.clone();
+                world.load_state(&mut r)?;
+                if world.bodies().len() != 1 {
+                    return Err(Error::Scene("state file damaged: the drag's world has no intruder".into()));
+                }
+                drag.world = Some(world);
+                let profile = drag.bed.profile()?;
+                let analysis = crate::analysis::janssen::analyse(&profile);
+                drag.profile = Some((profile, analysis));
+            }
+            if !r.finished() {
+                return Err(Error::Scene("state file damaged: bytes left after the world".into()));
+            }
+            Ok(drag)
+        };
+        read().map_err(in_file)
+    }
+}
