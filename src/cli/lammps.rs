@@ -49,14 +49,26 @@ pub fn tsuji_restitution(e: Real) -> Result<Real> {
         return Err(Error::InvalidParameter {
             name: "restitution".into(),
             value: e.to_string(),
-            valid: format!("a restitution whose damping LAMMPS's tsuji polynomial reaches (α = {target:.6} outside [α(1), α(0)])"),
+            valid: format!(
+                "a restitution whose dashpot LAMMPS's `damping tsuji` can give (e ≳ 0.114; this e needs α = {target:.6}, beyond its α(0) = {:.4})",
+                tsuji_alpha(0.0)
+            ),
         });
     }
-    while hi - lo > Real::EPSILON * hi {
-        let mid = 0.5 * (lo + hi);
+    // Until lo and hi are neighbouring doubles.
+    loop {
+        let mid = lo + 0.5 * (hi - lo);
+        if mid <= lo || mid >= hi {
+            break;
+        }
         if tsuji_alpha(mid) > target { lo = mid } else { hi = mid }
     }
-    Ok(if (tsuji_alpha(lo) - target).abs() < (tsuji_alpha(hi) - target).abs() { lo } else { hi })
+    // The polynomial's rounding is not monotone from one double to the next: take the best of
+    // the few doubles around the bracket.
+    let miss = |x: Real| (tsuji_alpha(x) - target).abs();
+    let best =
+        (-4i64..=5).map(|k| Real::from_bits((lo.to_bits() as i64 + k) as u64)).fold(lo, |b, x| if miss(x) < miss(b) { x } else { b });
+    Ok(best)
 }
 
 /// What the deck does after reading the data: steps, and how often it dumps.
@@ -389,12 +401,20 @@ mod tests {
 
     #[test]
     fn the_tsuji_restitution_gives_grainlabs_dashpot() {
-        for e in [0.1, 0.3, 0.5, 0.7, 0.9, 0.98] {
+        for e in [0.15, 0.3, 0.5, 0.7, 0.9, 0.98] {
             let ep = tsuji_restitution(e).unwrap();
             let want = 5f64.sqrt() * damping_beta(e).abs();
-            assert!((tsuji_alpha(ep) / want - 1.0).abs() < 1e-14, "e = {e}: α(e') = {} vs {want}", tsuji_alpha(ep));
+            // e' is solved to the last bit: neither neighbouring double gives α closer to the target.
+            let miss = |x: f64| (tsuji_alpha(x) - want).abs();
+            for n in [f64::from_bits(ep.to_bits() - 1), f64::from_bits(ep.to_bits() + 1)] {
+                assert!(miss(ep) <= miss(n), "e = {e}: e' = {ep} is not the closest double ({n} is closer)");
+            }
+            assert!((tsuji_alpha(ep) / want - 1.0).abs() < 1e-13, "e = {e}: α(e') = {} vs {want}", tsuji_alpha(ep));
         }
         // The anchors' hand-worked value for e = 0.5 (data/anchors/lammps/common.in).
         assert!((tsuji_restitution(0.5).unwrap() - 0.366651).abs() < 5e-7);
+        // Below e ≈ 0.114 grainlab's dashpot is stronger than Tsuji's polynomial reaches.
+        let e = tsuji_restitution(0.1).unwrap_err().to_string();
+        assert!(e.contains("restitution") && e.contains("0.1") && e.contains("damping tsuji"), "{e}");
     }
 }
