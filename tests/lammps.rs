@@ -17,12 +17,16 @@ fn scratch(name: &str) -> std::path::PathBuf {
     d
 }
 
-#[test]
-fn lammps_gives_grainlabs_forces_after_the_first_step() {
-    let packing = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");
-    let dir = scratch("first-step");
+/// The repository's settled 2,000-grain silo packing (y up).
+const PACKING: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");
+
+/// Exports the packing's silo to a scratch folder `name`, runs LAMMPS on it for `steps` steps,
+/// dumping every `dump_every`, and returns the folder.
+fn export_and_run(name: &str, steps: u64, dump_every: u64) -> std::path::PathBuf {
+    let dir = scratch(name);
+    let (steps, dump_every) = (steps.to_string(), dump_every.to_string());
     let out = Command::new(env!("CARGO_BIN_EXE_grainlab"))
-        .args(["export", "lammps", "silo", "--packing", packing, "--steps", "1", "--dump-every", "1", "--out"])
+        .args(["export", "lammps", "silo", "--packing", PACKING, "--steps", &steps, "--dump-every", &dump_every, "--out"])
         .arg(&dir)
         .output()
         .unwrap();
@@ -30,14 +34,25 @@ fn lammps_gives_grainlabs_forces_after_the_first_step() {
     let lmp = Command::new("lmp").args(["-in", "in.grainlab", "-log", "log.lammps", "-screen", "none"]).current_dir(&dir).output();
     let lmp = lmp.expect("LAMMPS runs (`lmp`, Debian's lammps package: the test command installs it)");
     assert!(lmp.status.success(), "LAMMPS failed: {}", std::fs::read_to_string(dir.join("log.lammps")).unwrap_or_default());
+    dir
+}
+
+/// grainlab's world of the same packing, as `run silo --packing` sets it up.
+fn grainlab_world() -> grainlab::sim::World {
+    let grains = parse_packing(&std::fs::read_to_string(PACKING).unwrap()).unwrap();
+    let p = SiloParams { count: grains.len() as u64, ..SiloParams::default() };
+    p.world_from_packing(&grains).unwrap()
+}
+
+#[test]
+fn lammps_gives_grainlabs_forces_after_the_first_step() {
+    let dir = export_and_run("first-step", 1, 1);
     let dump = read_dump(&std::fs::read_to_string(dir.join("dump/grains.1.txt")).unwrap(), "grains.1.txt").unwrap();
     let d = &dump[0];
     assert_eq!(d.step, 1);
 
     // grainlab: the same packing, one step.
-    let grains = parse_packing(&std::fs::read_to_string(packing).unwrap()).unwrap();
-    let p = SiloParams { count: grains.len() as u64, ..SiloParams::default() };
-    let mut world = p.world_from_packing(&grains).unwrap();
+    let mut world = grainlab_world();
     world.step().unwrap();
     let g = &world.particles();
     assert_eq!(d.rows.len(), g.len());
@@ -96,16 +111,7 @@ fn grainlab_profile(world: &mut grainlab::sim::World, samples: usize, every: u64
 /// (to the dashpots' re-evaluation, see below).
 #[test]
 fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
-    let packing = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");
-    let dir = scratch("2000-steps");
-    let out = Command::new(env!("CARGO_BIN_EXE_grainlab"))
-        .args(["export", "lammps", "silo", "--packing", packing, "--steps", "2000", "--dump-every", "250", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let lmp = Command::new("lmp").args(["-in", "in.grainlab", "-log", "log.lammps", "-screen", "none"]).current_dir(&dir).output().unwrap();
-    assert!(lmp.status.success(), "LAMMPS failed");
+    let dir = export_and_run("2000-steps", 2000, 250);
     let dumps: Vec<_> = (1..=8).map(|k| dir.join(format!("dump/grains.{}.txt", 250 * k))).collect();
     let snapshots = grainlab::cli::lammps::read_snapshots(&dumps).unwrap();
 
@@ -138,10 +144,7 @@ fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
 
     let mut params = SiloParams::default();
     let lammps = grainlab::cli::lammps::measure_snapshots(&mut params, &snapshots).unwrap().profile;
-    let grains = parse_packing(&std::fs::read_to_string(packing).unwrap()).unwrap();
-    let p = SiloParams { count: grains.len() as u64, ..SiloParams::default() };
-    let mut world = p.world_from_packing(&grains).unwrap();
-    let ours = grainlab_profile(&mut world, 8, 250, p.slab);
+    let ours = grainlab_profile(&mut grainlab_world(), 8, 250, params.slab);
 
     let under = |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
     let (a, b) = (under(&lammps), under(&ours));
