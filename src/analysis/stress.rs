@@ -81,12 +81,15 @@ pub fn principal(m: &DMat3) -> ([Real; 3], [Vec3; 3]) {
 pub struct Branch {
     /// Force on the grain at `end` (N).
     pub force: Vec3,
-    /// Start of the branch segment (the other grain's centre, or the wall contact point) (m).
+    /// Start of the branch segment (the other grain's centre, or the contact point on the wall or
+    /// the body) (m).
     pub start: Vec3,
     /// End of the branch segment (the grain's centre) (m).
     pub end: Vec3,
     /// Index of the wall for grain–wall contacts.
     pub wall: Option<usize>,
+    /// Index of the body for grain–body contacts.
+    pub body: Option<usize>,
     /// The grain at `end`.
     pub grain: usize,
     /// The grain at `start`, for grain–grain contacts.
@@ -95,7 +98,8 @@ pub struct Branch {
     pub normal: Real,
 }
 
-/// Visits every touching contact of the last step (requires recorded forces).
+/// Visits every touching contact of the last step, grain–grain, grain–wall and grain–body
+/// (requires recorded forces).
 pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
     let p = world.particles();
     let pairs = world.pairs();
@@ -106,7 +110,7 @@ pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
                 continue;
             }
             let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
-            f(Branch { force: fk, start: p.x[j], end: p.x[i], wall: None, grain: i, other: Some(j), normal: pairs.normal[k] });
+            f(Branch { force: fk, start: p.x[j], end: p.x[i], wall: None, body: None, grain: i, other: Some(j), normal: pairs.normal[k] });
         }
     }
     let wp = world.wall_pairs();
@@ -124,9 +128,32 @@ pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
                 start: p.x[i] - dist * wall.normal,
                 end: p.x[i],
                 wall: Some(w),
+                body: None,
                 grain: i,
                 other: None,
                 normal: wp.normal[k],
+            });
+        }
+    }
+    // A body's contact point is on its surface where the normal through the grain's centre
+    // crosses it, as a wall's is on its plane.
+    let bp = world.body_pairs();
+    if bp.force.len() == bp.len() {
+        for k in 0..bp.len() {
+            let fk = bp.force[k];
+            if fk == Vec3::ZERO && bp.normal[k] == 0.0 {
+                continue;
+            }
+            let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
+            f(Branch {
+                force: fk,
+                start: world.bodies()[b].surface_point(p.x[i]),
+                end: p.x[i],
+                wall: None,
+                body: Some(b),
+                grain: i,
+                other: None,
+                normal: bp.normal[k],
             });
         }
     }

@@ -157,6 +157,18 @@ impl Body {
         self.offset(x).length() - self.shape.radius() - r
     }
 
+    /// The point of the body's surface nearest to `x` (on the line from the axis or centre to `x`;
+    /// `x` itself when it lies on the axis or at the centre).
+    #[inline]
+    pub fn surface_point(&self, x: Vec3) -> Vec3 {
+        let d = self.offset(x);
+        let distance = d.length();
+        if distance == 0.0 {
+            return x;
+        }
+        x - (1.0 - self.shape.radius() / distance) * d
+    }
+
     /// The effective radius of a grain of radius `r` touching the body (m; see the module doc).
     #[inline]
     pub fn effective_radius(&self, r: Real) -> Real {

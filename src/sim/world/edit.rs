@@ -230,19 +230,40 @@ impl World {
         if on {
             // Fill the records for the current state without advancing any history.
             let saved = (
-                self.state.pairs.hist.clone(),
-                self.state.wall_pairs.hist.clone(),
                 self.state.particles.force.clone(),
                 self.state.particles.torque.clone(),
+                self.state.bodies.clone(),
                 self.state.stats,
             );
-            let _ = self.forces_pass(0.0, false, false);
-            self.state.pairs.hist = saved.0;
-            self.state.wall_pairs.hist = saved.1;
-            self.state.particles.force = saved.2;
-            self.state.particles.torque = saved.3;
-            self.state.stats = saved.4;
+            let _ = self.forces_keeping_histories();
+            self.state.particles.force = saved.0;
+            self.state.particles.torque = saved.1;
+            self.state.bodies = saved.2;
+            self.state.stats = saved.3;
         }
+    }
+
+    /// Sets every contact's tangential spring δ_t to zero (grain–grain, grain–wall, grain–body) and
+    /// computes the forces of the state again, as in a world built anew from its grains: what
+    /// another code starts with from a data file that holds the grains but not their contacts.
+    pub fn clear_contact_history(&mut self) -> Result<()> {
+        for list in [&mut self.state.pairs, &mut self.state.wall_pairs, &mut self.state.body_pairs] {
+            list.hist.fill(Vec3::ZERO);
+        }
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Stops every grain (velocity and spin zero) and computes the forces of the state again:
+    /// a bed brought to rest where it lies, as a step from rest starts.
+    pub fn quench(&mut self) -> Result<()> {
+        let p = &mut self.state.particles;
+        p.v.fill(Vec3::ZERO);
+        p.omega.fill(Vec3::ZERO);
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(())
     }
 
     /// Switches stage timing on or off.

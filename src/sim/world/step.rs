@@ -324,7 +324,19 @@ impl World {
             self.rebuild();
         }
         let step = self.state.step;
-        self.forces_pass(0.0, false, false).map(|_| ()).map_err(|reason| Error::Unstable { step, reason })
+        self.forces_keeping_histories().map_err(|reason| Error::Unstable { step, reason })
+    }
+
+    /// The force pass of the current state with the tangential springs left as they are: with
+    /// Δt = 0 no spring stretches, but the Coulomb cap would reset a spring whose dashpot alone
+    /// exceeds μ f_n, and a set-up is no step (LAMMPS's `setup` likewise updates no history).
+    pub(in crate::sim) fn forces_keeping_histories(&mut self) -> std::result::Result<(), String> {
+        let s = &self.state;
+        let saved = (s.pairs.hist.clone(), s.wall_pairs.hist.clone(), s.body_pairs.hist.clone());
+        let r = self.forces_pass(0.0, false, false).map(|_| ());
+        let s = &mut self.state;
+        (s.pairs.hist, s.wall_pairs.hist, s.body_pairs.hist) = saved;
+        r
     }
 
     /// Stage 2: rebuilds the neighbour lists (see [`rebuild_lists`]), then finds whether the
