@@ -25,10 +25,12 @@
 //! - [`sim`]: the core (grains, walls, contact law, neighbour lists, integrator, guards).
 //! - [`scene`]: the set-ups shared by the CLI, the app and the tests (impact cases, …).
 //! - [`validate`]: the analytic validation cases (Chung & Ooi 2011 and others).
+//! - [`lammps`]: LAMMPS's dumps of an exported deck read into worlds (for the analysis and the app).
 //! - [`math`], [`error`], [`rng`]: scalar types, errors, a seeded generator.
 
 pub mod analysis;
 pub mod error;
+pub mod lammps;
 pub mod math;
 pub mod persist;
 pub mod rng;

@@ -7,6 +7,7 @@
 
 use grainlab::cli::lammps::read_dump;
 use grainlab::math::Vec3;
+use grainlab::scene::SceneParams;
 use grainlab::scene::packing::parse_packing;
 use grainlab::scene::silo::SiloParams;
 use std::process::Command;
@@ -177,4 +178,280 @@ fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
         fb.sigma0
     );
     assert!((fa.y0 / fb.y0 - 1.0).abs() < 0.02 && (fa.sigma0 / fb.sigma0 - 1.0).abs() < 0.02, "the Janssen fits differ by more than 2 %");
+}
+
+/// A small drag bed (400 grains in a 30 × 10 mm box) with a 4 mm intruder 5 mm deep, moving at
+/// 0.05 m/s, as the restart tests use.
+fn drag_params(shape: &str, sample_every: u64) -> grainlab::scene::drag::DragParams {
+    let mut p = grainlab::scene::drag::DragParams::default();
+    p.set_all([
+        ("count", "400"),
+        ("length", "0.03"),
+        ("intruder_shape", shape),
+        ("intruder_diameter", "4e-3"),
+        ("intruder_depth", "5e-3"),
+        ("intruder_start", "9e-3"),
+        ("intruder_speed", "0.05"),
+        ("drag_distance", "0.004"),
+        ("sample_every", &sample_every.to_string()),
+    ])
+    .unwrap();
+    p
+}
+
+/// Runs LAMMPS on the deck in `dir`.
+fn lammps_in(dir: &std::path::Path) {
+    let lmp = Command::new("lmp").args(["-in", "in.grainlab", "-log", "log.lammps", "-screen", "none"]).current_dir(dir).output();
+    let lmp = lmp.expect("LAMMPS runs (`lmp`, Debian's lammps package: the test command installs it)");
+    assert!(lmp.status.success(), "LAMMPS failed: {}", std::fs::read_to_string(dir.join("log.lammps")).unwrap_or_default());
+}
+
+/// The exported drag in LAMMPS against grainlab from the same state (the bed settled around the
+/// intruder, springs cleared, as the data file carries them): after the first step each grain's
+/// contact force and the force on the intruder agree to 1e-6 for the sphere, whose Hertz radius
+/// is the same in both codes; for the cylinder, the grains away from it agree to 1e-6 and those
+/// touching it differ by LAMMPS's Hertz radius, r 2R/(r + 2R) against grainlab's √(r · rR/(r+R))
+/// (the deck says so). Over the next 2,000 steps the force on the intruder stays within 2 % of
+/// the largest the grainlab run sees.
+#[test]
+fn lammps_drags_the_exported_intruder_with_grainlabs_forces() {
+    use grainlab::cli::lammps::{ExportRun, export_drag, read_rod_force};
+    use grainlab::scene::drag::Drag;
+    use grainlab::scene::silo::{Phase, Silo};
+    let mut bed = Silo::new(drag_params("sphere", 1).bed).unwrap();
+    while bed.phase() != Phase::Done {
+        bed.advance(1000).unwrap();
+    }
+    for shape in ["sphere", "cylinder"] {
+        let prepared = |every: u64| {
+            let mut d = Drag::from_bed(drag_params(shape, every), bed.clone()).unwrap();
+            d.prepare().unwrap();
+            d.clear_contact_history().unwrap();
+            d
+        };
+        // The bed brought to rest, everything dumped at the set-up and after one step: from rest,
+        // LAMMPS's arms of ω × r (the radii) and grainlab's (the distances to the contact plane)
+        // give the same slip.
+        let mut d = prepared(1);
+        d.quench().unwrap();
+        let dir = scratch(&format!("drag-{shape}-1"));
+        export_drag(&d.params, d.current_world(), &ExportRun { steps: 1, dump_every: 1 }, &dir).unwrap();
+        lammps_in(&dir);
+        let mut world = d.current_world().clone();
+        world.set_record_forces(true);
+        let r_body = world.bodies()[0].shape.radius();
+        for step in [0, 1] {
+            if step == 1 {
+                world.step().unwrap();
+            }
+            let name = format!("grains.{step}.txt");
+            let dump = read_dump(&std::fs::read_to_string(dir.join("dump").join(&name)).unwrap(), &name).unwrap();
+            let g = &dump[0];
+            let col = |n: &str| g.column(n).unwrap();
+            let (id, mass, f) = (col("id"), col("mass"), [col("fx"), col("fy"), col("fz")]);
+            let rod = [col("f_rod[2]"), col("f_rod[3]"), col("f_rod[4]")];
+            let p = world.particles();
+            let mut on_body = vec![None; p.len()];
+            grainlab::analysis::stress::for_each_contact(&world, |b| {
+                if b.body.is_some() {
+                    on_body[b.grain] = Some(b.force);
+                }
+            });
+            let (mut worst_free, mut worst_rod, mut touching) = (0.0f64, 0.0f64, 0);
+            for row in &g.rows {
+                let i = row[id] as usize - 1;
+                let weight = row[mass] * grainlab::sim::STANDARD_GRAVITY;
+                let contact = Vec3::new(row[f[0]], row[f[1]] + weight, row[f[2]]);
+                let theirs = Vec3::new(row[rod[0]], row[rod[1]], row[rod[2]]);
+                if theirs == Vec3::ZERO {
+                    assert!(on_body[i].is_none(), "{shape}, step {step}: grain {i} touches the intruder in grainlab only");
+                    worst_free = worst_free.max((contact - p.force[i].get()).length() / p.force[i].get().length().max(1e-3 * weight));
+                    continue;
+                }
+                touching += 1;
+                let ours = on_body[i].unwrap_or_else(|| panic!("{shape}, step {step}: grain {i} touches the intruder in LAMMPS only"));
+                // The cylinder's Hertz radius differs (see the deck): at rest, at one overlap, the
+                // elastic forces differ by the square root of the radii's ratio.
+                let scale = if shape == "cylinder" {
+                    let r = p.radius[i];
+                    ((r * r * r_body / (r + r_body)).sqrt() / (r * 2.0 * r_body / (r + 2.0 * r_body))).sqrt()
+                } else {
+                    1.0
+                };
+                worst_rod = worst_rod.max((theirs * scale - ours).length() / ours.length());
+            }
+            println!(
+                "{shape}, step {step}: grains off the intruder {worst_free:.2e}, the contacts of the {touching} on it (LAMMPS's scaled by the Hertz radii for the cylinder) {worst_rod:.2e}"
+            );
+            assert!(touching >= 5, "{shape}: only {touching} grains touch the intruder");
+            // After a step, the grains next to the cylinder have moved differently in the two codes.
+            if step == 0 || shape == "sphere" {
+                assert!(worst_free < 1e-6, "{shape}, step {step}: forces on grains off the intruder differ by {worst_free:.3e}");
+            }
+            if step == 0 || shape == "sphere" {
+                assert!(worst_rod < 1e-6, "{shape}, step {step}: the intruder's contact forces differ by {worst_rod:.3e}");
+            }
+        }
+        let samples = read_rod_force(&std::fs::read_to_string(dir.join("rod-force.txt")).unwrap(), "rod-force.txt", 0.0, 0.0).unwrap();
+        let body = &world.bodies()[0];
+        let rod_diff = (samples[0].force - body.force).length() / body.force.length();
+        println!(
+            "{shape}: the force on it after one step differs by {rod_diff:.2e} (LAMMPS {:?}, grainlab {:?})",
+            samples[0].force, body.force
+        );
+        if shape == "sphere" {
+            assert!(rod_diff < 1e-6, "sphere: the force on it differs by {rod_diff:.3e}");
+        }
+
+        // 2,000 steps, the force sampled every 10.
+        let d = prepared(10);
+        let dir = scratch(&format!("drag-{shape}-2000"));
+        export_drag(&d.params, d.current_world(), &ExportRun { steps: 2000, dump_every: 2000 }, &dir).unwrap();
+        lammps_in(&dir);
+        let theirs = read_rod_force(&std::fs::read_to_string(dir.join("rod-force.txt")).unwrap(), "rod-force.txt", 0.0, 0.0).unwrap();
+        let mut world = d.current_world().clone();
+        let mut ours = Vec::new();
+        for _ in 0..200 {
+            world.run(10).unwrap();
+            ours.push(world.bodies()[0].force);
+        }
+        assert_eq!(theirs.len(), ours.len());
+        let scale = ours.iter().map(|f| f.length()).fold(0.0, f64::max);
+        let worst = ours.iter().zip(&theirs).map(|(a, b)| (*a - b.force).length() / scale).fold(0.0, f64::max);
+        let mean = |v: &mut dyn Iterator<Item = f64>| v.sum::<f64>() / 200.0;
+        println!(
+            "{shape}, 2,000 steps: the force on it within {worst:.2e} of its largest ({scale:.3e} N); mean drag LAMMPS {:.4e} N, grainlab {:.4e} N",
+            -mean(&mut theirs.iter().map(|s| s.force.x)),
+            -mean(&mut ours.iter().map(|f| f.x))
+        );
+        assert!(worst < 0.02, "{shape}: the force on the intruder differs by {worst:.3e} of its largest");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// The app opens LAMMPS's dumps as they are dropped on its window: the last snapshot's grains as
+/// dumped, the profile over all the snapshots as `import lammps` measures it (the same numbers),
+/// and a snapshot does not run. A grain dump without its contact dump is refused by name.
+#[cfg(feature = "app")]
+#[test]
+fn the_app_shows_dropped_lammps_dumps() {
+    use grainlab::app::GrainApp;
+    let dir = export_and_run("app-open", 2000, 1000);
+    let file = |name: &str| {
+        let p = dir.join("dump").join(name);
+        let bytes = std::fs::read(&p).unwrap();
+        (p, bytes)
+    };
+    let mut app = GrainApp::headless();
+    app.open_files(vec![file("grains.2000.txt")].into_iter().map(|(p, b)| (std::path::PathBuf::from(p.file_name().unwrap()), b)).collect());
+    let e = app.error().expect("a grain dump alone, with no path beside it, is refused").to_string();
+    assert!(e.contains("pairs.2000.txt"), "{e}");
+    assert!(app.opened().is_none());
+
+    app.open_files(vec![file("grains.1000.txt"), file("pairs.2000.txt"), file("grains.2000.txt"), file("pairs.1000.txt")]);
+    assert!(app.error().is_none(), "{:?}", app.error());
+    let opened = app.opened().expect("the dumps are open");
+    assert_eq!(opened.steps, [1000, 2000]);
+
+    // The grains drawn are the last snapshot's, as LAMMPS dumped them.
+    let snapshots = grainlab::cli::lammps::read_snapshots(&[dir.join("dump/grains.1000.txt"), dir.join("dump/grains.2000.txt")]).unwrap();
+    let g = &snapshots[1].grains;
+    let (id, x, y, z) = (g.column("id").unwrap(), g.column("x").unwrap(), g.column("y").unwrap(), g.column("z").unwrap());
+    let w = app.world().unwrap();
+    assert_eq!(w.particles().len(), g.rows.len());
+    let (vx, vy, vz) = (g.column("vx").unwrap(), g.column("vy").unwrap(), g.column("vz").unwrap());
+    let (fx, fy, fz, mass) = (g.column("fx").unwrap(), g.column("fy").unwrap(), g.column("fz").unwrap(), g.column("mass").unwrap());
+    let mut worst = 0.0f64;
+    for row in &g.rows {
+        let i = row[id] as usize - 1;
+        assert_eq!(w.particles().x[i], Vec3::new(row[x], row[y], row[z]));
+        assert_eq!(w.particles().v[i], Vec3::new(row[vx], row[vy], row[vz]), "the speed colouring is LAMMPS's");
+        // The force colouring is LAMMPS's too: its contacts' sum, its total force but gravity
+        // (to the dashpots' re-evaluation in `compute pair/local`, as above, at the same step).
+        let weight = row[mass] * grainlab::sim::STANDARD_GRAVITY;
+        worst = worst.max((w.particles().force[i].get() - Vec3::new(row[fx], row[fy] + weight, row[fz])).length() / weight);
+    }
+    assert!(worst < 5e-3, "the grains' forces are not LAMMPS's: {worst:.3e} of a weight");
+    // The profile is the import's.
+    let mut params = SiloParams::default();
+    let imported = grainlab::cli::lammps::measure_snapshots(&mut params, &snapshots).unwrap().profile;
+    let shown = app.profile().unwrap();
+    assert_eq!(shown.slabs.len(), imported.slabs.len());
+    for (a, b) in shown.slabs.iter().zip(&imported.slabs) {
+        assert_eq!(a.sigma_yy().to_bits(), b.sigma_yy().to_bits());
+    }
+    // It does not run: frames with play on leave the grains and the profile as they are.
+    let before = app.world().unwrap().particles().x.clone();
+    let mut h =
+        egui_kittest::Harness::builder().with_size(egui::vec2(1280.0, 800.0)).build_ui_state(|ui, app: &mut GrainApp| app.frame(ui), app);
+    h.step();
+    use egui_kittest::kittest::Queryable;
+    h.get_by_label("LAMMPS snapshot");
+    h.get_by_label("play").click();
+    for _ in 0..5 {
+        h.step();
+    }
+    let app = h.state();
+    assert!(app.status().contains("phase snapshot, ") && app.status().contains("running"), "{}", app.status());
+    assert!(app.world().unwrap().particles().x == before, "a snapshot does not move");
+    assert_eq!(app.profile().unwrap().slabs[0].sigma_yy().to_bits(), imported.slabs[0].sigma_yy().to_bits());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The drag end to end through the command line: `export lammps drag` prepares a small bed with
+/// the rod in it, LAMMPS drags the rod 12 mm, `import lammps rod-force.txt` measures LAMMPS's
+/// force as `run drag` measures its own, and grainlab drags from the same exported state
+/// (`run drag --load-state DIR/drag.state`). The two are one realisation each of a stick–slip
+/// signal that parts after a few thousand steps: their drags must agree within three standard
+/// errors of their difference, over the same window.
+#[test]
+fn a_drag_exported_to_lammps_and_imported_measures_as_grainlabs() {
+    let dir = scratch("drag-cli");
+    let bin = env!("CARGO_BIN_EXE_grainlab");
+    let sets = [
+        "count=400",
+        "length=0.03",
+        "intruder_diameter=4e-3",
+        "intruder_depth=5e-3",
+        "intruder_start=9e-3",
+        "intruder_speed=0.05",
+        "drag_distance=0.012",
+        "sample_every=10",
+    ];
+    let mut args = vec!["export", "lammps", "drag"];
+    for s in &sets {
+        args.extend(["--set", s]);
+    }
+    let out = Command::new(bin).args(&args).arg("--out").arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    lammps_in(&dir);
+    let run = |args: &[&str]| {
+        let o = Command::new(bin).args(args).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (theirs, ours) = (dir.join("analysis"), dir.join("grainlab"));
+    run(&["import", "lammps", dir.join("rod-force.txt").to_str().unwrap(), "--out", theirs.to_str().unwrap()]);
+    run(&["run", "drag", "--load-state", dir.join("drag.state").to_str().unwrap(), "--out", ours.to_str().unwrap()]);
+    let summary = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let (a, b) = (summary(&theirs), summary(&ours));
+    assert_eq!(a["source"], "lammps");
+    for k in ["from_travel", "to_travel"] {
+        assert_eq!(a["window"][k], b["window"][k], "the same window");
+    }
+    let (fa, fb) = (a["drag_force"].as_f64().unwrap(), b["drag_force"].as_f64().unwrap());
+    let (ea, eb) = (a["drag_force_stderr"].as_f64().unwrap(), b["drag_force_stderr"].as_f64().unwrap());
+    let (sa, sb) = (a["window"]["samples"].as_u64().unwrap(), b["window"]["samples"].as_u64().unwrap());
+    println!("drag over {sa} and {sb} samples: LAMMPS {fa:.4e} ± {ea:.1e} N, grainlab {fb:.4e} ± {eb:.1e} N");
+    assert!(sa.abs_diff(sb) <= 1, "the windows hold {sa} and {sb} samples");
+    assert!(fa > 0.0 && fb > 0.0, "the grains resist the rod in both");
+    assert!((fa - fb).abs() < 3.0 * (ea * ea + eb * eb).sqrt(), "the drags differ by more than three standard errors");
+    // The imported run's clock goes on from the exported state as grainlab's does.
+    let (ta, tb) = (a["sim_time"].as_f64().unwrap(), b["sim_time"].as_f64().unwrap());
+    assert!((ta - tb).abs() <= 10.0 * 4e-6 + 1e-12, "LAMMPS's run ends at {ta} s, grainlab's at {tb} s");
+    for f in ["force.csv", "force.png", "profile.csv"] {
+        assert!(theirs.join(f).exists(), "import writes {f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

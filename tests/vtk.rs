@@ -46,11 +46,11 @@ fn a_silos_series_reads_back_with_its_grains_contacts_and_walls() {
         silo.advance(500).unwrap();
     }
     let dir = scratch("silo");
-    let mut series = VtkSeries::new(&dir, 1000).unwrap();
+    let mut series = VtkSeries::new(&dir, 1000, 0.0).unwrap();
     let t1 = silo.world.time();
-    series.write(&silo.world).unwrap();
+    series.write(&silo.world, silo.world.time()).unwrap();
     silo.world.run(50).unwrap();
-    series.write(&silo.world).unwrap();
+    series.write(&silo.world, silo.world.time()).unwrap();
     let w: &World = &silo.world;
     let data = read(&dir);
 
@@ -149,7 +149,7 @@ fn bodies_are_drawn_as_their_surfaces() {
         let centre = Vec3::new(0.01, 0.06, 0.01);
         silo.world.add_body(Body::new(shape, centre, Motion { velocity: Vec3::ZERO, ramp: 0.0, start: 0.0 }, 0.5)).unwrap();
         let dir = scratch(name);
-        VtkSeries::new(&dir, 10).unwrap().write(&silo.world).unwrap();
+        VtkSeries::new(&dir, 10, 0.0).unwrap().write(&silo.world, silo.world.time()).unwrap();
         let data = read(&dir);
         let wl = &data["walls"][0];
         let pts = reals(&wl["points"]);
@@ -164,5 +164,120 @@ fn bodies_are_drawn_as_their_surfaces() {
                 assert!((d - 2e-3).abs() < 1e-15, "{name}: a corner {d} m from the axis or centre");
             }
         }
+    }
+}
+
+/// `run drag --vtk`: the bed's frames and then the intruder's, on one clock; in the last frame
+/// the grain–body contacts (kind 2) start on the rod's surface and their forces on the grains
+/// add up, in list order, to minus the force on the rod, bit for bit, which is the force of the
+/// last sample of force.csv. A run split by a state file writes the unbroken run's series, byte
+/// for byte.
+#[test]
+fn a_drags_series_holds_the_rod_and_its_contacts_and_survives_a_restart() {
+    let bin = env!("CARGO_BIN_EXE_grainlab");
+    let sets = [
+        "count=400",
+        "length=0.03",
+        "intruder_diameter=4e-3",
+        "intruder_depth=5e-3",
+        "intruder_start=9e-3",
+        "intruder_speed=0.05",
+        "drag_distance=0.006",
+        "sample_every=5",
+    ];
+    let run = |out: &Path, vtk: &Path, extra: &[&str]| -> String {
+        let mut args: Vec<String> = vec!["run".into(), "drag".into()];
+        if !extra.contains(&"--load-state") {
+            for s in sets {
+                args.extend(["--set".into(), s.into()]);
+            }
+        }
+        args.extend(["--out", out.to_str().unwrap(), "--vtk", vtk.to_str().unwrap(), "--vtk-every", "20000"].map(String::from));
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let o = std::process::Command::new(bin).args(&args).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into()
+    };
+    let (out, vtk) = (scratch("drag-out"), scratch("drag-vtk"));
+    std::fs::create_dir_all(&out).unwrap();
+    run(&out, &vtk, &[]);
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let data = read(&vtk);
+
+    // Frames every 20,000 steps of the whole run and one at its end, at increasing times; the
+    // rod appears once it is in.
+    let steps = summary["steps"].as_u64().unwrap();
+    let frames = data["walls"].as_array().unwrap();
+    assert_eq!(frames.len() as u64, steps / 20000 + 1 + u64::from(steps % 20000 != 0));
+    let times: Vec<f64> = frames.iter().map(|f| f["time"].as_f64().unwrap()).collect();
+    assert!(times.windows(2).all(|t| t[0] < t[1]), "{times:?}");
+    assert_eq!(*times.last().unwrap(), summary["sim_time"].as_f64().unwrap());
+    let rod_quads = |f: &Value| reals(&f["cell_data"]["wall"]).iter().filter(|&&t| t == -1.0).count();
+    assert_eq!(rod_quads(&frames[0]), 0, "no rod in the bed's first frame");
+    assert_eq!(rod_quads(frames.last().unwrap()), 32);
+
+    // The last frame's grain–body contacts against the rod's force.
+    let wl = frames.last().unwrap();
+    let tags = reals(&wl["cell_data"]["wall"]);
+    let k = tags.iter().position(|&t| t == -1.0).unwrap();
+    let rod_force = v3(&reals(&wl["cell_data"]["force"])[3 * k..]);
+    let c = data["contacts"].as_array().unwrap().last().unwrap().clone();
+    let cd = &c["cell_data"];
+    let (kind, fv) = (reals(&cd["kind"]), reals(&cd["force"]));
+    let pts = reals(&c["points"]);
+    let lines = c["cells"]["line"].as_array().unwrap();
+    let (r, start) = (2e-3, 9e-3);
+    let mut sum = Vec3::ZERO;
+    let mut on_rod = 0;
+    let axis = {
+        // The rod's axis from its surface quads: the mean of their corners' x and y.
+        let q = wl["cells"]["quad"].as_array().unwrap();
+        let wp = reals(&wl["points"]);
+        let corners: Vec<Vec3> = q
+            .iter()
+            .zip(&tags)
+            .filter(|(_, t)| **t == -1.0)
+            .flat_map(|(q, _)| q.as_array().unwrap().clone())
+            .map(|x| v3(&wp[3 * x.as_u64().unwrap() as usize..]))
+            .collect();
+        corners.iter().fold(Vec3::ZERO, |a, &x| a + x) / corners.len() as f64
+    };
+    assert!(axis.x > start, "the rod moved along +x");
+    for (m, line) in lines.iter().enumerate() {
+        if kind[m] != 2.0 {
+            continue;
+        }
+        on_rod += 1;
+        sum -= v3(&fv[3 * m..]);
+        let s = v3(&pts[3 * line[0].as_u64().unwrap() as usize..]);
+        let d = Vec3::new(s.x - axis.x, s.y - axis.y, 0.0).length();
+        assert!((d - r).abs() < 1e-9 * r, "contact {m} starts {d} m from the rod's axis, not on its surface");
+    }
+    assert!(on_rod >= 5, "only {on_rod} grains touch a rod dragged through the bed");
+    assert_eq!(sum, rod_force, "the force on the rod is minus its contacts' forces, summed in list order");
+    let csv = std::fs::read_to_string(out.join("force.csv")).unwrap();
+    let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    assert_eq!((last[3], last[4], last[5]), (rod_force.x, rod_force.y, rod_force.z), "force.csv's last sample is the last frame");
+
+    // Split two thirds of the way, away from a frame, and continued into the same directory.
+    let (out2, vtk2) = (scratch("drag-out2"), scratch("drag-vtk2"));
+    std::fs::create_dir_all(&out2).unwrap();
+    let state = out2.join("drag.state");
+    let stop = (2 * steps / 3 / 20000) * 20000 + 7777;
+    let printed = run(&out2, &vtk2, &["--save-state", state.to_str().unwrap(), "--stop-after", &stop.to_string()]);
+    assert!(printed.contains(&format!("\"stopped_at_step\":{stop}")), "{printed}");
+    run(&out2, &vtk2, &["--load-state", state.to_str().unwrap()]);
+    let files = |d: &Path| {
+        let mut v: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()).collect();
+        v.sort();
+        v
+    };
+    let (a, b) = (files(&vtk), files(&vtk2));
+    assert_eq!(a.iter().map(|p| p.file_name()).collect::<Vec<_>>(), b.iter().map(|p| p.file_name()).collect::<Vec<_>>());
+    for (x, y) in a.iter().zip(&b) {
+        assert!(std::fs::read(x).unwrap() == std::fs::read(y).unwrap(), "{} differs after the restart", x.display());
+    }
+    for d in [out, vtk, out2, vtk2] {
+        let _ = std::fs::remove_dir_all(d);
     }
 }

@@ -20,6 +20,7 @@ mod panel;
 mod plots;
 pub mod render;
 mod session;
+mod snapshot;
 pub mod view3d;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
@@ -28,6 +29,7 @@ pub use clock::{FrameClock, MAX_BUDGET_MS, SLOW_BUDGET_MS, TARGET_FPS};
 pub use link::{PRESETS, Preset, Theme};
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::{NativeRun, run_native, run_native_with};
+pub use snapshot::Opened;
 pub use view3d::{Camera, ColorBy};
 
 use crate::Real;
@@ -100,6 +102,10 @@ pub struct GrainApp {
     pub crosses: bool,
     /// The stress field the crosses show (computed only while they are on).
     field: Option<crate::analysis::field::StressField>,
+    /// Another code's snapshot, shown instead of a running silo.
+    opened: Option<Opened>,
+    /// Files dropped on the window, on their way in.
+    drops: snapshot::Drops,
     #[cfg(not(target_arch = "wasm32"))]
     capture: Option<native::capture::Capture>,
 }
@@ -155,6 +161,8 @@ impl GrainApp {
             exported: None,
             crosses: false,
             field: None,
+            opened: None,
+            drops: Default::default(),
             fullscreen_asked: None,
             #[cfg(not(target_arch = "wasm32"))]
             capture: None,
@@ -261,6 +269,7 @@ impl GrainApp {
         self.apply_theme(ui.ctx());
         self.keyboard(ui.ctx());
         self.finish_view_png(ui.ctx());
+        self.take_dropped(ui.ctx());
         let frame_dt = ui.input(|i| i.stable_dt as Real);
         let sim_start = Instant::now();
         if self.running {
@@ -406,6 +415,7 @@ impl GrainApp {
                 "presets: the course's cases in one click; copy link: this state as a URL",
                 "colour by, force chains, stress crosses: what the 3D view shows",
                 "drag the view to turn it, scroll to zoom, click a grain for its contacts",
+                "drop a LAMMPS dump of an exported deck (grains.STEP.txt with pairs.STEP.txt) to see it",
             ] {
                 ui.label(line);
             }

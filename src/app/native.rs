@@ -18,6 +18,9 @@ pub struct NativeRun {
     /// A link's query to start from (as the web app's URL; see [`super::link`]); its messages
     /// go to stderr.
     pub link: Option<String>,
+    /// Snapshots of another code to show instead (see [`GrainApp::open_snapshots`]), with their
+    /// label.
+    pub open: Option<(Vec<crate::lammps::Snapshot>, String)>,
 }
 
 /// Runs the desktop window.
@@ -46,6 +49,11 @@ pub fn run_native_with(run: NativeRun) -> eframe::Result<()> {
             }
             if let Some(c) = run.color_by {
                 app.color_by = c;
+            }
+            if let Some((snapshots, label)) = &run.open
+                && let Err(e) = app.open_snapshots(snapshots, label, crate::scene::silo::SiloParams::default())
+            {
+                eprintln!("error: {e}");
             }
             if let Some(path) = run.screenshot {
                 app.capture = Some(capture::Capture::new(path, run.seconds));

@@ -37,6 +37,7 @@ impl GrainApp {
         match self.kind {
             SceneKind::Impact => self.impact_panel(ui),
             SceneKind::Drag => self.drag_panel(ui),
+            _ if self.opened.is_some() => self.snapshot_panel(ui),
             _ => self.silo_panel(ui),
         }
         ui.separator();
@@ -78,6 +79,9 @@ impl GrainApp {
 
     /// One step of the running scene (the step button and the key s).
     pub(super) fn single_step(&mut self) {
+        if self.opened.is_some() {
+            return;
+        }
         let r = match (&mut self.impact, &mut self.silo, &mut self.drag) {
             (Some(d), _, _) => d.world.step(),
             (None, Some(s), _) => s.advance(1).map(|_| ()),

@@ -27,6 +27,7 @@ impl GrainApp {
 
     /// Restarts the scene with the current parameters (a re-pour for the silos).
     pub fn reset(&mut self) {
+        self.opened = None;
         self.profile = None;
         self.selected = None;
         self.error = None;
@@ -150,7 +151,9 @@ impl GrainApp {
         let start = Instant::now();
         let mut steps = 0;
         let mut failed = None;
-        if let Some(d) = &mut self.impact {
+        if self.opened.is_some() {
+            // A snapshot does not run.
+        } else if let Some(d) = &mut self.impact {
             match d.advance(frame_dt) {
                 Ok(n) => steps = n,
                 Err(e) => failed = Some(e),
@@ -203,9 +206,14 @@ impl GrainApp {
         if s.world.particles().len() < 20 {
             return;
         }
-        let mut acc = ProfileAccumulator::new(s.params.slab);
-        acc.add(&s.world, s.box_walls());
-        let profile = acc.profile();
+        // An opened snapshot keeps the profile of all its dumps.
+        let profile = if self.opened.is_some() {
+            self.profile.clone()
+        } else {
+            let mut acc = ProfileAccumulator::new(s.params.slab);
+            acc.add(&s.world, s.box_walls());
+            acc.profile()
+        };
         // The field only while its crosses are shown: one snapshot, cells as tall as the slabs.
         let field = if self.crosses {
             let mut f = FieldAccumulator::new(s.params.slab);
@@ -246,6 +254,7 @@ impl GrainApp {
             SceneKind::Drag => {
                 self.drag.as_ref().map_or("none", |d| if d.phase() == DragPhase::Bed { d.bed.phase().name() } else { d.phase().name() })
             }
+            _ if self.opened.is_some() => "snapshot",
             _ => self.silo.as_ref().map_or("none", |s| s.phase().name()),
         };
         format!(

@@ -6,7 +6,6 @@ use crate::analysis::janssen::Janssen;
 use crate::error::{Error, Result};
 use crate::math::Real;
 use crate::scene::drag::{Drag, DragParams, DragPhase, DragResult};
-use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use serde_json::json;
 use std::path::Path;
@@ -21,7 +20,6 @@ pub fn run_drag(
     packing: Option<&[(crate::Vec3, Real)]>,
     state: super::StateFiles,
 ) -> Result<()> {
-    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     let start = std::time::Instant::now();
     let mut drag = match (state.load, packing) {
         (Some(path), _) => {
@@ -31,46 +29,35 @@ pub fn run_drag(
         (None, Some(grains)) => Drag::from_packing(params.clone(), grains)?,
         (None, None) => Drag::new(params.clone())?,
     };
-    let params = drag.params.clone();
-    let bar = ProgressBar::new(1000);
-    bar.set_style(ProgressStyle::with_template("{spinner} {msg:>16} {bar:30} {percent}% {elapsed}").unwrap());
     // A packing saved by the run that this one continues is not written again.
     let mut saved = save_packing.is_none() || drag.bed.mobilization_before.is_some();
-    let mut last_save = std::time::Instant::now();
-    while drag.phase() != DragPhase::Done {
-        let chunk = state.stop_after.map_or(500, |n| n.saturating_sub(drag.current_world().steps()).min(500));
-        if chunk == 0 {
-            break;
-        }
-        drag.advance(chunk)?;
-        bar.set_position((1000.0 * drag.progress()) as u64);
-        bar.set_message(format!("{} {:.1} mm", drag.phase().name(), drag.travel() * 1e3));
+    let finished = super::drive::drive(&mut drag, "drag", state, |drag| {
         if !saved && drag.bed.mobilization_before.is_some() {
             if let Some(path) = save_packing {
                 super::silo::save_packing_of(&drag.bed, "drag", path)?;
             }
             saved = true;
         }
-        if let Some(path) = state.save
-            && last_save.elapsed().as_secs() >= super::silo::STATE_SAVE_INTERVAL_S
-        {
-            super::silo::write_state(path, &drag.save_state()?)?;
-            last_save = std::time::Instant::now();
-        }
-    }
-    bar.finish_and_clear();
-    if let Some(path) = state.save {
-        super::silo::write_state(path, &drag.save_state()?)?;
-    }
-    if drag.phase() != DragPhase::Done {
-        let path = state.save.expect("--stop-after requires --save-state").display();
-        let steps = drag.current_world().steps();
-        println!("{}", json!({ "scene": "drag", "stopped_at_step": steps, "phase": drag.phase().name(), "state": path.to_string() }));
+        Ok(())
+    })?;
+    if !finished {
         return Ok(());
     }
+    write_outputs(&drag, out, start.elapsed().as_secs_f64(), json!({}))
+}
+
+/// Writes DIR/summary.json, DIR/force.csv, DIR/force.png and DIR/profile.csv of `drag` (its
+/// samples so far) and prints the summary; `extra` replaces or adds entries of the summary (the
+/// source of samples another code computed, for `import lammps`).
+pub fn write_outputs(drag: &Drag, out: &Path, wall_seconds: Real, extra: serde_json::Value) -> Result<()> {
+    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
+    let params = &drag.params;
     let r = drag.result()?;
-    let (profile, analysis) = drag.profile.as_ref().expect("a finished drag has its bed's profile");
-    let summary = summary(&params, &r, &drag, start.elapsed().as_secs_f64());
+    let (profile, analysis) = drag.profile.as_ref().expect("a drag with a result has its bed's profile");
+    let mut summary = summary(params, &r, drag, wall_seconds);
+    if let (Some(s), serde_json::Value::Object(e)) = (summary.as_object_mut(), extra) {
+        s.extend(e);
+    }
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
     let csv = crate::analysis::tables::force_csv(&drag.samples, params.start);
     std::fs::write(out.join("force.csv"), csv).map_err(io)?;
@@ -79,9 +66,42 @@ pub fn run_drag(
     let fit = analysis.fit.as_ref().ok();
     std::fs::write(out.join("profile.csv"), crate::analysis::tables::profile_csv(profile, &theory, fit, profile.top_pressure))
         .map_err(io)?;
-    force_png(&out.join("force.png"), &params, &drag, &r)?;
+    force_png(&out.join("force.png"), params, drag, &r)?;
     println!("{}", serde_json::to_string(&summary).unwrap());
     Ok(())
+}
+
+impl super::drive::Staged for Drag {
+    fn world(&self) -> &crate::sim::World {
+        self.current_world()
+    }
+    fn steps(&self) -> u64 {
+        Drag::steps(self)
+    }
+    fn time(&self) -> Real {
+        Drag::time(self)
+    }
+    fn done(&self) -> bool {
+        self.phase() == DragPhase::Done
+    }
+    fn advance(&mut self, max_steps: u64) -> Result<()> {
+        Drag::advance(self, max_steps).map(|_| ())
+    }
+    fn progress(&self) -> Real {
+        Drag::progress(self)
+    }
+    fn phase_name(&self) -> &'static str {
+        self.phase().name()
+    }
+    fn status(&self) -> String {
+        format!("{} {:.1} mm", self.phase().name(), self.travel() * 1e3)
+    }
+    fn state(&self, _name: &str) -> Result<Vec<u8>> {
+        self.save_state()
+    }
+    fn record_forces(&mut self) {
+        self.set_record_forces(true);
+    }
 }
 
 /// The run's summary (what `sweep` collects, one row a point).
@@ -120,8 +140,8 @@ pub fn summary(p: &DragParams, r: &DragResult, drag: &Drag, wall_seconds: Real) 
         "grains": w.particles().len(),
         "grains_removed": r.removed,
         "box": { "length": p.bed.length, "width": p.bed.width },
-        "steps": w.steps(),
-        "sim_time": w.time(),
+        "steps": drag.steps(),
+        "sim_time": drag.time(),
         "wall_seconds": wall_seconds,
     })
 }

@@ -25,9 +25,12 @@
 //! from rest has no spin).
 
 use crate::error::{Error, Result};
+pub use crate::lammps::{Dump, Snapshot, read_dump, snapshot_world};
 use crate::math::Real;
+use crate::scene::drag::DragParams;
 use crate::scene::silo::SiloParams;
 use crate::sim::World;
+use crate::sim::body::Shape;
 use crate::sim::material::damping_beta;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -85,6 +88,51 @@ pub fn export_silo(params: &SiloParams, world: &World, run: &ExportRun, out: &Pa
     if params.top_pressure > 0.0 || world.walls().len() != 5 {
         return Err(Error::Scene("export lammps: the piston lid (top_pressure > 0) has no counterpart in the exported deck".into()));
     }
+    write_deck(params, world, run, None, out)
+}
+
+/// Writes DIR/in.grainlab and DIR/grains.data for the drag `params` from `world`, the drag's world
+/// as the intruder starts to move (its bed's box, the grains and the body, whose motion starts at
+/// the world's time). LAMMPS moves the intruder as a `region … move v_dx NULL NULL` with the same
+/// ramp, its contacts through `fix wall/gran/region`, and writes the force of the grains on it
+/// every `sample_every` steps to DIR/rod-force.txt. A data file holds no contact history: the
+/// tangential springs start at zero in LAMMPS (clear the world's with
+/// [`World::clear_contact_history`] to compare).
+pub fn export_drag(params: &DragParams, world: &World, run: &ExportRun, out: &Path) -> Result<()> {
+    if params.bed.top_pressure > 0.0 || world.walls().len() != 5 || world.bodies().len() != 1 {
+        return Err(Error::Scene("export lammps: a drag's world has the five walls of its open box and one intruder".into()));
+    }
+    let body = &world.bodies()[0];
+    let m = &body.motion;
+    if m.velocity.y != 0.0 || m.velocity.z != 0.0 || m.start != world.time() {
+        return Err(Error::Scene("export lammps: the intruder must start moving along x at the world's time".into()));
+    }
+    let rod = Rod {
+        shape: body.shape,
+        centre: body.position,
+        width: params.bed.width,
+        speed: m.velocity.x,
+        ramp: m.ramp,
+        sample_every: params.sample_every,
+    };
+    write_deck(&params.bed, world, run, Some(&rod), out)
+}
+
+/// The intruder of an exported drag.
+struct Rod {
+    /// Its shape and its centre (a point of a cylinder's axis) at the start (m).
+    shape: Shape,
+    centre: crate::math::Vec3,
+    /// The box's width W (m), which a cylinder spans.
+    width: Real,
+    /// Speed along x (m/s) and the ramp to it (s).
+    speed: Real,
+    ramp: Real,
+    /// Steps between two lines of rod-force.txt.
+    sample_every: u64,
+}
+
+fn write_deck(params: &SiloParams, world: &World, run: &ExportRun, rod: Option<&Rod>, out: &Path) -> Result<()> {
     let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     std::fs::create_dir_all(out.join("dump")).map_err(io)?;
     let m = &world.materials()[0];
@@ -96,8 +144,8 @@ pub fn export_silo(params: &SiloParams, world: &World, run: &ExportRun, out: &Pa
     let mut deck = String::new();
     let _ = write!(
         deck,
-        "# grainlab {version}: the silo scene of {grains} grains for LAMMPS (pair_style granular), written by
-#   grainlab export lammps silo --packing FILE ... (grains.data holds the packing)
+        "# grainlab {version}: the {scene} scene of {grains} grains for LAMMPS (pair_style granular), written by
+#   grainlab export lammps {scene} ... (grains.data holds the grains)
 # Checked against LAMMPS 29 Sep 2021 (Update 2), Debian package 20220106.git7586adbb6a+ds1-2+b2.
 # y is vertical (gravity -y), as in grainlab. SI units. The mappings (see grainlab's src/cli/lammps.rs):
 #   hertz/material E e' nu, damping tsuji: e' = {e_tsuji_s} gives alpha(e') = sqrt(5)|beta(e = {rest})|,
@@ -134,12 +182,12 @@ fix xw all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangenti
 fix zw all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji zplane 0.0 {width} contacts
 fix fl all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji yplane 0.0 NULL contacts
 
-fix integr all nve/sphere
+{rod_fixes}fix integr all nve/sphere
 
 compute pid all property/local patom1 patom2
 compute pf  all pair/local fx fy fz p1 p2 p3
 dump grains all custom ${{dump_every}} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz &
-  f_fl[1] f_fl[2] f_fl[3] f_fl[4] f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_xw[5] f_zw[1] f_zw[2] f_zw[3] f_zw[4] f_zw[7]
+  f_fl[1] f_fl[2] f_fl[3] f_fl[4] f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_xw[5] f_zw[1] f_zw[2] f_zw[3] f_zw[4] f_zw[7]{rod_columns}
 dump_modify grains sort id format float %.17g
 dump pairs all local ${{dump_every}} dump/pairs.*.txt c_pid[1] c_pid[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
 dump_modify pairs format float %.17g
@@ -151,6 +199,7 @@ thermo_modify lost error norm no
 run          ${{steps}}
 ",
         version = env!("CARGO_PKG_VERSION"),
+        scene = if rod.is_some() { "drag" } else { "silo" },
         grains = world.particles().len(),
         rest = m.restitution,
         steps = run.steps,
@@ -170,10 +219,83 @@ run          ${{steps}}
         g = r(-world.config().gravity.y),
         length = r(params.length),
         width = r(params.width),
+        rod_fixes = rod.map_or(String::new(), |rod| rod_fixes(rod, world)),
+        rod_columns = if rod.is_some() { " &\n  f_rod[1] f_rod[2] f_rod[3] f_rod[4] f_rod[5] f_rod[6] f_rod[7]" } else { "" },
     );
     std::fs::write(out.join("in.grainlab"), deck).map_err(io)?;
     std::fs::write(out.join("grains.data"), data_file(params, world)).map_err(io)?;
     Ok(())
+}
+
+/// The deck's lines for the intruder: its region moving with grainlab's motion, its contacts, and
+/// the force the grains exert on it.
+fn rod_fixes(rod: &Rod, world: &World) -> String {
+    let bp = world.body_params(0, 0);
+    let m = &world.materials()[0];
+    let r = |x: Real| format!("{x:.17e}");
+    let e_tsuji = tsuji_restitution(m.restitution).expect("checked for the grains' walls");
+    let c = rod.centre;
+    let grain = world.particles().radius.iter().copied().fold(0.0, Real::max);
+    let (region, radius_note) = match rod.shape {
+        // Beyond the side walls at both ends, so that no grain meets its end caps.
+        Shape::Cylinder { radius } => {
+            let ours = (grain * grain * radius / (grain + radius)).sqrt();
+            let theirs = grain * 2.0 * radius / (grain + 2.0 * radius);
+            (
+                format!("cylinder z {} {} {} {} {}", r(c.x), r(c.y), r(radius), r(-rod.width), r(2.0 * rod.width)),
+                format!(
+                    "# The cylinder's contacts: LAMMPS's region cylinder takes the Hertz radius r 2R/(r + 2R) (the contact
+#   radius of its surface is 2R, found by probing this version), grainlab sqrt(r rR/(r + R)) (src/sim/body.rs).
+#   For the largest grain here, r = {grain:e} m, grainlab's is {ratio:.5} times LAMMPS's: at one overlap its
+#   elastic force is {pct:.2} % higher.
+",
+                    ratio = ours / theirs,
+                    pct = 100.0 * ((ours / theirs).sqrt() - 1.0)
+                ),
+            )
+        }
+        Shape::Sphere { radius } => (
+            format!("sphere {} {} {} {}", r(c.x), r(c.y), r(c.z), r(radius)),
+            "# The sphere's contacts: LAMMPS's region sphere takes the Hertz radius rR/(r + R), as grainlab does.\n".to_string(),
+        ),
+    };
+    format!(
+        "
+# The intruder: grainlab's prescribed motion, speed V along x reached over a linear ramp, as a
+#   displacement of the region: V t^2/(2 ramp) before the ramp ends, V (t - ramp/2) after (LAMMPS takes
+#   the region's velocity from the change of the displacement over a step: grainlab's velocity at the
+#   middle of the step). Its material is the grains' (E/(1+nu) as for the walls), mu_i = {mui}.
+{radius_note}variable V    equal {v}
+variable ramp equal {ramp}
+variable t    equal elaplong*dt
+variable dx   equal \"(v_t<v_ramp)*v_V*v_t^2/(2*v_ramp)+(v_t>=v_ramp)*v_V*(v_t-0.5*v_ramp)\"
+region rodr {region} side out move v_dx NULL NULL units box
+fix rod all wall/gran/region granular hertz/material {ewall} {e_tsuji} {nu} tangential mindlin {kt} {xgt} {mui} damping tsuji region rodr contacts
+# The force of the grains on the intruder (N): minus the sum of its contacts' forces on the grains
+#   (f_rod[2..4]); its torque about z (N m) about its centre, from the contact points (f_rod[5..7]).
+compute rodf all reduce sum f_rod[2] f_rod[3] f_rod[4]
+variable cx0  equal {cx}
+variable cy0  equal {cy}
+variable tq   atom \"-((f_rod[5]-v_cx0-v_dx)*f_rod[3]-(f_rod[6]-v_cy0)*f_rod[2])\"
+compute rodt all reduce sum v_tq
+variable fx   equal -c_rodf[1]
+variable fy   equal -c_rodf[2]
+variable fz   equal -c_rodf[3]
+variable tz   equal c_rodt
+fix rodout all ave/time {every} 1 {every} v_t v_dx v_fx v_fy v_fz v_tz file rod-force.txt format \" %.17g\"
+",
+        mui = r(bp.friction),
+        v = r(rod.speed),
+        ramp = r(rod.ramp),
+        ewall = r(m.youngs_modulus / (1.0 + m.poisson_ratio)),
+        e_tsuji = r(e_tsuji),
+        nu = r(m.poisson_ratio),
+        kt = r(8.0 * bp.g_star),
+        xgt = r(bp.gt_factor),
+        every = rod.sample_every,
+        cx = r(c.x),
+        cy = r(c.y),
+    )
 }
 
 /// The data file: `atom_style sphere` (id type diameter density x y z), and the velocities and spins.
@@ -198,96 +320,42 @@ fn data_file(params: &SiloParams, world: &World) -> String {
     s
 }
 
-/// One snapshot of a LAMMPS text dump (`dump custom` or `dump local`): its step, its columns'
-/// names and its rows.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Dump {
-    /// The step (`ITEM: TIMESTEP`).
-    pub step: u64,
-    /// The box (`ITEM: BOX BOUNDS`): lower and upper bound along x, y, z (m).
-    pub bounds: Option<[[Real; 2]; 3]>,
-    /// The column names (`ITEM: ATOMS …` or `ITEM: ENTRIES …`).
-    pub columns: Vec<String>,
-    /// The rows, as reals.
-    pub rows: Vec<Vec<Real>>,
-}
-
-impl Dump {
-    /// The index of column `name`, or an error naming the dump's columns.
-    pub fn column(&self, name: &str) -> Result<usize> {
-        self.columns
-            .iter()
-            .position(|c| c == name)
-            .ok_or_else(|| Error::Scene(format!("the dump has no column `{name}` (it has: {})", self.columns.join(" "))))
-    }
-}
-
-/// Reads the snapshots of a LAMMPS text dump; `name` (its path) is named in errors.
-pub fn read_dump(text: &str, name: &str) -> Result<Vec<Dump>> {
-    let err = |line: usize, what: &str| Error::Scene(format!("{name}, line {}: {what}", line + 1));
-    let lines: Vec<&str> = text.lines().collect();
+/// The force samples of an exported drag's `rod-force.txt` (`fix ave/time`: step, time since the
+/// drag began, displacement, force and torque of the grains on the intruder), as samples of the
+/// drag whose world `start_time` and intruder's `start_x` the deck began from. The step-0 line
+/// (the settled bed before the intruder moves) is left out, as grainlab samples only the drag.
+pub fn read_rod_force(text: &str, name: &str, start_time: Real, start_x: Real) -> Result<Vec<crate::analysis::drag::ForceSample>> {
     let mut out = Vec::new();
-    let mut k = 0;
-    while k < lines.len() {
-        if lines[k].trim().is_empty() {
-            k += 1;
+    for (k, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        if lines[k].trim() != "ITEM: TIMESTEP" {
-            return Err(err(k, "expected `ITEM: TIMESTEP`"));
-        }
-        let step = lines.get(k + 1).and_then(|l| l.trim().parse().ok()).ok_or_else(|| err(k + 1, "expected the step"))?;
-        let count_item = lines.get(k + 2).map(|l| l.trim()).unwrap_or("");
-        if !count_item.starts_with("ITEM: NUMBER OF") {
-            return Err(err(k + 2, "expected `ITEM: NUMBER OF ATOMS` or `ENTRIES`"));
-        }
-        let n: usize = lines.get(k + 3).and_then(|l| l.trim().parse().ok()).ok_or_else(|| err(k + 3, "expected the count"))?;
-        k += 4;
-        let mut bounds = None;
-        if lines.get(k).is_some_and(|l| l.starts_with("ITEM: BOX BOUNDS")) {
-            let mut b = [[0.0; 2]; 3];
-            for (a, row) in b.iter_mut().enumerate() {
-                let l = lines.get(k + 1 + a).copied().unwrap_or("");
-                let v: Vec<Real> = l.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-                if v.len() < 2 {
-                    return Err(err(k + 1 + a, "expected the box's bounds"));
-                }
-                *row = [v[0], v[1]];
-            }
-            bounds = Some(b);
-            k += 4;
-        }
-        let header = lines.get(k).copied().unwrap_or("");
-        let columns: Vec<String> = match header.strip_prefix("ITEM: ATOMS").or_else(|| header.strip_prefix("ITEM: ENTRIES")) {
-            Some(c) => c.split_whitespace().map(String::from).collect(),
-            None => return Err(err(k, "expected `ITEM: ATOMS …` or `ITEM: ENTRIES …`")),
+        let v: Vec<Real> = line
+            .split_whitespace()
+            .map(|x| x.parse::<Real>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|e| Error::Scene(format!("{name}, line {}: {e}", k + 1)))?;
+        let [step, t, dx, fx, fy, fz, tz] = v[..] else {
+            return Err(Error::Scene(format!(
+                "{name}, line {}: {} values, not the 7 of an exported drag's rod-force.txt (step t dx fx fy fz tz)",
+                k + 1,
+                v.len()
+            )));
         };
-        k += 1;
-        let mut rows = Vec::with_capacity(n);
-        for j in 0..n {
-            let l = lines.get(k + j).ok_or_else(|| err(k + j, &format!("the snapshot of step {step} ends after {j} of its {n} rows")))?;
-            let row: Vec<Real> = l
-                .split_whitespace()
-                .map(|x| x.parse::<Real>())
-                .collect::<std::result::Result<_, _>>()
-                .map_err(|e| err(k + j, &e.to_string()))?;
-            if row.len() != columns.len() {
-                return Err(err(k + j, &format!("{} values for {} columns", row.len(), columns.len())));
-            }
-            rows.push(row);
+        if step > 0.0 {
+            out.push(crate::analysis::drag::ForceSample {
+                time: start_time + t,
+                x: start_x + dx,
+                force: crate::math::Vec3::new(fx, fy, fz),
+                torque: tz,
+            });
         }
-        k += n;
-        out.push(Dump { step, bounds, columns, rows });
+    }
+    if out.is_empty() {
+        return Err(Error::Scene(format!("{name}: no force samples after step 0")));
     }
     Ok(out)
-}
-
-/// One snapshot of an exported deck's run: the grains' dump and its grain–grain contacts.
-pub struct Snapshot {
-    /// The grains (`dump/grains.STEP.txt`).
-    pub grains: Dump,
-    /// Their contacts (`dump/pairs.STEP.txt`).
-    pub pairs: Dump,
 }
 
 /// Reads the snapshots of the grain dumps `files` (`dump/grains.STEP.txt`, each with its
@@ -310,70 +378,6 @@ pub fn read_snapshots(files: &[std::path::PathBuf]) -> Result<Vec<Snapshot>> {
         return Err(Error::Scene("import lammps: no snapshots in the dumps given".into()));
     }
     Ok(out)
-}
-
-/// The world of one snapshot, with the contact forces LAMMPS computed recorded in it: the silo
-/// `params` (its box from the dump's bounds), the grains as dumped (ids 1…N in order), and the
-/// grain–grain and grain–wall forces of the dumps.
-pub fn snapshot_world(params: &mut SiloParams, s: &Snapshot) -> Result<World> {
-    use crate::math::Vec3;
-    use crate::sim::RecordedContact;
-    let g = &s.grains;
-    let b = g.bounds.ok_or_else(|| Error::Scene(format!("the dump of step {} has no box bounds", g.step)))?;
-    (params.length, params.width) = (b[0][1] - b[0][0], b[2][1] - b[2][0]);
-    if b[0][0] != 0.0 || b[2][0] != 0.0 {
-        return Err(Error::Scene(format!("the dump's box starts at x = {}, z = {}: an exported silo's starts at 0", b[0][0], b[2][0])));
-    }
-    let c = |n: &str| g.column(n);
-    let (id, r, x, y, z) = (c("id")?, c("radius")?, c("x")?, c("y")?, c("z")?);
-    let n = g.rows.len();
-    let mut grains = vec![(Vec3::ZERO, 0.0); n];
-    for row in &g.rows {
-        let i = row[id] as usize;
-        if i == 0 || i > n || grains[i - 1].1 != 0.0 {
-            return Err(Error::Scene(format!("the dump of step {}: atom ids must be 1…{n}, each once (found {i})", g.step)));
-        }
-        grains[i - 1] = (Vec3::new(row[x], row[y], row[z]), row[r]);
-    }
-    params.count = n as u64;
-    let mut world = params.world_from_packing(&grains)?;
-    let pos = |i: usize| grains[i].0;
-    // Grain–grain: the force on patom1 is the normal part (fx, fy, fz) plus the tangential (p1…p3).
-    let d = &s.pairs;
-    let mut pairs = std::collections::BTreeMap::new();
-    for row in &d.rows {
-        let (i, j) = (row[0] as usize - 1, row[1] as usize - 1);
-        let normal = Vec3::new(row[2], row[3], row[4]);
-        let f = normal + Vec3::new(row[5], row[6], row[7]);
-        let fn_ = normal.dot((pos(i) - pos(j)).normalize());
-        // On the first of the pair in grainlab's order (i < j); one entry per pair (an MPI run
-        // with `newton off` lists a pair across two processes twice).
-        let (a, b, f) = if i < j { (i, j, f) } else { (j, i, -f) };
-        pairs.entry((a as u32, b as u32)).or_insert(RecordedContact { a: a as u32, b: b as u32, force: f, normal: fn_ });
-    }
-    // Grain–wall: the walls of `open_box` are floor, x0, x1, z0, z1.
-    let mut walls = Vec::new();
-    let (fl, xw, zw) = (c("f_fl[1]")?, c("f_xw[1]")?, c("f_zw[1]")?);
-    let (xc, zc) = (c("f_xw[5]")?, c("f_zw[7]")?);
-    for row in &g.rows {
-        let i = row[id] as u32 - 1;
-        let f = |k: usize| Vec3::new(row[k + 1], row[k + 2], row[k + 3]);
-        if row[fl] != 0.0 {
-            walls.push(RecordedContact { a: 0, b: i, force: f(fl), normal: f(fl).y });
-        }
-        if row[xw] != 0.0 {
-            let (w, sign) = if row[xc] < 0.5 * params.length { (1, 1.0) } else { (2, -1.0) };
-            walls.push(RecordedContact { a: w, b: i, force: f(xw), normal: sign * f(xw).x });
-        }
-        if row[zw] != 0.0 {
-            let (w, sign) = if row[zc] < 0.5 * params.width { (3, 1.0) } else { (4, -1.0) };
-            walls.push(RecordedContact { a: w, b: i, force: f(zw), normal: sign * f(zw).z });
-        }
-    }
-    walls.sort_by_key(|c| (c.a, c.b));
-    let pairs: Vec<_> = pairs.into_values().collect();
-    world.set_recorded_contacts(&pairs, &walls).map_err(|e| Error::Scene(format!("the dump of step {}: {e}", g.step)))?;
-    Ok(world)
 }
 
 /// The silo measurement of the snapshots, as `run silo` measures its own samples.

@@ -2,12 +2,13 @@
 
 use crate::error::{Error, Result};
 use crate::scene::SceneParams;
-use crate::scene::drag::DragParams;
+use crate::scene::drag::{Drag, DragParams};
 use crate::scene::impact::ImpactParams;
 use crate::scene::silo::SiloParams;
 
 pub mod bench;
 mod drag;
+mod drive;
 pub mod lammps;
 pub mod plot;
 mod silo;
@@ -64,7 +65,8 @@ pub enum Command {
         /// (a run split into jobs that fit a queue's time limit).
         #[arg(long, value_name = "STEPS", requires = "save_state")]
         stop_after: Option<u64>,
-        /// Write a ParaView time series here (silo): grains, contacts and walls, a `.pvd` each.
+        /// Write a ParaView time series here (silo, drag): grains, contacts, walls and the intruder,
+        /// a `.pvd` each.
         #[arg(long, value_name = "DIR")]
         vtk: Option<PathBuf>,
         /// Steps between two frames of `--vtk` (default 5000: 0.02 s at the default dt).
@@ -77,34 +79,40 @@ pub enum Command {
         /// The code: lammps.
         #[arg(value_parser = ["lammps"])]
         code: String,
-        /// The scene: silo (a TOML file of the silo works too).
+        /// The scene: silo or drag (a TOML file of either works too).
         scene: String,
-        /// The settled packing to start from (`x y z r` per line).
+        /// The settled packing to start from (`x y z r` per line): the silo's grains as they
+        /// are; the drag's bed, which grainlab then prepares as `run drag --packing` does (without
+        /// it, grainlab pours the bed).
         #[arg(long)]
-        packing: PathBuf,
+        packing: Option<PathBuf>,
         /// The vertical axis of the packing file: y (grainlab's) or z (LAMMPS's and LIGGGHTS's).
         #[arg(long, default_value = "y", value_parser = ["y", "z"])]
         packing_up: String,
         /// Parameter overrides, `key=value` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Steps the deck runs (LAMMPS: `-var steps N`).
-        #[arg(long, default_value_t = 2000)]
-        steps: u64,
-        /// Steps between its dumps (LAMMPS: `-var dump_every N`).
-        #[arg(long, default_value_t = 250)]
-        dump_every: u64,
+        /// Steps the deck runs (LAMMPS: `-var steps N`; default: 2000 for the silo, the whole
+        /// drag_distance for the drag).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Steps between its dumps of the grains (LAMMPS: `-var dump_every N`; default 250 for the
+        /// silo, 5000 for the drag).
+        #[arg(long)]
+        dump_every: Option<u64>,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
     },
     /// Read another code's output: `import lammps DUMP... --out DIR` reads the exported deck's
-    /// grain dumps (and the contact dumps beside them) and writes what `run silo` writes.
+    /// grain dumps (and the contact dumps beside them) and writes what `run silo` writes;
+    /// `import lammps DIR/rod-force.txt --out DIR` writes what `run drag` writes.
     Import {
         /// The code: lammps.
         #[arg(value_parser = ["lammps"])]
         code: String,
-        /// The grain dumps (`dump/grains.STEP.txt`), each a sample of the profile.
+        /// The grain dumps (`dump/grains.STEP.txt`), each a sample of the profile; or an exported
+        /// drag's `rod-force.txt`, measured with the `drag.state` beside it.
         #[arg(required = true)]
         dumps: Vec<PathBuf>,
         /// The silo's keys for the analysis (`slab`, `wall_friction`, …; the box comes from the dumps).
@@ -152,6 +160,10 @@ pub enum Command {
         /// The look: standard (dark) or projector (light, high contrast, larger text).
         #[arg(long, default_value = "standard")]
         theme: String,
+        /// Show LAMMPS's dumps of an exported silo deck instead (`dump/grains.STEP.txt`, each with
+        /// the `pairs.STEP.txt` beside it): the last drawn, the profile over all.
+        #[arg(long, value_name = "DUMP", num_args = 1..)]
+        open: Vec<PathBuf>,
     },
     /// List a scene's keys: name, unit, default, valid range and what each sets (Markdown).
     Keys {
@@ -172,7 +184,15 @@ pub enum Command {
 }
 
 #[cfg(feature = "app")]
-fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &str, link: Option<&str>, theme: &str) -> i32 {
+fn app_cmd(
+    scene: &str,
+    screenshot: Option<PathBuf>,
+    seconds: f64,
+    color_by: &str,
+    link: Option<&str>,
+    theme: &str,
+    open: &[PathBuf],
+) -> i32 {
     use crate::app::{ColorBy, NativeRun};
     let color_by = match color_by {
         "speed" => ColorBy::Speed,
@@ -202,8 +222,24 @@ fn app_cmd(scene: &str, screenshot: Option<PathBuf>, seconds: f64, color_by: &st
         query.push('&');
         query.push_str(l.trim_start_matches('?'));
     }
-    match crate::app::run_native_with(NativeRun { link: Some(query), screenshot, seconds, color_by: Some(color_by), ..Default::default() })
-    {
+    let open = if open.is_empty() {
+        None
+    } else {
+        match lammps::read_snapshots(open) {
+            Ok(s) => {
+                let label = match open {
+                    [one] => one.display().to_string(),
+                    _ => format!("{} dumps", open.len()),
+                };
+                Some((s, label))
+            }
+            Err(e) => {
+                eprintln!("error: --open: {e}");
+                return 2;
+            }
+        }
+    };
+    match crate::app::run_native_with(NativeRun { link: Some(query), screenshot, seconds, color_by: Some(color_by), open, scene: None }) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: the app could not start: {e} (it needs a display: DISPLAY or WAYLAND_DISPLAY)");
@@ -220,7 +256,7 @@ pub fn main_with(cli: Cli) -> i32 {
             run(&scene, &set, &out, save_packing.as_deref(), packing.as_deref(), &packing_up, state)
         }
         Command::Export { code: _, scene, packing, packing_up, set, steps, dump_every, out } => {
-            export_lammps(&scene, &set, &packing, &packing_up, lammps::ExportRun { steps, dump_every }, &out)
+            export_lammps(&scene, &set, packing.as_deref(), &packing_up, (steps, dump_every), &out)
         }
         Command::Import { code: _, dumps, set, out } => import_lammps(&dumps, &set, &out),
         Command::Tradeoff { out, quick, silo_count } => tradeoff::tradeoff(&out, quick, silo_count),
@@ -234,8 +270,8 @@ pub fn main_with(cli: Cli) -> i32 {
             auto.map(|auto| println!("{}", json!({ "cpu": crate::sim::simd::cpu_model(), "simd_available": paths, "simd_auto": auto })))
         }
         #[cfg(feature = "app")]
-        Command::App { scene, screenshot, seconds, color_by, link, theme } => {
-            return app_cmd(&scene, screenshot, seconds, &color_by, link.as_deref(), &theme);
+        Command::App { scene, screenshot, seconds, color_by, link, theme, open } => {
+            return app_cmd(&scene, screenshot, seconds, &color_by, link.as_deref(), &theme, &open);
         }
     };
     match r {
@@ -334,8 +370,8 @@ fn run(
     if uses_state && !matches!(name.as_str(), "silo" | "silo-loaded" | "drag") {
         return Err(Error::Scene(format!("--save-state and --load-state are for silo, silo-loaded and drag, not `{name}`")));
     }
-    if state.vtk.is_some() && !matches!(name.as_str(), "silo" | "silo-loaded") {
-        return Err(Error::Scene(format!("--vtk is for the silo scenes (silo, silo-loaded), not `{name}`")));
+    if state.vtk.is_some() && !matches!(name.as_str(), "silo" | "silo-loaded" | "drag") {
+        return Err(Error::Scene(format!("--vtk is for silo, silo-loaded and drag, not `{name}`")));
     }
     if state.load.is_some() {
         if packing.is_some() {
@@ -392,32 +428,69 @@ fn run(
     }
 }
 
-fn export_lammps(scene: &str, set: &[String], packing: &Path, up: &str, run: lammps::ExportRun, out: &Path) -> Result<()> {
+fn export_lammps(scene: &str, set: &[String], packing: Option<&Path>, up: &str, run: (Option<u64>, Option<u64>), out: &Path) -> Result<()> {
     let (name, pairs) = scene_pairs(scene, set)?;
-    if name != "silo" {
-        return Err(Error::Scene(format!("export lammps: the scene `{name}` is not exported yet (valid: silo)")));
-    }
-    if run.dump_every == 0 {
-        return Err(Error::InvalidParameter {
-            name: "--dump-every".into(),
-            value: "0".into(),
-            valid: "a whole number of steps ≥ 1".into(),
-        });
-    }
-    let mut p = SiloParams::default();
-    p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
-    let grains = read_packing(packing, up)?;
-    p.count = grains.len() as u64;
-    let world = p.world_from_packing(&grains)?;
-    lammps::export_silo(&p, &world, &run, out)?;
+    let check_steps = |flag: &str, n: u64| {
+        if n == 0 {
+            return Err(Error::InvalidParameter { name: flag.into(), value: "0".into(), valid: "a whole number of steps ≥ 1".into() });
+        }
+        Ok(n)
+    };
+    let pairs = pairs.iter().map(|(k, v)| (k.as_str(), v.as_str()));
+    let grains = match name.as_str() {
+        "silo" => {
+            let packing =
+                packing.ok_or_else(|| Error::Scene("export lammps silo: give the settled packing to export, --packing FILE".into()))?;
+            let run = lammps::ExportRun {
+                steps: check_steps("--steps", run.0.unwrap_or(2000))?,
+                dump_every: check_steps("--dump-every", run.1.unwrap_or(250))?,
+            };
+            let mut p = SiloParams::default();
+            p.set_all(pairs)?;
+            let grains = read_packing(packing, up)?;
+            p.count = grains.len() as u64;
+            let world = p.world_from_packing(&grains)?;
+            lammps::export_silo(&p, &world, &run, out)?;
+            grains.len()
+        }
+        "drag" => {
+            let mut p = DragParams::default();
+            p.set_all(pairs)?;
+            let dump_every = check_steps("--dump-every", run.1.unwrap_or(5000))?;
+            let run_steps = run.0.map(|n| check_steps("--steps", n)).transpose()?;
+            let mut drag = match packing {
+                Some(f) => Drag::from_packing(p.clone(), &read_packing(f, up)?)?,
+                None => Drag::new(p.clone())?,
+            };
+            eprintln!("export lammps drag: grainlab prepares the bed and settles it around the intruder …");
+            drag.prepare()?;
+            drag.clear_contact_history()?;
+            let world = drag.current_world();
+            // The whole drag_distance: the ramp costs half its time.
+            let ramp = world.bodies()[0].motion.ramp;
+            let whole = ((p.distance / p.speed.abs() + 0.5 * ramp) / world.config().dt).ceil() as u64;
+            let run = lammps::ExportRun { steps: run_steps.unwrap_or(whole), dump_every };
+            lammps::export_drag(&p, world, &run, out)?;
+            // grainlab's own state of the drag as exported, from which `import lammps
+            // rod-force.txt` measures LAMMPS's drag as `run drag` measures its own.
+            silo::write_state(&out.join("drag.state"), &drag.save_state()?)?;
+            world.particles().len()
+        }
+        _ => return Err(Error::Scene(format!("export lammps: the scene `{name}` is not exported (valid: silo, drag)"))),
+    };
     println!(
         "{}",
-        json!({ "code": "lammps", "scene": name, "grains": grains.len(), "deck": out.join("in.grainlab"), "data": out.join("grains.data") })
+        json!({ "code": "lammps", "scene": name, "grains": grains, "deck": out.join("in.grainlab"), "data": out.join("grains.data") })
     );
     Ok(())
 }
 
 fn import_lammps(dumps: &[PathBuf], set: &[String], out: &Path) -> Result<()> {
+    if let [file] = dumps
+        && file.file_name().is_some_and(|n| n == "rod-force.txt")
+    {
+        return import_lammps_drag(file, set, out);
+    }
     let mut p = SiloParams::default();
     for s in set {
         let (k, v) = split_assignment(s)?;
@@ -429,6 +502,29 @@ fn import_lammps(dumps: &[PathBuf], set: &[String], out: &Path) -> Result<()> {
     let steps: Vec<u64> = snapshots.iter().map(|s| s.grains.step).collect();
     let run = json!({ "source": "lammps", "dumps": dumps, "steps": steps, "samples": snapshots.len() });
     silo::write_outputs("lammps-import", &p, &measured, run, out)
+}
+
+/// `import lammps DIR/rod-force.txt`: LAMMPS's force on the intruder, measured as `run drag`
+/// measures its own, with the bed of the drag as exported (DIR/drag.state).
+fn import_lammps_drag(file: &Path, set: &[String], out: &Path) -> Result<()> {
+    if let Some(s) = set.first() {
+        return Err(Error::Scene(format!("import lammps rod-force.txt: --set {s}: the drag's parameters are those it was exported with")));
+    }
+    let state = file.with_file_name("drag.state");
+    let read = |p: &Path| {
+        std::fs::read(p)
+            .map_err(|e| Error::Scene(format!("cannot read {} (written by export lammps drag beside the deck): {e}", p.display())))
+    };
+    let mut d = Drag::load_state(&read(&state)?, &state.display().to_string(), None)?;
+    let (t0, x0) = (d.current_world().time(), d.current_world().bodies().first().map_or(0.0, |b| b.position.x));
+    let text = String::from_utf8_lossy(&read(file)?).into_owned();
+    d.samples = lammps::read_rod_force(&text, &file.display().to_string(), t0, x0)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::Scene(format!("cannot write to {}: {e}", out.display())))?;
+    // The run's clock at LAMMPS's last sample: the exported drag's, and LAMMPS's steps on from it.
+    let ran = d.samples.last().map_or(0.0, |s| s.time) - t0;
+    let steps = d.steps() + (ran / d.current_world().config().dt).round() as u64;
+    let extra = json!({ "source": "lammps", "rod_force": file, "steps": steps, "sim_time": d.time() + ran });
+    drag::write_outputs(&d, out, 0.0, extra)
 }
 
 /// The key list of `scene`, one Markdown item a line (the README's lists are these).

@@ -7,7 +7,6 @@ use crate::analysis::tables;
 use crate::error::{Error, Result};
 use crate::scene::packing::format_packing;
 use crate::scene::silo::{Phase, Silo, SiloParams};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::Path;
 
@@ -40,60 +39,18 @@ pub fn run_silo(
         (None, None) => Silo::new(params.clone())?,
     };
     let params = silo.params.clone();
-    let bar = ProgressBar::new(1000);
-    bar.set_style(ProgressStyle::with_template("{spinner} {msg:>10} {bar:30} {percent}% {elapsed}").unwrap());
     // A packing saved by the run that this one continues is not written again.
     let mut saved = silo.mobilization_before.is_some();
-    let mut last_save = std::time::Instant::now();
-    let mut vtk = state.vtk.map(|dir| super::vtk::VtkSeries::new(dir, state.vtk_every)).transpose()?;
-    if vtk.is_some() {
-        // The contacts' forces for the frames (recording leaves the run's bits as they are).
-        silo.world.set_record_forces(true);
-    }
-    while silo.phase() != Phase::Done {
-        let mut chunk = state.stop_after.map_or(500, |n| n.saturating_sub(silo.world.steps()).min(500));
-        if chunk == 0 {
-            break;
-        }
-        if let Some(series) = &mut vtk {
-            if series.steps_to_next(silo.world.steps()) == 0 {
-                series.write(&silo.world)?;
-            }
-            let next = match series.steps_to_next(silo.world.steps()) {
-                0 => series.every,
-                n => n,
-            };
-            chunk = chunk.min(next);
-        }
-        silo.advance(chunk)?;
-        bar.set_position((1000.0 * silo.progress()) as u64);
-        bar.set_message(format!("{} {}", silo.phase().name(), silo.world.particles().len()));
+    let finished = super::drive::drive(&mut silo, name, state, |silo| {
         if !saved && silo.mobilization_before.is_some() {
             if let Some(path) = save_packing {
-                save_packing_of(&silo, name, path)?;
+                save_packing_of(silo, name, path)?;
             }
             saved = true;
         }
-        if let Some(path) = state.save
-            && last_save.elapsed().as_secs() >= STATE_SAVE_INTERVAL_S
-        {
-            save_state_of(&silo, name, path)?;
-            last_save = std::time::Instant::now();
-        }
-    }
-    bar.finish_and_clear();
-    if let Some(series) = &mut vtk {
-        series.write(&silo.world)?;
-    }
-    if let Some(path) = state.save {
-        save_state_of(&silo, name, path)?;
-    }
-    if silo.phase() != Phase::Done {
-        let path = state.save.expect("--stop-after requires --save-state").display();
-        println!(
-            "{}",
-            json!({ "scene": name, "stopped_at_step": silo.world.steps(), "phase": silo.phase().name(), "state": path.to_string() })
-        );
+        Ok(())
+    })?;
+    if !finished {
         return Ok(());
     }
     let wall_seconds = start.elapsed().as_secs_f64();
@@ -183,12 +140,37 @@ pub fn write_outputs(name: &str, params: &SiloParams, m: &Measured, run: serde_j
     Ok(())
 }
 
-/// Wall-clock seconds between two writes of `--save-state` during a run.
-pub(super) const STATE_SAVE_INTERVAL_S: u64 = 300;
-
-/// Writes the state of `silo` (scene `name`) to `path`.
-fn save_state_of(silo: &Silo, name: &str, path: &Path) -> Result<()> {
-    write_state(path, &silo.save_state(name)?)
+impl super::drive::Staged for Silo {
+    fn world(&self) -> &crate::sim::World {
+        &self.world
+    }
+    fn steps(&self) -> u64 {
+        self.world.steps()
+    }
+    fn time(&self) -> crate::Real {
+        self.world.time()
+    }
+    fn done(&self) -> bool {
+        self.phase() == Phase::Done
+    }
+    fn advance(&mut self, max_steps: u64) -> Result<()> {
+        Silo::advance(self, max_steps).map(|_| ())
+    }
+    fn progress(&self) -> crate::Real {
+        Silo::progress(self)
+    }
+    fn phase_name(&self) -> &'static str {
+        self.phase().name()
+    }
+    fn status(&self) -> String {
+        format!("{} {}", self.phase().name(), self.world.particles().len())
+    }
+    fn state(&self, name: &str) -> Result<Vec<u8>> {
+        self.save_state(name)
+    }
+    fn record_forces(&mut self) {
+        self.world.set_record_forces(true);
+    }
 }
 
 /// Writes a state file through a temporary file renamed over it, so that a run killed while

@@ -8,10 +8,10 @@
 //!   [`crate::analysis::stress::grain_stress`] with φ = 1), and `id`. In ParaView: Glyph, sphere,
 //!   scale by `radius`, factor 2.
 //! - `contacts.pvd` → `contacts_NNNNNN.vtu`: one line per touching contact (grain to grain, or
-//!   grain to its contact point on a wall), with cell data `normal_force` f_n (N),
+//!   grain to its contact point on a wall or a body), with cell data `normal_force` f_n (N),
 //!   `tangential_force` |f_t| (N), `mobilization` |f_t|/(μ f_n) (1 at the Coulomb cap), `force`
-//!   (on the grain, N) and `kind` (0 grain–grain, 1 grain–wall): the force chains (Tube, radius
-//!   by `normal_force`).
+//!   (on the grain, N) and `kind` (0 grain–grain, 1 grain–wall, 2 grain–body): the force chains
+//!   (Tube, radius by `normal_force`).
 //! - `walls.pvd` → `walls_NNNNNN.vtu`: each wall as a quadrilateral over the box the grains and
 //!   walls span, each body as a surface of quadrilaterals; cell data `wall` (the wall's index, or
 //!   −1 − b for body b) and `force` (what the grains exert on it, N).
@@ -45,8 +45,10 @@ pub struct VtkSeries {
 }
 
 impl VtkSeries {
-    /// A series in `dir` (created), one frame every `every` steps (≥ 1).
-    pub fn new(dir: &Path, every: u64) -> Result<VtkSeries> {
+    /// A series in `dir` (created), one frame every `every` steps (≥ 1), for a run now at
+    /// simulated time `time`: the frames of an earlier series in `dir` before that time are kept
+    /// (a run continued with `--load-state` extends its series), the others are written anew.
+    pub fn new(dir: &Path, every: u64, time: Real) -> Result<VtkSeries> {
         if every == 0 {
             return Err(Error::InvalidParameter {
                 name: "--vtk-every".into(),
@@ -55,7 +57,16 @@ impl VtkSeries {
             });
         }
         std::fs::create_dir_all(dir).map_err(|e| Error::Scene(format!("cannot create {}: {e}", dir.display())))?;
-        Ok(VtkSeries { dir: dir.to_path_buf(), every, frames: Vec::new() })
+        let mut frames = Vec::new();
+        if let Ok(pvd) = std::fs::read_to_string(dir.join("grains.pvd")) {
+            for (k, t) in pvd.lines().filter_map(|l| l.split("timestep=\"").nth(1)?.split('"').next()?.parse::<Real>().ok()).enumerate() {
+                if t >= time {
+                    break;
+                }
+                frames.push((t, k));
+            }
+        }
+        Ok(VtkSeries { dir: dir.to_path_buf(), every, frames })
     }
 
     /// Steps until the next frame is due (0: now) for a world at `step`.
@@ -68,10 +79,11 @@ impl VtkSeries {
         self.frames.len()
     }
 
-    /// Writes a frame of `world` (its contacts need recorded forces) and rewrites the collections,
-    /// so that the series opens whenever the run stops. A second frame at the same time is skipped.
-    pub fn write(&mut self, world: &World) -> Result<()> {
-        if self.frames.last().is_some_and(|&(t, _)| t == world.time()) {
+    /// Writes a frame of `world` (its contacts need recorded forces) at the run's simulated time
+    /// `time` (s) and rewrites the collections, so that the series opens whenever the run stops.
+    /// A second frame at the same time is skipped.
+    pub fn write(&mut self, world: &World, time: Real) -> Result<()> {
+        if self.frames.last().is_some_and(|&(t, _)| t == time) {
             return Ok(());
         }
         let k = self.frames.len();
@@ -79,7 +91,7 @@ impl VtkSeries {
         for (kind, text) in &files {
             self.put(&format!("{kind}_{k:06}.vtu"), text)?;
         }
-        self.frames.push((world.time(), k));
+        self.frames.push((time, k));
         for (kind, _) in &files {
             let mut pvd = String::from(
                 "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
@@ -154,13 +166,18 @@ fn contacts(world: &World) -> String {
     let mut g = Grid { points: p.x.clone(), ..Default::default() };
     let (mut fn_, mut ft, mut mob, mut force, mut kind) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for_each_contact(world, |b| {
-        let (n, mu, other) = match (b.other, b.wall) {
-            (Some(j), _) => ((b.end - b.start).normalize(), world.pair_params(p.material[b.grain], p.material[j]).friction, j),
-            (None, Some(w)) => {
+        let m = p.material[b.grain];
+        let (n, mu, other, k) = match (b.other, b.wall, b.body) {
+            (Some(j), ..) => ((b.end - b.start).normalize(), world.pair_params(m, p.material[j]).friction, j, 0),
+            (None, Some(w), _) => {
                 g.points.push(b.start);
-                (world.walls()[w].normal, world.wall_params(w, p.material[b.grain]).friction, g.points.len() - 1)
+                (world.walls()[w].normal, world.wall_params(w, m).friction, g.points.len() - 1, 1)
             }
-            (None, None) => return,
+            (None, None, Some(body)) => {
+                g.points.push(b.start);
+                ((b.end - b.start).normalize_or_zero(), world.body_params(body, m).friction, g.points.len() - 1, 2)
+            }
+            (None, None, None) => return,
         };
         let t = (b.force - b.force.dot(n) * n).length();
         g.cells.push((LINE, vec![other, b.grain]));
@@ -168,7 +185,7 @@ fn contacts(world: &World) -> String {
         ft.push(t);
         mob.push(if mu * b.normal > 0.0 { t / (mu * b.normal) } else { 0.0 });
         force.extend(b.force.to_array());
-        kind.push(if b.other.is_some() { 0 } else { 1 });
+        kind.push(k);
     });
     let d = &mut g.cell_data;
     d.push_str(&array_f64("normal_force", 1, fn_));

@@ -122,6 +122,17 @@ impl Drag {
         self.world.as_ref().unwrap_or(&self.bed.world)
     }
 
+    /// Steps since the run began: the bed's, then those around the intruder (whose world starts
+    /// its own count at 0).
+    pub fn steps(&self) -> u64 {
+        self.bed.world.steps() + self.world.as_ref().map_or(0, |w| w.steps())
+    }
+
+    /// Simulated time since the run began (s), likewise.
+    pub fn time(&self) -> Real {
+        self.bed.world.time() + self.world.as_ref().map_or(0.0, |w| w.time())
+    }
+
     /// Fraction of the run done, roughly (for progress bars): the bed is half.
     pub fn progress(&self) -> Real {
         match self.phase {
@@ -182,6 +193,34 @@ impl Drag {
             }
         }
         Ok(self.phase)
+    }
+
+    /// Prepares the bed and settles it around the intruder: returns as the intruder is about to
+    /// move (the phase is `Dragging`, no step of it taken).
+    pub fn prepare(&mut self) -> Result<()> {
+        while self.phase == DragPhase::Bed {
+            self.bed.advance(500)?;
+            if self.bed.phase() == super::silo::Phase::Done {
+                self.insert()?;
+            }
+        }
+        while self.phase == DragPhase::Settling {
+            // To the next settling check, where the drag may start.
+            let steps = self.world.as_ref().map_or(50, |w| 50 - w.steps() % 50);
+            self.advance(steps)?;
+        }
+        Ok(())
+    }
+
+    /// Sets the tangential springs of the contacts around the intruder to zero (see
+    /// [`World::clear_contact_history`]): the drag as another code starts it from a data file.
+    pub fn clear_contact_history(&mut self) -> Result<()> {
+        self.world_mut().clear_contact_history()
+    }
+
+    /// Stops the grains around the intruder where they lie (see [`World::quench`]).
+    pub fn quench(&mut self) -> Result<()> {
+        self.world_mut().quench()
     }
 
     /// Runs to the end, calling `progress` every `chunk` steps.

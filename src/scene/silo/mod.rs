@@ -108,6 +108,12 @@ impl Silo {
         Ok(Silo::with_world(params, world, Phase::Settling))
     }
 
+    /// A finished silo holding `world` as it is (another code's snapshot, with its recorded
+    /// contact forces): to be measured and shown, not stepped.
+    pub fn of_snapshot(params: SiloParams, world: World) -> Silo {
+        Silo::with_world(params, world, Phase::Done)
+    }
+
     fn with_world(params: SiloParams, world: World, phase: Phase) -> Silo {
         let rng = Rng::new(params.seed);
         let accumulator = crate::analysis::profile::ProfileAccumulator::new(params.slab);

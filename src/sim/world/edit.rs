@@ -229,12 +229,8 @@ impl World {
         self.state.body_pairs.ensure_recording(on);
         if on {
             // Fill the records for the current state without advancing any history.
-            let saved = (
-                self.state.particles.force.clone(),
-                self.state.particles.torque.clone(),
-                self.state.bodies.clone(),
-                self.state.stats,
-            );
+            let saved =
+                (self.state.particles.force.clone(), self.state.particles.torque.clone(), self.state.bodies.clone(), self.state.stats);
             let _ = self.forces_keeping_histories();
             self.state.particles.force = saved.0;
             self.state.particles.torque = saved.1;
@@ -261,6 +257,24 @@ impl World {
         let p = &mut self.state.particles;
         p.v.fill(Vec3::ZERO);
         p.omega.fill(Vec3::ZERO);
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets every grain's velocity (m/s) and spin (rad/s), one each a grain, and computes the
+    /// forces of the state again (a snapshot of another code's run, for instance).
+    pub fn set_grain_motion(&mut self, v: &[Vec3], omega: &[Vec3]) -> Result<()> {
+        let n = self.state.particles.len();
+        for (name, values) in [("velocity", v), ("spin", omega)] {
+            check(&format!("grain {name}s"), values.len() as f64, values.len() == n, &format!("one a grain ({n})"))?;
+            if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+                check(&format!("grain[{i}].{name}"), values[i].length(), false, "finite")?;
+            }
+        }
+        let p = &mut self.state.particles;
+        p.v.copy_from_slice(v);
+        p.omega.copy_from_slice(omega);
         self.compute_forces()?;
         self.take_checkpoint();
         Ok(())
@@ -379,8 +393,9 @@ pub struct RecordedContact {
 impl World {
     /// Replaces the recorded contact forces by those another code computed for this
     /// configuration (a LAMMPS dump read back), so that the stress analysis runs on its forces;
-    /// every other candidate records none. A contact that is not a neighbour candidate of this
-    /// world (its grains farther apart than the skin allows) is an error. The next step
+    /// every other candidate records none, and each grain's force is the sum of its recorded
+    /// contacts' (its torque zero: not recorded). A contact that is not a neighbour candidate of
+    /// this world (its grains farther apart than the skin allows) is an error. The next step
     /// recomputes the forces with grainlab's law.
     pub fn set_recorded_contacts(&mut self, pairs: &[RecordedContact], walls: &[RecordedContact]) -> Result<()> {
         self.set_record_forces(true);
@@ -398,6 +413,18 @@ impl World {
                 list.force[k] = c.force;
                 list.normal[k] = c.normal;
             }
+        }
+        // Each grain's force is the sum of its recorded contacts' (its torque is not recorded).
+        let s = &mut self.state;
+        let p = &mut s.particles;
+        p.force.fill(crate::Vec3A::ZERO);
+        p.torque.fill(crate::Vec3A::ZERO);
+        for c in pairs {
+            p.force[c.a as usize] += c.force;
+            p.force[c.b as usize] -= c.force;
+        }
+        for c in walls {
+            p.force[c.b as usize] += c.force;
         }
         Ok(())
     }
