@@ -47,11 +47,16 @@ cargo check --target aarch64-unknown-linux-gnu --no-default-features --features 
 step "the core's browser suite: wasm-pack test in headless Chromium (Debian's chromedriver, no downloads)"
 wasm-pack test --headless --chrome --release --mode no-install --chromedriver "$(command -v chromedriver)" web-tests
 
-step "the desktop window under Xvfb: screenshot, grains drawn, plot has data, frame rate"
+step "the desktop window under Xvfb: screenshot, grains drawn, plot has data, frame rate; LAMMPS dumps opened"
 ./scripts/native-window.sh 15 silo
 ./scripts/native-window.sh 15 silo "theme=projector&crosses=on"
 ./scripts/native-window.sh 4 impact
 ./scripts/native-window.sh 30 drag
+# LAMMPS's dumps of the exported 2,000-grain silo, opened in the window as a snapshot.
+snap=target/lammps-snapshot
+cargo run --release --quiet -- export lammps silo --packing data/packings/silo-2000.txt --steps 2000 --dump-every 1000 --out "$snap" > /dev/null
+(cd "$snap" && lmp -in in.grainlab -log none -screen none)
+./scripts/native-window.sh 4 silo "crosses=on" --open "$snap/dump/grains.1000.txt" "$snap/dump/grains.2000.txt"
 
 step "browser end-to-end: build web/dist (wasm-opt), load it in headless Chromium, screenshot, check grains and plot; a link with parameters, projector mode, keys, the CSV download"
 ./web/build.sh
