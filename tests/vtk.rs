@@ -208,7 +208,7 @@ fn a_drags_series_holds_the_rod_and_its_contacts_and_survives_a_restart() {
     // rod appears once it is in.
     let steps = summary["steps"].as_u64().unwrap();
     let frames = data["walls"].as_array().unwrap();
-    assert_eq!(frames.len() as u64, steps / 20000 + 1 + u64::from(steps % 20000 != 0));
+    assert_eq!(frames.len() as u64, steps / 20000 + 1 + u64::from(!steps.is_multiple_of(20000)));
     let times: Vec<f64> = frames.iter().map(|f| f["time"].as_f64().unwrap()).collect();
     assert!(times.windows(2).all(|t| t[0] < t[1]), "{times:?}");
     assert_eq!(*times.last().unwrap(), summary["sim_time"].as_f64().unwrap());

@@ -2,11 +2,13 @@
 // (playwright-core driving Debian's /usr/bin/chromium), let it run, take a screenshot, and check
 // that the grains are drawn and the stress plot has data (the page title carries the app's status);
 // then open a link with parameters (the app's state comes back in its status), in projector mode,
-// press space and h, and download the plot's CSV with e. Prints the wasm size and the time to first frame.
+// press space and h, and download the plot's CSV with e; then drop LAMMPS's dumps of the exported
+// 2,000-grain silo on a page (made with `grainlab export lammps` and Debian's `lmp` if missing) and
+// check that the app shows them as a snapshot. Prints the wasm size and the time to first frame.
 //   node web/e2e.mjs [seconds]      (after web/build.sh; prints the screenshot's path)
 import { chromium } from 'playwright-core';
 import { createServer } from 'http';
-import { readFileSync, mkdtempSync, statSync } from 'fs';
+import { readFileSync, mkdtempSync, statSync, existsSync } from 'fs';
 import { join, extname } from 'path';
 import { tmpdir } from 'os';
 import { execFileSync } from 'child_process';
@@ -79,6 +81,33 @@ const csv = readFileSync(csvPath, 'utf8').trim().split('\n');
 await linkPage.keyboard.press('f');
 await linkPage.waitForTimeout(1500);
 const fullscreen = await linkPage.evaluate(() => document.fullscreenElement !== null);
+// LAMMPS's dumps dropped on the page, as a user drags them from a file manager.
+const repo = new URL('..', import.meta.url).pathname;
+const snapDir = join(repo, 'target/lammps-snapshot');
+if (!existsSync(join(snapDir, 'dump/grains.2000.txt'))) {
+  execFileSync('cargo', ['run', '--release', '--quiet', '--', 'export', 'lammps', 'silo', '--packing', 'data/packings/silo-2000.txt',
+    '--steps', '2000', '--dump-every', '1000', '--out', snapDir], { cwd: repo, stdio: ['ignore', 'ignore', 'inherit'] });
+  execFileSync('lmp', ['-in', 'in.grainlab', '-log', 'none', '-screen', 'none'], { cwd: snapDir });
+}
+const dropPage = await ctx.newPage();
+dropPage.on('pageerror', e => errors.push(String(e)));
+await dropPage.goto(url);
+await dropPage.waitForFunction(() => document.title.startsWith('grainlab:'), null, { timeout: 120000, polling: 100 });
+const dumps = ['grains.2000.txt', 'pairs.2000.txt'].map(name => ({ name, text: readFileSync(join(snapDir, 'dump', name), 'utf8') }));
+await dropPage.evaluate(files => {
+  const dt = new DataTransfer();
+  for (const f of files) dt.items.add(new File([f.text], f.name, { type: 'text/plain' }));
+  const canvas = document.querySelector('canvas');
+  for (const type of ['dragenter', 'dragover', 'drop']) canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+}, dumps);
+let dropped = '';
+try {
+  await dropPage.waitForFunction(() => /phase snapshot/.test(document.title), null, { timeout: 60000, polling: 100 });
+} catch { /* reported below */ }
+await dropPage.waitForTimeout(2000);
+dropped = await dropPage.title();
+const dropShot = join(ud, 'grainlab-browser-snapshot.png');
+await dropPage.screenshot({ path: dropShot });
 await ctx.close();
 server.close();
 console.log(`screenshot: ${shot}`);
@@ -110,5 +139,8 @@ if (!fullscreen) fail.push('f did not make the page fullscreen');
 if (!/ paused/.test(paused)) fail.push(`space did not pause: "${paused}"`);
 if (!/help shown/.test(helped)) fail.push(`h did not show the help: "${helped}"`);
 if (download.suggestedFilename() !== 'grainlab-profile.csv' || !csv[0].includes('sigma_1') || csv.length < 3) fail.push(`the CSV download: ${download.suggestedFilename()}, ${csv.length} lines`);
+console.log(`dropped dumps: ${dropped} (screenshot ${dropShot})`);
+const d = dropped.match(/(\d+) grains, (\d+) profile slabs.*phase snapshot/);
+if (!d || Number(d[1]) !== 2000 || Number(d[2]) < 3) fail.push(`the dropped dumps are not shown as a snapshot of 2000 grains with a profile: "${dropped}"`);
 if (fail.length) { console.error(fail.join('\n')); process.exit(1); }
-console.log('browser end-to-end: 2 passed, 0 failed');
+console.log('browser end-to-end: 3 passed, 0 failed');

@@ -13,11 +13,14 @@ use crate::scene::silo::{Silo, SiloParams};
 use crate::sim::BoxWalls;
 use eframe::egui;
 
+/// A dropped file as read: its path (its name in the browser) and its bytes, or why not.
+type Arrived = (std::path::PathBuf, std::result::Result<Vec<u8>, String>);
+
 /// Dropped files on their way in (the browser reads them asynchronously).
 #[derive(Default)]
 pub struct Drops {
-    /// The files read so far, with their contents or why they could not be read.
-    arrived: std::sync::Arc<std::sync::Mutex<Vec<(std::path::PathBuf, std::result::Result<Vec<u8>, String>)>>>,
+    /// The files read so far.
+    arrived: std::sync::Arc<std::sync::Mutex<Vec<Arrived>>>,
     /// How many the last drop held (0: none waiting).
     expected: usize,
 }
