@@ -244,6 +244,29 @@ macro_rules! persist_fields {
 }
 pub(crate) use persist_fields;
 
+/// Implements [`Persist`] for a field-less enum as one byte, its variant's place in the list
+/// given (append new variants: the places are the file format); a byte of no variant is an error
+/// that names the field and the valid places.
+macro_rules! persist_enum {
+    ($t:ident, $field:literal, [$($v:ident),+ $(,)?]) => {
+        impl $crate::persist::Persist for $t {
+            fn put(&self, w: &mut $crate::persist::Writer) {
+                const ALL: &[$t] = &[$($t::$v),+];
+                w.put(&(ALL.iter().position(|x| x == self).expect("every variant is listed") as u8));
+            }
+            fn get(r: &mut $crate::persist::Reader) -> $crate::error::Result<Self> {
+                const ALL: &[$t] = &[$($t::$v),+];
+                let k: u8 = r.get($field)?;
+                ALL.get(k as usize).copied().ok_or_else(|| {
+                    let names: Vec<String> = [$(stringify!($v)),+].iter().enumerate().map(|(i, n)| format!("{i} ({n})")).collect();
+                    r.invalid(&format!("is {k}, not one of {}", names.join(", ")))
+                })
+            }
+        }
+    };
+}
+pub(crate) use persist_enum;
+
 /// FNV-1a, 64 bits (Fowler, Noll & Vo): enough to catch a damaged or truncated file.
 fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;

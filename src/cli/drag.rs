@@ -18,7 +18,7 @@ pub fn run_drag(
     out: &Path,
     save_packing: Option<&Path>,
     packing: Option<&[(crate::Vec3, Real)]>,
-    state: super::StateFiles,
+    state: super::RunFiles,
 ) -> Result<()> {
     let start = std::time::Instant::now();
     let mut drag = match (state.load, packing) {

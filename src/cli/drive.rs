@@ -2,7 +2,7 @@
 //! progress bar, `--stop-after`, `--save-state` every few minutes and at the end, and the frames
 //! of `--vtk`.
 
-use super::StateFiles;
+use super::RunFiles;
 use super::vtk::VtkSeries;
 use crate::error::Result;
 use crate::math::Real;
@@ -39,7 +39,7 @@ pub(super) trait Staged {
 
 /// Runs `scene` (named `name`) to its end, or to `--stop-after` where it saves and prints where it
 /// stopped; `after` is called after each chunk of steps. Returns whether the run reached its end.
-pub(super) fn drive<S: Staged>(scene: &mut S, name: &str, state: StateFiles, mut after: impl FnMut(&S) -> Result<()>) -> Result<bool> {
+pub(super) fn drive<S: Staged>(scene: &mut S, name: &str, state: RunFiles, mut after: impl FnMut(&S) -> Result<()>) -> Result<bool> {
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{spinner} {msg:>16} {bar:30} {percent}% {elapsed}").unwrap());
     let mut last_save = std::time::Instant::now();

@@ -252,7 +252,7 @@ fn app_cmd(
 pub fn main_with(cli: Cli) -> i32 {
     let r = match cli.command {
         Command::Run { scene, set, out, save_packing, packing, packing_up, save_state, load_state, stop_after, vtk, vtk_every } => {
-            let state = StateFiles { save: save_state.as_deref(), load: load_state.as_deref(), stop_after, vtk: vtk.as_deref(), vtk_every };
+            let state = RunFiles { save: save_state.as_deref(), load: load_state.as_deref(), stop_after, vtk: vtk.as_deref(), vtk_every };
             run(&scene, &set, &out, save_packing.as_deref(), packing.as_deref(), &packing_up, state)
         }
         Command::Export { code: _, scene, packing, packing_up, set, steps, dump_every, out } => {
@@ -340,9 +340,10 @@ pub fn read_packing(path: &Path, up: &str) -> Result<Vec<(crate::Vec3, crate::Re
     Ok(grains)
 }
 
-/// The state-file options of `run` (see [`Command::Run`]).
+/// The files `run` keeps besides its outputs: the state file and the ParaView series (see
+/// [`Command::Run`]).
 #[derive(Clone, Copy, Default)]
-pub struct StateFiles<'a> {
+pub struct RunFiles<'a> {
     /// Where the run's state is kept.
     pub save: Option<&'a Path>,
     /// The state to continue from.
@@ -363,7 +364,7 @@ fn run(
     save_packing: Option<&Path>,
     packing: Option<&Path>,
     up: &str,
-    state: StateFiles,
+    state: RunFiles,
 ) -> Result<()> {
     let (name, pairs) = scene_pairs(scene, set)?;
     let uses_state = state.save.is_some() || state.load.is_some();

@@ -19,7 +19,7 @@ pub fn run_silo(
     out: &Path,
     save_packing: Option<&Path>,
     packing: Option<&[(crate::Vec3, crate::Real)]>,
-    state: super::StateFiles,
+    state: super::RunFiles,
 ) -> Result<()> {
     let start = std::time::Instant::now();
     let mut silo = match (state.load, packing) {

@@ -7,7 +7,7 @@
 use super::{Drag, DragParams, DragPhase, IntruderShape};
 use crate::analysis::drag::ForceSample;
 use crate::error::{Error, Result};
-use crate::persist::{Persist, Reader, Writer, decode_file, encode_file, persist_fields};
+use crate::persist::{Writer, decode_file, encode_file, persist_enum, persist_fields};
 use crate::scene::silo::Silo;
 
 /// The kind of state in a drag's state file.
@@ -16,30 +16,8 @@ pub const STATE_KIND: &str = "drag";
 persist_fields!(DragParams { bed, shape, diameter, depth, start, speed, friction, distance, sample_every });
 persist_fields!(ForceSample { time, x, force, torque });
 
-impl Persist for IntruderShape {
-    fn put(&self, w: &mut Writer) {
-        w.put(&(*self as u8));
-    }
-    fn get(r: &mut Reader) -> Result<Self> {
-        match r.get::<u8>("intruder_shape")? {
-            0 => Ok(IntruderShape::Cylinder),
-            1 => Ok(IntruderShape::Sphere),
-            k => Err(r.invalid(&format!("is {k}, not 0 (cylinder) or 1 (sphere)"))),
-        }
-    }
-}
-
-const PHASES: [DragPhase; 4] = [DragPhase::Bed, DragPhase::Settling, DragPhase::Dragging, DragPhase::Done];
-
-impl Persist for DragPhase {
-    fn put(&self, w: &mut Writer) {
-        w.put(&(PHASES.iter().position(|p| p == self).expect("every phase is listed") as u8));
-    }
-    fn get(r: &mut Reader) -> Result<Self> {
-        let k: u8 = r.get("phase")?;
-        PHASES.get(k as usize).copied().ok_or_else(|| r.invalid(&format!("is {k}, not a phase (0 to {})", PHASES.len() - 1)))
-    }
-}
+persist_enum!(IntruderShape, "intruder_shape", [Cylinder, Sphere]);
+persist_enum!(DragPhase, "phase", [Bed, Settling, Dragging, Done]);
 
 impl Drag {
     /// The run's state file.

@@ -6,7 +6,7 @@
 
 use super::{ForceBalance, Mobilize, Phase, Silo, SiloParams};
 use crate::error::{Error, Result};
-use crate::persist::{Persist, Reader, Writer, decode_file, encode_file, persist_fields};
+use crate::persist::{Reader, Writer, decode_file, encode_file, persist_enum, persist_fields};
 
 /// The kind of state in a silo's state file.
 pub const STATE_KIND: &str = "silo";
@@ -38,31 +38,8 @@ persist_fields!(SiloParams {
 });
 persist_fields!(ForceBalance { floor, wall_friction, lid, weight });
 
-const PHASES: [Phase; 7] =
-    [Phase::Pouring, Phase::Settling, Phase::Loading, Phase::Mobilizing, Phase::Relaxing, Phase::Measuring, Phase::Done];
-
-impl Persist for Phase {
-    fn put(&self, w: &mut Writer) {
-        w.put(&(PHASES.iter().position(|p| p == self).expect("every phase is listed") as u8));
-    }
-    fn get(r: &mut Reader) -> Result<Self> {
-        let k: u8 = r.get("phase")?;
-        PHASES.get(k as usize).copied().ok_or_else(|| r.invalid(&format!("is {k}, not a phase (0 to {})", PHASES.len() - 1)))
-    }
-}
-
-impl Persist for Mobilize {
-    fn put(&self, w: &mut Writer) {
-        w.put(&(*self as u8));
-    }
-    fn get(r: &mut Reader) -> Result<Self> {
-        match r.get::<u8>("mobilize_by")? {
-            0 => Ok(Mobilize::Walls),
-            1 => Ok(Mobilize::Floor),
-            k => Err(r.invalid(&format!("is {k}, not 0 (walls) or 1 (floor)"))),
-        }
-    }
-}
+persist_enum!(Phase, "phase", [Pouring, Settling, Loading, Mobilizing, Relaxing, Measuring, Done]);
+persist_enum!(Mobilize, "mobilize_by", [Walls, Floor]);
 
 impl Silo {
     /// The run's state file; `scene` is its name on the command line (`silo`, `silo-loaded`).
