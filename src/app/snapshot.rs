@@ -56,7 +56,7 @@ impl GrainApp {
         self.camera.target = glam::Vec3::new(0.5 * params.length as f32, 0.02, 0.5 * params.width as f32);
         self.silo = Some(Silo::of_snapshot(params, world));
         self.profile = Some(profile);
-        self.running = false;
+        (self.running, self.steps_per_second) = (false, 0.0);
         self.opened = Some(Opened { label: label.to_string(), steps: snapshots.iter().map(|s| s.grains.step).collect() });
         Ok(())
     }
