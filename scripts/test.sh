@@ -58,7 +58,7 @@ cargo run --release --quiet -- export lammps silo --packing data/packings/silo-2
 (cd "$snap" && lmp -in in.grainlab -log none -screen none)
 ./scripts/native-window.sh 4 silo "crosses=on" --open "$snap/dump/grains.1000.txt" "$snap/dump/grains.2000.txt"
 
-step "browser end-to-end: build web/dist (wasm-opt), load it in headless Chromium, screenshot, check grains and plot; a link with parameters, projector mode, keys, the CSV download"
+step "browser end-to-end: build web/dist (wasm-opt), load it in headless Chromium, screenshot, check grains and plot; a link with parameters, projector mode, keys, the CSV download; LAMMPS dumps dropped on a page"
 ./web/build.sh
 node web/e2e.mjs 25
 
