@@ -5,6 +5,8 @@
 //! 17-digit reals).
 #![cfg(all(feature = "cli", not(target_arch = "wasm32")))]
 
+mod common;
+
 use grainlab::cli::lammps::read_dump;
 use grainlab::math::Vec3;
 use grainlab::scene::SceneParams;
@@ -184,18 +186,9 @@ fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
 /// 0.05 m/s, as the restart tests use.
 fn drag_params(shape: &str, sample_every: u64) -> grainlab::scene::drag::DragParams {
     let mut p = grainlab::scene::drag::DragParams::default();
-    p.set_all([
-        ("count", "400"),
-        ("length", "0.03"),
-        ("intruder_shape", shape),
-        ("intruder_diameter", "4e-3"),
-        ("intruder_depth", "5e-3"),
-        ("intruder_start", "9e-3"),
-        ("intruder_speed", "0.05"),
-        ("drag_distance", "0.004"),
-        ("sample_every", &sample_every.to_string()),
-    ])
-    .unwrap();
+    let every = sample_every.to_string();
+    p.set_all(common::SMALL_DRAG.into_iter().chain([("intruder_shape", shape), ("drag_distance", "0.004"), ("sample_every", &every)]))
+        .unwrap();
     p
 }
 
@@ -408,21 +401,8 @@ fn the_app_shows_dropped_lammps_dumps() {
 fn a_drag_exported_to_lammps_and_imported_measures_as_grainlabs() {
     let dir = scratch("drag-cli");
     let bin = env!("CARGO_BIN_EXE_grainlab");
-    let sets = [
-        "count=400",
-        "length=0.03",
-        "intruder_diameter=4e-3",
-        "intruder_depth=5e-3",
-        "intruder_start=9e-3",
-        "intruder_speed=0.05",
-        "drag_distance=0.012",
-        "sample_every=10",
-    ];
-    let mut args = vec!["export", "lammps", "drag"];
-    for s in &sets {
-        args.extend(["--set", s]);
-    }
-    let out = Command::new(bin).args(&args).arg("--out").arg(&dir).output().unwrap();
+    let sets = common::small_drag_args(&[("drag_distance", "0.012"), ("sample_every", "10")]);
+    let out = Command::new(bin).args(["export", "lammps", "drag"]).args(&sets).arg("--out").arg(&dir).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     lammps_in(&dir);
     let run = |args: &[&str]| {

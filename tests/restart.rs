@@ -2,6 +2,8 @@
 //! bits as the run that never stopped (grains, contact histories, walls, lid, samples, profile),
 //! whatever the thread count of the continuation; a damaged state file is refused with the reason.
 
+mod common;
+
 use grainlab::scene::SceneParams;
 use grainlab::scene::silo::{Phase, Silo, SiloParams};
 
@@ -100,17 +102,7 @@ fn damaged_state_files_are_refused_with_the_reason() {
 fn a_drag_saved_in_any_phase_continues_with_the_same_bits() {
     use grainlab::scene::drag::{Drag, DragParams, DragPhase};
     let mut p = DragParams::default();
-    p.set_all([
-        ("count", "400"),
-        ("length", "0.03"),
-        ("intruder_diameter", "4e-3"),
-        ("intruder_depth", "5e-3"),
-        ("intruder_start", "9e-3"),
-        ("intruder_speed", "0.05"),
-        ("drag_distance", "0.006"),
-        ("sample_every", "5"),
-    ])
-    .unwrap();
+    p.set_all(common::SMALL_DRAG.into_iter().chain([("drag_distance", "0.006"), ("sample_every", "5")])).unwrap();
     let outcome = |d: &Drag| {
         let w = d.current_world();
         format!("{:x} {} {:?} {:?} {:?}", w.state_hash(), w.steps(), w.bodies(), d.samples, d.result().unwrap())

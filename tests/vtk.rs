@@ -4,6 +4,8 @@
 //! f_t, the walls' planes and the bodies' surfaces.
 #![cfg(all(feature = "cli", not(target_arch = "wasm32")))]
 
+mod common;
+
 use grainlab::analysis::stress::{at, for_each_contact, grain_stress, outer};
 use grainlab::cli::vtk::VtkSeries;
 use grainlab::math::Vec3;
@@ -175,22 +177,11 @@ fn bodies_are_drawn_as_their_surfaces() {
 #[test]
 fn a_drags_series_holds_the_rod_and_its_contacts_and_survives_a_restart() {
     let bin = env!("CARGO_BIN_EXE_grainlab");
-    let sets = [
-        "count=400",
-        "length=0.03",
-        "intruder_diameter=4e-3",
-        "intruder_depth=5e-3",
-        "intruder_start=9e-3",
-        "intruder_speed=0.05",
-        "drag_distance=0.006",
-        "sample_every=5",
-    ];
+    let sets = common::small_drag_args(&[("drag_distance", "0.006"), ("sample_every", "5")]);
     let run = |out: &Path, vtk: &Path, extra: &[&str]| -> String {
         let mut args: Vec<String> = vec!["run".into(), "drag".into()];
         if !extra.contains(&"--load-state") {
-            for s in sets {
-                args.extend(["--set".into(), s.into()]);
-            }
+            args.extend(sets.iter().cloned());
         }
         args.extend(["--out", out.to_str().unwrap(), "--vtk", vtk.to_str().unwrap(), "--vtk-every", "20000"].map(String::from));
         args.extend(extra.iter().map(|s| s.to_string()));

@@ -12,6 +12,7 @@
 
 use crate::math::{Real, Vec3};
 use crate::sim::World;
+use crate::sim::neighbour::PairList;
 use glam::DMat3;
 
 /// f ⊗ l: the matrix with entries f_i l_j.
@@ -98,64 +99,33 @@ pub struct Branch {
     pub normal: Real,
 }
 
+/// The recorded contacts of `list` that touched in the last step: (a, b, force, normal), in
+/// list order (none without recorded forces).
+fn touching(list: &PairList) -> impl Iterator<Item = (usize, usize, Vec3, Real)> + '_ {
+    let recorded = if list.force.len() == list.len() { list.len() } else { 0 };
+    (0..recorded)
+        .filter(|&k| !(list.force[k] == Vec3::ZERO && list.normal[k] == 0.0))
+        .map(|k| (list.a[k] as usize, list.b[k] as usize, list.force[k], list.normal[k]))
+}
+
 /// Visits every touching contact of the last step, grain–grain, grain–wall and grain–body
 /// (requires recorded forces).
 pub fn for_each_contact(world: &World, mut f: impl FnMut(Branch)) {
     let p = world.particles();
-    let pairs = world.pairs();
-    if pairs.force.len() == pairs.len() {
-        for k in 0..pairs.len() {
-            let fk = pairs.force[k];
-            if fk == Vec3::ZERO && pairs.normal[k] == 0.0 {
-                continue;
-            }
-            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
-            f(Branch { force: fk, start: p.x[j], end: p.x[i], wall: None, body: None, grain: i, other: Some(j), normal: pairs.normal[k] });
-        }
+    let none = Branch { force: Vec3::ZERO, start: Vec3::ZERO, end: Vec3::ZERO, wall: None, body: None, grain: 0, other: None, normal: 0.0 };
+    for (i, j, force, normal) in touching(world.pairs()) {
+        f(Branch { force, start: p.x[j], end: p.x[i], grain: i, other: Some(j), normal, ..none });
     }
-    let wp = world.wall_pairs();
-    if wp.force.len() == wp.len() {
-        for k in 0..wp.len() {
-            let fk = wp.force[k];
-            if fk == Vec3::ZERO && wp.normal[k] == 0.0 {
-                continue;
-            }
-            let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
-            let wall = &world.walls()[w];
-            let dist = wall.distance(p.x[i]);
-            f(Branch {
-                force: fk,
-                start: p.x[i] - dist * wall.normal,
-                end: p.x[i],
-                wall: Some(w),
-                body: None,
-                grain: i,
-                other: None,
-                normal: wp.normal[k],
-            });
-        }
+    for (w, i, force, normal) in touching(world.wall_pairs()) {
+        let wall = &world.walls()[w];
+        let start = p.x[i] - wall.distance(p.x[i]) * wall.normal;
+        f(Branch { force, start, end: p.x[i], wall: Some(w), grain: i, normal, ..none });
     }
     // A body's contact point is on its surface where the normal through the grain's centre
     // crosses it, as a wall's is on its plane.
-    let bp = world.body_pairs();
-    if bp.force.len() == bp.len() {
-        for k in 0..bp.len() {
-            let fk = bp.force[k];
-            if fk == Vec3::ZERO && bp.normal[k] == 0.0 {
-                continue;
-            }
-            let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
-            f(Branch {
-                force: fk,
-                start: world.bodies()[b].surface_point(p.x[i]),
-                end: p.x[i],
-                wall: None,
-                body: Some(b),
-                grain: i,
-                other: None,
-                normal: bp.normal[k],
-            });
-        }
+    for (b, i, force, normal) in touching(world.body_pairs()) {
+        let start = world.bodies()[b].surface_point(p.x[i]);
+        f(Branch { force, start, end: p.x[i], body: Some(b), grain: i, normal, ..none });
     }
 }
 

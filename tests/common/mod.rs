@@ -45,3 +45,19 @@ pub fn gas_box(
 pub fn total_energy(w: &grainlab::sim::World) -> Real {
     w.particles().kinetic_energy() + w.elastic_energy() + w.potential_energy()
 }
+
+/// The small drag of the drag tests: a 400-grain bed in a 30 × 10 mm box, a 4 mm intruder 5 mm
+/// deep starting at x = 9 mm, moving at 0.05 m/s (the distance and the sampling are each test's).
+pub const SMALL_DRAG: [(&str, &str); 6] = [
+    ("count", "400"),
+    ("length", "0.03"),
+    ("intruder_diameter", "4e-3"),
+    ("intruder_depth", "5e-3"),
+    ("intruder_start", "9e-3"),
+    ("intruder_speed", "0.05"),
+];
+
+/// [`SMALL_DRAG`] and `more` as the command line's `--set key=value` arguments.
+pub fn small_drag_args(more: &[(&str, &str)]) -> Vec<String> {
+    SMALL_DRAG.iter().chain(more).flat_map(|(k, v)| ["--set".to_string(), format!("{k}={v}")]).collect()
+}
