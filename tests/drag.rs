@@ -1,5 +1,6 @@
-//! The drag scene at small size: dragging backwards gives the opposite force, and the drag grows
-//! with depth. The drags of one check share a bed (poured once).
+//! The drag scene at small size: dragging backwards gives the opposite force, the drag grows
+//! with depth, and with frictionless walls it follows the local vertical stress. The drags of
+//! one check share a bed (poured once).
 
 use grainlab::scene::SceneParams;
 use grainlab::scene::drag::{Drag, DragParams, DragResult};
@@ -7,8 +8,13 @@ use grainlab::scene::silo::Silo;
 
 /// A bed of `count` grains in a 30 × 10 mm box, poured and measured.
 fn bed(count: u64) -> Silo {
+    bed_with(&[("count", count.to_string().as_str()), ("length", "0.03")])
+}
+
+/// A bed with the drag scene's defaults and `keys`, poured and measured.
+fn bed_with(keys: &[(&str, &str)]) -> Silo {
     let mut p = DragParams::default();
-    p.set_all([("count", count.to_string().as_str()), ("length", "0.03")]).unwrap();
+    p.set_all(keys.iter().copied()).unwrap();
     let mut silo = Silo::new(p.bed.clone()).unwrap();
     silo.run(2000, &mut |_| {}).unwrap();
     silo
@@ -17,13 +23,45 @@ fn bed(count: u64) -> Silo {
 /// A 4 mm rod dragged 12 mm at 0.05 m/s through a copy of `bed`, its centre `depth` below the
 /// surface, starting at `start` and moving along `dir` (±1).
 fn drag(bed: &Silo, depth: f64, start: f64, dir: f64) -> DragResult {
+    drag_with(bed, depth, start, dir, &[])
+}
+
+/// `drag` with more drag keys (`intruder_friction`, …).
+fn drag_with(bed: &Silo, depth: f64, start: f64, dir: f64, keys: &[(&str, &str)]) -> DragResult {
     let mut p = DragParams::default();
     p.bed = bed.params.clone();
     p.set_all([("intruder_diameter", "4e-3"), ("drag_distance", "0.012"), ("sample_every", "5")]).unwrap();
+    p.set_all(keys.iter().copied()).unwrap();
     (p.depth, p.start, p.speed) = (depth, start, 0.05 * dir);
     let mut d = Drag::from_bed(p, bed.clone()).unwrap();
     d.run(5000, &mut |_| {}).unwrap();
     d.result().unwrap()
+}
+
+/// The grains pass the drag on to the container: over the window, the walls' mean force along
+/// the motion (end walls, side walls' friction, floor's friction) equals the drag within its
+/// standard error, since what is left is the bed's mean rate of change of momentum. Returns
+/// the budget's line for the log.
+fn budget_closes(r: &DragResult) -> String {
+    let (m, b) = (&r.measurement, r.measurement.budget.expect("a grainlab drag records the walls' forces"));
+    let total = b.ends + b.sides + b.floor;
+    assert!(
+        (total - m.drag).abs() < m.drag_stderr,
+        "the walls take {total:.4e} N along the motion (ends {:.3e}, sides {:.3e}, floor {:.3e}), the drag is {:.4e} ± {:.1e} N",
+        b.ends,
+        b.sides,
+        b.floor,
+        m.drag,
+        m.drag_stderr
+    );
+    format!(
+        "to the end walls {:.3e} N, side walls {:.3e}, floor {:.3e} (sum − F = {:.1e}); floor's share of the load {:.3}",
+        b.ends,
+        b.sides,
+        b.floor,
+        total - m.drag,
+        b.floor_share
+    )
 }
 
 /// Forward from x = 9 mm and backward from the mirror image x = 21 mm through one bed: the drags
@@ -35,6 +73,7 @@ fn dragging_backwards_gives_the_opposite_force() {
     let back = drag(&b, 6e-3, 21e-3, -1.0);
     let (f, g) = (fwd.measurement, back.measurement);
     eprintln!("forward {:.4e} ± {:.1e} N, backward {:.4e} ± {:.1e} N", f.drag, f.drag_stderr, g.drag, g.drag_stderr);
+    eprintln!("forward: {}\nbackward: {}", budget_closes(&fwd), budget_closes(&back));
     assert!(f.drag > 0.0 && g.drag > 0.0, "the drag resists the motion both ways");
     let tol = 3.0 * (f.drag_stderr.powi(2) + g.drag_stderr.powi(2)).sqrt();
     assert!((f.drag - g.drag).abs() < tol, "forward {:.4e}, backward {:.4e}: differ by more than {tol:.2e} N", f.drag, g.drag);
@@ -45,21 +84,25 @@ fn dragging_backwards_gives_the_opposite_force() {
 }
 
 /// The drag grows with the intruder's depth, beyond the run's error, as the bed's σ_yy does.
-/// It does not saturate where σ_yy does: at h/D = 1.5–4.5 the rod lifts a wedge of grains up to
-/// the free surface (the shallow failure of a buried anchor), whose weight grows faster than the
-/// screened σ_yy. So the check also asserts that F/σ_yy(h) grows from 6 to 18 mm (Janssen's
-/// σ_yy alone would keep it constant); the run's own numbers are printed.
+/// It does not saturate where σ_yy does: from 6 to 18 mm (h/D = 1.5–4.5) F/σ_yy(h) grows too,
+/// which Janssen's screened σ_yy alone would keep constant, so the check asserts that; the
+/// run's own numbers and where its drag goes (in this 30 mm box, nearly all to the far end
+/// wall) are printed. The free surface is not the cause: under a piston lid the drag still
+/// grows through a saturated σ_yy (README, "The drag on a rigid intruder").
 #[test]
 fn drag_grows_with_depth() {
     let b = bed(1800);
     let profile = b.profile().unwrap();
     let fit = grainlab::analysis::janssen::analyse(&profile).fit.unwrap();
+    let rest = b.force_balance();
+    eprintln!("the bed at rest: the floor carries {:.3} of the load", rest.floor / (rest.floor + rest.wall_friction));
     let runs: Vec<DragResult> = [6e-3, 12e-3, 18e-3].iter().map(|&depth| drag(&b, depth, 9e-3, 1.0)).collect();
     for (r, depth) in runs.iter().zip([6, 12, 18]) {
         eprintln!(
             "depth {depth} mm: F {:.4e} ± {:.1e} N, σ_yy(h) {:.1} Pa, F/(σ_yy(h) D W) {:.2}, I {:.2e} (bed: σ0 {:.1} Pa, y0 {:.2e} m)",
             r.measurement.drag, r.measurement.drag_stderr, r.sigma_yy_at_depth, r.f_star_local, r.inertial_number, fit.sigma0, fit.y0
         );
+        eprintln!("  {}", budget_closes(r));
     }
     let combined = |a: &DragResult, b: &DragResult| 3.0 * a.measurement.drag_stderr.hypot(b.measurement.drag_stderr);
     for w in runs.windows(2) {
@@ -79,5 +122,47 @@ fn drag_grows_with_depth() {
         "F/(σ_yy(h) D W) grows with depth at h/D ≤ 4.5: {:.2} → {:.2}",
         shallow.f_star_local,
         deep.f_star_local
+    );
+}
+
+/// The control of `drag_grows_with_depth`: with frictionless walls (μ_w = 0, the rod's μ_i = 0.5)
+/// nothing screens the bed's weight, so σ_yy grows as ρ φ g h, and the walls can take the drag
+/// only by their normal forces. There the drag follows the local vertical stress: F/(σ_yy(h) D W)
+/// is the same at 12 and 18 mm (h/D = 3 and 4.5) within three combined standard errors, the drag
+/// linear in the pressure around the rod (Seguin, Bertho, Gondret & Crassous, PRL 107, 048001,
+/// 2011). A 3,600-grain bed in a 60 × 10 mm box.
+#[test]
+fn with_frictionless_walls_the_drag_follows_the_local_stress() {
+    let b = bed_with(&[("count", "3600"), ("length", "0.06"), ("wall_friction", "0")]);
+    let runs: Vec<DragResult> = [12e-3, 18e-3].iter().map(|&h| drag_with(&b, h, 9e-3, 1.0, &[("intruder_friction", "0.5")])).collect();
+    let err = |r: &DragResult| r.f_star_local * r.measurement.drag_stderr / r.measurement.drag;
+    for (r, depth) in runs.iter().zip([12, 18]) {
+        eprintln!(
+            "depth {depth} mm: F {:.4e} ± {:.1e} N, σ_yy(h) {:.1} Pa, F/(σ_yy(h) D W) {:.2} ± {:.2}",
+            r.measurement.drag,
+            r.measurement.drag_stderr,
+            r.sigma_yy_at_depth,
+            r.f_star_local,
+            err(r)
+        );
+        eprintln!("  {}", budget_closes(r));
+    }
+    let (a, c) = (&runs[0], &runs[1]);
+    assert!(
+        c.sigma_yy_at_depth > 1.3 * a.sigma_yy_at_depth,
+        "unscreened, σ_yy grows with depth: {:.1} → {:.1} Pa",
+        a.sigma_yy_at_depth,
+        c.sigma_yy_at_depth
+    );
+    assert!(
+        c.measurement.drag > a.measurement.drag + 3.0 * a.measurement.drag_stderr.hypot(c.measurement.drag_stderr),
+        "and so does the drag"
+    );
+    let tol = 3.0 * err(a).hypot(err(c));
+    assert!(
+        (c.f_star_local - a.f_star_local).abs() < tol,
+        "F/(σ_yy(h) D W) {:.2} at 12 mm and {:.2} at 18 mm differ by more than {tol:.2}",
+        a.f_star_local,
+        c.f_star_local
     );
 }

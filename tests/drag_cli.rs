@@ -51,7 +51,10 @@ fn run_drag_writes_a_drag_consistent_with_its_force_record() {
     let s = summary(&out);
     let csv = std::fs::read_to_string(out.join("force.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("time,x,travel,Fx,Fy,Fz,torque_z"));
+    assert_eq!(
+        lines.next(),
+        Some("time,x,travel,Fx,Fy,Fz,torque_z,end_walls_Fx,end_walls_Fy,side_walls_Fx,side_walls_Fy,floor_Fx,floor_Fy")
+    );
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     let window: Vec<&Vec<f64>> = rows.iter().filter(|r| r[2] >= 3e-3).collect();
     let mean = window.iter().map(|r| -r[3]).sum::<f64>() / window.len() as f64;
@@ -60,6 +63,17 @@ fn run_drag_writes_a_drag_consistent_with_its_force_record() {
     assert_eq!(s["window"]["samples"].as_u64().unwrap() as usize, window.len());
     assert!((mean - drag).abs() <= 1e-12 * drag.abs(), "{mean} vs {drag}");
     assert!(drag > 3.0 * s["drag_force_stderr"].as_f64().unwrap(), "the drag resists the motion, beyond its error");
+    // The budget is the mean of the walls' columns over the same rows, along the motion.
+    let dir = (rows.last().unwrap()[1] - rows[0][1]).signum();
+    let col_mean = |c: usize| window.iter().map(|r| r[c]).sum::<f64>() / window.len() as f64;
+    let b = &s["drag_budget"];
+    for (key, c) in [("end_walls", 7), ("side_walls", 9), ("floor", 11)] {
+        let (got, want) = (b[key].as_f64().unwrap(), dir * col_mean(c));
+        assert!((got - want).abs() <= 1e-12 * drag, "drag_budget.{key} {got} vs force.csv's {want}");
+    }
+    let (fe, fs, ff) = (col_mean(8), col_mean(10), col_mean(12));
+    let share = b["floor_load_share"].as_f64().unwrap();
+    assert!((share - ff / (fe + fs + ff)).abs() < 1e-12, "floor_load_share {share}");
     let area = 3e-3 * 0.01;
     for (f_star, sigma) in [("F_star", "sigma0_fit"), ("F_star_formula", "sigma0_theory"), ("F_star_local", "sigma_yy_at_depth")] {
         let (f, sig) = (s[f_star].as_f64().unwrap(), s[sigma].as_f64().unwrap());

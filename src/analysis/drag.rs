@@ -20,6 +20,40 @@ pub struct ForceSample {
     pub force: Vec3,
     /// Torque about its axis, z (N·m).
     pub torque: Real,
+    /// The forces of the grains on the container at the same step, where known (a LAMMPS
+    /// import has only the intruder's).
+    pub walls: Option<WallForces>,
+}
+
+/// The forces of the grains on the container's walls at one step (N), grouped as the drag meets
+/// them: the end walls across its path, the side walls along it, the floor.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallForces {
+    /// On the end walls x = 0 and x = L together.
+    pub ends: Vec3,
+    /// On the side walls z = 0 and z = W together (their friction along x and y).
+    pub sides: Vec3,
+    /// On the floor.
+    pub floor: Vec3,
+}
+
+/// Where the drag goes, over the steady window: the grains' momentum balance along the drag. The
+/// intruder pushes the grains with F along its motion; at steady state they pass it on to the
+/// container, so `ends + sides + floor` ≈ F (the bed's own momentum changes average out). The
+/// side walls can carry it only by friction, the same friction that holds the bed's weight up in
+/// Janssen's screening, so the floor's share of the vertical load tells how much of that
+/// screening the drag took away.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DragBudget {
+    /// Mean force of the grains on the end walls along the motion (N).
+    pub ends: Real,
+    /// On the side walls, by friction (N).
+    pub sides: Real,
+    /// On the floor, by friction (N).
+    pub floor: Real,
+    /// The floor's share of the vertical load on the container over the window:
+    /// floor / (floor + side walls + end walls), their downward forces.
+    pub floor_share: Real,
 }
 
 /// The drag over the steady window of a run.
@@ -41,6 +75,8 @@ pub struct DragMeasurement {
     pub blocks: usize,
     /// The window's travel, from and to (m).
     pub window: (Real, Real),
+    /// Where the drag goes, when every sample in the window has the walls' forces.
+    pub budget: Option<DragBudget>,
 }
 
 /// Blocks of the error estimate: the signal is stick–slip and correlated, so the samples are
@@ -79,6 +115,17 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
     let (drag, drag_stderr) = block_mean(&drag);
     let (lift, lift_stderr) = block_mean(&lift);
     let torque = window.iter().map(|s| s.torque).sum::<Real>() / window.len() as Real;
+    let budget = window.iter().all(|s| s.walls.is_some()).then(|| {
+        let n = window.len() as Real;
+        let mean = |f: fn(&WallForces) -> Real| window.iter().filter_map(|s| s.walls.as_ref()).map(f).sum::<Real>() / n;
+        let (ends, sides, floor) = (mean(|w| w.ends.y), mean(|w| w.sides.y), mean(|w| w.floor.y));
+        DragBudget {
+            ends: dir * mean(|w| w.ends.x),
+            sides: dir * mean(|w| w.sides.x),
+            floor: dir * mean(|w| w.floor.x),
+            floor_share: floor / (floor + sides + ends),
+        }
+    });
     Ok(DragMeasurement {
         drag,
         drag_stderr,
@@ -88,6 +135,7 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
         samples: window.len(),
         blocks: BLOCKS,
         window: (diameter, distance),
+        budget,
     })
 }
 
@@ -329,6 +377,45 @@ mod tests {
 
     use super::*;
     use crate::rng::Rng;
+
+    /// A drag towards −x: the budget gives each wall group's mean force along the motion and the
+    /// floor's share of the vertical load, over the window only; one sample without the walls'
+    /// forces (as a LAMMPS import's) leaves no budget.
+    #[test]
+    fn the_budget_is_the_walls_mean_force_along_the_motion() {
+        let walls = |k: Real| WallForces {
+            ends: Vec3::new(-0.5 - k, -1.0, 0.0),
+            sides: Vec3::new(-0.25 + k, -2.0 - k, 0.3),
+            floor: Vec3::new(-0.25, -1.0 + k, 0.0),
+        };
+        // 40 samples from x = 0.05 to 0.01 (start 0.05, D = 0.01): the first 10 are before one
+        // diameter of travel and carry a different load, which must not count.
+        let mut samples: Vec<ForceSample> = (0..40)
+            .map(|i| {
+                let k = if i < 10 {
+                    7.0
+                } else if i % 2 == 0 {
+                    0.125
+                } else {
+                    -0.125
+                };
+                ForceSample {
+                    time: i as Real,
+                    x: 0.05 - 0.001 * i as Real,
+                    force: Vec3::new(1.0, 0.0, 0.0),
+                    torque: 0.0,
+                    walls: Some(walls(k)),
+                }
+            })
+            .collect();
+        let m = measure(&samples, 0.05, 0.01, 0.04).unwrap();
+        assert_eq!(m.drag, 1.0);
+        let b = m.budget.unwrap();
+        assert_eq!((b.ends, b.sides, b.floor), (0.5, 0.25, 0.25), "along the motion (−x)");
+        assert_eq!(b.floor_share, 0.25, "1 of the 1 + 2 + 1 N the container carries");
+        samples[20].walls = None;
+        assert_eq!(measure(&samples, 0.05, 0.01, 0.04).unwrap().budget, None);
+    }
 
     /// Synthetic F* from known A…E on a 5 × 5 grid, with 2 % Gaussian noise: the fit recovers
     /// each parameter within three of its standard errors, and the Gaussian term is supported.

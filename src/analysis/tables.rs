@@ -60,13 +60,17 @@ pub fn field_csv(field: &StressField, surface: Real) -> String {
     csv
 }
 
-/// The force on the intruder against time and travel (from `start`, m), every figure to its last
-/// bit (the shortest text that reads back the same f64).
+/// The force on the intruder against time and travel (from `start`, m), and the grains' forces on
+/// the end walls, the side walls and the floor along x and y (empty where a sample has none),
+/// every figure to its last bit (the shortest text that reads back the same f64).
 pub fn force_csv(samples: &[ForceSample], start: Real) -> String {
-    let mut csv = String::from("time,x,travel,Fx,Fy,Fz,torque_z\n");
+    let mut csv = String::from("time,x,travel,Fx,Fy,Fz,torque_z,end_walls_Fx,end_walls_Fy,side_walls_Fx,side_walls_Fy,floor_Fx,floor_Fy\n");
     for s in samples {
+        let walls = s.walls.map_or(",,,,,".into(), |w| {
+            format!("{:e},{:e},{:e},{:e},{:e},{:e}", w.ends.x, w.ends.y, w.sides.x, w.sides.y, w.floor.x, w.floor.y)
+        });
         csv.push_str(&format!(
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{walls}\n",
             s.time,
             s.x,
             (s.x - start).abs(),

@@ -125,6 +125,15 @@ pub fn summary(p: &DragParams, r: &DragResult, drag: &Drag, wall_seconds: Real) 
         "lift_force": m.lift,
         "lift_force_stderr": m.lift_stderr,
         "torque": m.torque,
+        "drag_budget": m.budget.map_or(serde_json::Value::Null, |b| {
+            json!({
+                "end_walls": b.ends,
+                "side_walls": b.sides,
+                "floor": b.floor,
+                "floor_load_share": b.floor_share,
+                "floor_load_share_at_rest": drag.floor_load_share_at_rest(),
+            })
+        }),
         "window": { "from_travel": m.window.0, "to_travel": m.window.1, "samples": m.samples, "blocks": m.blocks },
         "F_star": opt(r.f_star),
         "F_star_err": opt(r.f_star.map(|f| f * m.drag_stderr / m.drag)),
@@ -157,9 +166,24 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
     root.fill(&WHITE).map_err(err)?;
     let dir = p.speed.signum();
     let pts: Vec<(Real, Real, Real)> = drag.samples.iter().map(|s| ((s.x - p.start).abs() * 1e3, -s.force.x * dir, s.force.y)).collect();
+    // Where the drag goes, as means over 30 blocks of samples (travel, side walls, end walls,
+    // along the motion): the raw walls' forces are as noisy as the drag's.
+    let walls: Option<Vec<_>> = drag.samples.iter().map(|s| s.walls.map(|w| (s, w))).collect();
+    let budget: Vec<(Real, Real, Real)> = walls.map_or(Vec::new(), |w| {
+        w.chunks(w.len().div_ceil(30).max(1))
+            .map(|c| {
+                let n = c.len() as Real;
+                let (t, side, end) =
+                    c.iter().fold((0.0, 0.0, 0.0), |(t, si, e), (s, w)| (t + (s.x - p.start).abs(), si + w.sides.x, e + w.ends.x));
+                (1e3 * t / n, dir * side / n, dir * end / n)
+            })
+            .collect()
+    });
     // From the lowest value (or 0) to the highest: the drag and mostly the lift are positive.
-    let f_max = pts.iter().map(|q| q.1.max(q.2)).fold(1e-12, Real::max) * 1.1;
-    let f_min = pts.iter().map(|q| q.1.min(q.2)).fold(0.0, Real::min) * 1.1;
+    // Below the lowest, room for the legend, so that it hides no curve.
+    let values = pts.iter().flat_map(|q| [q.1, q.2]).chain(budget.iter().flat_map(|q| [q.1, q.2]));
+    let (lo, hi) = values.fold((0.0, 1e-12), |(lo, hi): (Real, Real), v| (lo.min(v), hi.max(v)));
+    let (f_min, f_max) = (lo - 0.35 * (hi - lo), hi + 0.05 * (hi - lo));
     let travel_max = p.distance * 1e3;
     let m = &r.measurement;
     let (a, b) = (m.window.0 * 1e3, m.window.1 * 1e3);
@@ -179,7 +203,7 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
     chart
         .configure_mesh()
         .x_desc("travel of the intruder (mm)")
-        .y_desc("force of the grains on it (N)")
+        .y_desc("force of the grains on the intruder, or on the walls (N)")
         .x_label_formatter(&super::plot::tick)
         .y_label_formatter(&super::plot::tick)
         .label_style(("sans-serif", 15))
@@ -196,6 +220,19 @@ fn force_png(path: &Path, p: &DragParams, drag: &Drag, r: &DragResult) -> Result
         .map_err(err)?
         .label("lift (up)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+    let sides: Vec<(Real, Real)> = budget.iter().map(|q| (q.0, q.1)).collect();
+    let ends: Vec<(Real, Real)> = budget.iter().map(|q| (q.0, q.2)).collect();
+    for (curve, colour, name) in
+        [(sides, RGBColor(0, 150, 60), "to the side walls (block means)"), (ends, RGBColor(200, 120, 0), "to the end walls (block means)")]
+    {
+        if !curve.is_empty() {
+            chart
+                .draw_series(LineSeries::new(curve, colour.stroke_width(3)))
+                .map_err(err)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+        }
+    }
     for (v, style) in
         [(m.drag, BLACK.stroke_width(2)), (m.drag + m.drag_stderr, BLACK.stroke_width(1)), (m.drag - m.drag_stderr, BLACK.stroke_width(1))]
     {

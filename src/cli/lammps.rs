@@ -349,6 +349,7 @@ pub fn read_rod_force(text: &str, name: &str, start_time: Real, start_x: Real) -
                 x: start_x + dx,
                 force: crate::math::Vec3::new(fx, fy, fz),
                 torque: tz,
+                walls: None,
             });
         }
     }

@@ -16,7 +16,7 @@ mod persist;
 pub use params::{DragParams, IntruderShape};
 
 use super::silo::Silo;
-use crate::analysis::drag::{DragMeasurement, ForceSample, measure};
+use crate::analysis::drag::{DragMeasurement, ForceSample, WallForces, measure};
 use crate::analysis::janssen::{self, Analysis, Janssen};
 use crate::analysis::profile::Profile;
 use crate::error::{Error, Result, check};
@@ -183,7 +183,16 @@ impl Drag {
                     done += n;
                     if w.steps() % every == 0 {
                         let b = &w.bodies()[0];
-                        self.samples.push(ForceSample { time: w.time(), x: b.position.x, force: b.force, torque: b.torque.z });
+                        let (walls, bw) = (w.walls(), self.bed.box_walls());
+                        let pair = |[i, j]: [usize; 2]| walls[i].force + walls[j].force;
+                        let on_walls = WallForces { ends: pair(bw.x), sides: pair(bw.z), floor: walls[bw.floor].force };
+                        self.samples.push(ForceSample {
+                            time: w.time(),
+                            x: b.position.x,
+                            force: b.force,
+                            torque: b.torque.z,
+                            walls: Some(on_walls),
+                        });
                         if self.travel() >= self.params.distance {
                             self.phase = DragPhase::Done;
                         }
@@ -288,6 +297,14 @@ impl Drag {
     /// enough samples.
     pub fn measurement_so_far(&self) -> Option<DragMeasurement> {
         measure(&self.samples, self.params.start, self.params.diameter, self.travel().max(self.params.diameter)).ok()
+    }
+
+    /// The floor's share of the container's vertical load in the bed at rest (its profile's force
+    /// balance): beside a measurement's [`crate::analysis::drag::DragBudget::floor_share`], it
+    /// tells how much of the wall friction that held the weight up the drag took.
+    pub fn floor_load_share_at_rest(&self) -> Real {
+        let b = self.bed.force_balance();
+        b.floor / (b.floor + b.wall_friction)
     }
 
     /// F* = F/(σ0 A) of a measurement, with σ0 of the bed's fitted profile (when it determines it).

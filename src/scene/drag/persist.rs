@@ -5,7 +5,7 @@
 //! same bits). Loaded, the run goes on as if it had never stopped.
 
 use super::{Drag, DragParams, DragPhase, IntruderShape};
-use crate::analysis::drag::ForceSample;
+use crate::analysis::drag::{ForceSample, WallForces};
 use crate::error::{Error, Result};
 use crate::persist::{Writer, decode_file, encode_file, persist_enum, persist_fields};
 use crate::scene::silo::Silo;
@@ -14,7 +14,8 @@ use crate::scene::silo::Silo;
 pub const STATE_KIND: &str = "drag";
 
 persist_fields!(DragParams { bed, shape, diameter, depth, start, speed, friction, distance, sample_every });
-persist_fields!(ForceSample { time, x, force, torque });
+persist_fields!(ForceSample { time, x, force, torque, walls });
+persist_fields!(WallForces { ends, sides, floor });
 
 persist_enum!(IntruderShape, "intruder_shape", [Cylinder, Sphere]);
 persist_enum!(DragPhase, "phase", [Bed, Settling, Dragging, Done]);
