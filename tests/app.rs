@@ -140,6 +140,9 @@ fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
     assert!(w.walls().iter().all(|wall| wall.friction == 0.3), "μ_w on the walls");
     assert!(h.state().error().is_none(), "{:?}", h.state().error());
     h.get_by_label("running mean from 1 D of travel");
+    // Where the drag goes, and the floor's share of the load beside the bed's at rest.
+    h.get_by_label_contains("the drag goes to: side walls");
+    h.get_by_label_contains("of the load (");
 }
 
 /// A link opens the app with its values: the panel's sliders show them and the world runs with

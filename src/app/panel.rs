@@ -260,6 +260,20 @@ impl GrainApp {
             if let Some(f) = d.f_star_of(&m) {
                 ui.label(format!("F* = F/(σ0 D W) = {f:.2}"));
             }
+            if let Some(b) = m.budget {
+                let pct = |x: f64| 100.0 * x / m.drag;
+                ui.label(format!(
+                    "the drag goes to: side walls {:.0} %, end walls {:.0} %, floor {:.0} %",
+                    pct(b.sides),
+                    pct(b.ends),
+                    pct(b.floor)
+                ));
+                ui.label(format!(
+                    "the floor carries {:.0} % of the load ({:.0} % at rest)",
+                    100.0 * b.floor_share,
+                    100.0 * d.floor_load_share_at_rest()
+                ));
+            }
         } else if d.phase() == DragPhase::Dragging {
             ui.label("drag F: after the first diameter of travel");
         }
