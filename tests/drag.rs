@@ -1,7 +1,8 @@
 //! The drag scene at small size: dragging backwards gives the opposite force, the drag grows
-//! with depth, and with frictionless walls it follows the local vertical stress. The drags of
-//! one check share a bed (poured once).
+//! with depth and deep in the bed saturates as σ_yy does, and with frictionless walls it follows
+//! the local vertical stress. The drags of one check share a bed (poured once).
 
+use grainlab::analysis::janssen;
 use grainlab::scene::SceneParams;
 use grainlab::scene::drag::{Drag, DragParams, DragResult};
 use grainlab::scene::silo::Silo;
@@ -83,12 +84,13 @@ fn dragging_backwards_gives_the_opposite_force() {
     }
 }
 
-/// The drag grows with the intruder's depth, beyond the run's error, as the bed's σ_yy does.
-/// It does not saturate where σ_yy does: from 6 to 18 mm (h/D = 1.5–4.5) F/σ_yy(h) grows too,
-/// which Janssen's screened σ_yy alone would keep constant, so the check asserts that; the
-/// run's own numbers and where its drag goes (in this 30 mm box, nearly all to the far end
-/// wall) are printed. The free surface is not the cause: under a piston lid the drag still
-/// grows through a saturated σ_yy (README, "The drag on a rigid intruder").
+/// Near the surface the drag grows with the intruder's depth faster than the bed's σ_yy: from 6
+/// to 18 mm (h/D = 1.5–4.5) F grows beyond the run's error and so does F/σ_yy(h), which a drag
+/// set by the local stress would keep constant; the check asserts both. At this depth the rod's
+/// failure zone reaches the top of the bed, as over a shallow anchor: even under a piston lid the
+/// drag grows through a saturated σ_yy (README, "The drag on a rigid intruder"). Deeper, it
+/// saturates (`deep_in_the_bed_the_drag_saturates`). The run's own numbers and where its drag
+/// goes (in this 30 mm box, nearly all to the far end wall) are printed.
 #[test]
 fn drag_grows_with_depth() {
     let b = bed(1800);
@@ -122,6 +124,58 @@ fn drag_grows_with_depth() {
         "F/(σ_yy(h) D W) grows with depth at h/D ≤ 4.5: {:.2} → {:.2}",
         shallow.f_star_local,
         deep.f_star_local
+    );
+}
+
+/// Deep in the bed the drag saturates, as the screened σ_yy does. A 6,000-grain bed 150 mm deep in
+/// a 30 × 10 mm box (y0 ≈ 10 mm); the 4 mm rod at 10, 40 and 70 mm (h/D = 2.5, 10 and 17.5; h/y0
+/// ≈ 1, 4 and 7). The bed's fitted profile has saturated at 40 mm: it is more than 3 y0 deep,
+/// where σ_yy is within 5 % of σ0.
+/// The drag grows from 10 to 40 mm beyond three combined errors, and from 40 to 70 mm it changes
+/// by less than three combined errors, where weight unscreened (σ_yy ∝ h) would have raised it as
+/// much again as from 10 to 40 mm: the check rejects that growth by three combined errors too.
+/// The drag saturates deeper than σ_yy does: at h/D ≲ 5 its failure reaches the surface
+/// (`drag_grows_with_depth`), as over a shallow anchor. The three drags run at once.
+#[test]
+fn deep_in_the_bed_the_drag_saturates() {
+    let b = bed(6000);
+    let fit = grainlab::analysis::janssen::analyse(&b.profile().unwrap()).fit.unwrap();
+    let depths = [10e-3, 40e-3, 70e-3];
+    let runs: Vec<DragResult> = std::thread::scope(|s| {
+        let b = &b;
+        let handles: Vec<_> = depths.iter().map(|&h| s.spawn(move || drag(b, h, 9e-3, 1.0))).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let rest = b.force_balance();
+    eprintln!(
+        "the bed: σ0 {:.1} Pa, y0 {:.2e} m; at rest the floor carries {:.3} of the load",
+        fit.sigma0,
+        fit.y0,
+        rest.floor / (rest.floor + rest.wall_friction)
+    );
+    for (r, h) in runs.iter().zip(depths) {
+        eprintln!(
+            "depth {:.0} mm: F {:.4e} ± {:.1e} N, fitted σ_yy(h) {:.1} Pa, measured {:.1} Pa",
+            h * 1e3,
+            r.measurement.drag,
+            r.measurement.drag_stderr,
+            janssen::curve(fit.sigma0, fit.y0, 0.0, h),
+            r.sigma_yy_at_depth
+        );
+        eprintln!("  {}", budget_closes(r));
+    }
+    assert!(depths[1] > 3.0 * fit.y0, "the bed's σ_yy has saturated at 40 mm (y0 = {:.2e} m)", fit.y0);
+    let (f, e): (Vec<f64>, Vec<f64>) = runs.iter().map(|r| (r.measurement.drag, r.measurement.drag_stderr)).unzip();
+    let (rise_shallow, rise_deep) = (f[1] - f[0], f[2] - f[1]);
+    let (err_shallow, err_deep) = (3.0 * e[0].hypot(e[1]), 3.0 * e[1].hypot(e[2]));
+    assert!(rise_shallow > err_shallow, "F grows from 10 to 40 mm: {:.4e} → {:.4e} N", f[0], f[1]);
+    assert!(rise_deep.abs() < err_deep, "F saturates: {:.4e} N at 40 mm, {:.4e} at 70 mm (tolerance {err_deep:.1e})", f[1], f[2]);
+    // σ_yy ∝ h would give the same rise over the next 30 mm; 2 F(40) − F(10) − F(70) has the
+    // standard error √(e10² + 4 e40² + e70²).
+    let unscreened = rise_shallow;
+    assert!(
+        unscreened - rise_deep > 3.0 * (e[0].powi(2) + 4.0 * e[1].powi(2) + e[2].powi(2)).sqrt(),
+        "F's rise from 40 to 70 mm, {rise_deep:.3e} N, is told apart from an unscreened one, {unscreened:.3e} N"
     );
 }
 
