@@ -51,6 +51,25 @@ fn scene_file_errors_give_line_and_column() {
     assert!(err.contains("duplicate key"), "{err}");
 }
 
+/// Every scene file the repository ships (`scenes/*.toml`) names a scene and keys that exist and
+/// values in range: each starts and stops after its first step.
+#[test]
+fn shipped_scene_files_start() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let files: Vec<_> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+    assert!(!files.is_empty(), "no scene files in {}", dir.display());
+    for file in files {
+        let out = scratch("scene-file");
+        let state = out.join("s.state");
+        let args =
+            ["run", file.to_str().unwrap(), "--save-state", state.to_str().unwrap(), "--stop-after", "1", "--out", out.to_str().unwrap()];
+        let (code, stdout, err) = grainlab(&args);
+        assert_eq!(code, 0, "{}: {err}", file.display());
+        assert!(stdout.contains("\"stopped_at_step\":1"), "{}: {stdout}", file.display());
+    }
+}
+
 /// A SIMD path forced by the environment that does not exist is refused with the variable's name
 /// and the valid names.
 #[test]
