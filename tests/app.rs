@@ -142,6 +142,8 @@ fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
     h.get_by_label("running mean from 1 D of travel");
     // Where the drag goes, and the floor's share of the load beside the bed's at rest.
     h.get_by_label_contains("the drag goes to: side walls");
+    // The rod's depth in its diameters and in y0 (the demo's 12 mm rod of 6 mm: 2.0 D).
+    h.get_by_label_contains("rod at h = 2.0 D = ");
     h.get_by_label_contains("of the load (");
 }
 

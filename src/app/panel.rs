@@ -254,6 +254,11 @@ impl GrainApp {
                 Ok(f) => ui.label(format!("bed: σ0 = {:.0} Pa, y0 = {:.1} mm, K = {:.2}", f.sigma0, f.y0 * 1e3, a.k)),
                 Err(why) => ui.label(format!("bed: no Janssen fit ({why})")),
             };
+            // How deep the rod is, in its diameters and in y0: the drag follows the saturated bed
+            // only from about 10 D down (README, "The drag on a rigid intruder": Depth).
+            let p = &d.params;
+            let y0 = a.fit.as_ref().map_or(String::new(), |f| format!(" = {:.1} y0", p.depth / f.y0));
+            ui.label(format!("rod at h = {:.1} D{y0}; the drag saturates with depth from h ≈ 10 D", p.depth / p.diameter));
         }
         if let Some(m) = d.measurement_so_far() {
             ui.label(format!("drag F = {:.3e} ± {:.1e} N (lift {:.2e} N)", m.drag, m.drag_stderr, m.lift));
