@@ -127,15 +127,15 @@ fn drag_grows_with_depth() {
     );
 }
 
-/// Deep in the bed the drag saturates, as the screened σ_yy does. A 6,000-grain bed 150 mm deep in
-/// a 30 × 10 mm box (y0 ≈ 10 mm); the 4 mm rod at 10, 40 and 70 mm (h/D = 2.5, 10 and 17.5; h/y0
-/// ≈ 1, 4 and 7). The bed's fitted profile has saturated at 40 mm: it is more than 3 y0 deep,
-/// where σ_yy is within 5 % of σ0.
-/// The drag grows from 10 to 40 mm beyond three combined errors, and from 40 to 70 mm it changes
-/// by less than three combined errors, where weight unscreened (σ_yy ∝ h) would have raised it as
-/// much again as from 10 to 40 mm: the check rejects that growth by three combined errors too.
-/// The drag saturates deeper than σ_yy does: at h/D ≲ 5 its failure reaches the surface
-/// (`drag_grows_with_depth`), as over a shallow anchor. The three drags run at once.
+/// Deep in the bed the drag saturates, as the screened σ_yy does. A 6,000-grain bed 150 mm deep
+/// in a 30 × 10 mm box (y0 ≈ 11 mm); the 4 mm rod at 10, 40 and 70 mm (h/D = 2.5, 10 and 17.5).
+/// The bed's fitted profile has saturated at 40 mm: it is more than 3 y0 deep, where σ_yy is
+/// within 5 % of σ0. The drag grows from 10 to 40 mm beyond three combined errors, and from 40 to
+/// 70 mm it changes by less than three combined errors. Unscreened weight (σ_yy ∝ h) would have
+/// raised it as much again as from 10 to 40 mm: the check rejects that growth by three combined
+/// errors too. The drag saturates deeper than σ_yy does: at h/D ≲ 5 it grows faster than σ_yy
+/// (`drag_grows_with_depth`), as over a shallow anchor whose failure zone reaches the top. The
+/// three drags run at once.
 #[test]
 fn deep_in_the_bed_the_drag_saturates() {
     let b = bed(6000);
