@@ -128,19 +128,19 @@ fn drag_grows_with_depth() {
 }
 
 /// Deep in the bed the drag saturates, as the screened σ_yy does. A 6,000-grain bed 150 mm deep
-/// in a 30 × 10 mm box (y0 ≈ 11 mm); the 4 mm rod at 10, 40 and 70 mm (h/D = 2.5, 10 and 17.5).
+/// in a 30 × 10 mm box (y0 ≈ 11 mm); the 4 mm rod at 10, 40, 70 and 100 mm (h/D = 2.5 to 25).
 /// The bed's fitted profile has saturated at 40 mm: it is more than 3 y0 deep, where σ_yy is
-/// within 5 % of σ0. The drag grows from 10 to 40 mm beyond three combined errors, and from 40 to
-/// 70 mm it changes by less than three combined errors. Unscreened weight (σ_yy ∝ h) would have
-/// raised it as much again as from 10 to 40 mm: the check rejects that growth by three combined
-/// errors too. The drag saturates deeper than σ_yy does: at h/D ≲ 5 it grows faster than σ_yy
-/// (`drag_grows_with_depth`), as over a shallow anchor whose failure zone reaches the top. The
-/// three drags run at once.
+/// within 5 % of σ0. The drag grows from 10 to 40 mm beyond three combined errors; from 40 mm to
+/// 70 and to 100 mm it changes by less than three combined errors. Unscreened weight (σ_yy ∝ h)
+/// would have raised it from 40 to 100 mm twice as much as from 10 to 40 mm: the check rejects
+/// that growth by three combined errors too. The drag saturates deeper than σ_yy does: at
+/// h/D ≲ 5 it grows faster than σ_yy (`drag_grows_with_depth`), as over a shallow anchor whose
+/// failure zone reaches the top. The drags run at once.
 #[test]
 fn deep_in_the_bed_the_drag_saturates() {
     let b = bed(6000);
     let fit = grainlab::analysis::janssen::analyse(&b.profile().unwrap()).fit.unwrap();
-    let depths = [10e-3, 40e-3, 70e-3];
+    let depths = [10e-3, 40e-3, 70e-3, 100e-3];
     let runs: Vec<DragResult> = std::thread::scope(|s| {
         let b = &b;
         let handles: Vec<_> = depths.iter().map(|&h| s.spawn(move || drag(b, h, 9e-3, 1.0))).collect();
@@ -166,16 +166,24 @@ fn deep_in_the_bed_the_drag_saturates() {
     }
     assert!(depths[1] > 3.0 * fit.y0, "the bed's σ_yy has saturated at 40 mm (y0 = {:.2e} m)", fit.y0);
     let (f, e): (Vec<f64>, Vec<f64>) = runs.iter().map(|r| (r.measurement.drag, r.measurement.drag_stderr)).unzip();
-    let (rise_shallow, rise_deep) = (f[1] - f[0], f[2] - f[1]);
-    let (err_shallow, err_deep) = (3.0 * e[0].hypot(e[1]), 3.0 * e[1].hypot(e[2]));
-    assert!(rise_shallow > err_shallow, "F grows from 10 to 40 mm: {:.4e} → {:.4e} N", f[0], f[1]);
-    assert!(rise_deep.abs() < err_deep, "F saturates: {:.4e} N at 40 mm, {:.4e} at 70 mm (tolerance {err_deep:.1e})", f[1], f[2]);
-    // σ_yy ∝ h would give the same rise over the next 30 mm; 2 F(40) − F(10) − F(70) has the
-    // standard error √(e10² + 4 e40² + e70²).
-    let unscreened = rise_shallow;
+    let rise_shallow = f[1] - f[0];
+    assert!(rise_shallow > 3.0 * e[0].hypot(e[1]), "F grows from 10 to 40 mm: {:.4e} → {:.4e} N", f[0], f[1]);
+    for k in [2, 3] {
+        let tol = 3.0 * e[1].hypot(e[k]);
+        assert!(
+            (f[k] - f[1]).abs() < tol,
+            "F saturates: {:.4e} N at 40 mm, {:.4e} at {:.0} mm (tolerance {tol:.1e})",
+            f[1],
+            f[k],
+            depths[k] * 1e3
+        );
+    }
+    // σ_yy ∝ h would raise F by 2 (F(40) − F(10)) from 40 to 100 mm; 3 F(40) − 2 F(10) − F(100)
+    // has the standard error √(4 e10² + 9 e40² + e100²).
+    let (unscreened, rise_deep) = (2.0 * rise_shallow, f[3] - f[1]);
     assert!(
-        unscreened - rise_deep > 3.0 * (e[0].powi(2) + 4.0 * e[1].powi(2) + e[2].powi(2)).sqrt(),
-        "F's rise from 40 to 70 mm, {rise_deep:.3e} N, is told apart from an unscreened one, {unscreened:.3e} N"
+        unscreened - rise_deep > 3.0 * (4.0 * e[0].powi(2) + 9.0 * e[1].powi(2) + e[3].powi(2)).sqrt(),
+        "F's rise from 40 to 100 mm, {rise_deep:.3e} N, is told apart from an unscreened one, {unscreened:.3e} N"
     );
 }
 
