@@ -97,7 +97,7 @@ fn drag_grows_with_depth() {
     let profile = b.profile().unwrap();
     let fit = grainlab::analysis::janssen::analyse(&profile).fit.unwrap();
     let rest = b.force_balance();
-    eprintln!("the bed at rest: the floor carries {:.3} of the load", rest.floor / (rest.floor + rest.wall_friction));
+    eprintln!("the bed at rest: the floor carries {:.3} of the load", rest.floor_share());
     let runs: Vec<DragResult> = [6e-3, 12e-3, 18e-3].iter().map(|&depth| drag(&b, depth, 9e-3, 1.0)).collect();
     for (r, depth) in runs.iter().zip([6, 12, 18]) {
         eprintln!(
@@ -147,12 +147,7 @@ fn deep_in_the_bed_the_drag_saturates() {
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     let rest = b.force_balance();
-    eprintln!(
-        "the bed: σ0 {:.1} Pa, y0 {:.2e} m; at rest the floor carries {:.3} of the load",
-        fit.sigma0,
-        fit.y0,
-        rest.floor / (rest.floor + rest.wall_friction)
-    );
+    eprintln!("the bed: σ0 {:.1} Pa, y0 {:.2e} m; at rest the floor carries {:.3} of the load", fit.sigma0, fit.y0, rest.floor_share());
     for (r, h) in runs.iter().zip(depths) {
         eprintln!(
             "depth {:.0} mm: F {:.4e} ± {:.1e} N, fitted σ_yy(h) {:.1} Pa, measured {:.1} Pa",

@@ -303,8 +303,7 @@ impl Drag {
     /// balance): beside a measurement's [`crate::analysis::drag::DragBudget::floor_share`], it
     /// tells how much of the wall friction that held the weight up the drag took.
     pub fn floor_load_share_at_rest(&self) -> Real {
-        let b = self.bed.force_balance();
-        b.floor / (b.floor + b.wall_friction)
+        self.bed.force_balance().floor_share()
     }
 
     /// F* = F/(σ0 A) of a measurement, with σ0 of the bed's fitted profile (when it determines it).

@@ -440,6 +440,12 @@ impl ForceBalance {
     pub fn residual(&self) -> Real {
         (self.floor + self.wall_friction) / (self.weight + self.lid) - 1.0
     }
+
+    /// The floor's share of the vertical load the container carries: floor / (floor + wall
+    /// friction). Janssen's screening is what keeps it below 1.
+    pub fn floor_share(&self) -> Real {
+        self.floor / (self.floor + self.wall_friction)
+    }
 }
 
 /// [`golden_hash`]`(3000)`, the same natively, with threads, on every SIMD path and in the
