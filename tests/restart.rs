@@ -24,17 +24,24 @@ fn outcome(s: &Silo) -> String {
     )
 }
 
+/// A state saved by the unbroken run: the phase it was saved in, the step count, the bytes.
+struct Saved {
+    phase: Phase,
+    step: u64,
+    bytes: Vec<u8>,
+}
+
 /// Runs `params` to the end, saving its state a few steps into every phase; returns the final
-/// outcome and the states, each with the phase it was saved in.
-fn unbroken(params: &SiloParams, name: &str) -> (String, Vec<(Phase, Vec<u8>)>) {
+/// outcome and the states.
+fn unbroken(params: &SiloParams, name: &str) -> (String, Vec<Saved>) {
     let mut s = Silo::new(params.clone()).unwrap();
-    let mut states: Vec<(Phase, Vec<u8>)> = Vec::new();
+    let mut states: Vec<Saved> = Vec::new();
     while s.phase() != Phase::Done {
-        if states.last().map(|(p, _)| *p) != Some(s.phase()) {
+        if states.last().map(|p| p.phase) != Some(s.phase()) {
             // A few steps into the phase, off any multiple of the phases' 50-step checks.
             s.advance(37).unwrap();
             if s.phase() != Phase::Done {
-                states.push((s.phase(), s.save_state(name).unwrap()));
+                states.push(Saved { phase: s.phase(), step: s.world.steps(), bytes: s.save_state(name).unwrap() });
             }
         }
         s.advance(500).unwrap();
@@ -42,35 +49,67 @@ fn unbroken(params: &SiloParams, name: &str) -> (String, Vec<(Phase, Vec<u8>)>) 
     (outcome(&s), states)
 }
 
+/// The state file `s` would write on `threads` threads (the thread count is saved with the run).
+fn state_on(s: &Silo, name: &str, threads: usize) -> Vec<u8> {
+    Silo::load_state(&s.save_state(name).unwrap(), "state", Some(threads)).unwrap().1.save_state(name).unwrap()
+}
+
+/// Each state of `phases` is loaded (on 1 and 2 threads in turn) and run in chunks of another
+/// length to the step where the unbroken run saved its next state, where the two state files must
+/// be the same bytes (grains, histories, walls, lid, phase, clocks, samples), or, from the last
+/// state, to the end, where it must report the unbroken run's outcome. By induction over the
+/// segments each continuation so finishes with the unbroken run's bits, at the cost of about one
+/// run in all rather than one run per state.
 fn check_continuations(params: SiloParams, name: &str, phases: &[Phase]) {
     let (reference, states) = unbroken(&params, name);
-    let saved: Vec<Phase> = states.iter().map(|(p, _)| *p).collect();
+    let saved: Vec<Phase> = states.iter().map(|p| p.phase).collect();
     for p in phases {
         assert!(saved.contains(p), "no state saved while {}: saved in {saved:?}", p.name());
     }
-    for (k, (phase, bytes)) in states.iter().filter(|(p, _)| phases.contains(p)).enumerate() {
+    for (k, at) in states.iter().enumerate().filter(|(_, p)| phases.contains(&p.phase)) {
         let threads = if k % 2 == 0 { 1 } else { 2 };
-        let (scene, mut s) = Silo::load_state(bytes, "state", Some(threads)).unwrap();
+        let (scene, mut s) = Silo::load_state(&at.bytes, "state", Some(threads)).unwrap();
         assert_eq!(scene, name);
-        assert_eq!(s.phase(), *phase);
-        while s.phase() != Phase::Done {
-            s.advance(211).unwrap();
+        assert_eq!(s.phase(), at.phase);
+        match states.get(k + 1) {
+            Some(next) => {
+                while s.world.steps() < next.step {
+                    s.advance(211.min(next.step - s.world.steps())).unwrap();
+                }
+                assert!(
+                    state_on(&s, name, params.threads) == next.bytes,
+                    "continued from {} on {threads} threads: at step {} (while {}) not the unbroken run's state",
+                    at.phase.name(),
+                    next.step,
+                    next.phase.name()
+                );
+            }
+            None => {
+                while s.phase() != Phase::Done {
+                    s.advance(211).unwrap();
+                }
+                assert!(outcome(&s) == reference, "continued from {} on {threads} threads: not the unbroken run's bits", at.phase.name());
+            }
         }
-        assert!(outcome(&s) == reference, "continued from {} on {threads} threads: not the unbroken run's bits", phase.name());
     }
+}
+
+/// A short silo: its phases as the default's, each short (the walls slide a quarter of a grain
+/// diameter, three samples), since the check is of the bits, not of the physics.
+fn short(mut params: SiloParams) -> SiloParams {
+    params.set_all([("count", "300"), ("mobilize", "5e-4"), ("samples", "3")]).unwrap();
+    params
 }
 
 #[test]
 fn a_silo_saved_in_any_phase_continues_with_the_same_bits() {
-    let params = SiloParams { count: 300, ..SiloParams::default() };
+    let params = short(SiloParams::default());
     check_continuations(params, "silo", &[Phase::Pouring, Phase::Settling, Phase::Mobilizing, Phase::Relaxing, Phase::Measuring]);
 }
 
 #[test]
 fn a_loaded_silo_saved_while_its_lid_comes_down_continues_with_the_same_bits() {
-    let mut params = SiloParams::loaded();
-    params.set("count", "300").unwrap();
-    params.set("samples", "4").unwrap();
+    let params = short(SiloParams::loaded());
     check_continuations(params, "silo-loaded", &[Phase::Loading, Phase::Measuring]);
 }
 
@@ -97,39 +136,58 @@ fn damaged_state_files_are_refused_with_the_reason() {
 
 /// A small drag (a 400-grain bed, a 4 mm rod dragged 6 mm) saved while the bed is prepared,
 /// while it settles around the rod and while the rod moves, continues with the same force
-/// samples, grains and result as the unbroken run.
+/// samples, grains and result as the unbroken run: each state is run to where the unbroken run
+/// saved the next, where the state files must be the same bytes, and the last to the end (as
+/// `check_continuations` does for the silo).
 #[test]
 fn a_drag_saved_in_any_phase_continues_with_the_same_bits() {
     use grainlab::scene::drag::{Drag, DragParams, DragPhase};
     let mut p = DragParams::default();
-    p.set_all(common::SMALL_DRAG.into_iter().chain([("drag_distance", "0.006"), ("sample_every", "5")])).unwrap();
+    let short = [("drag_distance", "0.006"), ("sample_every", "5"), ("mobilize", "5e-4"), ("samples", "3")];
+    p.set_all(common::SMALL_DRAG.into_iter().chain(short)).unwrap();
     let outcome = |d: &Drag| {
         let w = d.current_world();
         format!("{:x} {} {:?} {:?} {:?}", w.state_hash(), w.steps(), w.bodies(), d.samples, d.result().unwrap())
     };
-    let mut d = Drag::new(p).unwrap();
-    let mut states: Vec<(DragPhase, Vec<u8>)> = Vec::new();
+    let on = |d: &Drag, threads: usize| Drag::load_state(&d.save_state().unwrap(), "drag.state", Some(threads)).unwrap().save_state().unwrap();
+    let mut d = Drag::new(p.clone()).unwrap();
+    let mut states: Vec<(DragPhase, u64, Vec<u8>)> = Vec::new();
     while d.phase() != DragPhase::Done {
-        if states.last().map(|(p, _)| *p) != Some(d.phase()) {
+        if states.last().map(|(p, ..)| *p) != Some(d.phase()) {
             d.advance(37).unwrap();
             if d.phase() != DragPhase::Done {
-                states.push((d.phase(), d.save_state().unwrap()));
+                states.push((d.phase(), d.steps(), d.save_state().unwrap()));
             }
         }
         d.advance(500).unwrap();
     }
     let reference = outcome(&d);
-    let saved: Vec<_> = states.iter().map(|(p, _)| *p).collect();
+    let saved: Vec<_> = states.iter().map(|(p, ..)| *p).collect();
     assert_eq!(saved, [DragPhase::Bed, DragPhase::Settling, DragPhase::Dragging]);
-    for (k, (phase, bytes)) in states.iter().enumerate() {
+    for (k, (phase, _, bytes)) in states.iter().enumerate() {
         let threads = 1 + k % 2;
         let mut c = Drag::load_state(bytes, "drag.state", Some(threads)).unwrap();
         assert_eq!(c.phase(), *phase);
-        while c.phase() != DragPhase::Done {
-            c.advance(211).unwrap();
+        match states.get(k + 1) {
+            Some((next, step, next_bytes)) => {
+                while c.steps() < *step {
+                    c.advance(211.min(step - c.steps())).unwrap();
+                }
+                assert!(
+                    on(&c, p.bed.threads) == *next_bytes,
+                    "continued from {} on {threads} threads: at step {step} (while {}) not the unbroken run's state",
+                    phase.name(),
+                    next.name()
+                );
+            }
+            None => {
+                while c.phase() != DragPhase::Done {
+                    c.advance(211).unwrap();
+                }
+                assert!(outcome(&c) == reference, "continued from {} on {threads} threads: not the unbroken run's bits", phase.name());
+            }
         }
-        assert!(outcome(&c) == reference, "continued from {} on {threads} threads: not the unbroken run's bits", phase.name());
     }
-    let e = Silo::load_state(&states[0].1, "drag.state", None).err().unwrap().to_string();
+    let e = Silo::load_state(&states[0].2, "drag.state", None).err().unwrap().to_string();
     assert!(e.contains("a state of a `drag` run, not of a `silo` run"), "{e}");
 }
