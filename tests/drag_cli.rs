@@ -100,7 +100,9 @@ fn finished_points(out: &Path) -> Vec<PathBuf> {
     v
 }
 
-/// A 2 × 2 sweep stopped (its process group killed, as Ctrl-C does) once a point has finished,
+/// A 2 × 2 sweep stopped (its process group killed with SIGKILL, as a queue's time limit or a
+/// crash does; not SIGINT, which a test run started in the background by a non-interactive shell
+/// inherits as ignored) once a point has finished,
 /// then run again, gives the same sweep.csv as an unbroken sweep, and the points finished before
 /// the stop are not run again (their summaries untouched). fit.json is written with the A…E names.
 #[test]
@@ -118,7 +120,7 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
     let group = format!("-{}", child.id());
-    Command::new("kill").args(["-INT", "--", &group]).status().unwrap();
+    assert!(Command::new("kill").args(["-KILL", "--", &group]).status().unwrap().success(), "kill {group}");
     child.wait().unwrap();
     let before = finished_points(&broken);
     assert!(before.len() < 4, "stopped before the end");
