@@ -1,11 +1,21 @@
 #!/usr/bin/env bash
-# Runs every test of grainlab: native, wasm32 in headless Chromium, the desktop window under Xvfb,
+# Runs the tests of grainlab: native, wasm32 in headless Chromium, the desktop window under Xvfb,
 # and the browser app end to end. Installs what it needs and is missing, skipping what is there
 # (idempotent; safe on a fresh Debian machine with a Rust toolchain, Node and root for apt).
+#   scripts/test.sh          the everyday tier: every check but the long ones
+#   scripts/test.sh --full   every check: also the tests in `full` modules (the deep column, the
+#                            deep drag) and the whole core suite again on the baseline SIMD path
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+full=0
+case "${1:-}" in
+  "") ;;
+  --full) full=1 ;;
+  *) echo "usage: scripts/test.sh [--full]" >&2; exit 2 ;;
+esac
+start=$SECONDS
+step() { printf '\n==> [%d s] %s\n' $((SECONDS - start)) "$*"; }
 
 step "install what is missing"
 for target in wasm32-unknown-unknown aarch64-unknown-linux-gnu; do
@@ -29,14 +39,26 @@ if ! wasm-pack --version 2>/dev/null | grep -qF "0.15.1"; then
 fi
 [ -d web/node_modules/playwright-core ] && [ -x web/node_modules/.bin/wasm-opt ] || npm ci --prefix web --no-audit --no-fund
 
-step "native tests, with the app's UI tests (release: the physics cases need optimised code)"
-cargo test --release --all-targets
+if [ $full = 1 ]; then
+  step "native tests, every tier, with the app's UI tests (release: the physics cases need optimised code)"
+  cargo test --release --all-targets
+else
+  step "native tests but the full tier's (modules \`full\`), with the app's UI tests (release: the physics cases need optimised code)"
+  cargo test --release --all-targets -- --skip full::
+fi
 
 step "every SIMD path: the lane passes against one contact at a time, on each path this processor has"
 cargo test --release --quiet --lib lane_passes_equal_one_contact_at_a_time -- --nocapture 2>&1 | grep -E 'checked on|test result'
 
-step "the core's tests and the golden hash with the baseline path forced (as on a processor without AVX2)"
-GRAINLAB_SIMD=baseline cargo test --release --lib --test core --test conservation --test reference --test alloc --test energy
+if [ $full = 1 ]; then
+  step "the core's tests and the golden hash with the baseline path forced (as on a processor without AVX2)"
+  GRAINLAB_SIMD=baseline cargo test --release --lib --test core --test conservation --test reference --test alloc --test energy
+else
+  # The lane passes above and core's every_simd_path_gives_the_same_bits already pin each path's
+  # bits; this runs the golden hash and the thread-count checks with the baseline chosen by default.
+  step "the golden hash and the determinism checks with the baseline path forced (as on a processor without AVX2)"
+  GRAINLAB_SIMD=baseline cargo test --release --test core
+fi
 
 step "the core alone builds for wasm32-unknown-unknown"
 cargo build --target wasm32-unknown-unknown --no-default-features
@@ -65,3 +87,5 @@ node web/e2e.mjs 25
 step "bench and tradeoff (they must run; timings are reported, never asserted)"
 cargo run --release --quiet -- bench --packing tests/data/packing-500.txt --steps 200 --threads 2
 cargo run --release --quiet -- tradeoff --quick --out target/tradeoff-quick > /dev/null
+
+step "done: $([ $full = 1 ] && echo "the full tier" || echo "the everyday tier") passed"

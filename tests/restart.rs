@@ -149,7 +149,8 @@ fn a_drag_saved_in_any_phase_continues_with_the_same_bits() {
         let w = d.current_world();
         format!("{:x} {} {:?} {:?} {:?}", w.state_hash(), w.steps(), w.bodies(), d.samples, d.result().unwrap())
     };
-    let on = |d: &Drag, threads: usize| Drag::load_state(&d.save_state().unwrap(), "drag.state", Some(threads)).unwrap().save_state().unwrap();
+    let on =
+        |d: &Drag, threads: usize| Drag::load_state(&d.save_state().unwrap(), "drag.state", Some(threads)).unwrap().save_state().unwrap();
     let mut d = Drag::new(p.clone()).unwrap();
     let mut states: Vec<(DragPhase, u64, Vec<u8>)> = Vec::new();
     while d.phase() != DragPhase::Done {

@@ -2,8 +2,8 @@
 //! measurement, top load. The 2,000-grain scenes share one pour: the default silo is poured once,
 //! the world kept when its pour has settled, and every other case goes on from a copy of that
 //! world with its own wall friction or lid (settled again, then the walls slide up and the stress
-//! is measured, as after a pour). The deep-column checks run the default 10,000-grain scene, on
-//! the other test thread meanwhile.
+//! is measured, as after a pour). The deep-column checks (module `full`, in the full tier) run the
+//! default 10,000-grain scene.
 
 use grainlab::analysis::field::StressField;
 use grainlab::analysis::janssen::{self, Fit, Janssen};
@@ -170,19 +170,6 @@ fn mobilisation_raises_wall_friction_towards_the_cone() {
     assert!(o.after.vertical > 2.0 * o.before.vertical, "{:?} → {:?}", o.before, o.after);
 }
 
-/// In the deep default column the fitted y0 (and σ0) agree with Janssen's, computed from the
-/// measured K, φ and mobilised wall friction.
-#[test]
-fn fitted_y0_matches_janssen_with_the_mobilised_friction() {
-    let o = default_10k();
-    let t = o.theory(true);
-    let fit = o.fit.expect("the deep column determines the fit");
-    let err0 = (fit.sigma0 / t.sigma0 - 1.0).abs();
-    assert!(err0 < 0.15, "σ0 fit {:.1} Pa vs theory {:.1} Pa", fit.sigma0, t.sigma0);
-    let err = (fit.y0 / t.y0 - 1.0).abs();
-    assert!(err < 0.15, "y0 fit {:.3e} ± {:.1e} m vs theory {:.3e} m: {:.1} %", fit.y0, fit.y0_err, t.y0, 100.0 * err);
-}
-
 #[test]
 fn frictionless_walls_give_a_hydrostatic_profile() {
     let o = from_default_pour(&[("wall_friction", "0")], false);
@@ -232,58 +219,77 @@ fn top_load_decays_towards_the_saturation_stress() {
     assert!(rms < 0.25 * q0, "profile departs from Janssen's curve by {rms:.1} Pa rms");
 }
 
-/// The default scene (10,000 grains): σ_yy rises monotonically and saturates — no mid-depth peak.
-/// Slab values scatter by ±5–8 %, so the profile is smoothed over three slabs (12 mm). The
-/// protocols this scene avoids (floor lowered, or walls slid by only 0.1 d) give a deep/peak ratio
-/// near 0.6 and a fall of 40 % with depth (the README's silo section); the thresholds 0.85 and
-/// 15 % separate those from a saturating profile.
-#[test]
-fn default_silo_saturates_without_a_mid_depth_peak() {
-    let o = default_10k();
-    let p = &o.profile;
-    let under: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).collect();
-    let smooth: Vec<f64> =
-        (1..under.len() - 1).map(|k| (under[k - 1].sigma_yy() + under[k].sigma_yy() + under[k + 1].sigma_yy()) / 3.0).collect();
-    let peak = smooth.iter().copied().fold(0.0, f64::max);
-    let n = smooth.len() / 3;
-    let deep = smooth[1..1 + n].iter().sum::<f64>() / n as f64;
-    eprintln!("smoothed: peak {peak:.1} Pa, deepest third {deep:.1} Pa ({:.3})", deep / peak);
-    assert!(deep > 0.85 * peak, "deep stress {deep:.1} Pa below the peak {peak:.1} Pa: a mid-depth peak");
-    // Saturation: across the deepest third the smoothed stress changes by less than 10 %.
-    let (a, b) = (smooth[1], smooth[1 + n]);
-    assert!((a / b - 1.0).abs() < 0.1, "σ_yy {a:.1} Pa vs {b:.1} Pa across the deepest third: not saturated");
-    // Monotone within the scatter: no smoothed slab falls 15 % below a shallower one.
-    let mut shallow_max: f64 = 0.0;
-    for s in smooth.iter().rev() {
-        assert!(*s > 0.85 * shallow_max, "σ_yy falls with depth: {s:.1} Pa below {shallow_max:.1} Pa");
-        shallow_max = shallow_max.max(*s);
-    }
-}
+/// The deep column (the default 10,000-grain scene, poured, about 4 minutes of one core): the full
+/// tier (`./scripts/test.sh --full`) runs these, the everyday one leaves them out.
+mod full {
+    use super::*;
 
-/// The stress field of the default scene in its saturated part (deeper than 3 y0, above the two
-/// slabs at the floor): at the side walls x = 0 and x = L the major principal direction turns
-/// away from the vertical, to opposite sides (arching by the wall friction), while the middle
-/// column's direction scatters about the vertical. Each column has ~30 cells; their angles scatter
-/// by ±14° at the walls and ±50° in the middle (measured), so the means are known to ±3° and ±9°:
-/// the thresholds below sit at 10, 4 and 3 of those errors.
-#[test]
-fn the_major_direction_turns_away_from_the_vertical_at_the_walls() {
-    let o = default_10k();
-    let (f, p) = (&o.field, &o.profile);
-    let y0 = o.fit.expect("the default scene determines y0").y0;
-    let g = &f.grid;
-    let column = |ix: usize| -> (f64, usize) {
-        let a: Vec<f64> = (0..g.ny)
-            .map(|iy| f.cell(ix, iy))
-            .filter(|c| c.y + 0.5 * g.cell_y <= p.surface && p.surface - c.y > 3.0 * y0 && c.y - g.y0 > 2.0 * g.cell_y)
-            .map(|c| c.angle_deg)
-            .collect();
-        (a.iter().sum::<f64>() / a.len() as f64, a.len())
-    };
-    let ((left, n), (right, _), (middle, _)) = (column(0), column(g.nx - 1), column(g.nx / 2));
-    eprintln!("major direction from the vertical: x = 0 wall {left:.1}°, middle {middle:.1}°, x = L wall {right:.1}° ({n} cells each)");
-    assert!(n >= 15, "{n} cells in the saturated part");
-    assert!(left > 30.0 && right < -30.0, "the walls' columns lean {left:.1}° and {right:.1}°");
-    assert!((left + right).abs() < 15.0, "mirror images: {left:.1}° and {right:.1}°");
-    assert!(middle.abs() < 30.0, "the middle column leans {middle:.1}°");
+    /// In the deep default column the fitted y0 (and σ0) agree with Janssen's, computed from the
+    /// measured K, φ and mobilised wall friction.
+    #[test]
+    fn fitted_y0_matches_janssen_with_the_mobilised_friction() {
+        let o = default_10k();
+        let t = o.theory(true);
+        let fit = o.fit.expect("the deep column determines the fit");
+        let err0 = (fit.sigma0 / t.sigma0 - 1.0).abs();
+        assert!(err0 < 0.15, "σ0 fit {:.1} Pa vs theory {:.1} Pa", fit.sigma0, t.sigma0);
+        let err = (fit.y0 / t.y0 - 1.0).abs();
+        assert!(err < 0.15, "y0 fit {:.3e} ± {:.1e} m vs theory {:.3e} m: {:.1} %", fit.y0, fit.y0_err, t.y0, 100.0 * err);
+    }
+
+    /// The default scene (10,000 grains): σ_yy rises monotonically and saturates — no mid-depth peak.
+    /// Slab values scatter by ±5–8 %, so the profile is smoothed over three slabs (12 mm). The
+    /// protocols this scene avoids (floor lowered, or walls slid by only 0.1 d) give a deep/peak ratio
+    /// near 0.6 and a fall of 40 % with depth (the README's silo section); the thresholds 0.85 and
+    /// 15 % separate those from a saturating profile.
+    #[test]
+    fn default_silo_saturates_without_a_mid_depth_peak() {
+        let o = default_10k();
+        let p = &o.profile;
+        let under: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).collect();
+        let smooth: Vec<f64> =
+            (1..under.len() - 1).map(|k| (under[k - 1].sigma_yy() + under[k].sigma_yy() + under[k + 1].sigma_yy()) / 3.0).collect();
+        let peak = smooth.iter().copied().fold(0.0, f64::max);
+        let n = smooth.len() / 3;
+        let deep = smooth[1..1 + n].iter().sum::<f64>() / n as f64;
+        eprintln!("smoothed: peak {peak:.1} Pa, deepest third {deep:.1} Pa ({:.3})", deep / peak);
+        assert!(deep > 0.85 * peak, "deep stress {deep:.1} Pa below the peak {peak:.1} Pa: a mid-depth peak");
+        // Saturation: across the deepest third the smoothed stress changes by less than 10 %.
+        let (a, b) = (smooth[1], smooth[1 + n]);
+        assert!((a / b - 1.0).abs() < 0.1, "σ_yy {a:.1} Pa vs {b:.1} Pa across the deepest third: not saturated");
+        // Monotone within the scatter: no smoothed slab falls 15 % below a shallower one.
+        let mut shallow_max: f64 = 0.0;
+        for s in smooth.iter().rev() {
+            assert!(*s > 0.85 * shallow_max, "σ_yy falls with depth: {s:.1} Pa below {shallow_max:.1} Pa");
+            shallow_max = shallow_max.max(*s);
+        }
+    }
+
+    /// The stress field of the default scene in its saturated part (deeper than 3 y0, above the two
+    /// slabs at the floor): at the side walls x = 0 and x = L the major principal direction turns
+    /// away from the vertical, to opposite sides (arching by the wall friction), while the middle
+    /// column's direction scatters about the vertical. Each column has ~30 cells; their angles scatter
+    /// by ±14° at the walls and ±50° in the middle (measured), so the means are known to ±3° and ±9°:
+    /// the thresholds below sit at 10, 4 and 3 of those errors.
+    #[test]
+    fn the_major_direction_turns_away_from_the_vertical_at_the_walls() {
+        let o = default_10k();
+        let (f, p) = (&o.field, &o.profile);
+        let y0 = o.fit.expect("the default scene determines y0").y0;
+        let g = &f.grid;
+        let column = |ix: usize| -> (f64, usize) {
+            let a: Vec<f64> = (0..g.ny)
+                .map(|iy| f.cell(ix, iy))
+                .filter(|c| c.y + 0.5 * g.cell_y <= p.surface && p.surface - c.y > 3.0 * y0 && c.y - g.y0 > 2.0 * g.cell_y)
+                .map(|c| c.angle_deg)
+                .collect();
+            (a.iter().sum::<f64>() / a.len() as f64, a.len())
+        };
+        let ((left, n), (right, _), (middle, _)) = (column(0), column(g.nx - 1), column(g.nx / 2));
+        eprintln!("major direction from the vertical: x = 0 wall {left:.1}°, middle {middle:.1}°, x = L wall {right:.1}° ({n} cells each)");
+        assert!(n >= 15, "{n} cells in the saturated part");
+        assert!(left > 30.0 && right < -30.0, "the walls' columns lean {left:.1}° and {right:.1}°");
+        assert!((left + right).abs() < 15.0, "mirror images: {left:.1}° and {right:.1}°");
+        assert!(middle.abs() < 30.0, "the middle column leans {middle:.1}°");
+    }
 }
