@@ -1,11 +1,12 @@
 //! The drag scene at small size: dragging backwards gives the opposite force, the drag grows
-//! with depth and deep in the bed saturates as σ_yy does, and with frictionless walls it follows
-//! the local vertical stress. The drags of one check share a bed (poured once).
+//! with depth and deep in the bed saturates as σ_yy does (module `full`, in the full tier), and
+//! with frictionless walls it follows the local vertical stress. The drags of one check share a
+//! bed: in the everyday tier a prepared bed of data/states/, which the full tier pours again.
 
 use grainlab::analysis::janssen;
 use grainlab::scene::SceneParams;
 use grainlab::scene::drag::{Drag, DragParams, DragResult};
-use grainlab::scene::silo::Silo;
+use grainlab::scene::silo::{Silo, SiloParams};
 
 /// A bed of `count` grains in a 30 × 10 mm box, poured and measured.
 fn bed(count: u64) -> Silo {
@@ -14,10 +15,42 @@ fn bed(count: u64) -> Silo {
 
 /// A bed with the drag scene's defaults and `keys`, poured and measured.
 fn bed_with(keys: &[(&str, &str)]) -> Silo {
+    let mut silo = Silo::new(bed_params(keys)).unwrap();
+    silo.run(2000, &mut |_| {}).unwrap();
+    silo
+}
+
+/// The bed of the drag scene's defaults with `keys`.
+fn bed_params(keys: &[(&str, &str)]) -> SiloParams {
     let mut p = DragParams::default();
     p.set_all(keys.iter().copied()).unwrap();
-    let mut silo = Silo::new(p.bed.clone()).unwrap();
-    silo.run(2000, &mut |_| {}).unwrap();
+    p.bed
+}
+
+/// The prepared beds of data/states/ (`scripts/make-states.sh`), each with the keys it was made
+/// with: the everyday tests start from them, `full::stored_beds_are_fresh_pours` pours them again.
+const STORED: [(&str, &[(&str, &str)]); 3] = [
+    ("drag-bed-700", &[("count", "700"), ("length", "0.03")]),
+    ("drag-bed-1800", &[("count", "1800"), ("length", "0.03")]),
+    ("drag-bed-3600-frictionless-walls", &[("count", "3600"), ("length", "0.06"), ("wall_friction", "0")]),
+];
+
+/// The stored bed `name` (of [`STORED`]), refused unless made with its keys and under the
+/// physics of today's golden hash: it then holds the bits `bed_with` would pour.
+fn stored_bed(name: &str) -> Silo {
+    let (_, keys) = STORED.iter().find(|(n, _)| *n == name).expect("a stored bed");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/states");
+    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    let golden = format!("{:#x}", grainlab::scene::silo::GOLDEN_3000);
+    assert!(
+        readme.replace('_', "").contains(&format!("**{golden}**")),
+        "data/states/ was made under another golden hash than today's {golden}: run scripts/make-states.sh"
+    );
+    let path = dir.join(format!("{name}.state"));
+    let (scene, silo) = Silo::load_state(&std::fs::read(&path).unwrap(), &path.display().to_string(), None).unwrap();
+    assert_eq!(scene, "silo");
+    assert_eq!(silo.params, bed_params(keys), "{name}.state holds another bed: run scripts/make-states.sh");
+    assert_eq!(silo.phase(), grainlab::scene::silo::Phase::Done, "{name}.state is a finished bed");
     silo
 }
 
@@ -69,7 +102,7 @@ fn budget_closes(r: &DragResult) -> String {
 /// agree within three combined standard errors; the force on the rod points against its motion.
 #[test]
 fn dragging_backwards_gives_the_opposite_force() {
-    let b = bed(700);
+    let b = stored_bed("drag-bed-700");
     let fwd = drag(&b, 6e-3, 9e-3, 1.0);
     let back = drag(&b, 6e-3, 21e-3, -1.0);
     let (f, g) = (fwd.measurement, back.measurement);
@@ -93,7 +126,7 @@ fn dragging_backwards_gives_the_opposite_force() {
 /// goes (in this 30 mm box, nearly all to the far end wall) are printed.
 #[test]
 fn drag_grows_with_depth() {
-    let b = bed(1800);
+    let b = stored_bed("drag-bed-1800");
     let profile = b.profile().unwrap();
     let fit = grainlab::analysis::janssen::analyse(&profile).fit.unwrap();
     let rest = b.force_balance();
@@ -127,61 +160,6 @@ fn drag_grows_with_depth() {
     );
 }
 
-/// Deep in the bed the drag saturates, as the screened σ_yy does. A 6,000-grain bed 150 mm deep
-/// in a 30 × 10 mm box (y0 ≈ 11 mm); the 4 mm rod at 10, 40, 70 and 100 mm (h/D = 2.5 to 25).
-/// The bed's fitted profile has saturated at 40 mm: it is more than 3 y0 deep, where σ_yy is
-/// within 5 % of σ0. The drag grows from 10 to 40 mm beyond three combined errors; from 40 mm to
-/// 70 and to 100 mm it changes by less than three combined errors. Unscreened weight (σ_yy ∝ h)
-/// would have raised it from 40 to 100 mm twice as much as from 10 to 40 mm: the check rejects
-/// that growth by three combined errors too. The drag saturates deeper than σ_yy does: at
-/// h/D ≲ 5 it grows faster than σ_yy (`drag_grows_with_depth`), as over a shallow anchor whose
-/// failure zone reaches the top. The drags run at once.
-#[test]
-fn deep_in_the_bed_the_drag_saturates() {
-    let b = bed(6000);
-    let fit = grainlab::analysis::janssen::analyse(&b.profile().unwrap()).fit.unwrap();
-    let depths = [10e-3, 40e-3, 70e-3, 100e-3];
-    let runs: Vec<DragResult> = std::thread::scope(|s| {
-        let b = &b;
-        let handles: Vec<_> = depths.iter().map(|&h| s.spawn(move || drag(b, h, 9e-3, 1.0))).collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
-    let rest = b.force_balance();
-    eprintln!("the bed: σ0 {:.1} Pa, y0 {:.2e} m; at rest the floor carries {:.3} of the load", fit.sigma0, fit.y0, rest.floor_share());
-    for (r, h) in runs.iter().zip(depths) {
-        eprintln!(
-            "depth {:.0} mm: F {:.4e} ± {:.1e} N, fitted σ_yy(h) {:.1} Pa, measured {:.1} Pa",
-            h * 1e3,
-            r.measurement.drag,
-            r.measurement.drag_stderr,
-            janssen::curve(fit.sigma0, fit.y0, 0.0, h),
-            r.sigma_yy_at_depth
-        );
-        eprintln!("  {}", budget_closes(r));
-    }
-    assert!(depths[1] > 3.0 * fit.y0, "the bed's σ_yy has saturated at 40 mm (y0 = {:.2e} m)", fit.y0);
-    let (f, e): (Vec<f64>, Vec<f64>) = runs.iter().map(|r| (r.measurement.drag, r.measurement.drag_stderr)).unzip();
-    let rise_shallow = f[1] - f[0];
-    assert!(rise_shallow > 3.0 * e[0].hypot(e[1]), "F grows from 10 to 40 mm: {:.4e} → {:.4e} N", f[0], f[1]);
-    for k in [2, 3] {
-        let tol = 3.0 * e[1].hypot(e[k]);
-        assert!(
-            (f[k] - f[1]).abs() < tol,
-            "F saturates: {:.4e} N at 40 mm, {:.4e} at {:.0} mm (tolerance {tol:.1e})",
-            f[1],
-            f[k],
-            depths[k] * 1e3
-        );
-    }
-    // σ_yy ∝ h would raise F by 2 (F(40) − F(10)) from 40 to 100 mm; 3 F(40) − 2 F(10) − F(100)
-    // has the standard error √(4 e10² + 9 e40² + e100²).
-    let (unscreened, rise_deep) = (2.0 * rise_shallow, f[3] - f[1]);
-    assert!(
-        unscreened - rise_deep > 3.0 * (4.0 * e[0].powi(2) + 9.0 * e[1].powi(2) + e[3].powi(2)).sqrt(),
-        "F's rise from 40 to 100 mm, {rise_deep:.3e} N, is told apart from an unscreened one, {unscreened:.3e} N"
-    );
-}
-
 /// The control of `drag_grows_with_depth`: with frictionless walls (μ_w = 0, the rod's μ_i = 0.5)
 /// nothing screens the bed's weight, so σ_yy grows as ρ φ g h, and the walls can take the drag
 /// only by their normal forces. There the drag follows the local vertical stress: F/(σ_yy(h) D W)
@@ -190,7 +168,7 @@ fn deep_in_the_bed_the_drag_saturates() {
 /// 2011). A 3,600-grain bed in a 60 × 10 mm box.
 #[test]
 fn with_frictionless_walls_the_drag_follows_the_local_stress() {
-    let b = bed_with(&[("count", "3600"), ("length", "0.06"), ("wall_friction", "0")]);
+    let b = stored_bed("drag-bed-3600-frictionless-walls");
     let runs: Vec<DragResult> = [12e-3, 18e-3].iter().map(|&h| drag_with(&b, h, 9e-3, 1.0, &[("intruder_friction", "0.5")])).collect();
     let err = |r: &DragResult| r.f_star_local * r.measurement.drag_stderr / r.measurement.drag;
     for (r, depth) in runs.iter().zip([12, 18]) {
@@ -222,4 +200,80 @@ fn with_frictionless_walls_the_drag_follows_the_local_stress() {
         a.f_star_local,
         c.f_star_local
     );
+}
+
+/// The deep bed (6,000 grains poured, four drags: about 3 minutes of two cores): in the full tier
+/// (`./scripts/test.sh --full`), not the everyday one.
+mod full {
+    use super::*;
+
+    /// Deep in the bed the drag saturates, as the screened σ_yy does. A 6,000-grain bed 150 mm deep
+    /// in a 30 × 10 mm box (y0 ≈ 11 mm); the 4 mm rod at 10, 40, 70 and 100 mm (h/D = 2.5 to 25).
+    /// The bed's fitted profile has saturated at 40 mm: it is more than 3 y0 deep, where σ_yy is
+    /// within 5 % of σ0. The drag grows from 10 to 40 mm beyond three combined errors; from 40 mm to
+    /// 70 and to 100 mm it changes by less than three combined errors. Unscreened weight (σ_yy ∝ h)
+    /// would have raised it from 40 to 100 mm twice as much as from 10 to 40 mm: the check rejects
+    /// that growth by three combined errors too. The drag saturates deeper than σ_yy does: at
+    /// h/D ≲ 5 it grows faster than σ_yy (`drag_grows_with_depth`), as over a shallow anchor whose
+    /// failure zone reaches the top. The drags run at once.
+    #[test]
+    fn deep_in_the_bed_the_drag_saturates() {
+        let b = bed(6000);
+        let fit = grainlab::analysis::janssen::analyse(&b.profile().unwrap()).fit.unwrap();
+        let depths = [10e-3, 40e-3, 70e-3, 100e-3];
+        let runs: Vec<DragResult> = std::thread::scope(|s| {
+            let b = &b;
+            let handles: Vec<_> = depths.iter().map(|&h| s.spawn(move || drag(b, h, 9e-3, 1.0))).collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        let rest = b.force_balance();
+        eprintln!("the bed: σ0 {:.1} Pa, y0 {:.2e} m; at rest the floor carries {:.3} of the load", fit.sigma0, fit.y0, rest.floor_share());
+        for (r, h) in runs.iter().zip(depths) {
+            eprintln!(
+                "depth {:.0} mm: F {:.4e} ± {:.1e} N, fitted σ_yy(h) {:.1} Pa, measured {:.1} Pa",
+                h * 1e3,
+                r.measurement.drag,
+                r.measurement.drag_stderr,
+                janssen::curve(fit.sigma0, fit.y0, 0.0, h),
+                r.sigma_yy_at_depth
+            );
+            eprintln!("  {}", budget_closes(r));
+        }
+        assert!(depths[1] > 3.0 * fit.y0, "the bed's σ_yy has saturated at 40 mm (y0 = {:.2e} m)", fit.y0);
+        let (f, e): (Vec<f64>, Vec<f64>) = runs.iter().map(|r| (r.measurement.drag, r.measurement.drag_stderr)).unzip();
+        let rise_shallow = f[1] - f[0];
+        assert!(rise_shallow > 3.0 * e[0].hypot(e[1]), "F grows from 10 to 40 mm: {:.4e} → {:.4e} N", f[0], f[1]);
+        for k in [2, 3] {
+            let tol = 3.0 * e[1].hypot(e[k]);
+            assert!(
+                (f[k] - f[1]).abs() < tol,
+                "F saturates: {:.4e} N at 40 mm, {:.4e} at {:.0} mm (tolerance {tol:.1e})",
+                f[1],
+                f[k],
+                depths[k] * 1e3
+            );
+        }
+        // σ_yy ∝ h would raise F by 2 (F(40) − F(10)) from 40 to 100 mm; 3 F(40) − 2 F(10) − F(100)
+        // has the standard error √(4 e10² + 9 e40² + e100²).
+        let (unscreened, rise_deep) = (2.0 * rise_shallow, f[3] - f[1]);
+        assert!(
+            unscreened - rise_deep > 3.0 * (4.0 * e[0].powi(2) + 9.0 * e[1].powi(2) + e[3].powi(2)).sqrt(),
+            "F's rise from 40 to 100 mm, {rise_deep:.3e} N, is told apart from an unscreened one, {unscreened:.3e} N"
+        );
+    }
+
+    /// Each stored bed of data/states/ is what a fresh pour with its keys gives, to the byte: the
+    /// everyday tests that start from them so test what a pour would have given.
+    #[test]
+    fn stored_beds_are_fresh_pours() {
+        std::thread::scope(|s| {
+            for (name, keys) in STORED {
+                s.spawn(move || {
+                    let fresh = bed_with(keys).save_state("silo").unwrap();
+                    let stored = stored_bed(name).save_state("silo").unwrap();
+                    assert!(fresh == stored, "{name}.state is not what a fresh pour gives: run scripts/make-states.sh");
+                });
+            }
+        });
+    }
 }
