@@ -7,7 +7,7 @@
 
 mod common;
 
-use grainlab::cli::lammps::read_dump;
+use grainlab::lammps::read_dump;
 use grainlab::math::Vec3;
 use grainlab::scene::SceneParams;
 use grainlab::scene::packing::parse_packing;
@@ -121,7 +121,7 @@ fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
     // The dumps close: Σ contact forces + m g = LAMMPS's total force on each grain.
     let mut params = SiloParams::default();
     let last = snapshots.last().unwrap();
-    let world = grainlab::cli::lammps::snapshot_world(&mut params, last).unwrap();
+    let world = grainlab::lammps::snapshot_world(&mut params, last).unwrap();
     let mut sum = vec![Vec3::ZERO; world.particles().len()];
     grainlab::analysis::stress::for_each_contact(&world, |b| {
         sum[b.grain] += b.force;
@@ -146,7 +146,7 @@ fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
     assert!(worst < 5e-3, "the dumped contacts do not add up to LAMMPS's force: {worst:.3e} of a grain's weight");
 
     let mut params = SiloParams::default();
-    let lammps = grainlab::cli::lammps::measure_snapshots(&mut params, &snapshots).unwrap().profile;
+    let lammps = grainlab::lammps::measure_snapshots(&mut params, &snapshots).unwrap().0.profile;
     let ours = grainlab_profile(&mut grainlab_world(), 8, 250, params.slab);
 
     let under = |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
@@ -208,7 +208,8 @@ fn lammps_in(dir: &std::path::Path) {
 /// the largest the grainlab run sees.
 #[test]
 fn lammps_drags_the_exported_intruder_with_grainlabs_forces() {
-    use grainlab::cli::lammps::{ExportRun, export_drag, read_rod_force};
+    use grainlab::cli::lammps::write_deck;
+    use grainlab::lammps::{ExportRun, export_drag, read_rod_force};
     use grainlab::scene::drag::Drag;
     use grainlab::scene::silo::{Phase, Silo};
     let mut bed = Silo::new(drag_params("sphere", 1).bed).unwrap();
@@ -228,7 +229,7 @@ fn lammps_drags_the_exported_intruder_with_grainlabs_forces() {
         let mut d = prepared(1);
         d.quench().unwrap();
         let dir = scratch(&format!("drag-{shape}-1"));
-        export_drag(&d.params, d.current_world(), &ExportRun { steps: 1, dump_every: 1 }, &dir).unwrap();
+        write_deck(&dir, &export_drag(&d.params, d.current_world(), &ExportRun { steps: 1, dump_every: 1 }).unwrap()).unwrap();
         lammps_in(&dir);
         let mut world = d.current_world().clone();
         world.set_record_forces(true);
@@ -299,7 +300,7 @@ fn lammps_drags_the_exported_intruder_with_grainlabs_forces() {
         // 2,000 steps, the force sampled every 10.
         let d = prepared(10);
         let dir = scratch(&format!("drag-{shape}-2000"));
-        export_drag(&d.params, d.current_world(), &ExportRun { steps: 2000, dump_every: 2000 }, &dir).unwrap();
+        write_deck(&dir, &export_drag(&d.params, d.current_world(), &ExportRun { steps: 2000, dump_every: 2000 }).unwrap()).unwrap();
         lammps_in(&dir);
         let theirs = read_rod_force(&std::fs::read_to_string(dir.join("rod-force.txt")).unwrap(), "rod-force.txt", 0.0, 0.0).unwrap();
         let mut world = d.current_world().clone();
@@ -367,7 +368,7 @@ fn the_app_shows_dropped_lammps_dumps() {
     assert!(worst < 5e-3, "the grains' forces are not LAMMPS's: {worst:.3e} of a weight");
     // The profile is the import's.
     let mut params = SiloParams::default();
-    let imported = grainlab::cli::lammps::measure_snapshots(&mut params, &snapshots).unwrap().profile;
+    let imported = grainlab::lammps::measure_snapshots(&mut params, &snapshots).unwrap().0.profile;
     let shown = app.profile().unwrap();
     assert_eq!(shown.slabs.len(), imported.slabs.len());
     for (a, b) in shown.slabs.iter().zip(&imported.slabs) {

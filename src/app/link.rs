@@ -13,6 +13,7 @@ use crate::scene::params::KeySpec;
 
 /// The look of the app.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Theme {
     /// Dark, the default size of text.
     #[default]

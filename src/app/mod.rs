@@ -44,10 +44,12 @@ use web_time::Instant;
 
 /// Which scene runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SceneKind {
     /// The Janssen silo.
     Silo,
     /// The silo with a piston lid carrying Q0.
+    #[cfg_attr(feature = "cli", value(name = "silo-loaded"))]
     LoadedSilo,
     /// One sphere on a wall (or two spheres), in slow motion, with F(δ) over Hertz.
     Impact,

@@ -219,7 +219,7 @@ impl GrainApp {
         if key_slider(ui, &mut p.bed, "wall_friction", "μ_w walls").changed() {
             self.set_wall_friction(p.bed.wall_friction);
         }
-        let mut mu_i = p.intruder_friction();
+        let mut mu_i = p.mu_i();
         if ui.add(egui::Slider::new(&mut mu_i, 0.0..=1.0).text("μ_i intruder")).changed() {
             self.set_intruder_friction(mu_i);
         }

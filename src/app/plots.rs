@@ -129,7 +129,7 @@ impl GrainApp {
         Plot::new("drag-travel")
             .legend(Legend::default())
             .include_x(0.0)
-            .include_x(p.distance * 1e3)
+            .include_x(p.drag_distance * 1e3)
             .include_y(0.0)
             .custom_x_axes(vec![x_axis("travel (mm)")])
             .y_axis_label("drag on the intruder (N)")

@@ -125,7 +125,7 @@ impl GrainApp {
 
     /// Sets the intruder's friction μ_i live (next step).
     pub fn set_intruder_friction(&mut self, mu: Real) {
-        self.drag_params.friction = Some(mu);
+        self.drag_params.intruder_friction = Some(mu);
         if let Some(Err(e)) = self.drag.as_mut().map(|d| d.set_intruder_friction(mu)) {
             self.error = Some(e.to_string());
         }

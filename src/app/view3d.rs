@@ -11,6 +11,7 @@ use std::sync::Arc;
 
 /// How grains are coloured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ColorBy {
     /// Speed |v| (m/s).
     Speed,

@@ -1,13 +1,25 @@
 //! `grainlab bench`: throughput of the step on a settled packing.
 
+use super::args::{SetArgs, Up, read_packing};
 use crate::error::{Error, Result};
 use crate::scene::SceneParams;
-use crate::scene::packing::parse_packing;
 use crate::scene::params::split_assignment;
 use crate::scene::silo::SiloParams;
+use crate::sim::Simd;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::PathBuf;
+
+/// How the wide pair pass loads grain data.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Gathers {
+    /// Whichever measures faster on this processor.
+    Auto,
+    /// By hardware gathers.
+    On,
+    /// One load per lane.
+    Off,
+}
 
 /// The options of `grainlab bench`.
 #[derive(clap::Args, Debug)]
@@ -15,11 +27,14 @@ pub struct BenchArgs {
     /// Packing file (`x y z r` per line).
     #[arg(long)]
     pub packing: PathBuf,
+    /// The vertical axis of the packing file.
+    #[arg(long, value_enum, default_value_t = Up::Y)]
+    pub packing_up: Up,
     /// Steps to time.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: u64,
     /// Worker threads (1 without the `parallel` feature).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = threads)]
     pub threads: usize,
     /// Record per-contact forces every step (what a stress profile needs).
     #[arg(long)]
@@ -27,15 +42,14 @@ pub struct BenchArgs {
     /// Turn off the skips (tangential stage without friction, rebuilds only on the skin).
     #[arg(long)]
     pub no_skips: bool,
-    /// The vector lanes of the passes: `auto` (the widest the processor has, or
-    /// `GRAINLAB_SIMD`), `baseline`, `avx2` or `avx512vl`. The same results on every path;
-    /// forcing one measures what the wide ones buy. A path the processor lacks is an error.
-    #[arg(long, default_value = "auto", value_parser = ["auto", "baseline", "avx2", "avx512vl"])]
-    pub simd: String,
-    /// How the wide pair pass loads grain data: `on` by hardware gathers, `off` one load per
-    /// lane, `auto` whichever measures faster on this processor. The same results.
-    #[arg(long, default_value = "auto", value_parser = ["auto", "on", "off"])]
-    pub gathers: String,
+    /// The vector lanes of the passes: `auto` is the widest the processor has, or
+    /// `GRAINLAB_SIMD`. The same results on every path; forcing one measures what the wide ones
+    /// buy. A path the processor lacks is an error.
+    #[arg(long, value_enum, default_value_t = Simd::Auto)]
+    pub simd: Simd,
+    /// How the wide pair pass loads grain data (the same results).
+    #[arg(long, value_enum, default_value_t = Gathers::Auto)]
+    pub gathers: Gathers,
     /// Tile the packing NX×NZ times side by side (the box grows to NX·L × NZ·W), e.g. `4x4`.
     #[arg(long, default_value = "1x1")]
     pub replicate: String,
@@ -45,19 +59,26 @@ pub struct BenchArgs {
     /// timed as `bodies`.
     #[arg(long)]
     pub intruder: Option<f64>,
-    /// Silo parameter overrides, `key=value` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
+    /// Silo parameter overrides.
+    #[command(flatten)]
+    pub set: SetArgs,
+}
+
+fn threads(s: &str) -> std::result::Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (1..=crate::sim::MAX_THREADS).contains(&n) => Ok(n),
+        _ => Err(format!("{s} is not a thread count (valid: 1 to {})", crate::sim::MAX_THREADS)),
+    }
 }
 
 /// Steps the packing `steps` times and prints one JSON line.
 pub fn bench(args: &BenchArgs) -> Result<()> {
-    let BenchArgs { packing, steps, threads, replicate, set, record_forces: record, no_skips, simd, gathers, intruder } = args;
+    let BenchArgs { packing, packing_up, steps, threads, replicate, set, record_forces: record, no_skips, simd, gathers, intruder } = args;
     let (steps, threads, record, no_skips) = (*steps, *threads, *record, *no_skips);
-    let gathers = match gathers.as_str() {
-        "on" => Some(true),
-        "off" => Some(false),
-        _ => None,
+    let gathers = match gathers {
+        Gathers::On => Some(true),
+        Gathers::Off => Some(false),
+        Gathers::Auto => None,
     };
     let tiles = replicate
         .split_once('x')
@@ -69,12 +90,11 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
             valid: "NXxNZ with NX, NZ ≥ 1, e.g. 4x4".into(),
         })?;
     let mut p = SiloParams { threads, ..Default::default() };
-    for s in set {
+    for s in &set.set {
         let (k, v) = split_assignment(s)?;
         p.set(k, v)?;
     }
-    let text = std::fs::read_to_string(packing).map_err(|e| Error::Scene(format!("cannot read {}: {e}", packing.display())))?;
-    let base = parse_packing(&text)?;
+    let base = read_packing(packing, *packing_up)?;
     let mut grains = crate::scene::packing::tile(&base, tiles, p.length, p.width);
     p.length *= tiles.0 as f64;
     p.width *= tiles.1 as f64;
@@ -83,7 +103,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     crate::scene::packing::spatial_order(&mut grains);
     let mut config = p.config();
     config.record_forces = record;
-    config.simd = crate::sim::Simd::parse("simd", simd)?;
+    config.simd = *simd;
     config.hardware_gathers = gathers;
     if no_skips {
         config.skips = crate::sim::Skips { frictionless_tangential: false, rebuild_on_skin: false, uniform_grains: false };

@@ -1,373 +1,185 @@
-//! `grainlab export lammps`: the silo's scene as a LAMMPS input deck and data file, with the same
-//! contact law, so that a packing too large for one machine runs on LAMMPS under MPI (and KOKKOS).
-//!
-//! The mappings, checked against LAMMPS 29 Sep 2021 (Update 2), Debian's `lammps` package
-//! 20220106.git7586adbb6a+ds1-2+b2, `pair_style granular` (`tests/lammps.rs` runs it):
-//! - normal: `hertz/material E e' ν`: f_el = (4/3) E* a δ, a = √(R*δ), E* mixed as grainlab does,
-//!   1/E* = Σ (1−ν²)/E;
-//! - damping: grainlab's γ_n = 2√(5/6)|β(e)|√(2E* a m*) (LIGGGHTS `hertz`); LAMMPS `tsuji` is
-//!   η_n = α(e')√(m* (4/3)E* a) with α Tsuji's polynomial in e'. They agree when
-//!   α(e') = √5 |β(e)|: e' is solved for to full precision ([`tsuji_restitution`]), not e itself
-//!   (e = 0.5 passed as such would give a restitution of 0.616);
-//! - tangential: `mindlin k_t x_γt μ`: k_t a with k_t = 8G*, the dashpot x_γt η_n with
-//!   x_γt = √(4G*/E*), the Coulomb cap μ|f_n| with the spring reset to the capped force (grainlab's
-//!   law; LAMMPS rescales the history when it turns it onto the new tangent plane, grainlab only
-//!   projects it, which differs once the contact plane turns);
-//! - walls: `fix wall/gran granular` with the same sub-models; this LAMMPS mixes a wall's modulus
-//!   as E/(2(1−ν)), so E/(1+ν) is passed to give grainlab's E* = E/(2(1−ν²)) of a wall of the
-//!   grains' material; and k_t is given as a number (`mindlin NULL` gives a wall the wrong k_t);
-//! - gravity, Δt, skin, y up as in grainlab (LAMMPS takes any axis), velocity Verlet
-//!   (`nve/sphere`).
-//!
-//! What differs: LAMMPS's relative velocity at a contact uses the radii R_i, R_j as the arms of
-//! ω × r, grainlab the distances to the contact plane (R − δ/2 for equal grains); a difference of
-//! order δ/R in the rolling part of the slip, which first shows after the first step (the step
-//! from rest has no spin).
+//! `grainlab export lammps` and `grainlab import lammps`: the files of the LAMMPS bridge (the deck
+//! and data file written, the dumps and the intruder's force file read). What they hold and how
+//! they are measured is [`crate::lammps`]'s.
 
+use super::args::{SceneArgs, SetArgs};
+use super::io;
 use crate::error::{Error, Result};
-pub use crate::lammps::{Dump, Snapshot, read_dump, snapshot_world};
-use crate::math::Real;
-use crate::scene::drag::DragParams;
+use crate::lammps::{Deck, ExportRun, Snapshot, read_dump};
+use crate::scene::SceneParams;
+use crate::scene::drag::{Drag, DragParams};
+use crate::scene::params::split_assignment;
 use crate::scene::silo::SiloParams;
-use crate::sim::World;
-use crate::sim::body::Shape;
-use crate::sim::material::damping_beta;
-use std::fmt::Write as _;
-use std::path::Path;
+use crate::scene::{Scene, Summary};
+use serde_json::json;
+use std::path::{Path, PathBuf};
 
-/// Tsuji's damping coefficient α(e) as LAMMPS's `damping tsuji` computes it from e (the
-/// polynomial fit of Tsuji, Tanaka & Ishida 1992, in LAMMPS's pair_granular.cpp).
-pub fn tsuji_alpha(e: Real) -> Real {
-    let c = [1.2728, -4.2783, 11.087, -22.348, 27.467, -18.022, 4.8218];
-    c.iter().rev().fold(0.0, |acc, &k| acc * e + k)
+/// `export CODE`: the codes a scene is exported to.
+#[derive(clap::Subcommand, Debug)]
+pub enum Export {
+    /// A LAMMPS input deck (DIR/in.grainlab) and data file (DIR/grains.data) with the same contact
+    /// law: `export lammps silo --packing FILE --out DIR`, or `export lammps drag --out DIR`.
+    Lammps(ExportArgs),
 }
 
-/// The e' to pass to LAMMPS's `damping tsuji` so that its normal dashpot is grainlab's for the
-/// restitution `e`: α(e') = √5 |β(e)|, solved by bisection to the last bit (α falls with e' on
-/// (0, 1]). An error if no e' in (0, 1] gives it.
-pub fn tsuji_restitution(e: Real) -> Result<Real> {
-    let target = 5f64.sqrt() * damping_beta(e).abs();
-    let (mut lo, mut hi) = (1e-9, 1.0);
-    if !(tsuji_alpha(hi) <= target && target <= tsuji_alpha(lo)) {
-        return Err(Error::InvalidParameter {
-            name: "restitution".into(),
-            value: e.to_string(),
-            valid: format!(
-                "a restitution whose dashpot LAMMPS's `damping tsuji` can give (e ≳ 0.114; this e needs α = {target:.6}, beyond its α(0) = {:.4})",
-                tsuji_alpha(0.0)
-            ),
-        });
-    }
-    // Until lo and hi are neighbouring doubles.
-    loop {
-        let mid = lo + 0.5 * (hi - lo);
-        if mid <= lo || mid >= hi {
-            break;
+/// The options of `export lammps`.
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    /// The scene (silo or drag, or a TOML file of either); for the silo `--packing` is the settled
+    /// packing to export as it is, for the drag the bed that grainlab then prepares as `run drag
+    /// --packing` does (without it, grainlab pours the bed).
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Steps the deck runs (LAMMPS: `-var steps N`; default: 2000 for the silo, the whole
+    /// drag_distance for the drag).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: Option<u64>,
+    /// Steps between its dumps of the grains (LAMMPS: `-var dump_every N`; default 250 for the
+    /// silo, 5000 for the drag).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub dump_every: Option<u64>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `import CODE`: the codes whose output is read.
+#[derive(clap::Subcommand, Debug)]
+pub enum Import {
+    /// LAMMPS's output of an exported deck: `import lammps DUMP... --out DIR` reads the grain dumps
+    /// (and the contact dumps beside them) and writes what `run silo` writes; `import lammps
+    /// DIR/rod-force.txt --out DIR` writes what `run drag` writes.
+    Lammps(ImportArgs),
+}
+
+/// The options of `import lammps`.
+#[derive(clap::Args, Debug)]
+pub struct ImportArgs {
+    /// The grain dumps (`dump/grains.STEP.txt`), each a sample of the profile; or an exported
+    /// drag's `rod-force.txt`, measured with the `drag.state` beside it.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// The silo's keys for the analysis (`slab`, `wall_friction`, …; the box comes from the dumps).
+    #[command(flatten)]
+    pub set: SetArgs,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Writes an exported deck to `dir`: in.grainlab, grains.data, and the folder dump/ its dumps go to.
+pub fn write_deck(dir: &Path, deck: &Deck) -> Result<()> {
+    io::create_dir(&dir.join("dump"))?;
+    io::write(&dir.join("in.grainlab"), &deck.deck)?;
+    io::write(&dir.join("grains.data"), &deck.data)
+}
+
+/// Runs `export lammps`.
+pub fn export(a: &ExportArgs) -> Result<()> {
+    let (entry, pairs) = super::scene_file::resolve(&a.scene.scene, &a.scene.set.set)?;
+    let pairs = pairs.iter().map(|(k, v)| (k.as_str(), v.as_str()));
+    let out = &a.out;
+    let grains = match entry.name {
+        "silo" => {
+            let grains = a
+                .scene
+                .packing
+                .read()?
+                .ok_or_else(|| Error::Scene("export lammps silo: give the settled packing to export, --packing FILE".into()))?;
+            let run = ExportRun { steps: a.steps.unwrap_or(2000), dump_every: a.dump_every.unwrap_or(250) };
+            let mut p = SiloParams::default();
+            p.set_all(pairs)?;
+            p.count = grains.len() as u64;
+            let world = p.world_from_packing(&grains)?;
+            write_deck(out, &crate::lammps::export_silo(&p, &world, &run)?)?;
+            grains.len()
         }
-        if tsuji_alpha(mid) > target { lo = mid } else { hi = mid }
-    }
-    // The polynomial's rounding is not monotone from one double to the next: take the best of
-    // the few doubles around the bracket.
-    let miss = |x: Real| (tsuji_alpha(x) - target).abs();
-    let best =
-        (-4i64..=5).map(|k| Real::from_bits((lo.to_bits() as i64 + k) as u64)).fold(lo, |b, x| if miss(x) < miss(b) { x } else { b });
-    Ok(best)
-}
-
-/// What the deck does after reading the data: steps, and how often it dumps.
-pub struct ExportRun {
-    /// Steps to run (`-var steps N` overrides it).
-    pub steps: u64,
-    /// Steps between dumps (`-var dump_every N`).
-    pub dump_every: u64,
-}
-
-/// Writes DIR/in.grainlab and DIR/grains.data for the silo `params` holding the grains of `world`
-/// (a silo world: floor, x0, x1, z0, z1; no lid).
-pub fn export_silo(params: &SiloParams, world: &World, run: &ExportRun, out: &Path) -> Result<()> {
-    if params.top_pressure > 0.0 || world.walls().len() != 5 {
-        return Err(Error::Scene("export lammps: the piston lid (top_pressure > 0) has no counterpart in the exported deck".into()));
-    }
-    write_deck(params, world, run, None, out)
-}
-
-/// Writes DIR/in.grainlab and DIR/grains.data for the drag `params` from `world`, the drag's world
-/// as the intruder starts to move (its bed's box, the grains and the body, whose motion starts at
-/// the world's time). LAMMPS moves the intruder as a `region … move v_dx NULL NULL` with the same
-/// ramp, its contacts through `fix wall/gran/region`, and writes the force of the grains on it
-/// every `sample_every` steps to DIR/rod-force.txt. A data file holds no contact history: the
-/// tangential springs start at zero in LAMMPS (clear the world's with
-/// [`World::clear_contact_history`] to compare).
-pub fn export_drag(params: &DragParams, world: &World, run: &ExportRun, out: &Path) -> Result<()> {
-    if params.bed.top_pressure > 0.0 || world.walls().len() != 5 || world.bodies().len() != 1 {
-        return Err(Error::Scene("export lammps: a drag's world has the five walls of its open box and one intruder".into()));
-    }
-    let body = &world.bodies()[0];
-    let m = &body.motion;
-    if m.velocity.y != 0.0 || m.velocity.z != 0.0 || m.start != world.time() {
-        return Err(Error::Scene("export lammps: the intruder must start moving along x at the world's time".into()));
-    }
-    let rod = Rod {
-        shape: body.shape,
-        centre: body.position,
-        width: params.bed.width,
-        speed: m.velocity.x,
-        ramp: m.ramp,
-        sample_every: params.sample_every,
+        "drag" => {
+            let mut p = DragParams::default();
+            p.set_all(pairs)?;
+            let mut drag = match a.scene.packing.read()? {
+                Some(grains) => Drag::from_packing(p.clone(), &grains)?,
+                None => Drag::new(p.clone())?,
+            };
+            eprintln!("export lammps drag: grainlab prepares the bed and settles it around the intruder …");
+            drag.prepare()?;
+            drag.clear_contact_history()?;
+            let world = drag.current_world();
+            // The whole drag_distance: the ramp costs half its time.
+            let ramp = world.bodies()[0].motion.ramp;
+            let whole = ((p.drag_distance / p.speed.abs() + 0.5 * ramp) / world.config().dt).ceil() as u64;
+            let run = ExportRun { steps: a.steps.unwrap_or(whole), dump_every: a.dump_every.unwrap_or(5000) };
+            write_deck(out, &crate::lammps::export_drag(&p, world, &run)?)?;
+            // grainlab's own state of the drag as exported, from which `import lammps
+            // rod-force.txt` measures LAMMPS's drag as `run drag` measures its own.
+            io::write_atomic(&out.join("drag.state"), &drag.save_state()?)?;
+            world.particles().len()
+        }
+        other => return Err(Error::Scene(format!("export lammps: the scene `{other}` is not exported (valid: silo, drag)"))),
     };
-    write_deck(&params.bed, world, run, Some(&rod), out)
-}
-
-/// The intruder of an exported drag.
-struct Rod {
-    /// Its shape and its centre (a point of a cylinder's axis) at the start (m).
-    shape: Shape,
-    centre: crate::math::Vec3,
-    /// The box's width W (m), which a cylinder spans.
-    width: Real,
-    /// Speed along x (m/s) and the ramp to it (s).
-    speed: Real,
-    ramp: Real,
-    /// Steps between two lines of rod-force.txt.
-    sample_every: u64,
-}
-
-fn write_deck(params: &SiloParams, world: &World, run: &ExportRun, rod: Option<&Rod>, out: &Path) -> Result<()> {
-    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
-    std::fs::create_dir_all(out.join("dump")).map_err(io)?;
-    let m = &world.materials()[0];
-    let pp = world.pair_params(0, 0);
-    let wp = world.wall_params(0, 0);
-    let e_tsuji = tsuji_restitution(m.restitution)?;
-    let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
-    let r = |x: Real| format!("{x:.17e}");
-    let mut deck = String::new();
-    let _ = write!(
-        deck,
-        "# grainlab {version}: the {scene} scene of {grains} grains for LAMMPS (pair_style granular), written by
-#   grainlab export lammps {scene} ... (grains.data holds the grains)
-# Checked against LAMMPS 29 Sep 2021 (Update 2), Debian package 20220106.git7586adbb6a+ds1-2+b2.
-# y is vertical (gravity -y), as in grainlab. SI units. The mappings (see grainlab's src/cli/lammps.rs):
-#   hertz/material E e' nu, damping tsuji: e' = {e_tsuji_s} gives alpha(e') = sqrt(5)|beta(e = {rest})|,
-#     grainlab's (LIGGGHTS's) dashpot 2 sqrt(5/6)|beta| sqrt(2 E* a m*)
-#   mindlin k_t = 8 G* = {kt}, x_gammat = sqrt(4 G*/E*) = {xgt}, mu_g = {mug}, mu_w = {muw}
-#   walls: E/(1+nu) = {ewall} (this LAMMPS mixes a wall's modulus as E/(2(1-nu)))
-# Run: lmp -in in.grainlab [-var steps N] [-var dump_every N]; in parallel: mpirun -np P lmp -in in.grainlab
-# Dumps: dump/grains.STEP.txt (per grain: state, total force, and its wall contacts: flag, force on the
-#   grain, the x or z of the contact point), dump/pairs.STEP.txt (per grain-grain contact: the grains, the
-#   normal and the tangential force on the first). Read them back: grainlab import lammps dump/grains.*.txt --out DIR
-
-variable steps      index {steps}
-variable dump_every index {dump_every}
-
-units        si
-atom_style   sphere
-atom_modify  map array
-boundary     f s f
-newton       off
-comm_modify  vel yes
-processors   1 * 1
-
-read_data    grains.data
-
-neighbor     {skin} bin
-neigh_modify delay 0
-
-pair_style   granular
-pair_coeff   * * hertz/material {e_s} {e_tsuji_s} {nu_s} tangential mindlin {kt} {xgt} {mug} damping tsuji
-timestep     {dt}
-
-fix grav all gravity {g} vector 0.0 -1.0 0.0
-fix xw all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji xplane 0.0 {length} contacts
-fix zw all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji zplane 0.0 {width} contacts
-fix fl all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji yplane 0.0 NULL contacts
-
-{rod_fixes}fix integr all nve/sphere
-
-compute pid all property/local patom1 patom2
-compute pf  all pair/local fx fy fz p1 p2 p3
-dump grains all custom ${{dump_every}} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz &
-  f_fl[1] f_fl[2] f_fl[3] f_fl[4] f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_xw[5] f_zw[1] f_zw[2] f_zw[3] f_zw[4] f_zw[7]{rod_columns}
-dump_modify grains sort id format float %.17g
-dump pairs all local ${{dump_every}} dump/pairs.*.txt c_pid[1] c_pid[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
-dump_modify pairs format float %.17g
-
-compute rke all erotate/sphere
-thermo_style custom step atoms ke c_rke cpu
-thermo       ${{dump_every}}
-thermo_modify lost error norm no
-run          ${{steps}}
-",
-        version = env!("CARGO_PKG_VERSION"),
-        scene = if rod.is_some() { "drag" } else { "silo" },
-        grains = world.particles().len(),
-        rest = m.restitution,
-        steps = run.steps,
-        dump_every = run.dump_every,
-        skin = r(params.skin),
-        e_s = r(e),
-        nu_s = r(nu),
-        e_tsuji_s = r(e_tsuji),
-        kt = r(8.0 * pp.g_star),
-        xgt = r(pp.gt_factor),
-        mug = r(pp.friction),
-        kt_w = r(8.0 * wp.g_star),
-        xgt_w = r(wp.gt_factor),
-        muw = r(wp.friction),
-        ewall = r(e / (1.0 + nu)),
-        dt = r(world.config().dt),
-        g = r(-world.config().gravity.y),
-        length = r(params.length),
-        width = r(params.width),
-        rod_fixes = rod.map_or(String::new(), |rod| rod_fixes(rod, world)),
-        rod_columns = if rod.is_some() { " &\n  f_rod[1] f_rod[2] f_rod[3] f_rod[4] f_rod[5] f_rod[6] f_rod[7]" } else { "" },
+    println!(
+        "{}",
+        json!({ "code": "lammps", "scene": entry.name, "grains": grains, "deck": out.join("in.grainlab"), "data": out.join("grains.data") })
     );
-    std::fs::write(out.join("in.grainlab"), deck).map_err(io)?;
-    std::fs::write(out.join("grains.data"), data_file(params, world)).map_err(io)?;
     Ok(())
 }
 
-/// The deck's lines for the intruder: its region moving with grainlab's motion, its contacts, and
-/// the force the grains exert on it.
-fn rod_fixes(rod: &Rod, world: &World) -> String {
-    let bp = world.body_params(0, 0);
-    let m = &world.materials()[0];
-    let r = |x: Real| format!("{x:.17e}");
-    let e_tsuji = tsuji_restitution(m.restitution).expect("checked for the grains' walls");
-    let c = rod.centre;
-    let grain = world.particles().radius.iter().copied().fold(0.0, Real::max);
-    let (region, radius_note) = match rod.shape {
-        // Beyond the side walls at both ends, so that no grain meets its end caps.
-        Shape::Cylinder { radius } => {
-            let ours = (grain * grain * radius / (grain + radius)).sqrt();
-            let theirs = grain * 2.0 * radius / (grain + 2.0 * radius);
-            (
-                format!("cylinder z {} {} {} {} {}", r(c.x), r(c.y), r(radius), r(-rod.width), r(2.0 * rod.width)),
-                format!(
-                    "# The cylinder's contacts: LAMMPS's region cylinder takes the Hertz radius r 2R/(r + 2R) (the contact
-#   radius of its surface is 2R, found by probing this version), grainlab sqrt(r rR/(r + R)) (src/sim/body.rs).
-#   For the largest grain here, r = {grain:e} m, grainlab's is {ratio:.5} times LAMMPS's: at one overlap its
-#   elastic force is {pct:.2} % higher.
-",
-                    ratio = ours / theirs,
-                    pct = 100.0 * ((ours / theirs).sqrt() - 1.0)
-                ),
-            )
-        }
-        Shape::Sphere { radius } => (
-            format!("sphere {} {} {} {}", r(c.x), r(c.y), r(c.z), r(radius)),
-            "# The sphere's contacts: LAMMPS's region sphere takes the Hertz radius rR/(r + R), as grainlab does.\n".to_string(),
-        ),
-    };
-    format!(
-        "
-# The intruder: grainlab's prescribed motion, speed V along x reached over a linear ramp, as a
-#   displacement of the region: V t^2/(2 ramp) before the ramp ends, V (t - ramp/2) after (LAMMPS takes
-#   the region's velocity from the change of the displacement over a step: grainlab's velocity at the
-#   middle of the step). Its material is the grains' (E/(1+nu) as for the walls), mu_i = {mui}.
-{radius_note}variable V    equal {v}
-variable ramp equal {ramp}
-variable t    equal elaplong*dt
-variable dx   equal \"(v_t<v_ramp)*v_V*v_t^2/(2*v_ramp)+(v_t>=v_ramp)*v_V*(v_t-0.5*v_ramp)\"
-region rodr {region} side out move v_dx NULL NULL units box
-fix rod all wall/gran/region granular hertz/material {ewall} {e_tsuji} {nu} tangential mindlin {kt} {xgt} {mui} damping tsuji region rodr contacts
-# The force of the grains on the intruder (N): minus the sum of its contacts' forces on the grains
-#   (f_rod[2..4]); its torque about z (N m) about its centre, from the contact points (f_rod[5..7]).
-compute rodf all reduce sum f_rod[2] f_rod[3] f_rod[4]
-variable cx0  equal {cx}
-variable cy0  equal {cy}
-variable tq   atom \"-((f_rod[5]-v_cx0-v_dx)*f_rod[3]-(f_rod[6]-v_cy0)*f_rod[2])\"
-compute rodt all reduce sum v_tq
-variable fx   equal -c_rodf[1]
-variable fy   equal -c_rodf[2]
-variable fz   equal -c_rodf[3]
-variable tz   equal c_rodt
-fix rodout all ave/time {every} 1 {every} v_t v_dx v_fx v_fy v_fz v_tz file rod-force.txt format \" %.17g\"
-",
-        mui = r(bp.friction),
-        v = r(rod.speed),
-        ramp = r(rod.ramp),
-        ewall = r(m.youngs_modulus / (1.0 + m.poisson_ratio)),
-        e_tsuji = r(e_tsuji),
-        nu = r(m.poisson_ratio),
-        kt = r(8.0 * bp.g_star),
-        xgt = r(bp.gt_factor),
-        every = rod.sample_every,
-        cx = r(c.x),
-        cy = r(c.y),
-    )
+/// Runs `import lammps`.
+pub fn import(a: &ImportArgs) -> Result<()> {
+    if let [file] = a.files.as_slice()
+        && file.file_name().is_some_and(|n| n == "rod-force.txt")
+    {
+        return import_drag(file, &a.set.set, &a.out);
+    }
+    let mut p = SiloParams::default();
+    for s in &a.set.set {
+        let (k, v) = split_assignment(s)?;
+        p.set(k, v)?;
+    }
+    let snapshots = read_snapshots(&a.files)?;
+    let (measured, _) = crate::lammps::measure_snapshots(&mut p, &snapshots)?;
+    io::create_dir(&a.out)?;
+    let steps: Vec<u64> = snapshots.iter().map(|s| s.grains.step).collect();
+    let dumps: Vec<String> = a.files.iter().map(|f| f.display().to_string()).collect();
+    let run = Summary::new().with("source", "lammps").with("dumps", dumps).with("steps", steps).with("samples", snapshots.len());
+    super::run::write_outputs(&a.out, crate::scene::silo::outputs("lammps-import", &p, &measured, run), Summary::new())
 }
 
-/// The data file: `atom_style sphere` (id type diameter density x y z), and the velocities and spins.
-fn data_file(params: &SiloParams, world: &World) -> String {
-    let p = world.particles();
-    let top = (0..p.len()).map(|i| p.x[i].y + p.radius[i]).fold(0.0, Real::max);
-    let rho = world.materials()[0].density;
-    let mut s = String::new();
-    let _ = writeln!(s, "grainlab {}: {} grains of the silo scene\n", env!("CARGO_PKG_VERSION"), p.len());
-    let _ = writeln!(s, "{} atoms\n1 atom types\n", p.len());
-    let _ = writeln!(s, "0 {:.17e} xlo xhi\n0 {:.17e} ylo yhi\n0 {:.17e} zlo zhi\n", params.length, top.max(params.radius), params.width);
-    s.push_str("Atoms # sphere\n\n");
-    for i in 0..p.len() {
-        let x = p.x[i];
-        let _ = writeln!(s, "{} 1 {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", i + 1, 2.0 * p.radius[i], rho, x.x, x.y, x.z);
+/// `import lammps DIR/rod-force.txt`: LAMMPS's force on the intruder, measured as `run drag`
+/// measures its own, with the bed of the drag as exported (DIR/drag.state).
+fn import_drag(file: &Path, set: &[String], out: &Path) -> Result<()> {
+    if let Some(s) = set.first() {
+        return Err(Error::Scene(format!("import lammps rod-force.txt: --set {s}: the drag's parameters are those it was exported with")));
     }
-    s.push_str("\nVelocities\n\n");
-    for i in 0..p.len() {
-        let (v, w) = (p.v[i], p.omega[i]);
-        let _ = writeln!(s, "{} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", i + 1, v.x, v.y, v.z, w.x, w.y, w.z);
-    }
-    s
-}
-
-/// The force samples of an exported drag's `rod-force.txt` (`fix ave/time`: step, time since the
-/// drag began, displacement, force and torque of the grains on the intruder), as samples of the
-/// drag whose world `start_time` and intruder's `start_x` the deck began from. The step-0 line
-/// (the settled bed before the intruder moves) is left out, as grainlab samples only the drag.
-pub fn read_rod_force(text: &str, name: &str, start_time: Real, start_x: Real) -> Result<Vec<crate::analysis::drag::ForceSample>> {
-    let mut out = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let v: Vec<Real> = line
-            .split_whitespace()
-            .map(|x| x.parse::<Real>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|e| Error::Scene(format!("{name}, line {}: {e}", k + 1)))?;
-        let [step, t, dx, fx, fy, fz, tz] = v[..] else {
-            return Err(Error::Scene(format!(
-                "{name}, line {}: {} values, not the 7 of an exported drag's rod-force.txt (step t dx fx fy fz tz)",
-                k + 1,
-                v.len()
-            )));
-        };
-        if step > 0.0 {
-            out.push(crate::analysis::drag::ForceSample {
-                time: start_time + t,
-                x: start_x + dx,
-                force: crate::math::Vec3::new(fx, fy, fz),
-                torque: tz,
-                walls: None,
-            });
-        }
-    }
-    if out.is_empty() {
-        return Err(Error::Scene(format!("{name}: no force samples after step 0")));
-    }
-    Ok(out)
+    let state = file.with_file_name("drag.state");
+    let mut d = Drag::load_state(
+        &io::read(&state, "the exported drag's state (written by export lammps drag beside the deck)")?,
+        &state.display().to_string(),
+        None,
+    )?;
+    let (t0, x0) = (d.current_world().time(), d.current_world().bodies().first().map_or(0.0, |b| b.position.x));
+    let text = String::from_utf8_lossy(&io::read(file, "LAMMPS's force on the intruder")?).into_owned();
+    d.samples = crate::lammps::read_rod_force(&text, &file.display().to_string(), t0, x0)?;
+    io::create_dir(out)?;
+    // The run's clock at LAMMPS's last sample: the exported drag's, and LAMMPS's steps on from it.
+    let ran = d.samples.last().map_or(0.0, |s| s.time) - t0;
+    let steps = d.steps() + (ran / d.current_world().config().dt).round() as u64;
+    let extra = Summary::new()
+        .with("source", "lammps")
+        .with("rod_force", file.display().to_string())
+        .with("steps", steps)
+        .with("sim_time", Scene::time(&d) + ran);
+    super::run::write_outputs(out, d.outputs()?, extra)
 }
 
 /// Reads the snapshots of the grain dumps `files` (`dump/grains.STEP.txt`, each with its
 /// `pairs.STEP.txt` beside it), in the order given.
-pub fn read_snapshots(files: &[std::path::PathBuf]) -> Result<Vec<Snapshot>> {
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::Scene(format!("cannot read {}: {e}", p.display())));
+pub fn read_snapshots(files: &[PathBuf]) -> Result<Vec<Snapshot>> {
     let mut out = Vec::new();
     for f in files {
-        for grains in read_dump(&read(f)?, &f.display().to_string())? {
+        for grains in read_dump(&io::read_text(f, "the dump")?, &f.display().to_string())? {
             let pairs_file = f.with_file_name(format!("pairs.{}.txt", grains.step));
-            let mut pairs = read_dump(&read(&pairs_file)?, &pairs_file.display().to_string())?;
+            let mut pairs = read_dump(&io::read_text(&pairs_file, "the contact dump")?, &pairs_file.display().to_string())?;
             let k = pairs
                 .iter()
                 .position(|d| d.step == grains.step)
@@ -379,47 +191,4 @@ pub fn read_snapshots(files: &[std::path::PathBuf]) -> Result<Vec<Snapshot>> {
         return Err(Error::Scene("import lammps: no snapshots in the dumps given".into()));
     }
     Ok(out)
-}
-
-/// The silo measurement of the snapshots, as `run silo` measures its own samples.
-pub fn measure_snapshots(params: &mut SiloParams, snapshots: &[Snapshot]) -> Result<super::silo::Measured> {
-    use crate::analysis::{field::FieldAccumulator, profile::ProfileAccumulator};
-    use crate::sim::BoxWalls;
-    let (mut acc, mut field) = (ProfileAccumulator::new(params.slab), FieldAccumulator::new(params.slab));
-    let mut after = Default::default();
-    let mut particles = 0;
-    for s in snapshots {
-        let world = snapshot_world(params, s)?;
-        acc.add(&world, &BoxWalls::OPEN_BOX);
-        let (lo, hi) = BoxWalls::OPEN_BOX.bounds(world.walls());
-        field.add(&world, lo, hi);
-        after = crate::analysis::profile::wall_mobilization(&world, &BoxWalls::OPEN_BOX.sides());
-        particles = world.particles().len();
-    }
-    let none = || Error::Scene("no snapshots".into());
-    Ok(super::silo::Measured { profile: acc.profile().ok_or_else(none)?, field: field.field().ok_or_else(none)?, after, particles })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_tsuji_restitution_gives_grainlabs_dashpot() {
-        for e in [0.15, 0.3, 0.5, 0.7, 0.9, 0.98] {
-            let ep = tsuji_restitution(e).unwrap();
-            let want = 5f64.sqrt() * damping_beta(e).abs();
-            // e' is solved to the last bit: neither neighbouring double gives α closer to the target.
-            let miss = |x: f64| (tsuji_alpha(x) - want).abs();
-            for n in [f64::from_bits(ep.to_bits() - 1), f64::from_bits(ep.to_bits() + 1)] {
-                assert!(miss(ep) <= miss(n), "e = {e}: e' = {ep} is not the closest double ({n} is closer)");
-            }
-            assert!((tsuji_alpha(ep) / want - 1.0).abs() < 1e-13, "e = {e}: α(e') = {} vs {want}", tsuji_alpha(ep));
-        }
-        // The anchors' hand-worked value for e = 0.5 (data/anchors/lammps/common.in).
-        assert!((tsuji_restitution(0.5).unwrap() - 0.366651).abs() < 5e-7);
-        // Below e ≈ 0.114 grainlab's dashpot is stronger than Tsuji's polynomial reaches.
-        let e = tsuji_restitution(0.1).unwrap_err().to_string();
-        assert!(e.contains("restitution") && e.contains("0.1") && e.contains("damping tsuji"), "{e}");
-    }
 }

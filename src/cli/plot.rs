@@ -1,10 +1,15 @@
-//! PNG plots (plotters, with a bundled font so that no system fonts are needed).
+//! Every PNG plot the command line writes (plotters, with a bundled font so that no system fonts
+//! are needed): the scenes' figures ([`figure`]: the stress profile, the stress field, the force on
+//! a dragged intruder), the sweep's F* and the tradeoff's error against run time.
 
+use crate::analysis::drag::{LawFit, law};
 use crate::analysis::field::StressField;
 use crate::analysis::janssen::{self, Fit, Janssen};
 use crate::analysis::profile::Profile;
 use crate::error::{Error, Result};
 use crate::math::Real;
+use crate::scene::Figure;
+use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -20,6 +25,33 @@ pub fn ensure_font() {
 
 fn err<E: std::fmt::Display>(e: E) -> Error {
     Error::Scene(format!("plot: {e}"))
+}
+
+/// Draws a chart's legend at `position` in text of `size` px, on a translucent white box.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    size: u32,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", size))
+        .position(position)
+        .draw()
+        .map_err(err)
+}
+
+/// Draws `figure` to the PNG file `path`.
+pub fn figure(path: &Path, figure: &Figure) -> Result<()> {
+    match figure {
+        Figure::Profile { profile, theory, mobilized, fit, top_pressure } => {
+            profile_png(path, profile, theory, mobilized, fit.as_ref().map_err(|e| e.as_str()), *top_pressure)
+        }
+        Figure::StressField { field, surface, what } => stress_field_png(path, field, *surface, what),
+        Figure::Force { .. } => force_png(path, figure),
+    }
 }
 
 /// A log axis's label: 1, 2 and 5 × 10^k written plainly (decimals from 0.001 to 1000,
@@ -156,14 +188,7 @@ pub fn profile_png(
             .label(format!("fit: y0 = {:.1} ± {:.1} mm, σ0 = {:.0} ± {:.0} Pa", f.y0 * 1e3, f.y0_err * 1e3, f.sigma0, f.sigma0_err))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(1)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight, 15)?;
     if let Err(reason) = fit {
         let style = ("sans-serif", 14).into_font().color(&RED);
         for (k, l) in wrap(&format!("No Janssen fit: {reason}."), 110).iter().enumerate() {
@@ -290,13 +315,219 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
             .label(format!("column x = {:.0} mm", (field.cell(ix, 0).x - g.x0) * 1e3))
             .legend(move |(x, y)| Circle::new((x + 10, y), size, colour.filled()));
     }
-    ang.configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::LowerRight)
+    legend(&mut ang, SeriesLabelPosition::LowerRight, 14)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The drag and the lift against travel, the steady window shaded, its mean and ± error.
+fn force_png(path: &Path, figure: &Figure) -> Result<()> {
+    let Figure::Force { samples, direction: dir, distance, window, drag: (drag, drag_stderr), f_star } = figure else {
+        return Err(Error::Scene("plot: not a force figure".into()));
+    };
+    let dir = *dir;
+    ensure_font();
+    let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let pts: Vec<(Real, Real, Real)> = samples.iter().map(|(t, s)| (t * 1e3, -s.force.x * dir, s.force.y)).collect();
+    // Where the drag goes, as means over 30 blocks of samples (travel, side walls, end walls,
+    // along the motion): the raw walls' forces are as noisy as the drag's.
+    let walls: Option<Vec<_>> = samples.iter().map(|(t, s)| s.walls.map(|w| (*t, w))).collect();
+    let budget: Vec<(Real, Real, Real)> = walls.map_or(Vec::new(), |w| {
+        w.chunks(w.len().div_ceil(30).max(1))
+            .map(|c| {
+                let n = c.len() as Real;
+                let (t, side, end) = c.iter().fold((0.0, 0.0, 0.0), |(t, si, e), (tr, w)| (t + tr, si + w.sides.x, e + w.ends.x));
+                (1e3 * t / n, dir * side / n, dir * end / n)
+            })
+            .collect()
+    });
+    // From the lowest value (or 0) to the highest: the drag and mostly the lift are positive.
+    // Below the lowest, room for the legend, so that it hides no curve.
+    let values = pts.iter().flat_map(|q| [q.1, q.2]).chain(budget.iter().flat_map(|q| [q.1, q.2]));
+    let (lo, hi) = values.fold((0.0, 1e-12), |(lo, hi): (Real, Real), v| (lo.min(v), hi.max(v)));
+    let (f_min, f_max) = (lo - 0.35 * (hi - lo), hi + 0.05 * (hi - lo));
+    let travel_max = distance * 1e3;
+    let (drag, drag_stderr) = (*drag, *drag_stderr);
+    let (a, b) = (window.0 * 1e3, window.1 * 1e3);
+    let title = format!(
+        "Drag F = {drag:.3e} ± {drag_stderr:.1e} N over {a:.0}–{b:.0} mm; F* = {}",
+        f_star.map_or("—".into(), |f| format!("{f:.2}"))
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..travel_max, f_min..f_max)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("travel of the intruder (mm)")
+        .y_desc("force of the grains on the intruder, or on the walls (N)")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 15))
         .draw()
         .map_err(err)?;
+    chart.draw_series(std::iter::once(Rectangle::new([(a, f_min), (b, f_max)], RGBColor(230, 240, 255).filled()))).map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(pts.iter().map(|q| (q.0, q.1)), BLUE.stroke_width(1)))
+        .map_err(err)?
+        .label("drag (against the motion)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(pts.iter().map(|q| (q.0, q.2)), RED.mix(0.7).stroke_width(1)))
+        .map_err(err)?
+        .label("lift (up)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+    let sides: Vec<(Real, Real)> = budget.iter().map(|q| (q.0, q.1)).collect();
+    let ends: Vec<(Real, Real)> = budget.iter().map(|q| (q.0, q.2)).collect();
+    for (curve, colour, name) in
+        [(sides, RGBColor(0, 150, 60), "to the side walls (block means)"), (ends, RGBColor(200, 120, 0), "to the end walls (block means)")]
+    {
+        if !curve.is_empty() {
+            chart
+                .draw_series(LineSeries::new(curve, colour.stroke_width(3)))
+                .map_err(err)?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+        }
+    }
+    for (v, style) in
+        [(drag, BLACK.stroke_width(2)), (drag + drag_stderr, BLACK.stroke_width(1)), (drag - drag_stderr, BLACK.stroke_width(1))]
+    {
+        chart.draw_series(LineSeries::new([(a, v), (b, v)], style)).map_err(err)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 15)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// F* against μ_w, one curve per μ_g, with error bars and the fitted law; and F against μ_w.
+pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>) -> Result<()> {
+    ensure_font();
+    let num = |v: &serde_json::Value, key: &str| v[key].as_f64().unwrap_or(Real::NAN);
+    let root = BitMapBackend::new(path, (1300, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (left, right) = root.split_horizontally(650);
+    let mut mu_g: Vec<Real> = rows.iter().map(|v| num(v, "mu_g")).collect();
+    mu_g.sort_by(Real::total_cmp);
+    mu_g.dedup();
+    // Against μ_w; against μ_i when only the intruder's friction varies (an `--mu-i` sweep).
+    let varies = |key: &str| rows.iter().any(|v| num(v, key) != num(rows[0], key));
+    let (x_key, x_name, x_desc) =
+        if !varies("mu_w") && varies("mu_i") { ("mu_i", "μ_i", "intruder friction μ_i") } else { ("mu_w", "μ_w", "wall friction μ_w") };
+    let x_max = rows.iter().map(|v| num(v, x_key)).fold(0.0, Real::max).max(0.1) * 1.1;
+    // Dark colours that read on white (Palette99 starts with a pale yellow at its third).
+    const INKS: [RGBColor; 6] = [
+        RGBColor(200, 30, 30),
+        RGBColor(0, 125, 60),
+        RGBColor(30, 60, 200),
+        RGBColor(160, 90, 0),
+        RGBColor(120, 0, 160),
+        RGBColor(0, 0, 0),
+    ];
+    let colour = |k: usize| INKS[k % INKS.len()].to_rgba();
+    for (panel, key, err_key, label) in
+        [(&left, "F_star", "F_star_err", "F* = F/(σ0 D W)"), (&right, "drag_force", "drag_force_stderr", "drag F (N)")]
+    {
+        let y_max =
+            rows.iter().map(|v| num(v, key) + num(v, err_key).max(0.0)).filter(|x| x.is_finite()).fold(0.0, Real::max).max(1e-12) * 1.15;
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("{label} against {x_name}, one curve per μ_g"), ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(65)
+            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(label)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+        for (k, &g) in mu_g.iter().enumerate() {
+            let c = colour(k);
+            let mut pts: Vec<(Real, Real, Real)> = rows
+                .iter()
+                .filter(|v| num(v, "mu_g") == g)
+                .map(|v| (num(v, x_key), num(v, key), num(v, err_key)))
+                .filter(|p| p.1.is_finite())
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(pts.iter().map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2.max(0.0), p.1, p.1 + p.2.max(0.0), c.filled(), 6)))
+                .map_err(err)?
+                .label(format!("μ_g = {g}"))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+            chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
+            if key == "F_star" && x_key == "mu_w" && fit.is_some() {
+                if let Some(f) = fit {
+                    let curve: Vec<(Real, Real)> = (0..=100)
+                        .map(|i| {
+                            let w = x_max * i as Real / 100.0;
+                            (w, law(&f.params, w, g, true))
+                        })
+                        .collect();
+                    chart.draw_series(LineSeries::new(curve, c.stroke_width(2))).map_err(err)?;
+                }
+            } else {
+                chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(1))).map_err(err)?;
+            }
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The tradeoff's two panels, each a title and its points (knob `dt` or `E`, wall time (s),
+/// relative error): error against run time on log axes, one line per knob.
+pub fn tradeoff_png(path: &Path, panels: [(&str, Vec<(&'static str, Real, Real)>); 2]) -> Result<()> {
+    ensure_font();
+    let root = BitMapBackend::new(path, (1100, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (left, right) = root.split_horizontally(550);
+    for (area, (title, points)) in [left, right].into_iter().zip(panels) {
+        let pts: Vec<(Real, Real)> = points.iter().map(|&(_, t, e)| (t.max(1e-6), e.max(1e-7))).collect();
+        let (tmin, tmax) = pts.iter().fold((f64::MAX, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+        let (emin, emax) = pts.iter().fold((f64::MAX, 0.0f64), |a, p| (a.0.min(p.1), a.1.max(p.1)));
+        let mut chart = ChartBuilder::on(&area)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((tmin / 2.0..tmax * 2.0).log_scale(), (emin / 2.0..emax * 20.0).log_scale())
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time (s)")
+            .y_desc("relative error")
+            .x_label_formatter(&log_tick)
+            .y_label_formatter(&log_tick)
+            .x_labels(15)
+            .y_labels(15)
+            .light_line_style(RGBColor(238, 238, 238))
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
+        for (knob, color) in [("dt", BLUE), ("E", RED)] {
+            let mut line: Vec<(Real, Real)> = points.iter().zip(&pts).filter(|(p, _)| p.0 == knob).map(|(_, q)| *q).collect();
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let label = if knob == "dt" { "dt / critical (E = 1e7 Pa)" } else { "E (dt = 0.2 × critical)" };
+            chart
+                .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
+                .map_err(err)?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, color.filled()))).map_err(err)?;
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
+    }
     root.present().map_err(err)?;
     Ok(())
 }

@@ -6,7 +6,6 @@ use crate::analysis::drag::{LawFit, SweepPoint, fit_law, gaussian_f_statistic, l
 use crate::error::{Error, Result};
 use crate::math::Real;
 use indicatif::{ProgressBar, ProgressStyle};
-use plotters::prelude::*;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -111,13 +110,13 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     if a.scene != "drag" {
         return Err(Error::Scene(format!("unknown sweep `{}`; valid sweeps are: drag", a.scene)));
     }
-    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", a.out.display()));
+    let io = |e: std::io::Error| super::io::error("write to", &a.out, e);
     if !a.collect.is_empty() {
         let mut summaries = Vec::new();
         for dir in &a.collect {
             summaries.extend(read_summaries(dir)?);
         }
-        std::fs::create_dir_all(&a.out).map_err(io)?;
+        super::io::create_dir(&a.out)?;
         return write_outputs(&a.out, &summaries);
     }
     let points = grid(a)?;
@@ -129,14 +128,18 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         }
         return Ok(());
     }
-    // Check the shared keys once, before anything runs.
-    let mut probe = crate::scene::drag::DragParams::default();
-    for s in &a.set {
-        let (k, v) = crate::scene::params::split_assignment(s)?;
-        crate::scene::SceneParams::set(&mut probe, k, v)?;
+    // Check every point's keys, before anything runs.
+    let entry = crate::scene::registry::find(&a.scene)?;
+    for p in &points {
+        let pairs = a
+            .set
+            .iter()
+            .cloned()
+            .chain(p.sets())
+            .map(|s| crate::scene::params::split_assignment(&s).map(|(k, v)| (k.to_string(), v.to_string())));
+        (entry.check)(&pairs.collect::<Result<Vec<_>>>()?)?;
     }
-    probe.check()?;
-    std::fs::create_dir_all(&dir).map_err(io)?;
+    super::io::create_dir(&dir)?;
     let exe = std::env::current_exe().map_err(|e| Error::Scene(format!("cannot find grainlab's own executable: {e}")))?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let todo: Vec<&Point> = points.iter().filter(|p| !dir.join(p.name()).join("summary.json").is_file()).collect();
@@ -155,7 +158,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             // point leaves no summary and runs again from the start.
             let tmp = dir.join(format!("{}.running", p.name()));
             let _ = std::fs::remove_dir_all(&tmp);
-            std::fs::create_dir_all(&tmp).map_err(io)?;
+            super::io::create_dir(&tmp)?;
             let args = command_line("", a, p, &tmp);
             let log = std::fs::File::create(tmp.join("log.txt")).map_err(io)?;
             let child = std::process::Command::new(&exe)
@@ -203,7 +206,7 @@ fn shell_quote(s: &str) -> String {
 
 fn read_summary(dir: &Path) -> Result<Value> {
     let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::Scene(format!("cannot read {}: {e}", path.display())))?;
+    let text = super::io::read_text(&path, "a point's summary")?;
     serde_json::from_str(&text).map_err(|e| Error::Scene(format!("{}: {e}", path.display())))
 }
 
@@ -241,7 +244,6 @@ fn num(v: &Value, key: &str) -> Real {
 }
 
 fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
-    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
     // Rows in grid order (μ_w, μ_g, μ_i), whatever order the points finished in.
     let mut rows: Vec<&Value> = summaries.iter().collect();
     rows.sort_by(|a, b| {
@@ -253,7 +255,8 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
     for (k, v) in rows.iter().enumerate() {
         let mut cols = Vec::new();
         flatten(v, "", &mut cols);
-        cols.retain(|(name, _)| name != "wall_seconds");
+        // The wall-clock times differ from run to run; the sweep keeps what the runs measured.
+        cols.retain(|(name, _)| name != "wall_seconds" && name != "phases");
         if k == 0 {
             header = cols.iter().map(|c| c.0.clone()).collect();
             csv.push_str(&header.join(","));
@@ -263,7 +266,7 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
         csv.push_str(&line.join(","));
         csv.push('\n');
     }
-    std::fs::write(out.join("sweep.csv"), csv).map_err(io)?;
+    super::io::write(&out.join("sweep.csv"), csv)?;
     let points: Vec<SweepPoint> = rows
         .iter()
         .filter(|v| v["F_star"].is_number())
@@ -273,11 +276,11 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
     let intruder_as_walls = mu_i.iter().all(|d| d.abs() < 1e-12);
     let (with, without) = if intruder_as_walls { fit_both(&points) } else { (Err(MU_I_WHY.into()), Err(MU_I_WHY.into())) };
     let fit_json = fit_json(&with, &without, points.len());
-    std::fs::write(out.join("fit.json"), serde_json::to_string_pretty(&fit_json).unwrap()).map_err(io)?;
-    std::fs::write(out.join("fit.csv"), fit_csv(&with, &without)).map_err(io)?;
+    super::io::write(&out.join("fit.json"), serde_json::to_string_pretty(&fit_json).unwrap())?;
+    super::io::write(&out.join("fit.csv"), fit_csv(&with, &without))?;
     // The surface drawn: the full law if fitted, else the law without its Gaussian term.
     let fit = with.as_ref().ok().or(without.as_ref().ok());
-    sweep_png(&out.join("sweep.png"), &rows, fit)?;
+    super::plot::sweep_png(&out.join("sweep.png"), &rows, fit)?;
     println!("{}", serde_json::to_string(&fit_json).unwrap());
     Ok(())
 }
@@ -338,95 +341,4 @@ fn fit_csv(with: &std::result::Result<LawFit, String>, without: &std::result::Re
         }
     }
     csv
-}
-
-fn err<E: std::fmt::Display>(e: E) -> Error {
-    Error::Scene(format!("plot: {e}"))
-}
-
-/// F* against μ_w, one curve per μ_g, with error bars and the fitted law; and F against μ_w.
-fn sweep_png(path: &Path, rows: &[&Value], fit: Option<&LawFit>) -> Result<()> {
-    super::plot::ensure_font();
-    let root = BitMapBackend::new(path, (1300, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let (left, right) = root.split_horizontally(650);
-    let mut mu_g: Vec<Real> = rows.iter().map(|v| num(v, "mu_g")).collect();
-    mu_g.sort_by(Real::total_cmp);
-    mu_g.dedup();
-    // Against μ_w; against μ_i when only the intruder's friction varies (an `--mu-i` sweep).
-    let varies = |key: &str| rows.iter().any(|v| num(v, key) != num(rows[0], key));
-    let (x_key, x_name, x_desc) =
-        if !varies("mu_w") && varies("mu_i") { ("mu_i", "μ_i", "intruder friction μ_i") } else { ("mu_w", "μ_w", "wall friction μ_w") };
-    let x_max = rows.iter().map(|v| num(v, x_key)).fold(0.0, Real::max).max(0.1) * 1.1;
-    // Dark colours that read on white (Palette99 starts with a pale yellow at its third).
-    const INKS: [RGBColor; 6] = [
-        RGBColor(200, 30, 30),
-        RGBColor(0, 125, 60),
-        RGBColor(30, 60, 200),
-        RGBColor(160, 90, 0),
-        RGBColor(120, 0, 160),
-        RGBColor(0, 0, 0),
-    ];
-    let colour = |k: usize| INKS[k % INKS.len()].to_rgba();
-    for (panel, key, err_key, label) in
-        [(&left, "F_star", "F_star_err", "F* = F/(σ0 D W)"), (&right, "drag_force", "drag_force_stderr", "drag F (N)")]
-    {
-        let y_max =
-            rows.iter().map(|v| num(v, key) + num(v, err_key).max(0.0)).filter(|x| x.is_finite()).fold(0.0, Real::max).max(1e-12) * 1.15;
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("{label} against {x_name}, one curve per μ_g"), ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(65)
-            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(label)
-            .x_label_formatter(&super::plot::tick)
-            .y_label_formatter(&super::plot::tick)
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(err)?;
-        for (k, &g) in mu_g.iter().enumerate() {
-            let c = colour(k);
-            let mut pts: Vec<(Real, Real, Real)> = rows
-                .iter()
-                .filter(|v| num(v, "mu_g") == g)
-                .map(|v| (num(v, x_key), num(v, key), num(v, err_key)))
-                .filter(|p| p.1.is_finite())
-                .collect();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            chart
-                .draw_series(pts.iter().map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2.max(0.0), p.1, p.1 + p.2.max(0.0), c.filled(), 6)))
-                .map_err(err)?
-                .label(format!("μ_g = {g}"))
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
-            chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
-            if key == "F_star" && x_key == "mu_w" && fit.is_some() {
-                if let Some(f) = fit {
-                    let curve: Vec<(Real, Real)> = (0..=100)
-                        .map(|i| {
-                            let w = x_max * i as Real / 100.0;
-                            (w, law(&f.params, w, g, true))
-                        })
-                        .collect();
-                    chart.draw_series(LineSeries::new(curve, c.stroke_width(2))).map_err(err)?;
-                }
-            } else {
-                chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(1))).map_err(err)?;
-            }
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(err)?;
-    }
-    root.present().map_err(err)?;
-    Ok(())
 }

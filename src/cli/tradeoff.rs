@@ -17,9 +17,8 @@ use crate::scene::impact::ImpactParams;
 use crate::scene::silo::{Silo, SiloParams};
 use crate::sim::Material;
 use indicatif::{ProgressBar, ProgressStyle};
-use plotters::prelude::*;
 use serde_json::json;
-use std::path::Path;
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// One point of the sweep.
@@ -102,10 +101,24 @@ fn silo_point_seed(e: Real, f: Real, count: u64, seed: u64) -> Result<(Real, Rea
     Ok((fit.sigma0, k, seconds))
 }
 
+/// The options of `grainlab tradeoff`.
+#[derive(clap::Args, Debug)]
+pub struct TradeoffArgs {
+    /// Output folder.
+    #[arg(long, default_value = "out/tradeoff")]
+    pub out: PathBuf,
+    /// Two points per knob (for the test suite).
+    #[arg(long)]
+    pub quick: bool,
+    /// Grains of the small silo of each point.
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
+    pub silo_count: u64,
+}
+
 /// Runs the sweep, writes DIR/tradeoff.csv and DIR/tradeoff.png, prints the Pareto fronts.
-pub fn tradeoff(out: &Path, quick: bool, silo_count: u64) -> Result<()> {
-    let io = |e: std::io::Error| Error::Scene(format!("cannot write to {}: {e}", out.display()));
-    std::fs::create_dir_all(out).map_err(io)?;
+pub fn tradeoff(a: &TradeoffArgs) -> Result<()> {
+    let (out, quick, silo_count) = (a.out.as_path(), a.quick, a.silo_count);
+    super::io::create_dir(out)?;
     let (es, fs): (Vec<Real>, Vec<Real>) =
         if quick { (vec![1e5, 1e7], vec![0.1, 0.4]) } else { (vec![1e5, 1e6, 1e7, 1e8, 1e9], vec![0.05, 0.1, 0.2, 0.4, 0.8]) };
     let (e_mid, f_mid) = (1e7, 0.2);
@@ -149,8 +162,17 @@ pub fn tradeoff(out: &Path, quick: bool, silo_count: u64) -> Result<()> {
             p.knob, p.youngs_modulus, p.dt_fraction, p.dt, p.impact_error, p.impact_seconds, p.sigma0, p.k, p.silo_seconds, p.silo_error
         ));
     }
-    std::fs::write(out.join("tradeoff.csv"), csv).map_err(io)?;
-    plot(&out.join("tradeoff.png"), &points)?;
+    super::io::write(&out.join("tradeoff.csv"), csv)?;
+    let series = |get: fn(&Point) -> (Real, Real)| -> Vec<(&'static str, Real, Real)> {
+        points.iter().map(|p| (p.knob, get(p).0, get(p).1)).collect()
+    };
+    super::plot::tradeoff_png(
+        &out.join("tradeoff.png"),
+        [
+            ("impact: largest error of t_c, δ_max, e", series(|p| (p.impact_seconds, p.impact_error))),
+            ("silo: error of σ0 and K vs the reference", series(|p| (p.silo_seconds, p.silo_error))),
+        ],
+    )?;
     let front = |err: fn(&Point) -> Real, secs: fn(&Point) -> Real| -> Vec<&Point> {
         let mut f: Vec<&Point> = points
             .iter()
@@ -170,63 +192,7 @@ pub fn tradeoff(out: &Path, quick: bool, silo_count: u64) -> Result<()> {
         "pareto_silo": front(|p| p.silo_error, |p| p.silo_seconds).into_iter().map(show).collect::<Vec<_>>(),
         "pareto_impact": front(|p| p.impact_error, |p| p.impact_seconds).into_iter().map(show).collect::<Vec<_>>(),
     });
-    std::fs::write(out.join("tradeoff.json"), serde_json::to_string_pretty(&summary).unwrap()).map_err(io)?;
+    super::io::write(&out.join("tradeoff.json"), serde_json::to_string_pretty(&summary).unwrap())?;
     println!("{}", serde_json::to_string_pretty(&summary).unwrap());
-    Ok(())
-}
-
-fn plot(path: &Path, points: &[Point]) -> Result<()> {
-    super::plot::ensure_font();
-    let err = |e: &dyn std::fmt::Display| Error::Scene(format!("plot: {e}"));
-    let root = BitMapBackend::new(path, (1100, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let (left, right) = root.split_horizontally(550);
-    for (area, title, get) in [
-        (left, "impact: largest error of t_c, δ_max, e", (|p: &Point| (p.impact_seconds, p.impact_error)) as fn(&Point) -> (Real, Real)),
-        (right, "silo: error of σ0 and K vs the reference", |p: &Point| (p.silo_seconds, p.silo_error)),
-    ] {
-        let pts: Vec<(Real, Real)> = points.iter().map(get).map(|(t, e)| (t.max(1e-6), e.max(1e-7))).collect();
-        let (tmin, tmax) = pts.iter().fold((f64::MAX, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
-        let (emin, emax) = pts.iter().fold((f64::MAX, 0.0f64), |a, p| (a.0.min(p.1), a.1.max(p.1)));
-        let mut chart = ChartBuilder::on(&area)
-            .caption(title, ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d((tmin / 2.0..tmax * 2.0).log_scale(), (emin / 2.0..emax * 20.0).log_scale())
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("wall time (s)")
-            .y_desc("relative error")
-            .x_label_formatter(&super::plot::log_tick)
-            .y_label_formatter(&super::plot::log_tick)
-            .x_labels(15)
-            .y_labels(15)
-            .light_line_style(RGBColor(238, 238, 238))
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(|e| err(&e))?;
-        for (knob, color) in [("dt", BLUE), ("E", RED)] {
-            let mut line: Vec<(Real, Real)> = points.iter().zip(&pts).filter(|(p, _)| p.knob == knob).map(|(_, q)| *q).collect();
-            line.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let label = if knob == "dt" { "dt / critical (E = 1e7 Pa)" } else { "E (dt = 0.2 × critical)" };
-            chart
-                .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
-                .map_err(|e| err(&e))?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-            chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, color.filled()))).map_err(|e| err(&e))?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| err(&e))?;
-    }
-    root.present().map_err(|e| err(&e))?;
     Ok(())
 }

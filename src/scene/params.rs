@@ -244,7 +244,61 @@ macro_rules! count_key {
     };
 }
 
-pub use crate::{count_key, real_key};
+/// An optional real key at a field path of `P` (an `Option<Real>` field; unset, the default is
+/// computed, which `doc` says how).
+#[macro_export]
+#[doc(hidden)]
+macro_rules! opt_real_key {
+    ($name:literal, $unit:literal, $kind:expr, $doc:literal, $($f:ident).+) => {
+        $crate::scene::params::KeySpec {
+            name: $name,
+            unit: $unit,
+            doc: $doc,
+            kind: $kind,
+            slider: None,
+            get: |p| p.$($f).+.map($crate::scene::params::Value::Real),
+            set: |p, v| p.$($f).+ = Some(v.real()),
+        }
+    };
+}
+
+/// A true/false key at a field path of `P` (a `bool` field).
+#[macro_export]
+#[doc(hidden)]
+macro_rules! bool_key {
+    ($name:literal, $doc:literal, $($f:ident).+) => {
+        $crate::scene::params::KeySpec {
+            name: $name,
+            unit: "",
+            doc: $doc,
+            kind: $crate::scene::params::Kind::Bool,
+            slider: None,
+            get: |p| Some($crate::scene::params::Value::Bool(p.$($f).+)),
+            set: |p, v| p.$($f).+ = v.bool(),
+        }
+    };
+}
+
+/// A key choosing one of the words, each naming a value of the field at the path (an enum that
+/// is `Copy` and `PartialEq`): `choice_key!("mobilize_by", "doc", mobilize_by, ["walls" =>
+/// Mobilize::Walls, "floor" => Mobilize::Floor])`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! choice_key {
+    ($name:literal, $doc:literal, $($f:ident).+, [$($word:literal => $value:expr),+ $(,)?]) => {
+        $crate::scene::params::KeySpec {
+            name: $name,
+            unit: "text",
+            doc: $doc,
+            kind: $crate::scene::params::Kind::Choice(&[$($word),+]),
+            slider: None,
+            get: |p| [$($value),+].iter().position(|x| *x == p.$($f).+).map($crate::scene::params::Value::Choice),
+            set: |p, v| p.$($f).+ = [$($value),+][v.choice()],
+        }
+    };
+}
+
+pub use crate::{bool_key, choice_key, count_key, opt_real_key, real_key};
 
 /// Parameters that hold a grain material, whose keys the scenes share ([`material_keys`]).
 pub trait HasMaterial {
@@ -337,8 +391,9 @@ pub trait SceneParams: Sized + 'static {
     /// The parameters a scene starts from.
     fn defaults() -> Self;
 
-    /// The key named `name`.
+    /// The key named `name` (or one of its [`ALIASES`]).
     fn key(name: &str) -> Option<&'static KeySpec<Self>> {
+        let name = canonical(name);
         Self::keys().iter().find(|k| k.name == name)
     }
 
@@ -376,16 +431,36 @@ pub trait SceneParams: Sized + 'static {
 
     /// The keys as Markdown list items: `name` (unit; default; valid range): what it sets.
     fn describe_keys() -> Vec<String> {
-        let d = Self::defaults();
+        Self::describe_keys_of(&Self::defaults())
+    }
+
+    /// [`SceneParams::describe_keys`] with the defaults of `d`.
+    fn describe_keys_of(d: &Self) -> Vec<String> {
         Self::keys()
             .iter()
             .map(|k| {
-                let default = (k.get)(&d).map_or_else(|| "unset".to_string(), |v| v.format(&k.kind));
+                let default = (k.get)(d).map_or_else(|| "unset".to_string(), |v| v.format(&k.kind));
                 let unit = if k.unit.is_empty() || k.unit == "text" { String::new() } else { format!("{}; ", k.unit) };
-                format!("- `{}` ({unit}default {default}; valid {}): {}", k.name, k.kind.describe(k.unit), k.doc)
+                let also = ALIASES.iter().filter(|(_, to)| *to == k.name).map(|(a, _)| format!(" (or `{a}`)")).collect::<String>();
+                format!("- `{}`{also} ({unit}default {default}; valid {}): {}", k.name, k.kind.describe(k.unit), k.doc)
             })
             .collect()
     }
+}
+
+/// Other names of keys, accepted wherever a key is (`--set`, scene files, the app's links): the
+/// course's symbols for the frictions, and the names the sampling keys had before.
+pub const ALIASES: &[(&str, &str)] = &[
+    ("mu_g", "friction"),
+    ("mu_w", "wall_friction"),
+    ("mu_i", "intruder_friction"),
+    ("sample_interval", "stress_sample_every"),
+    ("sample_every", "force_sample_every"),
+];
+
+/// The key an alias stands for (a key that is not an alias stands for itself).
+pub fn canonical(key: &str) -> &str {
+    ALIASES.iter().find(|(a, _)| *a == key).map_or(key, |(_, to)| to)
 }
 
 /// Splits `key=value`.

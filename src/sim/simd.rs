@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 
 /// The vector lanes of the passes, as configured.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Simd {
     /// The widest lanes the processor has, unless `GRAINLAB_SIMD` names others. The default.
     #[default]

@@ -10,6 +10,7 @@
 //! the loosened ring its insertion leaves is swept away in the first diameter of travel, which
 //! the steady window leaves out.
 
+mod outputs;
 mod params;
 mod persist;
 
@@ -138,7 +139,7 @@ impl Drag {
         match self.phase {
             DragPhase::Bed => 0.5 * self.bed.progress(),
             DragPhase::Settling => 0.5,
-            DragPhase::Dragging => 0.55 + 0.45 * (self.travel() / self.params.distance).clamp(0.0, 1.0),
+            DragPhase::Dragging => 0.55 + 0.45 * (self.travel() / self.params.drag_distance).clamp(0.0, 1.0),
             DragPhase::Done => 1.0,
         }
     }
@@ -176,7 +177,7 @@ impl Drag {
                     }
                 }
                 DragPhase::Dragging => {
-                    let every = self.params.sample_every;
+                    let every = self.params.force_sample_every;
                     let w = self.world.as_mut().expect("the intruder is in");
                     let n = (every - w.steps() % every).min(max_steps - done);
                     w.run(n)?;
@@ -193,7 +194,7 @@ impl Drag {
                             torque: b.torque.z,
                             walls: Some(on_walls),
                         });
-                        if self.travel() >= self.params.distance {
+                        if self.travel() >= self.params.drag_distance {
                             self.phase = DragPhase::Done;
                         }
                     }
@@ -257,7 +258,7 @@ impl Drag {
     pub fn set_wall_friction(&mut self, mu: Real) -> Result<()> {
         self.world_mut().set_wall_friction(mu)?;
         (self.params.bed.wall_friction, self.bed.params.wall_friction) = (mu, mu);
-        if self.params.friction.is_none() && self.world.is_some() {
+        if self.params.intruder_friction.is_none() && self.world.is_some() {
             self.world_mut().set_body_friction(0, mu)?;
         }
         Ok(())
@@ -273,7 +274,7 @@ impl Drag {
     /// Sets the intruder's friction μ_i live (it no longer follows μ_w).
     pub fn set_intruder_friction(&mut self, mu: Real) -> Result<()> {
         check("intruder_friction", mu, mu.is_finite() && mu >= 0.0, "≥ 0")?;
-        self.params.friction = Some(mu);
+        self.params.intruder_friction = Some(mu);
         if let Some(w) = &mut self.world {
             w.set_body_friction(0, mu)?;
         }
@@ -320,7 +321,7 @@ impl Drag {
         let analysis = janssen::analyse(&profile);
         let p = &self.params;
         let centre = Vec3::new(p.start, profile.surface - p.depth, 0.5 * p.bed.width);
-        let mut body = Body::new(p.body_shape(), centre, Motion { velocity: Vec3::ZERO, ramp: 0.0, start: 0.0 }, p.intruder_friction());
+        let mut body = Body::new(p.body_shape(), centre, Motion { velocity: Vec3::ZERO, ramp: 0.0, start: 0.0 }, p.mu_i());
         body.material = Some(0);
         let old = &self.bed.world;
         let q = old.particles();
@@ -362,7 +363,7 @@ impl Drag {
     pub fn result(&self) -> Result<DragResult> {
         let (profile, analysis) = self.profile.as_ref().ok_or_else(|| Error::Scene("the bed's profile is not measured yet".into()))?;
         let p = &self.params;
-        let m = measure(&self.samples, p.start, p.diameter, p.distance)?;
+        let m = measure(&self.samples, p.start, p.diameter, p.drag_distance)?;
         let sigma0_fit = analysis.fit.as_ref().map(|f| f.sigma0).ok();
         let rho = p.bed.material.density;
         let theory = Janssen::theory_box(profile.packing_fraction, rho, p.bed.wall_friction, analysis.k, p.bed.length, p.bed.width);
@@ -434,4 +435,47 @@ pub struct DragResult {
     pub frontal_area: Real,
     /// Grains removed to place the intruder.
     pub removed: usize,
+}
+
+impl super::Scene for Drag {
+    fn name(&self) -> &'static str {
+        "drag"
+    }
+    fn world(&self) -> &World {
+        self.current_world()
+    }
+    fn steps(&self) -> u64 {
+        Drag::steps(self)
+    }
+    fn time(&self) -> Real {
+        Drag::time(self)
+    }
+    /// The bed's phase while it is prepared, then the drag's.
+    fn phase(&self) -> &'static str {
+        if self.phase == DragPhase::Bed { self.bed.phase().name() } else { self.phase.name() }
+    }
+    fn done(&self) -> bool {
+        self.phase == DragPhase::Done
+    }
+    fn advance(&mut self, max_steps: u64) -> Result<()> {
+        Drag::advance(self, max_steps).map(|_| ())
+    }
+    fn progress(&self) -> Real {
+        Drag::progress(self)
+    }
+    fn status(&self) -> String {
+        format!("{} {:.1} mm", self.phase.name(), self.travel() * 1e3)
+    }
+    fn save_state(&self) -> Result<Vec<u8>> {
+        Drag::save_state(self)
+    }
+    fn set_record_forces(&mut self, on: bool) {
+        Drag::set_record_forces(self, on);
+    }
+    fn outputs(&self) -> Result<super::Outputs> {
+        Drag::outputs(self)
+    }
+    fn settled_pour(&self) -> bool {
+        self.bed.mobilization_before.is_some()
+    }
 }

@@ -1,15 +1,14 @@
 //! The drag scene's parameters: its own keys (the intruder, its motion, the sampling) beside
 //! the bed's (every silo key), their defaults and checks.
 
-use super::super::params::{KeySpec, Kind, SceneParams, Slider, Value, real_key};
+use super::super::params::{HasMaterial, KeySpec, Kind, SceneParams, Slider, choice_key, count_key, opt_real_key, real_key};
 use super::super::silo::SiloParams;
-use crate::error::{Error, Result, check};
+use crate::error::{Result, check};
 use crate::math::Real;
 use crate::sim::body::Shape;
 
 /// The intruder's shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(usize)]
 pub enum IntruderShape {
     /// A horizontal cylinder of diameter D whose axis runs along z across the whole width W.
     Cylinder,
@@ -34,12 +33,12 @@ pub struct DragParams {
     pub start: Real,
     /// Its speed along +x (m/s; negative drags towards x = 0). Default: `0.02`.
     pub speed: Real,
-    /// Its friction μ_i; `None` (default) takes the wall friction μ_w.
-    pub friction: Option<Real>,
+    /// Its friction μ_i; `None` (default) takes the wall friction μ_w ([`DragParams::mu_i`]).
+    pub intruder_friction: Option<Real>,
     /// How far it is dragged (m). Default: `0.03` (5 D).
-    pub distance: Real,
+    pub drag_distance: Real,
     /// Steps between force samples. Default: `10`.
-    pub sample_every: u64,
+    pub force_sample_every: u64,
 }
 
 impl Default for DragParams {
@@ -51,25 +50,21 @@ impl Default for DragParams {
             depth: 0.015,
             start: 0.012,
             speed: 0.02,
-            friction: None,
-            distance: 0.03,
-            sample_every: 10,
+            intruder_friction: None,
+            drag_distance: 0.03,
+            force_sample_every: 10,
         }
     }
 }
 
-/// The drag's own keys (the bed takes every silo key besides).
+/// The drag's keys: its own (the intruder, its motion, the sampling), then every silo key of its
+/// bed, with the drag's defaults.
 fn keys() -> Vec<KeySpec<DragParams>> {
-    vec![
-        KeySpec {
-            name: "intruder_shape",
-            unit: "text",
-            doc: "a horizontal cylinder across the width W, or a sphere",
-            kind: Kind::Choice(&["cylinder", "sphere"]),
-            slider: None,
-            get: |p| Some(Value::Choice(p.shape as usize)),
-            set: |p, v| p.shape = if v.choice() == 0 { IntruderShape::Cylinder } else { IntruderShape::Sphere },
-        },
+    let mut keys: Vec<KeySpec<DragParams>> = vec![
+        choice_key!("intruder_shape", "a horizontal cylinder across the width W, or a sphere", shape, [
+            "cylinder" => IntruderShape::Cylinder,
+            "sphere" => IntruderShape::Sphere,
+        ]),
         real_key!("intruder_diameter", "m", Kind::positive(), "the intruder's diameter D", diameter),
         real_key!("intruder_depth", "m", Kind::positive(), "depth of its centre below the bed's free surface", depth),
         real_key!("intruder_start", "m", Kind::positive(), "x of its centre at the start", start),
@@ -82,17 +77,29 @@ fn keys() -> Vec<KeySpec<DragParams>> {
             slider: Slider { min: 0.005, max: 0.08, log: true }
         ),
         KeySpec {
-            name: "intruder_friction",
-            unit: "",
-            doc: "its friction μ_i (default: the wall friction μ_w)",
-            kind: Kind::non_negative(),
             slider: Some(Slider { min: 0.0, max: 1.0, log: false }),
-            get: |p| p.friction.map(Value::Real),
-            set: |p, v| p.friction = Some(v.real()),
+            ..opt_real_key!(
+                "intruder_friction",
+                "",
+                Kind::non_negative(),
+                "its friction μ_i (default: the wall friction μ_w)",
+                intruder_friction
+            )
         },
-        real_key!("drag_distance", "m", Kind::positive(), "how far it is dragged", distance),
-        crate::count_key!("sample_every", Kind::count(1, 1_000_000), "steps between force samples", sample_every),
-    ]
+        real_key!("drag_distance", "m", Kind::positive(), "how far it is dragged", drag_distance),
+        count_key!("force_sample_every", Kind::count(1, 1_000_000), "steps between force samples", force_sample_every),
+    ];
+    keys.extend(crate::silo_keys!(DragParams, bed));
+    keys
+}
+
+impl HasMaterial for DragParams {
+    fn material(&self) -> &crate::sim::Material {
+        &self.bed.material
+    }
+    fn material_mut(&mut self) -> &mut crate::sim::Material {
+        &mut self.bed.material
+    }
 }
 
 impl SceneParams for DragParams {
@@ -104,19 +111,6 @@ impl SceneParams for DragParams {
     fn defaults() -> DragParams {
         DragParams::default()
     }
-    /// A drag key, or else a key of the bed (every silo key).
-    fn set(&mut self, key: &str, value: &str) -> Result<()> {
-        let Some(k) = Self::key(key) else {
-            return self.bed.set(key, value).map_err(|e| match e {
-                Error::UnknownKey { key, mut valid } => {
-                    valid.extend(Self::keys().iter().map(|k| k.name.to_string()));
-                    Error::UnknownKey { key, valid }
-                }
-                e => e,
-            });
-        };
-        super::super::params::set_from_text(self, k, value)
-    }
 }
 
 impl DragParams {
@@ -126,12 +120,12 @@ impl DragParams {
     pub fn demo() -> DragParams {
         let mut bed = SiloParams::demo();
         (bed.count, bed.length, bed.width, bed.samples) = (1200, 0.04, 0.008, 4);
-        DragParams { bed, depth: 0.012, start: 0.01, speed: 0.04, distance: 0.02, ..DragParams::default() }
+        DragParams { bed, depth: 0.012, start: 0.01, speed: 0.04, drag_distance: 0.02, ..DragParams::default() }
     }
 
-    /// The intruder's friction μ_i.
-    pub fn intruder_friction(&self) -> Real {
-        self.friction.unwrap_or(self.bed.wall_friction)
+    /// The intruder's friction μ_i (the wall friction μ_w unless set).
+    pub fn mu_i(&self) -> Real {
+        self.intruder_friction.unwrap_or(self.bed.wall_friction)
     }
 
     /// The intruder's frontal area (m²): D W for the cylinder across the width, π D²/4 for the
@@ -145,7 +139,7 @@ impl DragParams {
 
     /// The x where the drag ends (m).
     pub fn end(&self) -> Real {
-        self.start + self.distance * self.speed.signum()
+        self.start + self.drag_distance * self.speed.signum()
     }
 
     /// Checks every parameter against its range, and those that depend on the box.
@@ -169,7 +163,7 @@ impl DragParams {
         let end = self.end();
         check(
             "drag_distance",
-            self.distance,
+            self.drag_distance,
             end >= margin && end <= l - margin,
             &format!("ending {margin:.3e} m or more from the walls (it ends at x = {end:.3e} m in a box {l:.3e} m long)"),
         )?;

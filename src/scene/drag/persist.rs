@@ -13,7 +13,7 @@ use crate::scene::silo::Silo;
 /// The kind of state in a drag's state file.
 pub const STATE_KIND: &str = "drag";
 
-persist_fields!(DragParams { bed, shape, diameter, depth, start, speed, friction, distance, sample_every });
+persist_fields!(DragParams { bed, shape, diameter, depth, start, speed, intruder_friction, drag_distance, force_sample_every });
 persist_fields!(ForceSample { time, x, force, torque, walls });
 persist_fields!(WallForces { ends, sides, floor });
 

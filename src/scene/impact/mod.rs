@@ -7,10 +7,11 @@
 //! and the opposite spin. The incoming tangential direction is +x̂; the contact point of the upper
 //! sphere is at −R ŷ, so its tangential velocity is v_x + ω_z R.
 
-use super::params::{HasMaterial, KeySpec, Kind, SceneParams, Slider, Value, material_keys, real_key};
-use crate::error::{Error, Result};
+use super::params::{HasMaterial, KeySpec, Kind, SceneParams, Slider, Value, bool_key, choice_key, material_keys, opt_real_key, real_key};
+use crate::error::Result;
 use crate::math::{Real, Vec3, cos, sin};
 mod recorder;
+mod run;
 
 pub use crate::sim::contact::HertzImpact;
 use crate::sim::{
@@ -18,6 +19,7 @@ use crate::sim::{
     WorldConfig,
 };
 pub use recorder::{Contact, ImpactRecorder, Struck};
+pub use run::Impact;
 
 /// What the sphere hits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,15 +87,10 @@ impl Default for ImpactParams {
 /// The impact's keys, in the order `grainlab keys impact` lists them.
 fn keys() -> Vec<KeySpec<ImpactParams>> {
     let mut keys: Vec<KeySpec<ImpactParams>> = vec![
-        KeySpec {
-            name: "target",
-            unit: "text",
-            doc: "what the sphere hits: a rigid wall, or an identical sphere",
-            kind: Kind::Choice(&["wall", "sphere"]),
-            slider: None,
-            get: |p| Some(Value::Choice(p.target as usize)),
-            set: |p, v| p.target = if v.choice() == 0 { Target::Wall } else { Target::Sphere },
-        },
+        choice_key!("target", "what the sphere hits: a rigid wall, or an identical sphere", target, [
+            "wall" => Target::Wall,
+            "sphere" => Target::Sphere,
+        ]),
         real_key!("radius", "m", Kind::positive(), "sphere radius R", radius),
     ];
     keys.extend(material_keys(Slider { min: 1e5, max: 1e11, log: true }));
@@ -122,15 +119,7 @@ fn keys() -> Vec<KeySpec<ImpactParams>> {
             },
         },
         real_key!("damping_reference_speed", "m/s", Kind::positive(), "speed at which constant damping gives e", damping_reference_speed),
-        KeySpec {
-            name: "tangential_damping",
-            unit: "",
-            doc: "whether the tangential dashpot acts",
-            kind: Kind::Bool,
-            slider: None,
-            get: |p| Some(Value::Bool(p.model.tangential_damping)),
-            set: |p, v| p.model.tangential_damping = v.bool(),
-        },
+        bool_key!("tangential_damping", "whether the tangential dashpot acts", model.tangential_damping),
         KeySpec {
             name: "tangential_stiffness",
             unit: "N/m",
@@ -150,44 +139,20 @@ fn keys() -> Vec<KeySpec<ImpactParams>> {
                 }
             },
         },
-        KeySpec {
-            name: "history",
-            unit: "text",
-            doc: "the history turned onto the new tangent plane: projected, or projected and rescaled",
-            kind: Kind::Choice(&["project", "rescale"]),
-            slider: None,
-            get: |p| Some(Value::Choice((p.model.history_rotation == HistoryRotation::ProjectRescale) as usize)),
-            set: |p, v| p.model.history_rotation = if v.choice() == 0 { HistoryRotation::Project } else { HistoryRotation::ProjectRescale },
-        },
-        KeySpec {
-            name: "tangential_history",
-            unit: "text",
-            doc: "what the tangential history stores: the displacement δ_t, or the spring force",
-            kind: Kind::Choice(&["displacement", "force"]),
-            slider: None,
-            get: |p| Some(Value::Choice((p.model.tangential_history == TangentialHistory::Force) as usize)),
-            set: |p, v| {
-                p.model.tangential_history = if v.choice() == 0 { TangentialHistory::Displacement } else { TangentialHistory::Force }
-            },
-        },
-        KeySpec {
-            name: "attraction",
-            unit: "",
-            doc: "whether the normal force may turn attractive at the end of a contact (e is then exact)",
-            kind: Kind::Bool,
-            slider: None,
-            get: |p| Some(Value::Bool(p.model.allow_attraction)),
-            set: |p, v| p.model.allow_attraction = v.bool(),
-        },
-        KeySpec {
-            name: "dt",
-            unit: "s",
-            doc: "time step (default t_c/2000 of the Hertz contact at this speed)",
-            kind: Kind::positive(),
-            slider: None,
-            get: |p| p.dt.map(Value::Real),
-            set: |p, v| p.dt = Some(v.real()),
-        },
+        choice_key!("history", "the history turned onto the new tangent plane: projected, or projected and rescaled", model.history_rotation, [
+            "project" => HistoryRotation::Project,
+            "rescale" => HistoryRotation::ProjectRescale,
+        ]),
+        choice_key!("tangential_history", "what the tangential history stores: the displacement δ_t, or the spring force", model.tangential_history, [
+            "displacement" => TangentialHistory::Displacement,
+            "force" => TangentialHistory::Force,
+        ]),
+        bool_key!(
+            "attraction",
+            "whether the normal force may turn attractive at the end of a contact (e is then exact)",
+            model.allow_attraction
+        ),
+        opt_real_key!("dt", "s", Kind::positive(), "time step (default t_c/2000 of the Hertz contact at this speed)", dt),
         real_key!("max_dt_fraction", "", Kind::left_open(0.0, 1.0), "largest dt as a fraction of the critical step", max_dt_fraction),
     ];
     keys.extend(rest);
@@ -346,23 +311,6 @@ impl ImpactParams {
             Target::Wall => Struck::Wall,
             Target::Sphere => Struck::Sphere { radius: self.radius },
         }
-    }
-
-    /// Runs the impact to separation and measures it.
-    pub fn run(&self) -> Result<ImpactResult> {
-        let mut world = self.build()?;
-        let mut rec = ImpactRecorder::new(&world, self.radius, self.struck());
-        let max_steps = (40.0 * self.hertz().duration / world.config().dt) as u64 + 1000;
-        for _ in 0..max_steps {
-            world.step()?;
-            if rec.record(&world) == Contact::Ended {
-                let mut r = rec.result;
-                r.hertz = self.hertz();
-                r.spin_in = self.spin;
-                return Ok(r);
-            }
-        }
-        Err(Error::Scene(format!("impact did not end within {max_steps} steps")))
     }
 }
 

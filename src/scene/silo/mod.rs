@@ -11,11 +11,13 @@
 //! measurements behind the defaults (lowering the floor, or sliding the walls by only 0.1 d,
 //! leaves the top unmobilised and a mid-depth peak).
 
+mod outputs;
 mod params;
 mod persist;
 
 use super::params::SceneParams;
 
+pub use outputs::{Measured, outputs};
 pub use params::{Mobilize, SiloParams};
 pub use persist::STATE_KIND;
 
@@ -24,6 +26,11 @@ use crate::math::{Real, Vec3};
 use crate::rng::Rng;
 use crate::sim::world::STANDARD_GRAVITY;
 use crate::sim::{BoxWalls, Wall, World};
+
+/// The scene's name of the silo.
+pub const PLAIN: &str = "silo";
+/// The scene's name of the silo with a piston lid carrying Q0 (default 2 σ0).
+pub const LOADED: &str = "silo-loaded";
 
 /// The phases of a silo run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,6 +69,9 @@ impl Phase {
 /// A silo run, advanced in chunks so that the CLI shows progress and the app keeps its frame rate.
 #[derive(Clone)]
 pub struct Silo {
+    /// The scene's name: [`PLAIN`], or [`LOADED`] when run as the loaded silo (its state files
+    /// and summary say which).
+    pub scene: &'static str,
     /// The parameters.
     pub params: SiloParams,
     /// The world.
@@ -99,12 +109,16 @@ impl Silo {
     }
 
     /// A silo that goes on from `world`, a settled pour of this scene (its grains, their contact
-    /// histories, the box): the settling phase runs again with `params`' frictions, then the
-    /// rest of the run. A pour can so be shared by runs that differ after it (wall friction, lid).
+    /// histories, the box): its walls are stopped, the settling phase runs again with `params`'
+    /// frictions, then the rest of the run. A pour can so be shared by runs that differ after it
+    /// (wall friction, lid).
     pub fn from_settled(params: SiloParams, mut world: World) -> Result<Silo> {
         params.check()?;
         world.set_grain_friction(params.material.friction)?;
         world.set_wall_friction(params.wall_friction)?;
+        for w in 0..world.walls().len() {
+            world.set_wall_velocity(w, Vec3::ZERO)?;
+        }
         Ok(Silo::with_world(params, world, Phase::Settling))
     }
 
@@ -119,12 +133,13 @@ impl Silo {
         let accumulator = crate::analysis::profile::ProfileAccumulator::new(params.slab);
         let field = crate::analysis::field::FieldAccumulator::new(params.slab);
         Silo {
+            scene: PLAIN,
             params,
+            phase_start: world.time(),
             world,
             phase,
             rng,
             next_batch: 0.0,
-            phase_start: 0.0,
             settled: Vec::new(),
             mobilization_before: None,
             walls: BoxWalls::OPEN_BOX,
@@ -277,7 +292,7 @@ impl Silo {
                         self.balance.weight += b.weight;
                         self.world.timers_mut().analysis += sw.lap();
                         self.samples_taken += 1;
-                        self.next_sample = self.world.steps() + self.params.sample_interval;
+                        self.next_sample = self.world.steps() + self.params.stress_sample_every;
                         if self.samples_taken >= self.params.samples {
                             self.enter(Phase::Done);
                             break;
@@ -461,4 +476,46 @@ pub fn golden_hash(steps: u64) -> Result<u64> {
     let mut s = Silo::new(p)?;
     s.advance(steps)?;
     Ok(s.world.state_hash())
+}
+
+impl super::Scene for Silo {
+    fn name(&self) -> &'static str {
+        self.scene
+    }
+    fn world(&self) -> &World {
+        &self.world
+    }
+    fn steps(&self) -> u64 {
+        self.world.steps()
+    }
+    fn time(&self) -> Real {
+        self.world.time()
+    }
+    fn phase(&self) -> &'static str {
+        self.phase.name()
+    }
+    fn done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+    fn advance(&mut self, max_steps: u64) -> Result<()> {
+        Silo::advance(self, max_steps).map(|_| ())
+    }
+    fn progress(&self) -> Real {
+        Silo::progress(self)
+    }
+    fn status(&self) -> String {
+        format!("{} {}", self.phase.name(), self.world.particles().len())
+    }
+    fn save_state(&self) -> Result<Vec<u8>> {
+        Silo::save_state(self, self.scene)
+    }
+    fn set_record_forces(&mut self, on: bool) {
+        self.world.set_record_forces(on);
+    }
+    fn outputs(&self) -> Result<super::Outputs> {
+        Silo::outputs(self, self.scene)
+    }
+    fn settled_pour(&self) -> bool {
+        self.mobilization_before.is_some()
+    }
 }

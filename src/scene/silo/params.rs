@@ -1,7 +1,7 @@
 //! The silo's parameters: one table of keys (name, unit, range, what it sets), their defaults,
 //! and the worlds they set up.
 
-use super::super::params::{HasMaterial, KeySpec, Kind, SceneParams, Slider, Value, count_key, material_keys, real_key};
+use super::super::params::{HasMaterial, KeySpec, SceneParams};
 use crate::error::{Result, check};
 use crate::math::{Real, Vec3};
 use crate::sim::{Material, STANDARD_GRAVITY, World, WorldConfig, open_box};
@@ -50,7 +50,7 @@ pub struct SiloParams {
     /// Stress samples averaged in the measurement, and steps between them. Default: `10`, `250`.
     pub samples: u64,
     /// Steps between measurement samples. Default: `250`.
-    pub sample_interval: u64,
+    pub stress_sample_every: u64,
     /// Worker threads of the step (needs the `parallel` feature; same results). Default: `1`.
     pub threads: usize,
     /// Largest dt allowed, as a fraction of the critical step (0 < f ≤ 1). Default: `0.3`
@@ -81,69 +81,61 @@ impl Default for SiloParams {
             max_settle_time: 1.0,
             slab: 4e-3,
             samples: 10,
-            sample_interval: 250,
+            stress_sample_every: 250,
             threads: 1,
             max_dt_fraction: crate::sim::Guard::DEFAULT_DT_FRACTION,
         }
     }
 }
 
-/// The silo's keys, in the order `grainlab keys silo` lists them.
-fn keys() -> Vec<KeySpec<SiloParams>> {
-    let mut keys: Vec<KeySpec<SiloParams>> = vec![
-        count_key!("count", Kind::count(1, 5_000_000), "number of grains", count),
-        real_key!("radius", "m", Kind::positive(), "grain radius r", radius),
-    ];
-    keys.extend(material_keys(Slider { min: 1e5, max: 1e7, log: true }));
-    let rest: Vec<KeySpec<SiloParams>> = vec![
-        real_key!("wall_friction", "", Kind::non_negative(), "wall friction μ_w", wall_friction,
-        slider: Slider { min: 0.0, max: 1.0, log: false }),
-        real_key!("length", "m", Kind::positive(), "box length L along x (more than 2 grain diameters)", length,
-        slider: Slider { min: 6e-3, max: 0.06, log: false }),
-        real_key!("width", "m", Kind::positive(), "box width W along z (more than 2 grain diameters)", width,
-        slider: Slider { min: 6e-3, max: 0.06, log: false }),
-        real_key!("top_pressure", "Pa", Kind::non_negative(), "top load Q0 by a frictionless piston lid (0: no lid)", top_pressure,
-        slider: Slider { min: 0.0, max: 600.0, log: false }),
-        count_key!("seed", Kind::count(0, u64::MAX), "seed of the pour", seed),
-        real_key!("dt", "s", Kind::positive(), "time step Δt", dt),
-        real_key!("max_dt_fraction", "", Kind::left_open(0.0, 1.0), "largest dt as a fraction of the critical step", max_dt_fraction),
-        real_key!("skin", "m", Kind::positive(), "Verlet skin", skin),
-        real_key!("mobilize", "m", Kind::non_negative(), "motion that mobilises the wall friction", mobilize),
-        real_key!("mobilize_speed", "m/s", Kind::positive(), "speed of the mobilising motion", mobilize_speed),
-        KeySpec {
-            name: "mobilize_by",
-            unit: "text",
-            doc: "what moves to mobilise the wall friction: the side walls slide up, or the floor is lowered",
-            kind: Kind::Choice(&["walls", "floor"]),
-            slider: None,
-            get: |p| Some(Value::Choice(p.mobilize_by as usize)),
-            set: |p, v| p.mobilize_by = if v.choice() == 0 { Mobilize::Walls } else { Mobilize::Floor },
-        },
-        real_key!("pour_speed", "m/s", Kind::non_negative(), "release speed of the rain, downwards", pour_speed),
-        real_key!("drop_height", "m", Kind::positive(), "release height above the estimated free surface", drop_height),
-        real_key!("batch_fraction", "", Kind::left_open(0.0, 0.5), "fraction of a close-packed layer released per batch", batch_fraction),
-        KeySpec {
-            name: "settle_energy",
-            unit: "J",
-            doc: "settled when the mean kinetic energy per grain is below this (default 1e-4 m g d)",
-            kind: Kind::positive(),
-            slider: None,
-            get: |p| p.settle_energy.map(Value::Real),
-            set: |p, v| p.settle_energy = Some(v.real()),
-        },
-        real_key!("max_settle_time", "s", Kind::positive(), "longest settling phase before measuring anyway", max_settle_time),
-        real_key!("slab", "m", Kind::positive(), "slab thickness of the stress profile (at least the grain radius)", slab),
-        count_key!("samples", Kind::count(1, 1_000_000), "stress samples averaged", samples),
-        count_key!("sample_interval", Kind::count(1, u64::MAX), "steps between stress samples", sample_interval),
-        count_key!(
-            "threads",
-            Kind::count(1, crate::sim::MAX_THREADS as u64),
-            "worker threads of the step (the same results for every count)",
-            threads
-        ),
-    ];
-    keys.extend(rest);
-    keys
+/// The silo's keys, in the order `grainlab keys silo` lists them, for parameters `P` that hold a
+/// [`SiloParams`] at the field path given (none for the silo's own; `bed.` for the drag's bed):
+/// one table, so that every scene with a silo takes the same keys.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! silo_keys {
+    ($P:ty $(, $pre:ident)?) => {{
+        use $crate::scene::params::{Kind, Slider, choice_key, count_key, material_keys, opt_real_key, real_key};
+        use $crate::scene::silo::Mobilize;
+        let mut keys: Vec<$crate::scene::params::KeySpec<$P>> = vec![
+            count_key!("count", Kind::count(1, 5_000_000), "number of grains", $($pre.)? count),
+            real_key!("radius", "m", Kind::positive(), "grain radius r", $($pre.)? radius),
+        ];
+        keys.extend(material_keys::<$P>(Slider { min: 1e5, max: 1e7, log: true }));
+        let rest: Vec<$crate::scene::params::KeySpec<$P>> = vec![
+            real_key!("wall_friction", "", Kind::non_negative(), "wall friction μ_w", $($pre.)? wall_friction,
+                slider: Slider { min: 0.0, max: 1.0, log: false }),
+            real_key!("length", "m", Kind::positive(), "box length L along x (more than 2 grain diameters)", $($pre.)? length,
+                slider: Slider { min: 6e-3, max: 0.06, log: false }),
+            real_key!("width", "m", Kind::positive(), "box width W along z (more than 2 grain diameters)", $($pre.)? width,
+                slider: Slider { min: 6e-3, max: 0.06, log: false }),
+            real_key!("top_pressure", "Pa", Kind::non_negative(), "top load Q0 by a frictionless piston lid (0: no lid)",
+                $($pre.)? top_pressure, slider: Slider { min: 0.0, max: 600.0, log: false }),
+            count_key!("seed", Kind::count(0, u64::MAX), "seed of the pour", $($pre.)? seed),
+            real_key!("dt", "s", Kind::positive(), "time step Δt", $($pre.)? dt),
+            real_key!("max_dt_fraction", "", Kind::left_open(0.0, 1.0), "largest dt as a fraction of the critical step",
+                $($pre.)? max_dt_fraction),
+            real_key!("skin", "m", Kind::positive(), "Verlet skin", $($pre.)? skin),
+            real_key!("mobilize", "m", Kind::non_negative(), "motion that mobilises the wall friction", $($pre.)? mobilize),
+            real_key!("mobilize_speed", "m/s", Kind::positive(), "speed of the mobilising motion", $($pre.)? mobilize_speed),
+            choice_key!("mobilize_by", "what moves to mobilise the wall friction: the side walls slide up, or the floor is lowered",
+                $($pre.)? mobilize_by, ["walls" => Mobilize::Walls, "floor" => Mobilize::Floor]),
+            real_key!("pour_speed", "m/s", Kind::non_negative(), "release speed of the rain, downwards", $($pre.)? pour_speed),
+            real_key!("drop_height", "m", Kind::positive(), "release height above the estimated free surface", $($pre.)? drop_height),
+            real_key!("batch_fraction", "", Kind::left_open(0.0, 0.5), "fraction of a close-packed layer released per batch",
+                $($pre.)? batch_fraction),
+            opt_real_key!("settle_energy", "J", Kind::positive(),
+                "settled when the mean kinetic energy per grain is below this (default 1e-4 m g d)", $($pre.)? settle_energy),
+            real_key!("max_settle_time", "s", Kind::positive(), "longest settling phase before measuring anyway", $($pre.)? max_settle_time),
+            real_key!("slab", "m", Kind::positive(), "slab thickness of the stress profile (at least the grain radius)", $($pre.)? slab),
+            count_key!("samples", Kind::count(1, 1_000_000), "stress samples averaged", $($pre.)? samples),
+            count_key!("stress_sample_every", Kind::count(1, u64::MAX), "steps between stress samples", $($pre.)? stress_sample_every),
+            count_key!("threads", Kind::count(1, $crate::sim::MAX_THREADS as u64),
+                "worker threads of the step (the same results for every count)", $($pre.)? threads),
+        ];
+        keys.extend(rest);
+        keys
+    }};
 }
 
 impl HasMaterial for SiloParams {
@@ -158,7 +150,7 @@ impl HasMaterial for SiloParams {
 impl SceneParams for SiloParams {
     const SCENE: &'static str = "silo";
     fn keys() -> &'static [KeySpec<SiloParams>] {
-        static KEYS: std::sync::LazyLock<Vec<KeySpec<SiloParams>>> = std::sync::LazyLock::new(keys);
+        static KEYS: std::sync::LazyLock<Vec<KeySpec<SiloParams>>> = std::sync::LazyLock::new(|| crate::silo_keys!(SiloParams));
         &KEYS
     }
     fn defaults() -> SiloParams {
@@ -168,7 +160,6 @@ impl SceneParams for SiloParams {
 
 /// How the wall friction is mobilised before measuring.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(usize)]
 pub enum Mobilize {
     /// The four side walls slide up by `mobilize` (every wall contact slides at once).
     Walls,

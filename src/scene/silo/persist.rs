@@ -32,7 +32,7 @@ persist_fields!(SiloParams {
     max_settle_time,
     slab,
     samples,
-    sample_interval,
+    stress_sample_every,
     threads,
     max_dt_fraction
 });
@@ -56,7 +56,11 @@ impl Silo {
         let mut r = decode_file(bytes, STATE_KIND, name)?;
         let in_file = |e: Error| Error::Scene(format!("{name}: {e}"));
         let scene: String = r.get("scene").map_err(in_file)?;
-        let silo = Silo::get_state(&mut r, threads).map_err(in_file)?;
+        let mut silo = Silo::get_state(&mut r, threads).map_err(in_file)?;
+        silo.scene = match scene.as_str() {
+            super::LOADED => super::LOADED,
+            _ => super::PLAIN,
+        };
         if !r.finished() {
             return Err(in_file(Error::Scene("state file damaged: bytes left after the world".into())));
         }

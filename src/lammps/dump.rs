@@ -2,7 +2,6 @@
 //! `grainlab export lammps` wrote (its grains with their wall contacts, and its grain–grain
 //! contacts), as worlds whose recorded contact forces are LAMMPS's, which grainlab's analysis
 //! (the profile, the stress field, the principal stresses) and the app then take as their own.
-//! Core code (no files, no CLI): the browser app reads dropped dumps with it.
 
 use crate::error::{Error, Result};
 use crate::math::Real;

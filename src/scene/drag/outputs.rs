@@ -1,0 +1,89 @@
+//! What a drag run reports (`run drag`, and `import lammps` of another code's force on the
+//! intruder): the summary (the drag, lift and torque over the steady window with their errors, F*
+//! three ways, where the drag goes, the bed's Janssen profile), `force.csv`, `profile.csv` and the
+//! force against travel as a figure. The summary is what `sweep` collects, one row a point.
+
+use super::{Drag, IntruderShape};
+use crate::analysis::janssen::Janssen;
+use crate::analysis::tables;
+use crate::error::Result;
+use crate::scene::outputs::{Entry, Figure, Outputs, Summary};
+
+impl Drag {
+    /// The run's outputs (from its samples so far: a finished drag, or one whose samples another
+    /// code computed).
+    pub fn outputs(&self) -> Result<Outputs> {
+        let p = &self.params;
+        let r = self.result()?;
+        let m = &r.measurement;
+        let (profile, analysis) = self.profile.as_ref().expect("a drag with a result has its bed's profile");
+        let budget = m.budget.map_or(Entry::Null, |b| {
+            Summary::new()
+                .with("end_walls", b.ends)
+                .with("side_walls", b.sides)
+                .with("floor", b.floor)
+                .with("floor_load_share", b.floor_share)
+                .with("floor_load_share_at_rest", self.floor_load_share_at_rest())
+                .into()
+        });
+        let window = Summary::new()
+            .with("from_travel", m.window.0)
+            .with("to_travel", m.window.1)
+            .with("samples", m.samples)
+            .with("blocks", m.blocks);
+        let summary = Summary::new()
+            .with("scene", "drag")
+            .with("intruder_shape", if p.shape == IntruderShape::Cylinder { "cylinder" } else { "sphere" })
+            .with("intruder_diameter", p.diameter)
+            .with("intruder_depth", p.depth)
+            .with("intruder_start", p.start)
+            .with("intruder_speed", p.speed)
+            .with("drag_distance", p.drag_distance)
+            .with("mu_w", p.bed.wall_friction)
+            .with("mu_g", p.bed.material.friction)
+            .with("mu_i", p.mu_i())
+            .with("drag_force", m.drag)
+            .with("drag_force_stderr", m.drag_stderr)
+            .with("lift_force", m.lift)
+            .with("lift_force_stderr", m.lift_stderr)
+            .with("torque", m.torque)
+            .with("drag_budget", budget)
+            .with("window", window)
+            .with("F_star", r.f_star)
+            .with("F_star_err", r.f_star.map(|f| f * m.drag_stderr / m.drag))
+            .with("F_star_formula", r.f_star_formula)
+            .with("F_star_local", r.f_star_local)
+            .with("sigma0_fit", r.sigma0_fit)
+            .with("sigma0_theory", r.sigma0_theory)
+            .with("y0_fit", r.y0_fit)
+            .with("K", r.k)
+            .with("sigma_yy_at_depth", r.sigma_yy_at_depth)
+            .with("frontal_area", r.frontal_area)
+            .with("inertial_number", r.inertial_number)
+            .with("grains", self.current_world().particles().len())
+            .with("grains_removed", r.removed)
+            .with("box", Summary::new().with("length", p.bed.length).with("width", p.bed.width))
+            .with("steps", self.steps())
+            .with("sim_time", self.time());
+        let bed = &p.bed;
+        let theory =
+            Janssen::theory_box(profile.packing_fraction, bed.material.density, bed.wall_friction, analysis.k, bed.length, bed.width);
+        let fit = analysis.fit.as_ref().ok();
+        let force = Figure::Force {
+            samples: self.samples.iter().map(|s| ((s.x - p.start).abs(), *s)).collect(),
+            direction: p.speed.signum(),
+            distance: p.drag_distance,
+            window: m.window,
+            drag: (m.drag, m.drag_stderr),
+            f_star: r.f_star,
+        };
+        Ok(Outputs {
+            summary,
+            tables: vec![
+                ("force.csv", tables::force_csv(&self.samples, p.start)),
+                ("profile.csv", tables::profile_csv(profile, &theory, fit, profile.top_pressure)),
+            ],
+            figures: vec![("force.png", force)],
+        })
+    }
+}
