@@ -14,15 +14,15 @@ impl GrainApp {
     pub fn plot_csv(&self) -> Option<(String, String)> {
         match self.kind {
             SceneKind::Impact => {
-                let d = self.impact.as_ref()?;
+                let d = self.impact()?;
                 let mut csv = String::from("overlap,normal_force,hertz_force\n");
                 for (x, f) in d.shown_trace() {
                     csv.push_str(&format!("{x:e},{f:e},{:e}\n", d.hertz.force(*x)));
                 }
                 Some(("grainlab-impact.csv".into(), csv))
             }
-            SceneKind::Drag if self.drag.as_ref().is_some_and(|d| !d.samples.is_empty()) => {
-                let d = self.drag.as_ref()?;
+            SceneKind::Drag if self.drag().is_some_and(|d| !d.samples.is_empty()) => {
+                let d = self.drag()?;
                 Some(("grainlab-drag-force.csv".into(), tables::force_csv(&d.samples, d.params.start)))
             }
             _ => {

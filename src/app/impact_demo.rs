@@ -72,9 +72,9 @@ impl ImpactDemo {
         self.hertz.duration / CONTACT_ON_SCREEN_S
     }
 
-    /// Advances by `frame_dt` wall seconds of slow motion; restarts after the rebound. Returns the
+    /// Plays `frame_dt` wall seconds of slow motion; restarts after the rebound. Returns the
     /// steps taken.
-    pub fn advance(&mut self, frame_dt: Real) -> Result<u64> {
+    pub fn play(&mut self, frame_dt: Real) -> Result<u64> {
         if self.separated {
             self.pause_left -= frame_dt;
             if self.pause_left <= 0.0 {
@@ -107,5 +107,46 @@ impl ImpactDemo {
             Some(last) if !self.recorder.started() => &last.trace,
             _ => &self.recorder.result.trace,
         }
+    }
+}
+
+/// The replay as a scene of the session: stepped by [`ImpactDemo::play`] at its slow-motion
+/// rate, or a step at a time (the step button); it replays for ever and keeps no state file.
+impl crate::scene::Scene for ImpactDemo {
+    fn name(&self) -> &'static str {
+        "impact"
+    }
+    fn world(&self) -> &World {
+        &self.world
+    }
+    fn steps(&self) -> u64 {
+        self.world.steps()
+    }
+    fn time(&self) -> Real {
+        self.world.time()
+    }
+    fn phase(&self) -> &'static str {
+        "impact"
+    }
+    fn done(&self) -> bool {
+        false
+    }
+    fn advance(&mut self, max_steps: u64) -> Result<()> {
+        self.world.run(max_steps)
+    }
+    fn progress(&self) -> Real {
+        0.0
+    }
+    fn status(&self) -> String {
+        format!("impact {} steps", self.world.steps())
+    }
+    fn save_state(&self) -> Result<Vec<u8>> {
+        Err(crate::error::Error::Scene("the impact replay keeps no state file".into()))
+    }
+    fn set_record_forces(&mut self, on: bool) {
+        self.world.set_record_forces(on);
+    }
+    fn outputs(&self) -> Result<crate::scene::Outputs> {
+        Err(crate::error::Error::Scene("the impact replay has no outputs of its own: run the impact scene".into()))
     }
 }

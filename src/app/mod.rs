@@ -40,6 +40,7 @@ use crate::scene::silo::{Silo, SiloParams};
 use crate::sim::World;
 use eframe::egui;
 use impact_demo::{ImpactDemo, demo_impact_params};
+pub use session::Live;
 use web_time::Instant;
 
 /// Which scene runs.
@@ -61,7 +62,8 @@ pub enum SceneKind {
 pub struct GrainApp {
     kind: SceneKind,
     params: SiloParams,
-    silo: Option<Silo>,
+    /// What runs now.
+    live: Option<Live>,
     running: bool,
     error: Option<String>,
     /// K of the theory curve on the plot.
@@ -77,9 +79,7 @@ pub struct GrainApp {
     target_width: Real,
     gpu: bool,
     impact_params: ImpactParams,
-    impact: Option<ImpactDemo>,
     drag_params: DragParams,
-    drag: Option<Drag>,
     frames: FrameClock,
     view_rect: Option<egui::Rect>,
     /// The look (set by the panel or the link's `theme`).
@@ -135,7 +135,7 @@ impl GrainApp {
             target_length: params.length,
             target_width: params.width,
             params,
-            silo: None,
+            live: None,
             running: true,
             error: None,
             k_theory: GrainApp::DEFAULT_K,
@@ -148,9 +148,7 @@ impl GrainApp {
             steps_per_second: 0.0,
             gpu: false,
             impact_params: demo_impact_params(),
-            impact: None,
             drag_params: DragParams::demo(),
-            drag: None,
             frames: FrameClock::new(),
             view_rect: None,
             theme: Theme::Standard,
@@ -213,17 +211,23 @@ impl GrainApp {
 
     /// The running silo.
     pub fn silo(&self) -> Option<&Silo> {
-        self.silo.as_ref()
+        match &self.live {
+            Some(Live::Silo(s)) => Some(s),
+            _ => None,
+        }
     }
 
     /// The running drag (scene `Drag`).
     pub fn drag(&self) -> Option<&Drag> {
-        self.drag.as_ref()
+        match &self.live {
+            Some(Live::Drag(d)) => Some(d),
+            _ => None,
+        }
     }
 
     /// The silo whose box is drawn: the silo's, or the drag's bed.
     fn bed(&self) -> Option<&Silo> {
-        self.silo.as_ref().or(self.drag.as_ref().map(|d| &d.bed))
+        self.silo().or(self.drag().map(|d| &d.bed))
     }
 
     /// The current parameters.
@@ -238,16 +242,15 @@ impl GrainApp {
 
     /// The running impact (scene `Impact`).
     pub fn impact(&self) -> Option<&ImpactDemo> {
-        self.impact.as_ref()
+        match &self.live {
+            Some(Live::Impact(d)) => Some(d),
+            _ => None,
+        }
     }
 
     /// The world of the running scene.
     pub fn world(&self) -> Option<&World> {
-        match self.kind {
-            SceneKind::Impact => self.impact.as_ref().map(|d| &d.world),
-            SceneKind::Drag => self.drag.as_ref().map(|d| d.current_world()),
-            _ => self.silo.as_ref().map(|s| &s.world),
-        }
+        self.live.as_ref().map(|l| l.scene().world())
     }
 
     /// The running scene.

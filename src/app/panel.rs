@@ -82,12 +82,7 @@ impl GrainApp {
         if self.opened.is_some() {
             return;
         }
-        let r = match (&mut self.impact, &mut self.silo, &mut self.drag) {
-            (Some(d), _, _) => d.world.step(),
-            (None, Some(s), _) => s.advance(1).map(|_| ()),
-            (None, None, Some(d)) => d.advance(1).map(|_| ()),
-            _ => Ok(()),
-        };
+        let r = self.live.as_mut().map_or(Ok(()), |l| l.scene_mut().advance(1));
         if let Err(e) = r {
             self.error = Some(e.to_string());
         }
@@ -146,7 +141,7 @@ impl GrainApp {
         if changed {
             self.reset();
         }
-        if let Some(d) = &self.impact {
+        if let Some(d) = self.impact() {
             let h = d.hertz;
             ui.label(format!("slow motion: 1 s on screen = {:.2e} s", d.time_scale()));
             ui.label(format!("Hertz (elastic): t_c {:.3e} s, δ_max {:.3e} m, F_max {:.3e} N", h.duration, h.max_overlap, h.max_force));
@@ -201,7 +196,7 @@ impl GrainApp {
         if repour {
             self.reset();
         }
-        if let Some(s) = &self.silo {
+        if let Some(s) = self.silo() {
             ui.separator();
             ui.label(format!("phase: {}   grains: {}", s.phase().name(), s.world.particles().len()));
             let m = wall_mobilization(&s.world, &s.box_walls().sides());
@@ -245,7 +240,7 @@ impl GrainApp {
         if restart {
             self.reset();
         }
-        let Some(d) = &self.drag else { return };
+        let Some(d) = self.drag() else { return };
         ui.separator();
         let phase = if d.phase() == DragPhase::Bed { format!("bed: {}", d.bed.phase().name()) } else { d.phase().name().to_string() };
         ui.label(format!("phase: {phase}   travel: {:.1} mm", d.travel() * 1e3));

@@ -13,11 +13,11 @@ use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
 impl GrainApp {
     pub(super) fn plot(&mut self, ui: &mut egui::Ui) {
-        if let Some(d) = &self.impact {
+        if let Some(d) = self.impact() {
             Self::impact_plot(d, ui);
             return;
         }
-        if let Some(d) = &self.drag {
+        if let Some(d) = self.drag() {
             if d.phase() != DragPhase::Bed {
                 let h = ui.available_height();
                 ui.allocate_ui(egui::vec2(ui.available_width(), 0.55 * h), |ui| Self::drag_plot(d, ui));

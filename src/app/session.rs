@@ -1,5 +1,6 @@
-//! The scene session: which scene runs, its live changes (friction, box size, re-pour), its
-//! stepping within the frame budget, and the profile the plot shows.
+//! The scene session: which scene runs ([`Live`], each scene's run behind [`Scene`]), its live
+//! changes (friction, box size, re-pour), its stepping within the frame budget, and the profile the
+//! plot shows.
 
 use super::impact_demo::ImpactDemo;
 use super::{GrainApp, SceneKind};
@@ -7,10 +8,41 @@ use crate::Real;
 use crate::analysis::field::FieldAccumulator;
 use crate::analysis::janssen::Janssen;
 use crate::analysis::profile::ProfileAccumulator;
-use crate::scene::drag::{Drag, DragPhase};
+use crate::scene::Scene;
+use crate::scene::drag::Drag;
 use crate::scene::impact::Target;
 use crate::scene::silo::{Silo, SiloParams};
 use web_time::Instant;
+
+/// What the app runs: one scene's run. Stepping, the world drawn and the status go through
+/// [`Scene`]; the app matches on the scene only for its own controls and plots.
+pub enum Live {
+    /// The silo (plain or loaded; also another code's snapshot, which does not run).
+    Silo(Silo),
+    /// The impact, replayed in slow motion.
+    Impact(ImpactDemo),
+    /// The drag: its bed, then the rod dragged through it.
+    Drag(Drag),
+}
+
+impl Live {
+    /// The run as a scene.
+    pub fn scene(&self) -> &dyn Scene {
+        match self {
+            Live::Silo(s) => s,
+            Live::Impact(d) => d,
+            Live::Drag(d) => d,
+        }
+    }
+    /// The run as a scene, to step.
+    pub fn scene_mut(&mut self) -> &mut dyn Scene {
+        match self {
+            Live::Silo(s) => s,
+            Live::Impact(d) => d,
+            Live::Drag(d) => d,
+        }
+    }
+}
 
 /// How fast the side walls move when the panel resizes the box (m/s of simulated time).
 pub const BOX_SPEED: Real = 0.02;
@@ -31,9 +63,8 @@ impl GrainApp {
         self.profile = None;
         self.selected = None;
         self.error = None;
-        self.drag = None;
+        self.live = None;
         if self.kind == SceneKind::Drag {
-            (self.silo, self.impact) = (None, None);
             let mut p = self.drag_params.clone();
             if let Ok(q) = p.bed.clone().with_dt_within(0.2) {
                 p.bed = q;
@@ -41,7 +72,7 @@ impl GrainApp {
             match Drag::new(p) {
                 Ok(mut d) => {
                     d.set_record_forces(true);
-                    self.drag = Some(d);
+                    self.live = Some(Live::Drag(d));
                 }
                 Err(e) => self.error = Some(e.to_string()),
             }
@@ -51,9 +82,8 @@ impl GrainApp {
             return;
         }
         if self.kind == SceneKind::Impact {
-            self.silo = None;
             match ImpactDemo::new(self.impact_params.clone()) {
-                Ok(d) => self.impact = Some(d),
+                Ok(d) => self.live = Some(Live::Impact(d)),
                 Err(e) => self.error = Some(e.to_string()),
             }
             let r = self.impact_params.radius as f32;
@@ -61,7 +91,6 @@ impl GrainApp {
             self.camera.distance = 14.0 * r;
             return;
         }
-        self.impact = None;
         let mut p = self.params.clone();
         if self.kind == SceneKind::LoadedSilo && p.top_pressure <= 0.0 {
             p.top_pressure = SiloParams { top_pressure: 0.0, ..p.clone() }.loaded_pressure();
@@ -77,7 +106,7 @@ impl GrainApp {
         match Silo::new(p) {
             Ok(mut s) => {
                 s.world.set_record_forces(true);
-                self.silo = Some(s);
+                self.live = Some(Live::Silo(s));
             }
             Err(e) => self.error = Some(e.to_string()),
         }
@@ -89,44 +118,54 @@ impl GrainApp {
 
     /// Sets the wall friction μ_w live (next step).
     pub fn set_wall_friction(&mut self, mu: Real) {
-        if let Some(d) = &mut self.drag {
-            self.drag_params.bed.wall_friction = mu;
-            if let Err(e) = d.set_wall_friction(mu) {
-                self.error = Some(e.to_string());
+        let r = match &mut self.live {
+            Some(Live::Drag(d)) => {
+                self.drag_params.bed.wall_friction = mu;
+                d.set_wall_friction(mu)
             }
-            return;
-        }
-        self.params.wall_friction = mu;
-        if let Some(s) = &mut self.silo {
-            if let Err(e) = s.world.set_wall_friction(mu) {
-                self.error = Some(e.to_string());
+            Some(Live::Silo(s)) => {
+                self.params.wall_friction = mu;
+                s.params.wall_friction = mu;
+                s.world.set_wall_friction(mu)
             }
-            s.params.wall_friction = mu;
+            _ => {
+                self.params.wall_friction = mu;
+                Ok(())
+            }
+        };
+        if let Err(e) = r {
+            self.error = Some(e.to_string());
         }
     }
 
     /// Sets the grain friction μ_g live (next step).
     pub fn set_grain_friction(&mut self, mu: Real) {
-        if let Some(d) = &mut self.drag {
-            self.drag_params.bed.material.friction = mu;
-            if let Err(e) = d.set_grain_friction(mu) {
-                self.error = Some(e.to_string());
+        let r = match &mut self.live {
+            Some(Live::Drag(d)) => {
+                self.drag_params.bed.material.friction = mu;
+                d.set_grain_friction(mu)
             }
-            return;
-        }
-        self.params.material.friction = mu;
-        if let Some(s) = &mut self.silo {
-            if let Err(e) = s.world.set_grain_friction(mu) {
-                self.error = Some(e.to_string());
+            Some(Live::Silo(s)) => {
+                self.params.material.friction = mu;
+                s.params.material.friction = mu;
+                s.world.set_grain_friction(mu)
             }
-            s.params.material.friction = mu;
+            _ => {
+                self.params.material.friction = mu;
+                Ok(())
+            }
+        };
+        if let Err(e) = r {
+            self.error = Some(e.to_string());
         }
     }
 
     /// Sets the intruder's friction μ_i live (next step).
     pub fn set_intruder_friction(&mut self, mu: Real) {
         self.drag_params.intruder_friction = Some(mu);
-        if let Some(Err(e)) = self.drag.as_mut().map(|d| d.set_intruder_friction(mu)) {
+        if let Some(Live::Drag(d)) = &mut self.live
+            && let Err(e) = d.set_intruder_friction(mu)
+        {
             self.error = Some(e.to_string());
         }
     }
@@ -134,7 +173,9 @@ impl GrainApp {
     /// Sets the intruder's speed live (m/s).
     pub fn set_intruder_speed(&mut self, speed: Real) {
         self.drag_params.speed = speed;
-        if let Some(Err(e)) = self.drag.as_mut().map(|d| d.set_speed(speed)) {
+        if let Some(Live::Drag(d)) = &mut self.live
+            && let Err(e) = d.set_speed(speed)
+        {
             self.error = Some(e.to_string());
         }
     }
@@ -151,35 +192,38 @@ impl GrainApp {
         let start = Instant::now();
         let mut steps = 0;
         let mut failed = None;
-        if self.opened.is_some() {
+        match &mut self.live {
             // A snapshot does not run.
-        } else if let Some(d) = &mut self.impact {
-            match d.advance(frame_dt) {
+            _ if self.opened.is_some() => {}
+            None => {}
+            Some(Live::Impact(d)) => match d.play(frame_dt) {
                 Ok(n) => steps = n,
                 Err(e) => failed = Some(e),
-            }
-        } else if let Some(d) = &mut self.drag {
-            while start.elapsed().as_secs_f64() * 1e3 < budget_ms && d.phase() != DragPhase::Done {
-                let before = d.current_world().steps();
-                if let Err(e) = d.advance(20) {
-                    failed = Some(e);
-                    break;
-                }
-                steps += d.current_world().steps().saturating_sub(before);
-            }
-        } else if let Some(s) = &mut self.silo {
-            let chunk = 20;
-            while start.elapsed().as_secs_f64() * 1e3 < budget_ms {
-                let span = chunk as Real * s.world.config().dt;
-                if let Err(e) = s.drive_box_towards(self.target_length, self.target_width, span, BOX_SPEED) {
-                    failed = Some(e);
-                    break;
-                }
-                match s.advance(chunk) {
-                    Ok(_) => steps += chunk,
-                    Err(e) => {
+            },
+            Some(Live::Drag(d)) => {
+                while start.elapsed().as_secs_f64() * 1e3 < budget_ms && !Scene::done(d) {
+                    let before = Scene::steps(d);
+                    if let Err(e) = Scene::advance(d, 20) {
                         failed = Some(e);
                         break;
+                    }
+                    steps += Scene::steps(d) - before;
+                }
+            }
+            Some(Live::Silo(s)) => {
+                let chunk = 20;
+                while start.elapsed().as_secs_f64() * 1e3 < budget_ms {
+                    let span = chunk as Real * s.world.config().dt;
+                    if let Err(e) = s.drive_box_towards(self.target_length, self.target_width, span, BOX_SPEED) {
+                        failed = Some(e);
+                        break;
+                    }
+                    match s.advance(chunk) {
+                        Ok(_) => steps += chunk,
+                        Err(e) => {
+                            failed = Some(e);
+                            break;
+                        }
                     }
                 }
             }
@@ -198,7 +242,7 @@ impl GrainApp {
 
     pub(super) fn update_profile(&mut self) {
         // The drag's bed: its measured profile once the intruder is in (the bed is then fixed).
-        if let Some(p) = self.drag.as_ref().and_then(|d| d.profile.as_ref()) {
+        if let Some(p) = self.drag().and_then(|d| d.profile.as_ref()) {
             self.profile = Some(p.0.clone());
             return;
         }
@@ -249,13 +293,10 @@ impl GrainApp {
     pub fn status(&self) -> String {
         let n = self.world().map_or(0, |w| w.particles().len());
         let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
-        let phase = match self.kind {
-            SceneKind::Impact => "impact",
-            SceneKind::Drag => {
-                self.drag.as_ref().map_or("none", |d| if d.phase() == DragPhase::Bed { d.bed.phase().name() } else { d.phase().name() })
-            }
+        let phase = match &self.live {
             _ if self.opened.is_some() => "snapshot",
-            _ => self.silo.as_ref().map_or("none", |s| s.phase().name()),
+            Some(l) => l.scene().phase(),
+            None => "none",
         };
         format!(
             "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps, phase {phase}, {:.3} s simulated, {}{}, link {}",

@@ -5,12 +5,10 @@
 //! the profile over all the snapshots opened, as `import lammps` measures it. A snapshot does not
 //! run: play and step leave it as it is, reset pours a silo again.
 
-use super::{GrainApp, SceneKind};
-use crate::analysis::profile::ProfileAccumulator;
+use super::{GrainApp, Live, SceneKind};
 use crate::error::{Error, Result};
-use crate::lammps::{Snapshot, snapshot_world};
+use crate::lammps::{Snapshot, measure_snapshots};
 use crate::scene::silo::{Silo, SiloParams};
-use crate::sim::BoxWalls;
 use eframe::egui;
 
 /// A dropped file as read: its path (its name in the browser) and its bytes, or why not.
@@ -39,22 +37,14 @@ impl GrainApp {
     /// `params` are the analysis's (the box comes from the dumps).
     pub fn open_snapshots(&mut self, snapshots: &[Snapshot], label: &str, params: SiloParams) -> Result<()> {
         let mut params = params;
-        let mut acc = ProfileAccumulator::new(params.slab);
-        let mut last = None;
-        for s in snapshots {
-            let world = snapshot_world(&mut params, s)?;
-            acc.add(&world, &BoxWalls::OPEN_BOX);
-            last = Some(world);
-        }
-        let world = last.ok_or_else(|| Error::Scene("no snapshot to open".into()))?;
-        let profile = acc.profile().ok_or_else(|| Error::Scene(format!("{label}: the snapshots give no profile")))?;
+        let (measured, world) = measure_snapshots(&mut params, snapshots).map_err(|e| Error::Scene(format!("{label}: {e}")))?;
+        let profile = measured.profile;
         self.kind = SceneKind::Silo;
-        (self.impact, self.drag) = (None, None);
         (self.selected, self.error, self.field) = (None, None, None);
         self.params = params.clone();
         (self.target_length, self.target_width) = (params.length, params.width);
         self.camera.target = glam::Vec3::new(0.5 * params.length as f32, 0.02, 0.5 * params.width as f32);
-        self.silo = Some(Silo::of_snapshot(params, world));
+        self.live = Some(Live::Silo(Silo::of_snapshot(params, world)));
         self.profile = Some(profile);
         (self.running, self.steps_per_second) = (false, 0.0);
         self.opened = Some(Opened { label: label.to_string(), steps: snapshots.iter().map(|s| s.grains.step).collect() });
@@ -153,7 +143,7 @@ impl GrainApp {
         ui.separator();
         ui.strong("LAMMPS snapshot");
         ui.label(&o.label);
-        let n = self.silo.as_ref().map_or(0, |s| s.world.particles().len());
+        let n = self.silo().map_or(0, |s| s.world.particles().len());
         let steps = match o.steps.as_slice() {
             [s] => format!("step {s}"),
             [a, .., b] => format!("{} snapshots, steps {a}–{b}", o.steps.len()),

@@ -110,7 +110,7 @@ impl GrainApp {
     }
 
     fn wall_quads(&self) -> Vec<[Vec3; 4]> {
-        if let Some(d) = &self.impact {
+        if let Some(d) = self.impact() {
             if d.params.target != Target::Wall {
                 return Vec::new();
             }
