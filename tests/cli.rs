@@ -2,18 +2,15 @@
 //! step, with an error that names the parameter, its value and the valid range.
 #![cfg(all(feature = "cli", not(target_arch = "wasm32")))]
 
+mod common;
+use common::scratch;
+
 use std::process::Command;
 
 /// Runs the binary; returns (exit code, stdout, stderr).
 fn grainlab(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_grainlab")).args(args).output().expect("the binary runs");
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("grainlab-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
 }
 
 /// Grains far stiffer than the step allows, and a step far above the critical one: both are

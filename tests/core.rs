@@ -2,13 +2,10 @@
 //! memory, and a statics check of the grain stress.
 
 mod common;
+use common::frictional;
 use common::gas_box;
 use grainlab::Vec3;
 use grainlab::sim::{Material, World, WorldConfig};
-
-fn frictional() -> Material {
-    Material { restitution: 0.5, friction: 0.5, ..Default::default() }
-}
 
 fn settle_box(skin: Option<f64>, seed: u64) -> World {
     let config = WorldConfig { dt: 4e-6, skin, ..Default::default() };

@@ -3,32 +3,16 @@
 //! unbroken one, never running a finished point again.
 #![cfg(all(feature = "cli", unix))]
 
+mod common;
+use common::scratch;
+
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// A 400-grain bed in a 20 × 10 mm box and a 3 mm rod dragged 8 mm at 5 cm/s, 5 mm deep.
-const SMALL: [&str; 8] = [
-    "count=400",
-    "length=0.02",
-    "intruder_diameter=3e-3",
-    "intruder_depth=5e-3",
-    "intruder_start=5e-3",
-    "drag_distance=8e-3",
-    "intruder_speed=0.05",
-    "sample_every=5",
-];
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("grainlab-drag-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
+/// `args` with the keys of [`common::FITTED_DRAG`].
 fn with_small(mut args: Vec<String>) -> Vec<String> {
-    for s in SMALL {
-        args.extend(["--set".to_string(), s.to_string()]);
-    }
+    args.extend(common::set_args(&common::FITTED_DRAG));
     args
 }
 

@@ -3,16 +3,13 @@
 //! an error and keeps, or rolls back to, its last good state).
 
 mod common;
+use common::frictional;
 use common::gas_box;
 use grainlab::Vec3;
 use grainlab::error::Error;
 use grainlab::scene::SceneParams;
 use grainlab::scene::impact::ImpactParams;
 use grainlab::sim::{Guard, Material, Wall, WorldBuilder, WorldConfig};
-
-fn frictional() -> Material {
-    Material { restitution: 0.5, friction: 0.5, ..Default::default() }
-}
 
 #[test]
 fn time_step_above_the_critical_step_is_refused_with_the_criterion() {

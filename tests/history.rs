@@ -2,13 +2,10 @@
 //! no torque or spring left behind when friction is switched off and on.
 
 mod common;
+use common::frictional;
 use common::gas_box;
 use grainlab::sim::{Material, STANDARD_GRAVITY, Wall, World, WorldBuilder, WorldConfig};
 use grainlab::{Vec3, Vec3A};
-
-fn frictional() -> Material {
-    Material { restitution: 0.5, friction: 0.5, ..Default::default() }
-}
 
 /// Each pair's spring is integrated once per step: two grains sliding past each other at a
 /// constant relative tangential velocity u (below the Coulomb cap) store δ_t = u·t, not 2u·t.

@@ -6,6 +6,7 @@
 #![cfg(all(feature = "cli", not(target_arch = "wasm32")))]
 
 mod common;
+use common::scratch;
 
 use grainlab::lammps::read_dump;
 use grainlab::math::Vec3;
@@ -13,12 +14,6 @@ use grainlab::scene::SceneParams;
 use grainlab::scene::packing::parse_packing;
 use grainlab::scene::silo::SiloParams;
 use std::process::Command;
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("grainlab-lammps-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 /// The repository's settled 2,000-grain silo packing (y up).
 const PACKING: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");

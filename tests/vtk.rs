@@ -5,6 +5,7 @@
 #![cfg(all(feature = "cli", not(target_arch = "wasm32")))]
 
 mod common;
+use common::scratch;
 
 use grainlab::analysis::stress::{at, for_each_contact, grain_stress, outer};
 use grainlab::cli::vtk::VtkSeries;
@@ -33,12 +34,6 @@ fn reals(v: &Value) -> Vec<f64> {
 
 fn v3(x: &[f64]) -> Vec3 {
     Vec3::new(x[0], x[1], x[2])
-}
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("grainlab-vtk-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
 }
 
 #[test]

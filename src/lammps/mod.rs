@@ -24,20 +24,11 @@ use crate::sim::{BoxWalls, World};
 /// (the settled bed before the intruder moves) is left out, as grainlab samples only the drag.
 pub fn read_rod_force(text: &str, name: &str, start_time: Real, start_x: Real) -> Result<Vec<ForceSample>> {
     let mut out = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let v: Vec<Real> = line
-            .split_whitespace()
-            .map(|x| x.parse::<Real>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|e| Error::Scene(format!("{name}, line {}: {e}", k + 1)))?;
+    for row in crate::scene::packing::number_rows(text, name) {
+        let (k, _, v) = row?;
         let [step, t, dx, fx, fy, fz, tz] = v[..] else {
             return Err(Error::Scene(format!(
-                "{name}, line {}: {} values, not the 7 of an exported drag's rod-force.txt (step t dx fx fy fz tz)",
-                k + 1,
+                "{name}, line {k}: {} values, not the 7 of an exported drag's rod-force.txt (step t dx fx fy fz tz)",
                 v.len()
             )));
         };

@@ -6,22 +6,29 @@ use crate::math::{Real, Vec3};
 /// Parses a packing file's text into (centre, radius) pairs.
 pub fn parse_packing(text: &str) -> Result<Vec<(Vec3, Real)>> {
     let mut out = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let v: Vec<Real> = line
-            .split_whitespace()
-            .map(|s| s.parse::<Real>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|e| Error::Scene(format!("packing line {}: {e}: `{line}`", k + 1)))?;
+    for row in number_rows(text, "packing") {
+        let (k, line, v) = row?;
         if v.len() != 4 || v.iter().any(|x| !x.is_finite()) || v[3] <= 0.0 {
-            return Err(Error::Scene(format!("packing line {}: expected `x y z r` (finite, r > 0), got `{line}`", k + 1)));
+            return Err(Error::Scene(format!("packing, line {k}: expected `x y z r` (finite, r > 0), got `{line}`")));
         }
         out.push((Vec3::new(v[0], v[1], v[2]), v[3]));
     }
     Ok(out)
+}
+
+/// The rows of a text table of numbers (a packing, LAMMPS's `fix ave/time` file): each line that
+/// is not empty once a `#` comment is cut, as (its line number from 1, its text, its
+/// whitespace-separated numbers). A field that is not a number is an error naming `name`, the
+/// line and its text.
+pub fn number_rows<'a>(text: &'a str, name: &'a str) -> impl Iterator<Item = Result<(usize, &'a str, Vec<Real>)>> + 'a {
+    text.lines().enumerate().filter_map(move |(k, line)| {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            return None;
+        }
+        let v = line.split_whitespace().map(|s| s.parse::<Real>()).collect::<std::result::Result<Vec<_>, _>>();
+        Some(v.map(|v| (k + 1, line, v)).map_err(|e| Error::Scene(format!("{name}, line {}: {e}: `{line}`", k + 1))))
+    })
 }
 
 /// The packing of a `length` × `width` box tiled `nx` × `nz` times side by side along x and z

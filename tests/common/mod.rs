@@ -41,6 +41,21 @@ pub fn gas_box(
     b
 }
 
+/// A frictional, damped grain material: e = 0.5, μ = 0.5, the defaults otherwise.
+pub fn frictional() -> Material {
+    Material { restitution: 0.5, friction: 0.5, ..Default::default() }
+}
+
+/// An empty scratch folder `name` of this test process under the system's temporary folder
+/// (whatever was there is removed; the folder itself is created by its user).
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let exe = std::env::current_exe().ok();
+    let test = exe.as_ref().and_then(|e| e.file_stem()).map_or("test".into(), |s| s.to_string_lossy().into_owned());
+    let d = std::env::temp_dir().join(format!("grainlab-{test}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
 /// Total mechanical energy: kinetic + Hertz elastic + gravitational (J).
 pub fn total_energy(w: &grainlab::sim::World) -> Real {
     w.particles().kinetic_energy() + w.elastic_energy() + w.potential_energy()
@@ -59,5 +74,25 @@ pub const SMALL_DRAG: [(&str, &str); 6] = [
 
 /// [`SMALL_DRAG`] and `more` as the command line's `--set key=value` arguments.
 pub fn small_drag_args(more: &[(&str, &str)]) -> Vec<String> {
-    SMALL_DRAG.iter().chain(more).flat_map(|(k, v)| ["--set".to_string(), format!("{k}={v}")]).collect()
+    set_args(SMALL_DRAG.iter().chain(more))
+}
+
+/// The small drag of the command-line drag tests, whose bed is deep enough for its Janssen fit so
+/// that F* is determined (the sweep fits it): a 400-grain bed in a 20 × 10 mm box (about 20 mm
+/// deep, where [`SMALL_DRAG`]'s 30 mm box holds about 13 mm), a 3 mm rod 5 mm deep from x = 5 mm,
+/// dragged 8 mm at 0.05 m/s and sampled every 5 steps.
+pub const FITTED_DRAG: [(&str, &str); 8] = [
+    ("count", "400"),
+    ("length", "0.02"),
+    ("intruder_diameter", "3e-3"),
+    ("intruder_depth", "5e-3"),
+    ("intruder_start", "5e-3"),
+    ("drag_distance", "8e-3"),
+    ("intruder_speed", "0.05"),
+    ("force_sample_every", "5"),
+];
+
+/// `pairs` as the command line's `--set key=value` arguments.
+pub fn set_args<'a>(pairs: impl IntoIterator<Item = &'a (&'a str, &'a str)>) -> Vec<String> {
+    pairs.into_iter().flat_map(|(k, v)| ["--set".to_string(), format!("{k}={v}")]).collect()
 }

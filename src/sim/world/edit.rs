@@ -135,16 +135,10 @@ impl World {
         }
         self.state.skin.walls.push(wall.point);
         self.state.walls.push(wall);
-        self.mix_pair_tables();
-        if let Err(e) = self.check_time_step(self.config.dt, None) {
-            self.state.walls.pop();
-            self.state.skin.walls.pop();
-            self.mix_pair_tables();
-            return Err(e);
-        }
-        self.state.skin.stale = true;
-        self.compute_forces()?;
-        self.take_checkpoint();
+        self.admit_new_surface(|s| {
+            s.walls.pop();
+            s.skin.walls.pop();
+        })?;
         Ok(w)
     }
 
@@ -166,17 +160,28 @@ impl World {
         }
         self.state.skin.bodies.push(body.position);
         self.state.bodies.push(body);
+        self.admit_new_surface(|s| {
+            s.bodies.pop();
+            s.skin.bodies.pop();
+        })?;
+        Ok(b)
+    }
+
+    /// After a wall or a body was pushed: mixes the pair tables with it and checks the time step
+    /// with its contacts. If the step is now too long, `undo` takes it out again and the error is
+    /// returned, the world as it was; else the neighbour lists are marked stale, the forces
+    /// computed and a checkpoint taken.
+    fn admit_new_surface(&mut self, undo: fn(&mut super::checkpoint::State)) -> Result<()> {
         self.mix_pair_tables();
         if let Err(e) = self.check_time_step(self.config.dt, None) {
-            self.state.bodies.pop();
-            self.state.skin.bodies.pop();
+            undo(&mut self.state);
             self.mix_pair_tables();
             return Err(e);
         }
         self.state.skin.stale = true;
         self.compute_forces()?;
         self.take_checkpoint();
-        Ok(b)
+        Ok(())
     }
 
     /// Sets body `b`'s motion (it takes effect from the next step).
