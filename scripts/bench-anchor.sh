@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Side-by-side throughput: LIGGGHTS (Debian package, scripts/anchor-bench.sh) and grainlab on the
+# Side-by-side throughput: LIGGGHTS (Debian package, scripts/time-anchor.sh) and grainlab on the
 # same settled packing (data/packings), then grainlab's scaling from 2,000 to 160,000 grains.
 #   scripts/bench-anchor.sh [STEPS] [ROUNDS]       (default 4,000 steps, 4 rounds)
 #   GRAINLAB=path/to/grainlab scripts/bench-anchor.sh   (time another build, e.g. to compare two)
@@ -21,7 +21,7 @@ gl() { "$GRAINLAB" bench "$@"; }
 p10=data/packings/silo-10000.txt
 for r in $(seq "$rounds"); do
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1a"
-  scripts/anchor-bench.sh liggghts "$p10" "$steps" 1 | tag "$r liggghts"
+  scripts/time-anchor.sh liggghts "$p10" "$steps" 1 | tag "$r liggghts"
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1b"
   gl --packing "$p10" --steps "$steps" --threads 2 | tag "$r 10k-2"
   gl --packing data/packings/silo-2000.txt --steps $((steps * 5)) --threads 1 | tag "$r 2k-1"

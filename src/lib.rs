@@ -22,11 +22,18 @@
 //! See [`sim::contact`] for the law in full with its references, and [`sim::world`] for the step.
 //!
 //! ## Modules
-//! - [`sim`]: the core (grains, walls, contact law, neighbour lists, integrator, guards).
-//! - [`scene`]: the set-ups shared by the CLI, the app and the tests (impact cases, …).
+//! - [`sim`]: the core (grains, walls, bodies, contact law, neighbour lists, integrator, threads,
+//!   SIMD paths, guards, the energy ledger).
+//! - [`analysis`]: the stress tensor, the profile against depth, the stress field, Janssen's
+//!   theory and fit, the drag's measurement and the F* law's fit, the tables (CSV).
+//! - [`scene`]: the scenes (silo, impact, drag) behind one [`scene::Scene`] trait and their
+//!   [`scene::registry`], shared by the command line, the app and the tests; their parameters'
+//!   key tables and outputs.
+//! - [`persist`]: the state files (a run saved and continued with the same bits).
+//! - [`lammps`]: the bridge to LAMMPS (the exported deck, its dumps and force file read back).
 //! - [`validate`]: the analytic validation cases (Chung & Ooi 2011 and others).
-//! - [`lammps`]: LAMMPS's dumps of an exported deck read into worlds (for the analysis and the app).
 //! - [`math`], [`error`], [`rng`]: scalar types, errors, a seeded generator.
+//! - `cli` (feature `cli`): the command line; `app` (feature `app`): the interactive app.
 
 pub mod analysis;
 pub mod error;

@@ -75,7 +75,7 @@ fn frictionless_drag_is_positive_and_normal() {
         for k in 0..bp.len() {
             let f = bp.force[k];
             if f != Vec3::ZERO {
-                let d = p.x[bp.b[k] as usize] - b.position;
+                let d = p.x[bp.second[k] as usize] - b.position;
                 let n = Vec3::new(d.x, d.y, 0.0).normalize();
                 assert!(f.cross(n).length() <= 1e-12 * f.length(), "contact {k}: force {f} off its normal {n}");
             }

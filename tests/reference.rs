@@ -2,10 +2,9 @@
 //! threads) against a plain reference written out here: every pair i < j tested every step, a
 //! map from pair to spring, a plain velocity-Verlet loop, and the same contact law
 //! (`contact_force`, whose formulas the analytic cases validate). The arithmetic of each contact is
-//! written in the same order, because a settled packing amplifies a 1-ulp difference by about
-//! 10× every 100 steps (measured: 4e-16 after 1 step, 1e-10 after 1,000 with textbook formulas);
-//! so agreement to 1e-12 relative after 1,000 steps shows that the data structures change
-//! nothing.
+//! written in the same order, because a settled packing amplifies a one-ulp difference from step
+//! to step (textbook formulas in another order drift far past 1e-12 within the 1,000 steps); so
+//! agreement to 1e-12 relative after 1,000 steps shows that the data structures change nothing.
 
 use grainlab::scene::packing::parse_packing;
 use grainlab::scene::silo::SiloParams;

@@ -165,7 +165,7 @@ fn settled_silo_floor_and_wall_friction_carry_the_weight() {
 }
 
 #[test]
-fn mobilisation_raises_wall_friction_towards_the_cone() {
+fn mobilization_raises_wall_friction_towards_the_cone() {
     let o = &default_2k().0;
     assert!(o.after.vertical > 2.0 * o.before.vertical, "{:?} → {:?}", o.before, o.after);
 }
@@ -212,8 +212,8 @@ fn top_load_decays_towards_the_saturation_stress() {
     let top = under.last().unwrap().sigma_yy();
     assert!((top / q0 - 1.0).abs() < 0.25, "top slab {top:.1} Pa vs Q0 {q0:.1} Pa");
     // Q0 = 2 σ0 (estimated): the stress relaxes with depth, by Janssen to σ0 + (Q0 − σ0) e^{−H/y0}
-    // near the floor, 0.54 Q0 with the mobilised theory at 2,000 grains (`run silo-loaded --set
-    // count=2000` measures 0.55); 0.75 Q0 leaves room for the scatter of a slab.
+    // near the floor (about half of Q0 with the mobilised theory at 2,000 grains); 0.75 Q0 leaves
+    // room for the scatter of a slab.
     let bottom = o.deep_stress();
     assert!(bottom < 0.75 * q0, "the deep stress {bottom:.1} Pa has not relaxed from Q0 = {q0:.1} Pa");
     assert!(rms < 0.25 * q0, "profile departs from Janssen's curve by {rms:.1} Pa rms");
@@ -268,9 +268,10 @@ mod full {
     /// The stress field of the default scene in its saturated part (deeper than 3 y0, above the two
     /// slabs at the floor): at the side walls x = 0 and x = L the major principal direction turns
     /// away from the vertical, to opposite sides (arching by the wall friction), while the middle
-    /// column's direction scatters about the vertical. Each column has ~30 cells; their angles scatter
-    /// by ±14° at the walls and ±50° in the middle (measured), so the means are known to ±3° and ±9°:
-    /// the thresholds below sit at 10, 4 and 3 of those errors.
+    /// column's direction scatters about the vertical. Each column has about 30 cells, whose angles
+    /// scatter far more in the middle than at the walls; the thresholds (30° at the walls, 15°
+    /// between the mirror images, 30° in the middle) sit several standard errors of the columns'
+    /// means away from what arching, and its absence, give (the test prints the means).
     #[test]
     fn the_major_direction_turns_away_from_the_vertical_at_the_walls() {
         let o = default_10k();

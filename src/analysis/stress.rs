@@ -105,7 +105,7 @@ fn touching(list: &PairList) -> impl Iterator<Item = (usize, usize, Vec3, Real)>
     let recorded = if list.force.len() == list.len() { list.len() } else { 0 };
     (0..recorded)
         .filter(|&k| !(list.force[k] == Vec3::ZERO && list.normal[k] == 0.0))
-        .map(|k| (list.a[k] as usize, list.b[k] as usize, list.force[k], list.normal[k]))
+        .map(|k| (list.first[k] as usize, list.second[k] as usize, list.force[k], list.normal[k]))
 }
 
 /// Visits every touching contact of the last step, grain–grain, grain–wall and grain–body

@@ -4,11 +4,13 @@
 //! force chains; a plot shows σ_yy against depth over the Janssen curve. The simulation runs as
 //! many steps as a frame budget allows, so the UI stays responsive.
 //!
-//! One file per concern, as egui's demo app: the scene session ([`session`]: what runs, its live
-//! changes and its stepping), the side panel ([`panel`]), the plots ([`plots`]), the 3D view and
-//! picking ([`view3d`], drawn by [`render`]), the frame clock ([`clock`]) and the desktop start-up
-//! ([`native`]); [`web`] starts it in the browser. The app keeps no physics or analysis policy of
-//! its own: it calls the scenes and the analysis.
+//! One file per concern, as egui's demo app: the scene session ([`session`]: what runs, as a
+//! [`Live`] scene, its live changes and its stepping), the side panel ([`panel`]), the plots
+//! ([`plots`]), the 3D view and picking ([`view3d`], drawn by [`render`]), the links, presets and
+//! themes ([`link`]), the impact's slow-motion replay ([`impact_demo`]), another code's snapshot
+//! (`snapshot`), the CSV and PNG exports (`export`), the frame clock ([`clock`]) and the desktop
+//! start-up ([`native`]); `web` starts it in the browser. The app keeps no physics or analysis
+//! policy of its own: it calls the scenes and the analysis.
 
 pub mod clock;
 mod export;

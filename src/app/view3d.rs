@@ -224,7 +224,7 @@ impl GrainApp {
             let fmax = pairs.normal.iter().copied().fold(1e-30, Real::max);
             for k in 0..pairs.normal.len() {
                 if pairs.normal[k] > 0.05 * fmax {
-                    let (a, b) = (pairs.a[k] as usize, pairs.b[k] as usize);
+                    let (a, b) = (pairs.first[k] as usize, pairs.second[k] as usize);
                     if let (Some(pa), Some(pb)) = (to_screen(p.x[a]), to_screen(p.x[b])) {
                         let width = (4.0 * pairs.normal[k] / fmax) as f32;
                         painter.line_segment([pa, pb], egui::Stroke::new(width, egui::Color32::from_rgb(255, 230, 80)));

@@ -265,9 +265,9 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
             let a = c.angle_deg.to_radians();
             // Major along (sin a, cos a) in (x, y); depth runs down, so its y arm flips sign.
             let (ux, uy) = (a.sin(), -a.cos());
-            let colour = heat(c.major / s_max);
+            let color = heat(c.major / s_max);
             let arm = |len: Real, dx: Real, dy: Real| {
-                PathElement::new(vec![(cx - len * dx, cz - len * dy), (cx + len * dx, cz + len * dy)], colour.stroke_width(3))
+                PathElement::new(vec![(cx - len * dx, cz - len * dy), (cx + len * dx, cz + len * dy)], color.stroke_width(3))
             };
             let lm = half * (c.major / s_max).clamp(0.0, 1.0);
             let ln = half * (c.minor / s_max).clamp(0.0, 1.0);
@@ -306,14 +306,14 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
         .map_err(err)?;
     for ix in 0..g.nx {
         let t = if g.nx > 1 { ix as Real / (g.nx - 1) as Real } else { 0.5 };
-        let colour = RGBColor((40.0 + 175.0 * t) as u8, 60, (200.0 - 170.0 * t) as u8);
+        let color = RGBColor((40.0 + 175.0 * t) as u8, 60, (200.0 - 170.0 * t) as u8);
         let pts: Vec<(Real, Real)> = (0..rows).map(|iy| field.cell(ix, iy)).map(|c| (c.angle_deg, (surface - c.y) * 1e3)).collect();
         // Points only: where σ_major ≈ σ_minor the direction is ill-defined and jumps by 180°.
         let size = if ix == 0 || ix + 1 == g.nx { 5 } else { 3 };
-        ang.draw_series(pts.iter().map(|p| Circle::new(*p, size, colour.filled())))
+        ang.draw_series(pts.iter().map(|p| Circle::new(*p, size, color.filled())))
             .map_err(err)?
             .label(format!("column x = {:.0} mm", (field.cell(ix, 0).x - g.x0) * 1e3))
-            .legend(move |(x, y)| Circle::new((x + 10, y), size, colour.filled()));
+            .legend(move |(x, y)| Circle::new((x + 10, y), size, color.filled()));
     }
     legend(&mut ang, SeriesLabelPosition::LowerRight, 14)?;
     root.present().map_err(err)?;
@@ -383,15 +383,15 @@ fn force_png(path: &Path, figure: &Figure) -> Result<()> {
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
     let sides: Vec<(Real, Real)> = budget.iter().map(|q| (q.0, q.1)).collect();
     let ends: Vec<(Real, Real)> = budget.iter().map(|q| (q.0, q.2)).collect();
-    for (curve, colour, name) in
+    for (curve, color, name) in
         [(sides, RGBColor(0, 150, 60), "to the side walls (block means)"), (ends, RGBColor(200, 120, 0), "to the end walls (block means)")]
     {
         if !curve.is_empty() {
             chart
-                .draw_series(LineSeries::new(curve, colour.stroke_width(3)))
+                .draw_series(LineSeries::new(curve, color.stroke_width(3)))
                 .map_err(err)?
                 .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3)));
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
         }
     }
     for (v, style) in
@@ -428,7 +428,7 @@ pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>)
         RGBColor(120, 0, 160),
         RGBColor(0, 0, 0),
     ];
-    let colour = |k: usize| INKS[k % INKS.len()].to_rgba();
+    let color = |k: usize| INKS[k % INKS.len()].to_rgba();
     for (panel, key, err_key, label) in
         [(&left, "F_star", "F_star_err", "F* = F/(σ0 D W)"), (&right, "drag_force", "drag_force_stderr", "drag F (N)")]
     {
@@ -451,7 +451,7 @@ pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>)
             .draw()
             .map_err(err)?;
         for (k, &g) in mu_g.iter().enumerate() {
-            let c = colour(k);
+            let c = color(k);
             let mut pts: Vec<(Real, Real, Real)> = rows
                 .iter()
                 .filter(|v| num(v, "mu_g") == g)

@@ -19,9 +19,8 @@
 //! Why unstructured grids (`.vtu`) rather than poly data (`.vtp`): ParaView reads both alike, but
 //! `.vtu` is also what meshio and the other independent readers read, which the tests use. The
 //! data arrays are Float64 (the simulation's own bits), inline as base64 ("binary" in VTK's XML
-//! terms). The format is short and documented (VTK User's Guide, "VTK XML File Formats"); the Rust
-//! crates that write it (vtkio, last released in 2022, and younger ones) bring more than these
-//! few arrays need, so it is written here.
+//! terms). The format is short and documented (VTK User's Guide, "VTK XML File Formats"), and
+//! these few arrays need little of what a VTK crate brings, so it is written here.
 
 use crate::analysis::stress::{at, for_each_contact, grain_stress};
 use crate::error::{Error, Result};

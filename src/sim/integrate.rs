@@ -3,7 +3,7 @@
 //! each SIMD path (the same scalar operations, no fused multiply–add: the same bits).
 
 use crate::math::{Real, Vec3, Vec3A};
-use crate::sim::simd::Kernel;
+use crate::sim::simd::SimdKernel;
 use crate::sim::simd::avx2;
 
 /// The larger of `acc` and `x`, ignoring a NaN `x`: `f64::max(acc, x)` for an `acc` that is
@@ -64,27 +64,27 @@ pub(crate) struct KickStep {
 
 /// First half-kick and drift of a slice of grains; returns how far they went ([`Travel`]).
 ///
-/// Runs [`kick_drift_grains`] compiled for AVX2 where the processor has it (see [`Kernel`]): the
+/// Runs [`kick_drift_grains`] compiled for AVX2 where the processor has it (see [`SimdKernel`]): the
 /// same scalar operations either way (no fused multiply–add), so the same bits.
 #[inline]
-pub(crate) fn kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> Travel {
+pub(crate) fn kick_drift(grains: DriftGrains, step: KickStep, kernel: SimdKernel) -> Travel {
     match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl { .. } | Kernel::Avx2 { .. } => unsafe { kick_drift_avx2(grains, step) },
-        Kernel::Baseline => kick_drift_grains(grains, step),
+        SimdKernel::Avx512vl { .. } | SimdKernel::Avx2 { .. } => unsafe { kick_drift_avx2(grains, step) },
+        SimdKernel::Baseline => kick_drift_grains(grains, step),
     }
 }
 
 /// Second half-kick of a slice of grains; returns whether every velocity stayed finite. Compiled
 /// for AVX2 where the processor has it, as [`kick_drift`].
 #[inline]
-pub(crate) fn kick(grains: KickGrains, step: KickStep, kernel: Kernel) -> bool {
+pub(crate) fn kick(grains: KickGrains, step: KickStep, kernel: SimdKernel) -> bool {
     match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl { .. } | Kernel::Avx2 { .. } => unsafe { kick_avx2(grains, step) },
-        Kernel::Baseline => kick_grains(grains, step),
+        SimdKernel::Avx512vl { .. } | SimdKernel::Avx2 { .. } => unsafe { kick_avx2(grains, step) },
+        SimdKernel::Baseline => kick_grains(grains, step),
     }
 }
 
@@ -92,12 +92,12 @@ pub(crate) fn kick(grains: KickGrains, step: KickStep, kernel: Kernel) -> bool {
 /// sweep. Returns whether the kick's velocities stayed finite, and the drift's maxima. Compiled
 /// for AVX2 where the processor has it, as [`kick_drift`].
 #[inline]
-pub(crate) fn kick_kick_drift(grains: DriftGrains, step: KickStep, kernel: Kernel) -> (bool, Travel) {
+pub(crate) fn kick_kick_drift(grains: DriftGrains, step: KickStep, kernel: SimdKernel) -> (bool, Travel) {
     match kernel {
         // SAFETY: `for_cpu` found AVX2 (AVX-512 implies it).
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl { .. } | Kernel::Avx2 { .. } => unsafe { kick_kick_drift_avx2(grains, step) },
-        Kernel::Baseline => kick_kick_drift_grains(grains, step),
+        SimdKernel::Avx512vl { .. } | SimdKernel::Avx2 { .. } => unsafe { kick_kick_drift_avx2(grains, step) },
+        SimdKernel::Baseline => kick_kick_drift_grains(grains, step),
     }
 }
 

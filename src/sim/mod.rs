@@ -52,8 +52,8 @@ pub(crate) fn clear_for<T>(v: &mut Vec<T>, n: usize) {
 /// allocating new ones (`#[derive(Clone)]`'s `clone_from` clones whole). Fields after `;` are
 /// scratch: not copied, empty in a clone. With `vecs` (every field a vector), a copy that must
 /// grow a buffer grows it to the length and an eighth, as the lists grow themselves
-/// ([`push_slack`]), not to twice its old capacity, as `Vec::clone_from` would (the rollback
-/// checkpoint once held 393 bytes per grain for a state of 340).
+/// ([`push_slack`]), not to twice its old capacity, as `Vec::clone_from` would (which would let
+/// the rollback checkpoint's buffers grow past the state they copy).
 macro_rules! clone_by_field {
     ($t:ident { $($f:ident),* $(; $($scratch:ident),*)? }) => {
         $crate::sim::clone_by_field!(@with Clone::clone_from; $t { $($f),* $(; $($scratch),*)? });

@@ -109,14 +109,15 @@ pub(crate) fn rebuild_lists(
     reference.record(&grains.x, walls, bodies);
 }
 
-/// Contact candidates with their history. For grain pairs `a` < `b` are grain ids; for the
-/// grain–wall list `a` is the wall index and `b` the grain id.
+/// Contact candidates with their history, sorted by their key (first, second): for grain pairs
+/// the grains i < j; for the grain–wall and grain–body lists the wall's or body's index, then the
+/// grain.
 #[derive(Debug, Default, PartialEq)]
 pub struct PairList {
-    /// First member of each pair (grain i, or wall index).
-    pub a: Vec<u32>,
-    /// Second member (grain j > i, or the grain touching the wall).
-    pub b: Vec<u32>,
+    /// First member of each pair: grain i, or the wall's or body's index.
+    pub first: Vec<u32>,
+    /// Second member: grain j > i, or the grain touching the wall or body.
+    pub second: Vec<u32>,
     /// Tangential displacement history δ_t (m); zero while the pair is not touching.
     pub hist: Vec<Vec3>,
     /// Force on the first grain of the pair in the last step (N) (for grain–wall pairs: on the
@@ -130,16 +131,16 @@ pub struct PairList {
     carry: Vec<(u32, u32)>,
 }
 
-super::clone_by_field!(vecs PairList { a, b, hist, force, normal; carry });
+super::clone_by_field!(vecs PairList { first, second, hist, force, normal; carry });
 
 impl PairList {
     /// Number of candidate pairs.
     pub fn len(&self) -> usize {
-        self.a.len()
+        self.first.len()
     }
     /// Whether the list is empty.
     pub fn is_empty(&self) -> bool {
-        self.a.is_empty()
+        self.first.is_empty()
     }
 
     /// Starts a rebuild: keeps the pairs that carry a history (their keys in `carry`, their
@@ -148,23 +149,23 @@ impl PairList {
     fn begin(&mut self) {
         self.carry.clear();
         let mut m = 0;
-        for k in 0..self.a.len() {
+        for k in 0..self.first.len() {
             if self.hist[k] != Vec3::ZERO {
-                super::push_slack(&mut self.carry, (self.a[k], self.b[k]));
+                super::push_slack(&mut self.carry, (self.first[k], self.second[k]));
                 // m ≤ k: the front is compacted in place.
                 self.hist[m] = self.hist[k];
                 m += 1;
             }
         }
         self.hist.truncate(m);
-        self.a.clear();
-        self.b.clear();
+        self.first.clear();
+        self.second.clear();
     }
 
     #[inline]
     fn push_candidate(&mut self, a: u32, b: u32) {
-        super::push_slack(&mut self.a, a);
-        super::push_slack(&mut self.b, b);
+        super::push_slack(&mut self.first, a);
+        super::push_slack(&mut self.second, b);
     }
 
     /// Finishes a rebuild: merges the carried histories into the new list (both sorted by pair),
@@ -178,8 +179,8 @@ impl PairList {
     ///    so the slot idx written is after every carried pair not yet moved: nothing is
     ///    overwritten before it is read.
     fn finish(&mut self, record: bool) {
-        let n = self.a.len();
-        let key = |l: &PairList, idx: usize| (l.a[idx], l.b[idx]);
+        let n = self.first.len();
+        let key = |l: &PairList, idx: usize| (l.first[idx], l.second[idx]);
         let (mut w, mut idx) = (0, 0);
         for c in 0..self.carry.len() {
             while idx < n && key(self, idx) < self.carry[c] {
@@ -220,7 +221,7 @@ impl PairList {
 
     /// Ensures the recording arrays match the list length (after recording is switched on).
     pub(crate) fn ensure_recording(&mut self, record: bool) {
-        let n = if record { self.a.len() } else { 0 };
+        let n = if record { self.first.len() } else { 0 };
         self.force.resize(n, Vec3::ZERO);
         self.normal.resize(n, 0.0);
     }
@@ -228,7 +229,7 @@ impl PairList {
     /// Heap bytes held (including rebuild scratch).
     pub fn heap_bytes(&self) -> usize {
         let v3 = std::mem::size_of::<Vec3>();
-        (self.a.capacity() + self.b.capacity()) * 4
+        (self.first.capacity() + self.second.capacity()) * 4
             + (self.hist.capacity() + self.force.capacity()) * v3
             + self.normal.capacity() * 8
             + self.carry.capacity() * std::mem::size_of::<(u32, u32)>()
@@ -379,7 +380,7 @@ pub fn build_body_pairs(x: &[Vec3], radius: &[Real], bodies: &[Body], skin: Real
     pairs.finish(record);
 }
 
-crate::persist::persist_fields!(PairList { a, b, hist, force, normal; carry });
+crate::persist::persist_fields!(PairList { first, second, hist, force, normal; carry });
 crate::persist::persist_fields!(SkinReference { x, x_err, walls, bodies, stale });
 
 #[cfg(test)]
@@ -413,7 +414,7 @@ mod tests {
                 .map(|k| {
                     let h = if rng.uniform() < 0.5 { Vec3::ZERO } else { Vec3::new(rng.uniform(), -rng.uniform(), round as Real) };
                     list.hist[k] = h;
-                    ((list.a[k], list.b[k]), h)
+                    ((list.first[k], list.second[k]), h)
                 })
                 .collect();
             list.begin();
@@ -421,9 +422,9 @@ mod tests {
                 list.push_candidate(i, j);
             }
             list.finish(round % 3 == 0);
-            assert_eq!((list.a.len(), list.b.len(), list.hist.len()), (set.len(), set.len(), set.len()));
+            assert_eq!((list.first.len(), list.second.len(), list.hist.len()), (set.len(), set.len(), set.len()));
             for (k, &key) in set.iter().enumerate() {
-                assert_eq!((list.a[k], list.b[k]), key);
+                assert_eq!((list.first[k], list.second[k]), key);
                 let want = old.get(&key).copied().unwrap_or(Vec3::ZERO);
                 assert_eq!(list.hist[k].to_array().map(f64::to_bits), want.to_array().map(f64::to_bits), "round {round}, pair {key:?}");
             }

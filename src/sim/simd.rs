@@ -1,5 +1,8 @@
 //! Which compilation of the force passes and the integration runs (the SIMD path), and how a
-//! user or a test forces one.
+//! user or a test forces one. Three types for the three stages of that choice: [`Simd`], the
+//! lanes asked for (`auto` or one path, a world's setting); [`SimdPath`], the path a world runs
+//! (lanes and gathers, as reports print it); and the crate's `SimdKernel`, the same path as the
+//! passes dispatch on it.
 //!
 //! Every path gives the same bits (see [`super::lanes`]): the choice is about speed only. By
 //! default the widest the processor has runs, with the hardware gathers if they measure faster.
@@ -59,7 +62,7 @@ impl Simd {
     }
 }
 
-/// One path the passes can run, as chosen (see [`Kernel`]), in public terms.
+/// One path the passes can run, as chosen (see [`SimdKernel`]), in public terms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SimdPath {
     /// The lanes (never [`Simd::Auto`]).
@@ -77,7 +80,7 @@ impl std::fmt::Display for SimdPath {
 /// Every path this processor runs: the baseline, then (x86-64) AVX2 and AVX-512VL each with
 /// loads and with gathers, as far as the processor has them.
 pub fn available() -> Vec<SimdPath> {
-    Kernel::all().into_iter().map(Kernel::path).collect()
+    SimdKernel::all().into_iter().map(SimdKernel::path).collect()
 }
 
 /// The lanes this processor has, in the order of [`Simd::NAMES`] (without `auto`).
@@ -135,7 +138,7 @@ fn environment() -> &'static Result<(Simd, Option<bool>)> {
 /// cached by the standard library, the gathers' measurement by
 /// [`gathers_pay`](super::lanes::gathers_pay)). Every kernel gives the same bits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Kernel {
+pub(crate) enum SimdKernel {
     /// Four lanes in 256-bit registers, of which AVX-512VL gives 32 instead of 16, so fewer of
     /// the pair law's inputs wait on the stack. `gathers`: whether grain data are loaded by
     /// [`HwGathers`](super::lanes::HwGathers) or by [`Loads`](super::lanes::Loads).
@@ -149,10 +152,10 @@ pub(crate) enum Kernel {
     Baseline,
 }
 
-impl Kernel {
+impl SimdKernel {
     /// The kernel for the configured `simd` and `gathers` (each filled from the environment when
     /// left automatic); an error naming the setting when the processor lacks the lanes asked for.
-    pub(crate) fn resolve(simd: Simd, gathers: Option<bool>) -> Result<Kernel> {
+    pub(crate) fn resolve(simd: Simd, gathers: Option<bool>) -> Result<SimdKernel> {
         let (env_simd, env_gathers) = environment().clone()?;
         let (simd, what) = if simd == Simd::Auto { (env_simd, "GRAINLAB_SIMD") } else { (simd, "simd") };
         let gathers = gathers.or(env_gathers);
@@ -171,11 +174,11 @@ impl Kernel {
             let avx512 = avx2 && std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl");
             let g = || gathers.unwrap_or_else(super::lanes::gathers_pay);
             match simd {
-                Simd::Auto if avx512 => Ok(Kernel::Avx512vl { gathers: g() }),
-                Simd::Auto if avx2 => Ok(Kernel::Avx2 { gathers: g() }),
-                Simd::Auto | Simd::Baseline => Ok(Kernel::Baseline),
-                Simd::Avx2 if avx2 => Ok(Kernel::Avx2 { gathers: g() }),
-                Simd::Avx512vl if avx512 => Ok(Kernel::Avx512vl { gathers: g() }),
+                Simd::Auto if avx512 => Ok(SimdKernel::Avx512vl { gathers: g() }),
+                Simd::Auto if avx2 => Ok(SimdKernel::Avx2 { gathers: g() }),
+                Simd::Auto | Simd::Baseline => Ok(SimdKernel::Baseline),
+                Simd::Avx2 if avx2 => Ok(SimdKernel::Avx2 { gathers: g() }),
+                Simd::Avx512vl if avx512 => Ok(SimdKernel::Avx512vl { gathers: g() }),
                 Simd::Avx2 | Simd::Avx512vl => Err(lacking()),
             }
         }
@@ -183,22 +186,22 @@ impl Kernel {
         {
             let _ = gathers;
             match simd {
-                Simd::Auto | Simd::Baseline => Ok(Kernel::Baseline),
+                Simd::Auto | Simd::Baseline => Ok(SimdKernel::Baseline),
                 Simd::Avx2 | Simd::Avx512vl => Err(lacking()),
             }
         }
     }
 
     /// Every kernel this processor runs.
-    pub(crate) fn all() -> Vec<Kernel> {
+    pub(crate) fn all() -> Vec<SimdKernel> {
         #[allow(unused_mut)]
-        let mut all = vec![Kernel::Baseline];
+        let mut all = vec![SimdKernel::Baseline];
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
-                all.extend([Kernel::Avx2 { gathers: false }, Kernel::Avx2 { gathers: true }]);
+                all.extend([SimdKernel::Avx2 { gathers: false }, SimdKernel::Avx2 { gathers: true }]);
                 if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512vl") {
-                    all.extend([Kernel::Avx512vl { gathers: false }, Kernel::Avx512vl { gathers: true }]);
+                    all.extend([SimdKernel::Avx512vl { gathers: false }, SimdKernel::Avx512vl { gathers: true }]);
                 }
             }
         }
@@ -209,16 +212,16 @@ impl Kernel {
     pub(crate) fn path(self) -> SimdPath {
         match self {
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512vl { gathers } => SimdPath { lanes: Simd::Avx512vl, gathers },
+            SimdKernel::Avx512vl { gathers } => SimdPath { lanes: Simd::Avx512vl, gathers },
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 { gathers } => SimdPath { lanes: Simd::Avx2, gathers },
-            Kernel::Baseline => SimdPath { lanes: Simd::Baseline, gathers: false },
+            SimdKernel::Avx2 { gathers } => SimdPath { lanes: Simd::Avx2, gathers },
+            SimdKernel::Baseline => SimdPath { lanes: Simd::Baseline, gathers: false },
         }
     }
 }
 
 /// Compiles the function `$body` for AVX2 as `$name` (the caller checks for AVX2 at run time
-/// through [`Kernel`]): the same operations, no fused multiply–add, so the same bits.
+/// through [`SimdKernel`]): the same operations, no fused multiply–add, so the same bits.
 macro_rules! avx2 {
     ($name:ident, $body:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
         #[cfg(target_arch = "x86_64")]
@@ -231,7 +234,7 @@ macro_rules! avx2 {
 pub(crate) use avx2;
 
 /// Compiles the lane function `$lanes` over [`A4`](super::lanes::A4) as `$name`, with the target
-/// features `$features` (the caller checks them at run time through [`Kernel`]).
+/// features `$features` (the caller checks them at run time through [`SimdKernel`]).
 macro_rules! wide {
     ($name:ident, $features:literal, $lanes:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
         #[cfg(target_arch = "x86_64")]
@@ -257,11 +260,11 @@ mod tests {
         println!("SIMD paths of this processor ({}): {}", cpu_model(), paths.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", "));
         assert_eq!(paths[0], SimdPath { lanes: Simd::Baseline, gathers: false });
         for p in &paths {
-            assert_eq!(Kernel::resolve(p.lanes, Some(p.gathers)).unwrap().path(), *p);
+            assert_eq!(SimdKernel::resolve(p.lanes, Some(p.gathers)).unwrap().path(), *p);
         }
         for lanes in [Simd::Avx2, Simd::Avx512vl] {
             if !available_lanes().contains(&lanes) {
-                let e = Kernel::resolve(lanes, None).unwrap_err().to_string();
+                let e = SimdKernel::resolve(lanes, None).unwrap_err().to_string();
                 assert!(e.contains("`simd`") && e.contains(lanes.name()) && e.contains("baseline"), "{e}");
             }
         }

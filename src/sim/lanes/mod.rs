@@ -326,7 +326,7 @@ pub trait Gather<L: Wide> {
 }
 
 /// Whether the wide pair passes load by hardware gathers on this processor: [`hw_gathers_faster`],
-/// measured once per process (about a millisecond). `false` without AVX2.
+/// measured once per process (a short timing of both). `false` without AVX2.
 #[cfg(target_arch = "x86_64")]
 pub fn gathers_pay() -> bool {
     if std::arch::is_x86_feature_detected!("avx2") {

@@ -124,9 +124,9 @@ impl Parallel {
                 (n, np)
             } else {
                 let target = ((r + 1) * np / t).max(ks);
-                let g = if target < np { pairs.a[target] as usize } else { n };
+                let g = if target < np { pairs.first[target] as usize } else { n };
                 let hi = ((g + WALL_BLOCK / 2) / WALL_BLOCK * WALL_BLOCK).clamp(lo, n);
-                (hi, pairs.a.partition_point(|&i| (i as usize) < hi))
+                (hi, pairs.first.partition_point(|&i| (i as usize) < hi))
             };
             if hi < lo {
                 hi = lo;
@@ -148,14 +148,14 @@ impl Parallel {
         self.ahead_start.push(0);
         for &(_, hi, ks, ke) in &self.ranges {
             for k in ks..ke {
-                if pairs.b[k] as usize >= hi {
+                if pairs.second[k] as usize >= hi {
                     crate::sim::push_slack(&mut self.ahead_pairs, k as u32);
                 }
             }
             self.ahead_start.push(self.ahead_pairs.len() as u32);
         }
         for (c, &k) in self.ahead_pairs.iter().enumerate() {
-            let q = pairs.b[k as usize] as usize;
+            let q = pairs.second[k as usize] as usize;
             let dest = self.ranges.iter().position(|&(lo, hi, _, _)| q >= lo && q < hi).unwrap_or(t - 1);
             crate::sim::push_slack(&mut self.incoming[dest], (q as u32, c as u32));
         }
@@ -173,7 +173,7 @@ impl Parallel {
         for spans in &mut self.wall_spans {
             spans.clear();
         }
-        let (wa, wb) = (&wall_pairs.a, &wall_pairs.b);
+        let (wa, wb) = (&wall_pairs.first, &wall_pairs.second);
         let mut s0 = 0;
         while s0 < wa.len() {
             let mut e0 = s0;

@@ -69,9 +69,9 @@ pub(crate) fn body_pass(
     for b in bodies.iter_mut() {
         (b.force, b.torque, b.normal_force_sum, b.tangential_force_sum) = (Vec3::ZERO, Vec3::ZERO, 0.0, 0.0);
     }
-    let record = record && list.force.len() == list.a.len();
-    for k in 0..list.a.len() {
-        let (bi, i) = (list.a[k] as usize, list.b[k] as usize);
+    let record = record && list.force.len() == list.first.len();
+    for k in 0..list.first.len() {
+        let (bi, i) = (list.first[k] as usize, list.second[k] as usize);
         let body = &bodies[bi];
         let pp = &params[bi * law.n_materials + grains.material[i] as usize];
         let Some((c, at)) = eval_body(body, i, grains, pp, law, &mut list.hist[k], &mut NoObserver) else {

@@ -15,7 +15,7 @@ use super::lanes::{Gather, Wide};
 use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::material::{ContactModel, PairParams};
 use crate::sim::particles::Particles;
-use crate::sim::simd::Kernel;
+use crate::sim::simd::SimdKernel;
 use crate::sim::timers::Stopwatch;
 use pair_law::PairInput;
 pub(crate) use pair_pass::{PREFETCH_MIN_GRAINS, block_pass};
@@ -111,7 +111,7 @@ pub(crate) struct PassConstants<'a> {
     /// Whether the pair pass prefetches its second grains (see [`PREFETCH_MIN_GRAINS`]).
     pub(crate) prefetch: bool,
     /// The compilation of the passes that runs; same results whichever.
-    pub(crate) kernel: Kernel,
+    pub(crate) kernel: SimdKernel,
 }
 
 impl PassConstants<'_> {
@@ -284,7 +284,7 @@ pub(crate) const PASS_CHUNK: usize = 512;
 #[derive(Clone, Copy)]
 pub(crate) struct FusedIntegration<'a> {
     pub(crate) step: KickStep,
-    pub(crate) kernel: Kernel,
+    pub(crate) kernel: SimdKernel,
     pub(crate) inv_mass: &'a [Real],
     pub(crate) inv_inertia: &'a [Real],
     pub(crate) radius: &'a [Real],

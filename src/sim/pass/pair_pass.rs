@@ -10,7 +10,7 @@ use crate::sim::contact::{LawParams, NoObserver};
 use crate::sim::lanes::{A4, HwGathers};
 use crate::sim::lanes::{F4, Gather, Loads, Wide};
 use crate::sim::material::{ContactModel, PairParams};
-use crate::sim::simd::Kernel;
+use crate::sim::simd::SimdKernel;
 use std::mem::MaybeUninit;
 
 /// Grain count from which the pair pass prefetches the next round's second grains (position,
@@ -43,7 +43,7 @@ pub(crate) const CHUNK: usize = 64;
 /// `out` holds the range's slices (offset by lo and ks). `first_outside`: the first pair whose j
 /// lies at or beyond `hi` (`ke` if none).
 ///
-/// Runs [`block_pass_lanes`] compiled for the processor's widest registers (see [`Kernel`]): the
+/// Runs [`block_pass_lanes`] compiled for the processor's widest registers (see [`SimdKernel`]): the
 /// same operations on every path, so the same bits.
 pub(crate) fn block_pass(
     kin: &PassGrains,
@@ -102,19 +102,19 @@ pub(crate) fn block_pass_as(
     match law.kernel {
         // SAFETY: `for_cpu` found the features these compilations need.
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl { gathers: false } => unsafe { pass!(block_pass_avx512vl::<Loads>) },
+        SimdKernel::Avx512vl { gathers: false } => unsafe { pass!(block_pass_avx512vl::<Loads>) },
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512vl { gathers: true } => unsafe { pass!(block_pass_avx512vl::<HwGathers>) },
+        SimdKernel::Avx512vl { gathers: true } => unsafe { pass!(block_pass_avx512vl::<HwGathers>) },
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 { gathers: false } => unsafe { pass!(block_pass_avx2::<Loads>) },
+        SimdKernel::Avx2 { gathers: false } => unsafe { pass!(block_pass_avx2::<Loads>) },
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 { gathers: true } => unsafe { pass!(block_pass_avx2::<HwGathers>) },
-        Kernel::Baseline => pass!(block_pass_lanes::<F4, Loads>),
+        SimdKernel::Avx2 { gathers: true } => unsafe { pass!(block_pass_avx2::<HwGathers>) },
+        SimdKernel::Baseline => pass!(block_pass_lanes::<F4, Loads>),
     }
 }
 
 /// The wide compilations of the pair pass: [`block_pass_lanes`] over [`A4`] with the target
-/// features of each path (the caller checks them at run time through [`Kernel`]).
+/// features of each path (the caller checks them at run time through [`SimdKernel`]).
 macro_rules! wide_block_pass {
     ($($features:literal: $block:ident;)*) => {$(
         /// [`block_pass_lanes`] over [`A4`], loading by `G`.

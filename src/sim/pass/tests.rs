@@ -90,14 +90,14 @@ fn lane_passes_equal_one_contact_at_a_time() {
     assert_eq!(w.config.model, ContactModel::DEFAULT);
     for model in [&ContactModel::DEFAULT, &other] {
         // One contact at a time.
-        let scalar = law(Kernel::Baseline, None, model);
+        let scalar = law(SimdKernel::Baseline, None, model);
         let (mut f, mut t, mut h, mut wh) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], pairs.hist.clone(), wp.hist.clone());
         let mut sums = vec![WallSum::default(); w.state.walls.len() * blocks];
         // The pass's counters: touching pairs, sliding ones, and the worst overlap (the first
         // pair of equals).
         let mut stats = PassStats::default();
         for (k, hk) in h.iter_mut().enumerate() {
-            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+            let (i, j) = (pairs.first[k] as usize, pairs.second[k] as usize);
             if let Some(o) = eval_pair_observed(&kin, &scalar, &kin.grain(i), j, hk, &mut NoObserver) {
                 stats.contacts += 1;
                 stats.sliding += o.sliding as usize;
@@ -111,7 +111,7 @@ fn lane_passes_equal_one_contact_at_a_time() {
             }
         }
         for (k, hk) in wh.iter_mut().enumerate() {
-            let (wi, i) = (wp.a[k] as usize, wp.b[k] as usize);
+            let (wi, i) = (wp.first[k] as usize, wp.second[k] as usize);
             let (wall, pp) = (&w.state.walls[wi], &w.wall_params[wi * w.materials.len() + p.material[i] as usize]);
             if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &scalar, hk, &mut NoObserver) {
                 f[i] += c.force;
@@ -130,8 +130,8 @@ fn lane_passes_equal_one_contact_at_a_time() {
         };
         // Every kernel this processor runs (the baseline always; the others are forced in
         // turn, whatever `GRAINLAB_SIMD` says).
-        let kernels = Kernel::all();
-        assert_eq!(kernels[0], Kernel::Baseline);
+        let kernels = SimdKernel::all();
+        assert_eq!(kernels[0], SimdKernel::Baseline);
         println!("lane passes checked on: {}", kernels.iter().map(|k| k.path().to_string()).collect::<Vec<_>>().join(", "));
         // Each kernel three ways: the compilation for pairs inside, the general one, and the
         // list split between them at its middle; each with the radii and masses loaded and taken
@@ -144,8 +144,8 @@ fn lane_passes_equal_one_contact_at_a_time() {
             let out = RangeOut { force: &mut lf, torque: &mut lt, hist: &mut lh, rec_force: &mut [], rec_normal: &mut [] };
             let range = (0, n, 0, pairs.len());
             let lstats = match way {
-                0 | 1 => block_pass_as(&kin, &law, (&pairs.a, &pairs.b), range, out, &[], way == 0),
-                _ => block_pass(&kin, &law, (&pairs.a, &pairs.b), range, out, &[], pairs.len() / 2),
+                0 | 1 => block_pass_as(&kin, &law, (&pairs.first, &pairs.second), range, out, &[], way == 0),
+                _ => block_pass(&kin, &law, (&pairs.first, &pairs.second), range, out, &[], pairs.len() / 2),
             };
             let out = WallOut {
                 hist: lwh.as_mut_ptr(),
@@ -157,7 +157,7 @@ fn lane_passes_equal_one_contact_at_a_time() {
             };
             // SAFETY: one call over the whole list; the pointers are into live vectors of the
             // list's and the sums' lengths.
-            let job = WallJob { walls: &w.state.walls, params: &w.wall_params, list: (&wp.a, &wp.b), out };
+            let job = WallJob { walls: &w.state.walls, params: &w.wall_params, list: (&wp.first, &wp.second), out };
             unsafe { wall_pass(&kin, &law, job, &[(0, wp.len() as u32)], 0, &mut lf, &mut lt) };
             let kernel = format!("{kernel:?}, way {way}, uniform {uniform:?}, {model:?}");
             let (lf, lt): (Vec<Vec3>, Vec<Vec3>) = (lf.iter().map(|v| v.get()).collect(), lt.iter().map(|v| v.get()).collect());

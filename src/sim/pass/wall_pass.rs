@@ -8,7 +8,7 @@ use crate::math::{Real, Vec3, Vec3A};
 use crate::sim::contact::{Contact, ContactForce, LawParams, NoObserver, Observer, contact_force_observed, contact_law};
 use crate::sim::lanes::{F4, LaneVec, Wide};
 use crate::sim::material::PairParams;
-use crate::sim::simd::Kernel;
+use crate::sim::simd::SimdKernel;
 use crate::sim::simd::wide;
 use crate::sim::walls::Wall;
 use std::mem::MaybeUninit;
@@ -136,7 +136,7 @@ wide!(wall_pass_avx2, "avx2", wall_pass_lanes(
 /// `torque` start at grain lo), after the grain's pair forces, in list order, as the serial pass
 /// does, and to the sums of its (wall, block).
 ///
-/// Runs [`wall_pass_lanes`] compiled for the processor's widest registers (see [`Kernel`]).
+/// Runs [`wall_pass_lanes`] compiled for the processor's widest registers (see [`SimdKernel`]).
 ///
 /// # Safety
 /// The list indices in `spans` and the blocks of the grains [lo, hi) are written by this call
@@ -154,10 +154,10 @@ pub(crate) unsafe fn wall_pass(
     unsafe {
         match law.kernel {
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512vl { .. } => wall_pass_avx512vl(kin, law, job, spans, lo, force, torque),
+            SimdKernel::Avx512vl { .. } => wall_pass_avx512vl(kin, law, job, spans, lo, force, torque),
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 { .. } => wall_pass_avx2(kin, law, job, spans, lo, force, torque),
-            Kernel::Baseline => wall_pass_lanes::<F4>(kin, law, job, spans, lo, force, torque),
+            SimdKernel::Avx2 { .. } => wall_pass_avx2(kin, law, job, spans, lo, force, torque),
+            SimdKernel::Baseline => wall_pass_lanes::<F4>(kin, law, job, spans, lo, force, torque),
         }
     }
 }

@@ -10,7 +10,7 @@ use crate::sim::material::Material;
 use crate::sim::neighbour::{Grid, PairList, SkinReference};
 use crate::sim::parallel::Parallel;
 use crate::sim::particles::Particles;
-use crate::sim::simd::Kernel;
+use crate::sim::simd::SimdKernel;
 use crate::sim::timers::StageTimes;
 use crate::sim::walls::Wall;
 
@@ -162,7 +162,7 @@ impl World {
             },
             checkpoint: None,
             pending: None,
-            kernel: Kernel::resolve(config.simd, config.hardware_gathers)?,
+            kernel: SimdKernel::resolve(config.simd, config.hardware_gathers)?,
             timers: StageTimes::default(),
             threads: Parallel::new(config.threads).map_err(|valid| Error::InvalidParameter {
                 name: "threads".into(),
@@ -200,7 +200,7 @@ impl World {
         let p = &self.state.particles;
         let limit = self.config.guard.max_initial_overlap;
         for k in 0..self.state.pairs.len() {
-            let (i, j) = (self.state.pairs.a[k] as usize, self.state.pairs.b[k] as usize);
+            let (i, j) = (self.state.pairs.first[k] as usize, self.state.pairs.second[k] as usize);
             let delta = p.radius[i] + p.radius[j] - (p.x[i] - p.x[j]).length();
             let ratio = delta / p.radius[i].min(p.radius[j]);
             if ratio > limit {
@@ -208,7 +208,7 @@ impl World {
             }
         }
         for k in 0..self.state.wall_pairs.len() {
-            let (w, i) = (self.state.wall_pairs.a[k] as usize, self.state.wall_pairs.b[k] as usize);
+            let (w, i) = (self.state.wall_pairs.first[k] as usize, self.state.wall_pairs.second[k] as usize);
             let ratio = (p.radius[i] - self.state.walls[w].distance(p.x[i])) / p.radius[i];
             if ratio > limit {
                 return Err(Error::InitialOverlap { what: format!("grain {i} and wall {w}"), ratio, limit });

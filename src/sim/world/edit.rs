@@ -78,21 +78,21 @@ impl World {
         let material = &self.state.particles.material;
         let pairs = &mut self.state.pairs;
         for k in 0..pairs.len() {
-            let (i, j) = (pairs.a[k] as usize, pairs.b[k] as usize);
+            let (i, j) = (pairs.first[k] as usize, pairs.second[k] as usize);
             if self.pair_params[material[i] as usize * n_materials + material[j] as usize].friction == 0.0 {
                 pairs.hist[k] = Vec3::ZERO;
             }
         }
         let wp = &mut self.state.wall_pairs;
         for k in 0..wp.len() {
-            let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
+            let (w, i) = (wp.first[k] as usize, wp.second[k] as usize);
             if self.wall_params[w * n_materials + material[i] as usize].friction == 0.0 {
                 wp.hist[k] = Vec3::ZERO;
             }
         }
         let bp = &mut self.state.body_pairs;
         for k in 0..bp.len() {
-            let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
+            let (b, i) = (bp.first[k] as usize, bp.second[k] as usize);
             if self.body_params[b * n_materials + material[i] as usize].friction == 0.0 {
                 bp.hist[k] = Vec3::ZERO;
             }
@@ -407,7 +407,8 @@ impl World {
         for (list, given, what) in [(&mut self.state.pairs, pairs, "grains"), (&mut self.state.wall_pairs, walls, "wall and grain")] {
             list.force.iter_mut().for_each(|f| *f = Vec3::ZERO);
             list.normal.iter_mut().for_each(|f| *f = 0.0);
-            let index: std::collections::HashMap<(u32, u32), usize> = (0..list.len()).map(|k| ((list.a[k], list.b[k]), k)).collect();
+            let index: std::collections::HashMap<(u32, u32), usize> =
+                (0..list.len()).map(|k| ((list.first[k], list.second[k]), k)).collect();
             for c in given {
                 let k = *index.get(&(c.a, c.b)).ok_or_else(|| {
                     Error::Scene(format!(

@@ -267,8 +267,8 @@ impl World {
         {
             let mut audit = Audit { ledger: &mut ledger, incremental, last: None, spring_change: 0.0 };
             let pairs = &self.state.pairs;
-            for k in 0..pairs.a.len() {
-                let (i, j) = (pairs.a[k], pairs.b[k]);
+            for k in 0..pairs.first.len() {
+                let (i, j) = (pairs.first[k], pairs.second[k]);
                 let gi = kin.grain(i as usize);
                 if let Some(o) = eval_pair_observed(&kin, &law, &gi, j as usize, &mut pair_hist[k], &mut audit) {
                     let (f_d, f_t, sliding) = audit.last.take().unwrap_or_default();
@@ -294,8 +294,8 @@ impl World {
                 }
             }
             let wp = &self.state.wall_pairs;
-            for k in 0..wp.a.len() {
-                let (w, i) = (wp.a[k] as usize, wp.b[k] as usize);
+            for k in 0..wp.first.len() {
+                let (w, i) = (wp.first[k] as usize, wp.second[k] as usize);
                 let wall = &self.state.walls[w];
                 let pp = &self.wall_params[w * n_materials + p.material[i] as usize];
                 if let Some((c, dist, _)) = eval_wall(wall, i, &kin, pp, &law, &mut wall_hist[k], &mut audit) {
@@ -318,8 +318,8 @@ impl World {
                 }
             }
             let bp = &self.state.body_pairs;
-            for k in 0..bp.a.len() {
-                let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
+            for k in 0..bp.first.len() {
+                let (b, i) = (bp.first[k] as usize, bp.second[k] as usize);
                 let body = &self.state.bodies[b];
                 let pp = &self.body_params[b * n_materials + p.material[i] as usize];
                 if let Some((c, at)) = eval_body(body, i, &kin, pp, &law, &mut body_hist[k], &mut audit) {
@@ -379,7 +379,7 @@ impl World {
         let p = &self.state.particles;
         let mut e = 0.0;
         for k in 0..self.state.pairs.len() {
-            let (i, j) = (self.state.pairs.a[k] as usize, self.state.pairs.b[k] as usize);
+            let (i, j) = (self.state.pairs.first[k] as usize, self.state.pairs.second[k] as usize);
             let rs = p.radius[i] + p.radius[j];
             let delta = rs - (p.x[i] - p.x[j]).length();
             if delta > 0.0 {
@@ -387,7 +387,7 @@ impl World {
             }
         }
         for k in 0..self.state.wall_pairs.len() {
-            let (w, i) = (self.state.wall_pairs.a[k] as usize, self.state.wall_pairs.b[k] as usize);
+            let (w, i) = (self.state.wall_pairs.first[k] as usize, self.state.wall_pairs.second[k] as usize);
             let delta = p.radius[i] - self.state.walls[w].distance(p.x[i]);
             if delta > 0.0 {
                 e += hertz_energy(self.wall_params(w, p.material[i]), p.radius[i], delta);
@@ -395,7 +395,7 @@ impl World {
         }
         let bp = &self.state.body_pairs;
         for k in 0..bp.len() {
-            let (b, i) = (bp.a[k] as usize, bp.b[k] as usize);
+            let (b, i) = (bp.first[k] as usize, bp.second[k] as usize);
             if let Some(t) = self.state.bodies[b].touch(p.x[i], p.radius[i]) {
                 e += hertz_energy(self.body_params(b, p.material[i]), t.r_star, t.overlap);
             }

@@ -8,8 +8,10 @@
 //!    ([`crate::sim::neighbour`]);
 //! 3. contacts: grain–grain, then grain–wall forces and torques, in a fixed order
 //!    ([`crate::sim::pass`], on the threads of [`crate::sim::parallel`]);
-//! 4. guard: overlap/radius and finiteness checks;
-//! 5. second half-kick.
+//! 4. bodies: grain–body forces and torques, after every grain's pairs and walls, and the
+//!    bodies' prescribed motion ([`crate::sim::body`]);
+//! 5. guard: overlap/radius and finiteness checks;
+//! 6. second half-kick.
 //!
 //! Inside [`World::run`], between two of its steps, 3–5 and the next step's 1 run as one pass
 //! over chunks of grains: each chunk is kicked, kicked and drifted as soon as its forces are
@@ -47,7 +49,7 @@ use crate::sim::integrate::Travel;
 use crate::sim::material::{Material, PairParams};
 use crate::sim::neighbour::{Grid, PairList};
 use crate::sim::particles::Particles;
-use crate::sim::simd::{Kernel, SimdPath};
+use crate::sim::simd::{SimdKernel, SimdPath};
 use crate::sim::timers::StageTimes;
 use crate::sim::walls::Wall;
 
@@ -87,7 +89,7 @@ pub struct World {
     /// Per (wall, block of grains), this step's sums of the wall's contacts (see [`WallSum`]).
     pub(in crate::sim) wall_sums: Vec<WallSum>,
     /// The compilation of the passes, chosen once from the configuration and the processor.
-    pub(in crate::sim) kernel: Kernel,
+    pub(in crate::sim) kernel: SimdKernel,
 }
 
 impl World {

@@ -88,14 +88,14 @@ fn check_consistent(s: &State, materials: usize) -> std::result::Result<(), Stri
         [("pairs", &s.pairs, n), ("wall_pairs", &s.wall_pairs, s.walls.len()), ("body_pairs", &s.body_pairs, s.bodies.len())]
     {
         let l = list.len();
-        if list.b.len() != l
+        if list.second.len() != l
             || list.hist.len() != l
             || !(list.force.is_empty() || list.force.len() == l)
             || list.normal.len() != list.force.len()
         {
             return Err(format!("the arrays of `{name}` differ in length"));
         }
-        if list.a.iter().any(|&a| a as usize >= firsts) || list.b.iter().any(|&b| b as usize >= n) {
+        if list.first.iter().any(|&a| a as usize >= firsts) || list.second.iter().any(|&b| b as usize >= n) {
             return Err(format!("`{name}` refers to a grain, wall or body that is not there"));
         }
     }

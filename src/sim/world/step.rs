@@ -245,12 +245,12 @@ impl World {
             hist: wp.hist.as_mut_ptr(),
             rec_force: wp.force.as_mut_ptr(),
             rec_normal: wp.normal.as_mut_ptr(),
-            record: record && wp.force.len() == wp.a.len(),
+            record: record && wp.force.len() == wp.first.len(),
             sums: self.wall_sums.as_mut_ptr(),
             blocks,
         };
-        let walls = WallJob { walls: &s.walls, params: &self.wall_params, list: (&wp.a, &wp.b), out: wall_out };
-        let job = PassJob { grains: &kin, constants: &law, pairs: (&pairs.a, &pairs.b), walls, fuse: fuse.as_ref(), timing };
+        let walls = WallJob { walls: &s.walls, params: &self.wall_params, list: (&wp.first, &wp.second), out: wall_out };
+        let job = PassJob { grains: &kin, constants: &law, pairs: (&pairs.first, &pairs.second), walls, fuse: fuse.as_ref(), timing };
         let result = if self.threads.active() {
             self.threads.pair_pass(
                 &job,
@@ -262,7 +262,7 @@ impl World {
                 zeroed,
             )
         } else {
-            let np = pairs.a.len();
+            let np = pairs.first.len();
             let out = RangeOut {
                 force: &mut p.force,
                 torque: &mut p.torque,

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Time LIGGGHTS or LAMMPS (Debian packages) on a grainlab packing file, for side-by-side benchmarks.
-#   scripts/anchor-bench.sh liggghts data/packings/silo-10000.txt [STEPS] [NPROCS]
+#   scripts/time-anchor.sh liggghts data/packings/silo-10000.txt [STEPS] [NPROCS]
 # The decks are data/anchors/{liggghts,lammps}/ (see data/anchors/README.md for their source).
 # Prints one line: ANCHOR code=... N=... nprocs=... steps=... seconds=... psps=...
 # The packing file is grainlab's format (x y z r, y vertical); the decks use z vertical, so y and z
