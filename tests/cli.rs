@@ -93,17 +93,17 @@ fn validate_reports_its_checks_as_json() {
     assert!(!checks.is_empty() && checks.iter().all(|c| c["case"].as_str().unwrap().starts_with("T7")), "{v}");
 }
 
-/// The keys `grainlab keys` lists are the README's, key for key: one table drives both.
+/// The keys `grainlab keys` lists are docs/keys.md's, key for key: one table drives both.
 #[test]
 fn readme_lists_every_scene_key_as_the_table_does() {
-    let readme = include_str!("../README.md");
+    let readme = include_str!("../docs/keys.md");
     for scene in ["silo", "impact", "drag"] {
         let (code, out, err) = grainlab(&["keys", scene]);
         assert_eq!(code, 0, "{err}");
         let begin = format!("<!-- keys {scene} -->\n");
-        let start = readme.find(&begin).unwrap_or_else(|| panic!("the README marks its {scene} keys with {begin:?}")) + begin.len();
+        let start = readme.find(&begin).unwrap_or_else(|| panic!("docs/keys.md marks its {scene} keys with {begin:?}")) + begin.len();
         let end = start + readme[start..].find("<!-- /keys -->").expect("the list's end marker");
-        assert_eq!(readme[start..end].trim_end(), out.trim_end(), "the README's {scene} keys differ from `grainlab keys {scene}`");
+        assert_eq!(readme[start..end].trim_end(), out.trim_end(), "docs/keys.md's {scene} keys differ from `grainlab keys {scene}`");
     }
 }
 

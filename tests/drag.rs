@@ -121,7 +121,7 @@ fn dragging_backwards_gives_the_opposite_force() {
 /// to 18 mm (h/D = 1.5–4.5) F grows beyond the run's error and so does F/σ_yy(h), which a drag
 /// set by the local stress would keep constant; the check asserts both. At this depth the rod's
 /// failure zone reaches the top of the bed, as over a shallow anchor: even under a piston lid the
-/// drag grows through a saturated σ_yy (README, "The drag on a rigid intruder"). Deeper, it
+/// drag grows through a saturated σ_yy (docs/drag.md, "Depth"). Deeper, it
 /// saturates (`deep_in_the_bed_the_drag_saturates`). The run's own numbers and where its drag
 /// goes (in this 30 mm box, nearly all to the far end wall) are printed.
 #[test]

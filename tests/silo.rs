@@ -240,7 +240,7 @@ mod full {
     /// The default scene (10,000 grains): σ_yy rises monotonically and saturates — no mid-depth peak.
     /// Slab values scatter by ±5–8 %, so the profile is smoothed over three slabs (12 mm). The
     /// protocols this scene avoids (floor lowered, or walls slid by only 0.1 d) give a deep/peak ratio
-    /// near 0.6 and a fall of 40 % with depth (the README's silo section); the thresholds 0.85 and
+    /// near 0.6 and a fall of 40 % with depth (docs/silo.md); the thresholds 0.85 and
     /// 15 % separate those from a saturating profile.
     #[test]
     fn default_silo_saturates_without_a_mid_depth_peak() {
