@@ -9,7 +9,7 @@
 use super::{GrainApp, SceneKind};
 use crate::Real;
 use crate::scene::SceneParams;
-use crate::scene::params::KeySpec;
+use crate::scene::params::{ALIASES, KeySpec};
 
 /// The look of the app.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -87,24 +87,10 @@ pub fn scene_kind(name: &str) -> Option<SceneKind> {
     [SceneKind::Silo, SceneKind::LoadedSilo, SceneKind::Impact, SceneKind::Drag].into_iter().find(|k| scene_name(*k) == name)
 }
 
-/// A link's key to the scene table's key.
-fn table_key(key: &str) -> &str {
-    match key {
-        "mu_g" => "friction",
-        "mu_w" => "wall_friction",
-        "mu_i" => "intruder_friction",
-        k => k,
-    }
-}
-
-/// The table's key to its short name in a link.
+/// The table's key as a link writes it: the short name of [`ALIASES`] where there is one (`mu_g`
+/// for `friction`). A link may give either; so may `--set` and a scene file.
 fn link_key(key: &str) -> &str {
-    match key {
-        "friction" => "mu_g",
-        "wall_friction" => "mu_w",
-        "intruder_friction" => "mu_i",
-        k => k,
-    }
+    ALIASES.iter().find(|(a, to)| *to == key && a.starts_with("mu_")).map_or(key, |(a, _)| a)
 }
 
 /// The largest grain count the app runs at a frame rate fit for a lecture (the count slider's end).
@@ -219,7 +205,7 @@ impl GrainApp {
                     _ => Err(format!("`theme` = {value}: valid standard, projector")),
                 },
                 k => {
-                    let key = table_key(k);
+                    let key = k;
                     match kind {
                         SceneKind::Silo | SceneKind::LoadedSilo => set_checked(&mut app.0, key, value, kind),
                         SceneKind::Drag => set_checked(&mut app.1, key, value, kind),

@@ -12,8 +12,10 @@ use std::path::{Path, PathBuf};
 /// The options of `grainlab sweep drag`.
 #[derive(clap::Args, Debug)]
 pub struct SweepArgs {
-    /// The scene swept (only `drag`).
-    pub scene: String,
+    /// The scene swept (drag, or a TOML file of it), the keys of every point (`--set`) and the
+    /// packing every point's bed starts from, if any.
+    #[command(flatten)]
+    pub scene: super::args::SceneArgs,
     /// Wall frictions μ_w, comma-separated.
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     pub mu_w: Vec<Real>,
@@ -23,9 +25,6 @@ pub struct SweepArgs {
     /// Intruder frictions μ_i, comma-separated (default: each point's μ_w).
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     pub mu_i: Vec<Real>,
-    /// Parameter overrides of every point, `key=value` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
     /// Points run at once (default: the machine's cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -94,9 +93,19 @@ fn grid(a: &SweepArgs) -> Result<Vec<Point>> {
     Ok(points)
 }
 
+/// The `grainlab run` command of point `p`: the sweep's scene (its name or file), its packing,
+/// its `--set`s and then the point's frictions.
 fn command_line(exe: &str, a: &SweepArgs, p: &Point, out: &Path) -> Vec<String> {
-    let mut v = vec![exe.to_string(), "run".into(), "drag".into()];
-    for s in a.set.iter().cloned().chain(p.sets()) {
+    let mut v = vec![exe.to_string(), "run".into(), a.scene.scene.clone()];
+    if let Some(f) = &a.scene.packing.packing {
+        v.extend([
+            "--packing".into(),
+            f.display().to_string(),
+            "--packing-up".into(),
+            format!("{:?}", a.scene.packing.packing_up).to_lowercase(),
+        ]);
+    }
+    for s in a.scene.set.set.iter().cloned().chain(p.sets()) {
         v.push("--set".into());
         v.push(s);
     }
@@ -107,8 +116,9 @@ fn command_line(exe: &str, a: &SweepArgs, p: &Point, out: &Path) -> Vec<String> 
 
 /// Runs the sweep (or prints its commands, or collects finished points) and writes its outputs.
 pub fn sweep(a: &SweepArgs) -> Result<()> {
-    if a.scene != "drag" {
-        return Err(Error::Scene(format!("unknown sweep `{}`; valid sweeps are: drag", a.scene)));
+    let (entry, file_pairs) = super::scene_file::resolve(&a.scene.scene, &[])?;
+    if entry.name != "drag" {
+        return Err(Error::Scene(format!("sweep: the scene `{}` is not swept; valid sweeps are: drag", entry.name)));
     }
     let io = |e: std::io::Error| super::io::error("write to", &a.out, e);
     if !a.collect.is_empty() {
@@ -128,16 +138,14 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         }
         return Ok(());
     }
-    // Check every point's keys, before anything runs.
-    let entry = crate::scene::registry::find(&a.scene)?;
+    // Check every point's keys (the scene file's, the sweep's, the point's), before anything runs.
     for p in &points {
-        let pairs = a
-            .set
-            .iter()
-            .cloned()
-            .chain(p.sets())
-            .map(|s| crate::scene::params::split_assignment(&s).map(|(k, v)| (k.to_string(), v.to_string())));
-        (entry.check)(&pairs.collect::<Result<Vec<_>>>()?)?;
+        let mut pairs = file_pairs.clone();
+        for s in a.scene.set.set.iter().cloned().chain(p.sets()) {
+            let (k, v) = crate::scene::params::split_assignment(&s)?;
+            pairs.push((k.to_string(), v.to_string()));
+        }
+        (entry.check)(&pairs)?;
     }
     super::io::create_dir(&dir)?;
     let exe = std::env::current_exe().map_err(|e| Error::Scene(format!("cannot find grainlab's own executable: {e}")))?;
