@@ -2,7 +2,9 @@
 # Side-by-side throughput: LIGGGHTS (Debian package, scripts/time-anchor.sh) and grainlab on the
 # same settled packing (data/packings), then grainlab's scaling from 2,000 to 160,000 grains.
 #   scripts/bench-anchor.sh [STEPS] [ROUNDS]       (default 4,000 steps, 4 rounds)
-#   GRAINLAB=path/to/grainlab scripts/bench-anchor.sh   (time another build, e.g. to compare two)
+#   GRAINLAB=path/to/grainlab scripts/bench-anchor.sh   (time another build)
+#   BASELINE=path/to/grainlab scripts/bench-anchor.sh   (also time that build, right after this one's
+#                                                         10k and 160k 1-thread cases: before/after ratios)
 # Each round runs every case once, back to back: on a shared machine the load changes from round to
 # round and within one, so each ratio compares runs next to each other in time. grainlab's 1-thread
 # case runs just before and just after LIGGGHTS, and the figure against LIGGGHTS is their mean; the
@@ -23,9 +25,11 @@ for r in $(seq "$rounds"); do
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1a"
   scripts/time-anchor.sh liggghts "$p10" "$steps" 1 | tag "$r liggghts"
   gl --packing "$p10" --steps "$steps" --threads 1 | tag "$r 10k-1b"
+  [ -n "${BASELINE:-}" ] && "$BASELINE" bench --packing "$p10" --steps "$steps" --threads 1 | tag "$r base-10k-1"
   gl --packing "$p10" --steps "$steps" --threads 2 | tag "$r 10k-2"
   gl --packing data/packings/silo-2000.txt --steps $((steps * 5)) --threads 1 | tag "$r 2k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 1 --replicate 4x4 | tag "$r 160k-1"
+  [ -n "${BASELINE:-}" ] && "$BASELINE" bench --packing "$p10" --steps $((steps / 16)) --threads 1 --replicate 4x4 | tag "$r base-160k-1"
   gl --packing "$p10" --steps $((steps / 16)) --threads 2 --replicate 4x4 | tag "$r 160k-2"
   gl --packing "$p10" --steps $((steps / 4)) --threads 1 --replicate 2x2 | tag "$r 40k-1"
 done
@@ -59,6 +63,11 @@ for name, met in targets:
 med = lambda f: statistics.median(f(c) for c in runs.values())
 print(f"medians over the rounds: 1 thread {med(lambda c: c['10k-1'] / c['liggghts']):.2f} x LIGGGHTS, "
       f"2 threads {med(lambda c: c['10k-2'] / c['10k-1b']):.2f} x 1 thread, 160k/2k cost {med(lambda c: c['2k-1'] / c['160k-1']):.2f}")
+if all("base-10k-1" in c for c in runs.values()):
+    print("this build against the baseline's (BASELINE), per round, 10k / 160k on 1 thread: "
+          + ", ".join(f"{c['10k-1b'] / c['base-10k-1']:.3f} / {c['160k-1'] / c['base-160k-1']:.3f}" for _, c in sorted(runs.items())))
+    print(f"medians: this build / the baseline {med(lambda c: c['10k-1b'] / c['base-10k-1']):.3f} at 10k, "
+          f"{med(lambda c: c['160k-1'] / c['base-160k-1']):.3f} at 160k (particle-steps/s)")
 best = max(runs, key=lambda r: runs[r]["liggghts"])
 print(f"least disturbed round (fastest LIGGGHTS): {best}")
 PY
