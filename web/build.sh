@@ -11,7 +11,7 @@ rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup targe
 wb_version=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')
 wasm-bindgen --version 2>/dev/null | grep -qF "$wb_version" || cargo install wasm-bindgen-cli --version "$wb_version"
 RUSTFLAGS="${RUSTFLAGS:-} -C target-feature=+simd128" \
-  cargo build --profile web --lib --target wasm32-unknown-unknown --no-default-features --features app
+  cargo rustc --profile web --lib --target wasm32-unknown-unknown --no-default-features --features app --crate-type cdylib
 rm -rf web/dist && mkdir -p web/dist
 wasm-bindgen --target web --no-typescript --out-dir web/dist target/wasm32-unknown-unknown/web/grainlab.wasm
 wasm=web/dist/grainlab_bg.wasm
