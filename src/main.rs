@@ -12,6 +12,13 @@ fn main() {
         }
         return;
     }
+    // Rust ignores SIGPIPE, so printing to a closed pipe panics; the default action ends the
+    // process quietly instead, as for any Unix tool whose reader has gone.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = grainlab::cli::Cli::parse();
     std::process::exit(grainlab::cli::main_with(cli));
 }

@@ -212,3 +212,17 @@ fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
     };
     assert_eq!(summary(&whole), summary(&split));
 }
+
+/// Piped into a reader that has gone (`grainlab keys silo | head -1`), the command line ends
+/// quietly, as Unix tools do: by SIGPIPE, with nothing on stderr (no panic, no backtrace).
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_the_command_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_grainlab")).args(["keys", "silo"]).stdout(writer).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.is_empty(), "stderr: {err}");
+    assert_eq!(out.status.signal(), Some(13), "ended by SIGPIPE: {:?}", out.status);
+}
