@@ -226,3 +226,17 @@ fn a_closed_pipe_ends_the_command_quietly() {
     assert!(err.is_empty(), "stderr: {err}");
     assert_eq!(out.status.signal(), Some(13), "ended by SIGPIPE: {:?}", out.status);
 }
+
+/// An output path that cannot be written is refused before the first step, with the option that
+/// named it (not found at the end of the run, after its results are lost).
+#[test]
+fn an_unwritable_output_path_is_refused_before_the_run_starts() {
+    let out = scratch("unwritable");
+    let o = out.to_str().unwrap();
+    for flag in ["--save-state", "--save-packing"] {
+        let (code, _, err) = grainlab(&["run", "silo", "--set", "count=2000", flag, "/nonexistent/dir/file", "--out", o]);
+        assert!(code == 2 && err.contains(flag) && err.contains("checked before the run starts"), "{err}");
+        // A run refused at its end would have written its summary first.
+        assert!(!out.join("summary.json").exists());
+    }
+}

@@ -24,6 +24,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(|e| error("write to", path, e))
 }
 
+/// Checks, before a run starts, that `path` can be written (`flag` names the option in the
+/// error): a file that exists is left as it is, one that does not is created and removed again.
+pub fn check_writable(path: &Path, flag: &str) -> Result<()> {
+    let existed = path.exists();
+    let r = std::fs::OpenOptions::new().append(true).create(true).open(path);
+    if r.is_ok() && !existed {
+        let _ = std::fs::remove_file(path);
+    }
+    r.map(drop).map_err(|e| Error::Scene(format!("{flag} {}: cannot write there: {e} (checked before the run starts)", path.display())))
+}
+
 /// Creates the folder `dir` and its parents.
 pub fn create_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| error("write to", dir, e))

@@ -70,6 +70,16 @@ pub fn run(a: &RunArgs) -> Result<()> {
             return Err(Error::Scene(format!("{flag} is for {list}, not `{name}`")));
         }
     }
+    // Every output path, before anything runs: a run of hours must not end unable to write.
+    io::create_dir(&a.out)?;
+    for (path, flag) in [(&a.save_state, "--save-state"), (&a.save_packing, "--save-packing")] {
+        if let Some(p) = path {
+            io::check_writable(p, flag)?;
+        }
+    }
+    if let Some(dir) = &a.vtk {
+        io::create_dir(dir).map_err(|e| Error::Scene(format!("--vtk: {e}")))?;
+    }
     let start = std::time::Instant::now();
     let mut scene: Box<dyn Scene> = match (&a.load_state, a.scene.packing.read()?) {
         (Some(path), _) => {
@@ -94,7 +104,6 @@ pub fn run(a: &RunArgs) -> Result<()> {
         (None, Some(grains)) => (entry.from_packing.expect("a scene that keeps state takes a packing"))(&pairs, &grains)?,
         (None, None) => (entry.new)(&pairs)?,
     };
-    io::create_dir(&a.out)?;
     let files = RunFiles {
         save: a.save_state.as_deref(),
         stop_after: a.stop_after,
@@ -102,12 +111,15 @@ pub fn run(a: &RunArgs) -> Result<()> {
         vtk_every: a.vtk_every,
         packing: a.save_packing.as_deref().map(|p| (p, packing_note(entry, &pairs))),
     };
-    let Some(phases) = drive(scene.as_mut(), files)? else {
-        return Ok(());
+    let (phases, saved) = drive(scene.as_mut(), files)?;
+    let Some(phases) = phases else {
+        return saved;
     };
     let mut extra = Summary::new().with("wall_seconds", start.elapsed().as_secs_f64());
     extra.set("phases", phases);
-    write_outputs(&a.out, scene.outputs()?, extra)
+    // The results are written even when the last state file could not be; then its error.
+    write_outputs(&a.out, scene.outputs()?, extra)?;
+    saved
 }
 
 /// The header line of a saved pour: the scene and the keys that made it.
@@ -165,8 +177,10 @@ impl PhaseClock {
 }
 
 /// Runs `scene` to its end, or to `--stop-after` where it saves and prints where it stopped.
-/// Returns the phases' clock if the run reached its end.
-fn drive(scene: &mut dyn Scene, files: RunFiles) -> Result<Option<Entry>> {
+/// Returns the phases' clock if the run reached its end, and how the last write of the state file
+/// went (a state file that cannot be written during the run is said on stderr, and the run goes
+/// on).
+fn drive(scene: &mut dyn Scene, files: RunFiles) -> Result<(Option<Entry>, Result<()>)> {
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template("{spinner} {msg:>16} {bar:30} {percent}% {elapsed}").unwrap());
     let mut last_save = std::time::Instant::now();
@@ -206,7 +220,9 @@ fn drive(scene: &mut dyn Scene, files: RunFiles) -> Result<Option<Entry>> {
         if let Some(path) = files.save
             && last_save.elapsed().as_secs() >= STATE_SAVE_INTERVAL_S
         {
-            io::write_atomic(path, &scene.save_state()?)?;
+            if let Err(e) = io::write_atomic(path, &scene.save_state()?) {
+                bar.suspend(|| eprintln!("warning: {e}; the run goes on, and tries again"));
+            }
             last_save = std::time::Instant::now();
         }
     }
@@ -214,18 +230,20 @@ fn drive(scene: &mut dyn Scene, files: RunFiles) -> Result<Option<Entry>> {
     if let Some(series) = &mut vtk {
         series.write(scene.world(), scene.time())?;
     }
-    if let Some(path) = files.save {
-        io::write_atomic(path, &scene.save_state()?)?;
-    }
+    let saved = match files.save {
+        Some(path) => io::write_atomic(path, &scene.save_state()?),
+        None => Ok(()),
+    };
     if !scene.done() {
+        saved?;
         let path = files.save.expect("--stop-after requires --save-state").display();
         println!(
             "{}",
             json!({ "scene": scene.name(), "stopped_at_step": scene.steps(), "phase": scene.phase(), "state": path.to_string() })
         );
-        return Ok(None);
+        return Ok((None, Ok(())));
     }
-    Ok(Some(clock.summary()))
+    Ok((Some(clock.summary()), saved))
 }
 
 /// Writes the grains of `scene`'s world to `path` as a packing file, `note` in its header.
