@@ -205,9 +205,11 @@ fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
     }
     let summary = |d: &std::path::Path| {
         let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
-        // The wall-clock times (of the run, of each phase) are the only entries that may differ.
+        // The wall-clock times (of the run, of each phase) may differ, and the thread count
+        // the continuation was given (which changes no result).
         v.as_object_mut().unwrap().remove("wall_seconds");
         v.as_object_mut().unwrap().remove("phases");
+        v["parameters"].as_object_mut().unwrap().remove("threads");
         v
     };
     assert_eq!(summary(&whole), summary(&split));

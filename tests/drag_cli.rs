@@ -197,3 +197,129 @@ fn sweep_emits_one_command_per_point() {
     }
     assert!(!out.join("points").exists(), "nothing ran");
 }
+
+/// A finished point is reused only if it was run with the parameters asked for: the same sweep
+/// asked again with another intruder speed is refused, naming the key and both values, and with
+/// `--rerun-changed` it runs the point again, whose summary and sweep.csv then say the new speed.
+#[test]
+fn a_sweep_asked_with_other_parameters_does_not_reuse_its_points() {
+    let exe = env!("CARGO_BIN_EXE_grainlab");
+    let out = scratch("changed");
+    let sweep = |more: &[&str]| {
+        let mut args = with_small(["sweep", "drag", "--mu-w", "0.5", "--mu-g", "0.5", "--jobs", "1"].map(String::from).to_vec());
+        args.extend(more.iter().map(|s| s.to_string()));
+        args.extend(["--out".to_string(), out.display().to_string()]);
+        Command::new(exe).args(args).output().unwrap()
+    };
+    let o = sweep(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = sweep(&["--set", "intruder_speed=0.04"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("intruder_speed: ran 0.05, asked 0.04") && err.contains("--rerun-changed"), "{err}");
+    let o = sweep(&["--set", "intruder_speed=0.04", "--rerun-changed"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out.join("points/mu_w=0.5_mu_g=0.5"));
+    assert_eq!(s["intruder_speed"].as_f64(), Some(0.04));
+    assert_eq!(s["parameters"]["intruder_speed"], "0.04");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(header[..3], ["mu_w", "mu_g", "mu_i"], "the swept keys come first");
+    let speed = header.iter().position(|h| *h == "intruder_speed").unwrap();
+    assert_eq!(csv.lines().nth(1).unwrap().split(',').nth(speed), Some("0.04"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `sweep --collect` refuses what would give a wrong sweep, naming it: a point's folder without
+/// its summary, the same point twice, and points run with different parameters (here the box
+/// length) apart from the swept frictions. The summaries are the run's own, copied and changed.
+#[test]
+fn collecting_mixed_duplicate_or_missing_points_is_refused() {
+    let exe = env!("CARGO_BIN_EXE_grainlab");
+    let base = scratch("collect");
+    let one = base.join("one");
+    let mut args = vec!["run".to_string(), "drag".into()];
+    args.extend(common::set_args(&common::FITTED_DRAG));
+    args.extend(["--set".into(), "drag_distance=4e-3".into(), "--out".into(), one.display().to_string()]);
+    let o = Command::new(exe).args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(one.join("summary.json")).unwrap();
+    let point = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
+        let dir = base.join("points").join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        edit(&mut v);
+        std::fs::write(dir.join("summary.json"), v.to_string()).unwrap();
+    };
+    let collect = || {
+        let o = Command::new(exe)
+            .args(["sweep", "drag", "--collect"])
+            .arg(base.join("points"))
+            .arg("--out")
+            .arg(base.join("out"))
+            .output()
+            .unwrap();
+        (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    point("a", &|v| v["mu_w"] = 0.2.into());
+    point("b", &|v| v["mu_w"] = 0.8.into());
+    let (ok, err) = collect();
+    assert!(ok, "{err}");
+    point("c", &|v| v["mu_w"] = 0.8.into());
+    let (ok, err) = collect();
+    assert!(!ok && err.contains("are the same point"), "{err}");
+    std::fs::remove_dir_all(base.join("points/c")).unwrap();
+    point("c", &|v| {
+        v["mu_w"] = 0.5.into();
+        v["parameters"]["length"] = "0.03".into();
+    });
+    let (ok, err) = collect();
+    assert!(!ok && err.contains("different sweeps") && err.contains("length = 0.02 / 0.03"), "{err}");
+    std::fs::remove_dir_all(base.join("points/c")).unwrap();
+    std::fs::create_dir_all(base.join("points/d")).unwrap();
+    let (ok, err) = collect();
+    assert!(!ok && err.contains("has no summary.json"), "{err}");
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// An interrupted point goes on from its own state file when the sweep is run again, and ends
+/// as the unbroken point does: the same summary but its wall-clock times.
+#[test]
+fn an_interrupted_point_goes_on_from_its_state_file() {
+    let exe = env!("CARGO_BIN_EXE_grainlab");
+    let args = |out: &Path| {
+        let mut a =
+            with_small(["sweep", "drag", "--mu-w", "0.3", "--mu-g", "0.4", "--jobs", "1", "--state-every", "0"].map(String::from).to_vec());
+        a.extend(["--out".to_string(), out.display().to_string()]);
+        a
+    };
+    let whole = scratch("resume-whole");
+    let o = Command::new(exe).args(args(&whole)).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let broken = scratch("resume-broken");
+    let running = broken.join("points/mu_w=0.3_mu_g=0.4.running");
+    let mut child = Command::new(exe).args(args(&broken)).process_group(0).spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    // Stopped once the point has saved a state beyond its bed's pour.
+    while std::fs::metadata(running.join("point.state")).map_or(true, |m| m.len() < 100_000) {
+        assert!(t0.elapsed().as_secs() < 600, "no state file in 600 s");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert!(Command::new("kill").args(["-KILL", "--", &format!("-{}", child.id())]).status().unwrap().success());
+    child.wait().unwrap();
+    assert!(running.join("point.state").is_file() && !broken.join("points/mu_w=0.3_mu_g=0.4").exists(), "stopped while running");
+    let o = Command::new(exe).args(args(&broken)).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let done = broken.join("points/mu_w=0.3_mu_g=0.4");
+    let log = std::fs::read_to_string(done.join("log.txt")).unwrap();
+    assert!(log.contains("goes on from its state file"), "{log}");
+    assert!(!done.join("point.state").exists(), "a finished point keeps no state file");
+    let strip = |mut v: serde_json::Value| {
+        for k in ["wall_seconds", "phases"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert_eq!(strip(summary(&done)), strip(summary(&whole.join("points/mu_w=0.3_mu_g=0.4"))));
+    let _ = (std::fs::remove_dir_all(&whole), std::fs::remove_dir_all(&broken));
+}

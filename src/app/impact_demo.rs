@@ -146,6 +146,9 @@ impl crate::scene::Scene for ImpactDemo {
     fn set_record_forces(&mut self, on: bool) {
         self.world.set_record_forces(on);
     }
+    fn parameters(&self) -> Vec<(&'static str, String)> {
+        crate::scene::SceneParams::key_values(&self.params)
+    }
     fn outputs(&self) -> Result<crate::scene::Outputs> {
         Err(crate::error::Error::Scene("the impact replay has no outputs of its own: run the impact scene".into()))
     }

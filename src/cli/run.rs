@@ -13,9 +13,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
-/// Wall-clock seconds between two writes of `--save-state` during a run.
-const STATE_SAVE_INTERVAL_S: u64 = 300;
-
 /// The options of `grainlab run`.
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
@@ -27,10 +24,15 @@ pub struct RunArgs {
     /// Write the settled pour (`x y z r` per line) to this file (silo, drag).
     #[arg(long, value_name = "FILE")]
     pub save_packing: Option<PathBuf>,
-    /// Keep the run's whole state in this file (silo, drag): written every 5 minutes, at
-    /// `--stop-after` and at the end, so that `--load-state` continues it with the same bits.
+    /// Keep the run's whole state in this file (silo, drag): written every `--state-every`
+    /// seconds, at `--stop-after` and at the end, so that `--load-state` continues it with the
+    /// same bits.
     #[arg(long, value_name = "FILE")]
     pub save_state: Option<PathBuf>,
+    /// Wall-clock seconds between two writes of `--save-state` during the run (0: after every
+    /// chunk of 500 steps).
+    #[arg(long, value_name = "SECONDS", default_value_t = 300, requires = "save_state")]
+    pub state_every: u64,
     /// Continue the run saved in this state file (its scene and parameters; `--set` may give
     /// only `threads`).
     #[arg(long, value_name = "FILE", conflicts_with = "packing")]
@@ -106,6 +108,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
     };
     let files = RunFiles {
         save: a.save_state.as_deref(),
+        save_every: a.state_every,
         stop_after: a.stop_after,
         vtk: a.vtk.as_deref(),
         vtk_every: a.vtk_every,
@@ -117,9 +120,20 @@ pub fn run(a: &RunArgs) -> Result<()> {
     };
     let mut extra = Summary::new().with("wall_seconds", start.elapsed().as_secs_f64());
     extra.set("phases", phases);
+    extra.set("parameters", parameters(scene.as_ref()));
+    extra.set("grainlab_version", env!("CARGO_PKG_VERSION"));
     // The results are written even when the last state file could not be; then its error.
     write_outputs(&a.out, scene.outputs()?, extra)?;
     saved
+}
+
+/// The run's parameters as a summary: every key of its scene's table and its value as text.
+pub fn parameters(scene: &dyn Scene) -> Summary {
+    let mut s = Summary::new();
+    for (k, v) in scene.parameters() {
+        s.set(k, v);
+    }
+    s
 }
 
 /// The header line of a saved pour: the scene and the keys that made it.
@@ -134,6 +148,8 @@ fn packing_note(entry: &SceneEntry, pairs: &[(String, String)]) -> String {
 pub struct RunFiles<'a> {
     /// Where the run's state is kept.
     pub save: Option<&'a Path>,
+    /// Wall-clock seconds between two of its writes.
+    pub save_every: u64,
     /// The step count at which the run stops and saves.
     pub stop_after: Option<u64>,
     /// Where the ParaView series goes.
@@ -218,7 +234,7 @@ fn drive(scene: &mut dyn Scene, files: RunFiles) -> Result<(Option<Entry>, Resul
             pour_written = true;
         }
         if let Some(path) = files.save
-            && last_save.elapsed().as_secs() >= STATE_SAVE_INTERVAL_S
+            && last_save.elapsed().as_secs() >= files.save_every
         {
             if let Err(e) = io::write_atomic(path, &scene.save_state()?) {
                 bar.suspend(|| eprintln!("warning: {e}; the run goes on, and tries again"));

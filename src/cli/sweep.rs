@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::math::Real;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The options of `grainlab sweep drag`.
@@ -31,9 +32,19 @@ pub struct SweepArgs {
     /// Print one `grainlab run drag` line per point (for GNU parallel or a job array) and stop.
     #[arg(long)]
     pub emit_commands: bool,
-    /// Merge these output folders (points run elsewhere) instead of running.
+    /// Merge these output folders (points run elsewhere) instead of running: each point's folder
+    /// must hold its summary, no point may come twice, and every point must have been run with
+    /// the same parameters but the swept frictions.
     #[arg(long, num_args = 1..)]
     pub collect: Vec<PathBuf>,
+    /// Wall-clock seconds between two writes of each point's state file, from which an
+    /// interrupted point goes on (`run --state-every`).
+    #[arg(long, value_name = "SECONDS", default_value_t = 300)]
+    pub state_every: u64,
+    /// Run again the finished points whose parameters differ from the ones asked for (otherwise
+    /// the sweep refuses them, naming what differs).
+    #[arg(long)]
+    pub rerun_changed: bool,
     /// Output folder: points/, sweep.csv, fit.json, sweep.png.
     #[arg(long)]
     pub out: PathBuf,
@@ -126,7 +137,9 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         for dir in &a.collect {
             summaries.extend(read_summaries(dir)?);
         }
+        check_collected(&summaries)?;
         super::io::create_dir(&a.out)?;
+        let summaries: Vec<Value> = summaries.into_iter().map(|(_, v)| v).collect();
         return write_outputs(&a.out, &summaries);
     }
     let points = grid(a)?;
@@ -138,19 +151,55 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         }
         return Ok(());
     }
-    // Check every point's keys (the scene file's, the sweep's, the point's), before anything runs.
+    // Every point's parameters (the scene file's keys, the sweep's, the point's, and the count of
+    // the packing if one is given), checked before anything runs.
+    let packed = a.scene.packing.read()?.map(|g| g.len());
+    let mut asked = Vec::new();
     for p in &points {
         let mut pairs = file_pairs.clone();
         for s in a.scene.set.set.iter().cloned().chain(p.sets()) {
             let (k, v) = crate::scene::params::split_assignment(&s)?;
             pairs.push((k.to_string(), v.to_string()));
         }
+        if let Some(n) = packed {
+            pairs.push(("count".into(), n.to_string()));
+        }
         (entry.check)(&pairs)?;
+        asked.push((entry.parameters)(&pairs)?);
+    }
+    // A finished point is reused only if it was run with every parameter asked for now.
+    let mut changed = Vec::new();
+    for (p, want) in points.iter().zip(&asked) {
+        let done = dir.join(p.name());
+        if !done.join("summary.json").is_file() {
+            continue;
+        }
+        let differs = differences(&read_summary(&done)?, want);
+        if !differs.is_empty() {
+            if a.rerun_changed {
+                std::fs::remove_dir_all(&done).map_err(|e| super::io::error("remove", &done, e))?;
+            } else {
+                changed.push(format!("{}: {}", p.name(), differs.join(", ")));
+            }
+        }
+    }
+    if !changed.is_empty() {
+        return Err(Error::Scene(format!(
+            "{} finished point(s) in {} were run with other parameters than asked now:\n{}\n(--rerun-changed runs them again; or give another --out)",
+            changed.len(),
+            dir.display(),
+            changed.join("\n")
+        )));
     }
     super::io::create_dir(&dir)?;
     let exe = std::env::current_exe().map_err(|e| Error::Scene(format!("cannot find grainlab's own executable: {e}")))?;
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    let todo: Vec<&Point> = points.iter().filter(|p| !dir.join(p.name()).join("summary.json").is_file()).collect();
+    let todo: Vec<(&Point, String)> = points
+        .iter()
+        .zip(&asked)
+        .filter(|(p, _)| !dir.join(p.name()).join("summary.json").is_file())
+        .map(|(p, want)| (p, want.iter().map(|(k, v)| format!("{k}={v}\n")).collect()))
+        .collect();
     let bar = ProgressBar::new(points.len() as u64);
     bar.set_style(ProgressStyle::with_template("sweep {bar:30} {pos}/{len} points, {elapsed} elapsed, about {eta} left {msg}").unwrap());
     bar.set_position((points.len() - todo.len()) as u64);
@@ -160,22 +209,48 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let mut failures = Vec::new();
     while next < todo.len() || !running.is_empty() {
         while running.len() < jobs && next < todo.len() {
-            let p = todo[next];
+            let (p, want) = &todo[next];
             next += 1;
-            // A point runs into a folder of its own and is renamed when it finished: an interrupted
-            // point leaves no summary and runs again from the start.
+            // A point runs into a folder of its own, keeping its state file there (every few
+            // minutes), and is renamed when it has finished. An interrupted point goes on from its
+            // state file when it was started with the parameters asked for now, else from the start.
             let tmp = dir.join(format!("{}.running", p.name()));
-            let _ = std::fs::remove_dir_all(&tmp);
-            super::io::create_dir(&tmp)?;
-            let args = command_line("", a, p, &tmp);
-            let log = std::fs::File::create(tmp.join("log.txt")).map_err(io)?;
+            let (state, asked_file) = (tmp.join("point.state"), tmp.join("parameters.txt"));
+            let resume = state.is_file() && std::fs::read_to_string(&asked_file).is_ok_and(|s| &s == want);
+            let every = ["--state-every".to_string(), a.state_every.to_string()];
+            let mut args = if resume {
+                let out = tmp.display().to_string();
+                let state = state.display().to_string();
+                let mut log = std::fs::OpenOptions::new().append(true).open(tmp.join("log.txt")).map_err(io)?;
+                let _ = writeln!(log, "sweep: the point goes on from its state file {state}");
+                vec![
+                    String::new(),
+                    "run".into(),
+                    entry.name.into(),
+                    "--load-state".into(),
+                    state.clone(),
+                    "--save-state".into(),
+                    state,
+                    "--out".into(),
+                    out,
+                ]
+            } else {
+                let _ = std::fs::remove_dir_all(&tmp);
+                super::io::create_dir(&tmp)?;
+                super::io::write(&asked_file, want)?;
+                let mut args = command_line("", a, p, &tmp);
+                args.extend(["--save-state".into(), state.display().to_string()]);
+                args
+            };
+            args.extend(every);
+            let log = std::fs::OpenOptions::new().create(true).append(true).open(tmp.join("log.txt")).map_err(io)?;
             let child = std::process::Command::new(&exe)
                 .args(&args[1..])
                 .stdout(log.try_clone().map_err(io)?)
                 .stderr(log)
                 .spawn()
                 .map_err(|e| Error::Scene(format!("cannot start a point's run: {e}")))?;
-            running.push((child, p, tmp));
+            running.push((child, *p, tmp));
         }
         std::thread::sleep(std::time::Duration::from_millis(200));
         let mut k = 0;
@@ -185,6 +260,8 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
                 if status.success() {
                     let done = dir.join(p.name());
                     let _ = std::fs::remove_dir_all(&done);
+                    // The state file served to go on after an interruption; the results stay.
+                    let _ = std::fs::remove_file(tmp.join("point.state"));
                     std::fs::rename(&tmp, &done).map_err(io)?;
                 } else {
                     let log = std::fs::read_to_string(tmp.join("log.txt")).unwrap_or_default();
@@ -218,19 +295,105 @@ fn read_summary(dir: &Path) -> Result<Value> {
     serde_json::from_str(&text).map_err(|e| Error::Scene(format!("{}: {e}", path.display())))
 }
 
-/// The summaries under `dir`: its own, or its points' (a sweep's folder or a folder of points).
-fn read_summaries(dir: &Path) -> Result<Vec<Value>> {
+/// What differs between the parameters a point was run with (its summary's `parameters` and
+/// `grainlab_version`) and those asked for, as `key: ran X, asked Y` (the thread count, which
+/// changes no result, left out).
+fn differences(summary: &Value, want: &[(&'static str, String)]) -> Vec<String> {
+    let Some(ran) = summary["parameters"].as_object() else {
+        return vec!["its summary records no parameters (run by an older grainlab)".into()];
+    };
+    let mut out: Vec<String> = want
+        .iter()
+        .filter(|(k, _)| *k != "threads")
+        .filter_map(|(k, v)| {
+            let r = ran.get(*k).and_then(|x| x.as_str()).unwrap_or("missing");
+            (r != v).then(|| format!("{k}: ran {r}, asked {v}"))
+        })
+        .collect();
+    let version = summary["grainlab_version"].as_str().unwrap_or("unknown");
+    if version != env!("CARGO_PKG_VERSION") {
+        out.push(format!("grainlab version: ran {version}, this is {}", env!("CARGO_PKG_VERSION")));
+    }
+    out
+}
+
+/// The summaries under `dir`, each with its folder: its own, or its points' (a sweep's folder or
+/// a folder of points). A point's folder without a summary (an unfinished or failed point) is an
+/// error that names it.
+fn read_summaries(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
     if dir.join("summary.json").is_file() {
-        return Ok(vec![read_summary(dir)?]);
+        return Ok(vec![(dir.to_path_buf(), read_summary(dir)?)]);
     }
     let base = if dir.join("points").is_dir() { dir.join("points") } else { dir.to_path_buf() };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&base)
-        .map_err(|e| Error::Scene(format!("cannot read {}: {e}", base.display())))?
+        .map_err(|e| super::io::error("read", &base, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("summary.json").is_file())
+        .filter(|p| p.is_dir())
         .collect();
     names.sort();
-    names.iter().map(|p| read_summary(p)).collect()
+    if let Some(p) = names.iter().find(|p| !p.join("summary.json").is_file()) {
+        return Err(Error::Scene(format!("sweep --collect: {} has no summary.json (an unfinished or failed point)", p.display())));
+    }
+    if names.is_empty() {
+        return Err(Error::Scene(format!("sweep --collect: {} holds no points", dir.display())));
+    }
+    names.into_iter().map(|p| read_summary(&p).map(|v| (p, v))).collect()
+}
+
+/// The swept keys: what may differ between the points of one sweep.
+const SWEPT: [&str; 3] = ["wall_friction", "friction", "intruder_friction"];
+
+/// Refuses a collection whose points come twice or were run with different parameters apart from
+/// the swept frictions (and the thread count), naming them.
+fn check_collected(points: &[(PathBuf, Value)]) -> Result<()> {
+    let key = |v: &Value| (num(v, "mu_w").to_bits(), num(v, "mu_g").to_bits(), num(v, "mu_i").to_bits());
+    for (k, (a, va)) in points.iter().enumerate() {
+        if let Some((b, _)) = points[..k].iter().find(|(_, vb)| key(vb) == key(va)) {
+            return Err(Error::Scene(format!(
+                "sweep --collect: {} and {} are the same point (mu_w = {}, mu_g = {}, mu_i = {})",
+                b.display(),
+                a.display(),
+                num(va, "mu_w"),
+                num(va, "mu_g"),
+                num(va, "mu_i")
+            )));
+        }
+    }
+    let Some((first, v0)) = points.first() else { return Ok(()) };
+    let fixed = |v: &Value| -> Vec<(String, String)> {
+        v["parameters"]
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .filter(|(k, _)| !SWEPT.contains(&k.as_str()) && k.as_str() != "threads")
+                    .map(|(k, x)| (k.clone(), x.as_str().unwrap_or("").to_string()))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let (scene0, p0) = (&v0["scene"], fixed(v0));
+    if p0.is_empty() {
+        return Err(Error::Scene(format!("sweep --collect: {} records no parameters (run by an older grainlab)", first.display())));
+    }
+    for (dir, v) in &points[1..] {
+        let p = fixed(v);
+        let differ: Vec<String> = p0
+            .iter()
+            .filter_map(|(k, x)| {
+                let y = p.iter().find(|(q, _)| q == k).map_or("missing", |(_, y)| y.as_str());
+                (x != y).then(|| format!("{k} = {x} / {y}"))
+            })
+            .collect();
+        if &v["scene"] != scene0 || !differ.is_empty() {
+            return Err(Error::Scene(format!(
+                "sweep --collect: {} and {} are points of different sweeps ({}): one sweep varies only μ_w, μ_g and μ_i",
+                first.display(),
+                dir.display(),
+                if differ.is_empty() { format!("scene {scene0} / {}", v["scene"]) } else { differ.join(", ") }
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The summary's scalars as columns (nested objects flattened with a dot), in a fixed order.
@@ -265,6 +428,8 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
         flatten(v, "", &mut cols);
         // The wall-clock times differ from run to run; the sweep keeps what the runs measured.
         cols.retain(|(name, _)| name != "wall_seconds" && name != "phases");
+        // The swept frictions first.
+        cols.sort_by_key(|(name, _)| ["mu_w", "mu_g", "mu_i"].iter().position(|s| s == name).unwrap_or(3));
         if k == 0 {
             header = cols.iter().map(|c| c.0.clone()).collect();
             csv.push_str(&header.join(","));

@@ -49,6 +49,8 @@ pub trait Scene {
     fn set_record_forces(&mut self, on: bool);
     /// What the finished run reports.
     fn outputs(&self) -> Result<Outputs>;
+    /// Every parameter of the run, `key` and value as text (the scene's key table).
+    fn parameters(&self) -> Vec<(&'static str, String)>;
     /// Whether its pour has settled (a run that pours none: never), when `run --save-packing`
     /// writes the grains as a packing.
     fn settled_pour(&self) -> bool {

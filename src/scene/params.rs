@@ -429,6 +429,12 @@ pub trait SceneParams: Sized + 'static {
         Error::UnknownKey { key: key.to_string(), valid: Self::keys().iter().map(|k| k.name.to_string()).collect() }
     }
 
+    /// Every key with its value as `key=value` text would give it (`unset` for a key whose
+    /// default is computed), in the table's order: what a run records of its parameters.
+    fn key_values(&self) -> Vec<(&'static str, String)> {
+        Self::keys().iter().map(|k| (k.name, (k.get)(self).map_or_else(|| "unset".to_string(), |v| v.format(&k.kind)))).collect()
+    }
+
     /// The keys as Markdown list items: `name` (unit; default; valid range): what it sets.
     fn describe_keys() -> Vec<String> {
         Self::describe_keys_of(&Self::defaults())

@@ -24,6 +24,8 @@ pub struct SceneEntry {
     pub keys: fn() -> Vec<String>,
     /// Checks the pairs as the run would take them, without building anything.
     pub check: fn(Pairs) -> Result<()>,
+    /// Every parameter a run with the pairs would have (as [`Scene::parameters`] gives them).
+    pub parameters: fn(Pairs) -> Result<Vec<(&'static str, String)>>,
     /// A new run with the pairs.
     pub new: fn(Pairs) -> Result<Box<dyn Scene>>,
     /// A run starting from a settled packing (its grains' centres and radii, m), if the scene takes one.
@@ -48,6 +50,7 @@ pub static SCENES: &[SceneEntry] = &[
         about: "the Janssen silo: grains rained into an open box, the walls slid up, the stress against depth",
         keys: SiloParams::describe_keys,
         check: |pairs| params::<SiloParams>(SiloParams::default(), pairs).map(drop),
+        parameters: |pairs| Ok(params(SiloParams::default(), pairs)?.key_values()),
         new: |pairs| Ok(Box::new(Silo::new(params(SiloParams::default(), pairs)?)?)),
         from_packing: Some(|pairs, grains| Ok(Box::new(Silo::from_packing(with_count(SiloParams::default(), pairs, grains)?, grains)?))),
         load: Some(|bytes, name, threads| load_silo(silo::PLAIN, bytes, name, threads)),
@@ -57,6 +60,7 @@ pub static SCENES: &[SceneEntry] = &[
         about: "the silo under a frictionless piston lid carrying Q0 (default 2 σ0)",
         keys: || describe_from::<SiloParams>(SiloParams::loaded()),
         check: |pairs| params::<SiloParams>(SiloParams::loaded(), pairs).map(drop),
+        parameters: |pairs| Ok(params(SiloParams::loaded(), pairs)?.key_values()),
         new: |pairs| Ok(Box::new(loaded(Silo::new(params(SiloParams::loaded(), pairs)?)?))),
         from_packing: Some(|pairs, grains| {
             Ok(Box::new(loaded(Silo::from_packing(with_count(SiloParams::loaded(), pairs, grains)?, grains)?)))
@@ -68,6 +72,7 @@ pub static SCENES: &[SceneEntry] = &[
         about: "one sphere against a wall, or two spheres (Chung & Ooi 2011's tests)",
         keys: ImpactParams::describe_keys,
         check: |pairs| params::<ImpactParams>(ImpactParams::default(), pairs).map(drop),
+        parameters: |pairs| Ok(params(ImpactParams::default(), pairs)?.key_values()),
         new: |pairs| Ok(Box::new(Impact::new(params(ImpactParams::default(), pairs)?)?)),
         from_packing: None,
         load: None,
@@ -77,6 +82,7 @@ pub static SCENES: &[SceneEntry] = &[
         about: "a rod dragged through a prepared bed: the drag against travel, F* = F/(σ0 D W)",
         keys: DragParams::describe_keys,
         check: |pairs| params::<DragParams>(DragParams::default(), pairs)?.check(),
+        parameters: |pairs| Ok(params(DragParams::default(), pairs)?.key_values()),
         new: |pairs| Ok(Box::new(Drag::new(params(DragParams::default(), pairs)?)?)),
         from_packing: Some(|pairs, grains| {
             let mut p = params(DragParams::default(), pairs)?;

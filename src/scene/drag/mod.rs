@@ -472,6 +472,9 @@ impl super::Scene for Drag {
     fn set_record_forces(&mut self, on: bool) {
         Drag::set_record_forces(self, on);
     }
+    fn parameters(&self) -> Vec<(&'static str, String)> {
+        crate::scene::SceneParams::key_values(&self.params)
+    }
     fn outputs(&self) -> Result<super::Outputs> {
         Drag::outputs(self)
     }

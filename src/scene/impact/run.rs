@@ -122,6 +122,9 @@ impl crate::scene::Scene for Impact {
     fn set_record_forces(&mut self, on: bool) {
         self.world.set_record_forces(on);
     }
+    fn parameters(&self) -> Vec<(&'static str, String)> {
+        crate::scene::SceneParams::key_values(&self.params)
+    }
     fn outputs(&self) -> Result<Outputs> {
         Impact::outputs(self)
     }

@@ -512,6 +512,9 @@ impl super::Scene for Silo {
     fn set_record_forces(&mut self, on: bool) {
         self.world.set_record_forces(on);
     }
+    fn parameters(&self) -> Vec<(&'static str, String)> {
+        crate::scene::SceneParams::key_values(&self.params)
+    }
     fn outputs(&self) -> Result<super::Outputs> {
         Silo::outputs(self, self.scene)
     }
