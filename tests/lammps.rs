@@ -164,11 +164,17 @@ fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
     let (ja, jb) = (grainlab::analysis::janssen::analyse(&lammps), grainlab::analysis::janssen::analyse(&ours));
     println!("K: LAMMPS {:.4}, grainlab {:.4}", ja.k, jb.k);
     assert!((ja.k / jb.k - 1.0).abs() < 0.02, "K differs: LAMMPS {}, grainlab {}", ja.k, jb.k);
-    // The Janssen fit of this unmobilised bed (its walls never slid) is poorly determined, but the
-    // same in both: the same points give the same fit.
-    let (fa, fb) = (ja.fit.expect("LAMMPS's profile determines a fit"), jb.fit.expect("grainlab's profile determines a fit"));
+    // This unmobilised bed (its walls never slid) has not saturated: its y0 is longer than the
+    // column, so neither code's profile determines the fit, and both say so. The least-squares
+    // curves behind that verdict are the same: the same points give the same fit.
+    for (code, j) in [("LAMMPS", &ja), ("grainlab", &jb)] {
+        let why = j.fit.as_ref().expect_err("an unmobilised 38 mm column does not determine y0");
+        assert!(why.contains("has not saturated"), "{code}: {why}");
+    }
+    use grainlab::analysis::janssen::{fit, profile_points};
+    let (fa, fb) = (fit(&profile_points(&lammps), 0.0).unwrap(), fit(&profile_points(&ours), 0.0).unwrap());
     println!(
-        "fit: LAMMPS y0 = {:.2} mm, σ0 = {:.1} Pa; grainlab y0 = {:.2} mm, σ0 = {:.1} Pa",
+        "least-squares curve (not determined): LAMMPS y0 = {:.2} mm, σ0 = {:.1} Pa; grainlab y0 = {:.2} mm, σ0 = {:.1} Pa",
         fa.y0 * 1e3,
         fa.sigma0,
         fb.y0 * 1e3,
@@ -430,4 +436,135 @@ fn a_drag_exported_to_lammps_and_imported_measures_as_grainlabs() {
         assert!(theirs.join(f).exists(), "import writes {f}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+mod full {
+    use super::*;
+
+    /// The keys of the protocol's cross-validation: the repository's 2,000-grain packing, its side
+    /// walls slid up 0.4 mm at 0.01 m/s (10,000 steps: the default 2 mm at 5 mm/s is 100,000),
+    /// four samples 250 steps apart.
+    const SETS: [&str; 3] = ["mobilize=4e-4", "mobilize_speed=0.01", "samples=4"];
+
+    /// `export lammps silo` without `--steps` writes grainlab's protocol of `run silo`; LAMMPS runs
+    /// it and `import lammps` measures its dumps. Against grainlab's own run of the same packing
+    /// with the same keys: each phase starts at the same step (settling and relaxing end on the
+    /// same 50-step check, the mobilising motion lasts the same steps), and the measurement
+    /// agrees: σ_yy slab by slab within 3 % of the deepest slab's, K (over the same slabs) within
+    /// 5 %, the Janssen fits' σ0 and y0 within three of their combined standard errors, and the
+    /// side walls' mobilised friction within 0.05 of μ_w (a deck of still walls leaves it near 0,
+    /// and its column does not saturate). Not step for step as over the first 2,000 steps (2 %):
+    /// relaxing ends when the kinetic energy crosses a threshold, a slow decay whose crossing
+    /// moves with the codes' small differences (LAMMPS's set-up between phases recomputes the
+    /// forces with end-of-step velocities; its history is rescaled, grainlab's projected), so
+    /// the two measure two relaxations of one bed.
+    #[test]
+    fn the_exported_silo_protocol_measures_as_run_silo() {
+        let dir = scratch("protocol");
+        let lammps = dir.join("lammps");
+        let mut export = Command::new(env!("CARGO_BIN_EXE_grainlab"));
+        export.args(["export", "lammps", "silo", "--packing", PACKING]);
+        for s in SETS {
+            export.args(["--set", s]);
+        }
+        let out = export.arg("--out").arg(&lammps).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let t = std::time::Instant::now();
+        lammps_in(&lammps);
+        println!("LAMMPS ran the protocol in {:.0} s", t.elapsed().as_secs_f64());
+
+        // LAMMPS's phases: `settling 0`, `settled S calm 1`, `mobilizing S`, `relaxing R`, …
+        let log = std::fs::read_to_string(lammps.join("protocol.txt")).unwrap();
+        println!("LAMMPS's protocol.txt:\n{log}");
+        let first_step = |phase: &str| -> u64 {
+            let line = log.lines().find(|l| l.starts_with(&format!("{phase} "))).unwrap_or_else(|| panic!("no `{phase}` in {log}"));
+            line.split_whitespace().nth(1).unwrap().parse::<f64>().unwrap() as u64
+        };
+        for phase in ["settled", "relaxed"] {
+            let line = log.lines().find(|l| l.starts_with(phase)).unwrap();
+            assert!(line.ends_with("calm 1"), "LAMMPS's {phase} phase timed out: {line}");
+        }
+
+        // grainlab: the same packing and keys, a step at a time to see each phase begin.
+        let grains = parse_packing(&std::fs::read_to_string(PACKING).unwrap()).unwrap();
+        let mut p = SiloParams { count: grains.len() as u64, ..SiloParams::default() };
+        p.set_all(SETS.iter().map(|s| s.split_once('=').unwrap())).unwrap();
+        let mut silo = grainlab::scene::silo::Silo::from_packing(p.clone(), &grains).unwrap();
+        let mut starts = vec![];
+        let mut phase = silo.phase();
+        while phase != grainlab::scene::silo::Phase::Done {
+            let next = silo.advance(1).unwrap();
+            if next != phase {
+                starts.push((next.name(), grainlab::scene::Scene::steps(&silo)));
+                phase = next;
+            }
+        }
+        println!("grainlab's phases: {starts:?}");
+        let ours = |name: &str| starts.iter().find(|s| s.0 == name).unwrap_or_else(|| panic!("no {name} in {starts:?}")).1;
+        for name in ["mobilizing", "relaxing"] {
+            assert_eq!(first_step(name), ours(name), "the {name} phase starts at another step in LAMMPS");
+        }
+        // Relaxing ends when the bed's kinetic energy crosses the threshold, a slow decay whose
+        // crossing moves with the small differences of the two codes: both must end it calm.
+        assert!(silo.settled.iter().all(|&calm| calm), "grainlab's phases timed out: {:?}", silo.settled);
+        println!(
+            "relaxing lasted {} steps in LAMMPS, {} in grainlab",
+            first_step("measuring") - first_step("relaxing"),
+            ours("measuring") - ours("relaxing")
+        );
+        for (code, m, d) in [("LAMMPS", first_step("measuring"), first_step("done")), ("grainlab", ours("measuring"), ours("done"))] {
+            assert_eq!(d - m, 3 * 250, "{code} measured from step {m} to {d}");
+        }
+
+        let dumps: Vec<_> = (0..4).map(|k| lammps.join(format!("dump/grains.{}.txt", first_step("measuring") + 250 * k))).collect();
+        let snapshots = grainlab::cli::lammps::read_snapshots(&dumps).unwrap();
+        let mut pl = p.clone();
+        let (theirs, _) = grainlab::lammps::measure_snapshots(&mut pl, &snapshots).unwrap();
+        let mine = silo.profile().unwrap();
+        let under = |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
+        let (a, b) = (under(&theirs.profile), under(&mine));
+        assert_eq!(a.len(), b.len(), "the same slabs under the free surface");
+        let scale = b.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
+        let mut worst = 0.0f64;
+        for (sa, sb) in a.iter().zip(&b) {
+            let d = (sa.sigma_yy() - sb.sigma_yy()).abs() / scale;
+            println!(
+                "depth {:5.1} mm: σ_yy LAMMPS {:8.3} Pa, grainlab {:8.3} Pa ({:+.2e} of the deepest); σ_xx {:7.2} / {:7.2}, σ_zz {:7.2} / {:7.2}, wall σ_rr {:7.2} / {:7.2} Pa",
+                sb.depth * 1e3,
+                sa.sigma_yy(),
+                sb.sigma_yy(),
+                d,
+                sa.sigma.x_axis.x,
+                sb.sigma.x_axis.x,
+                sa.sigma.z_axis.z,
+                sb.sigma.z_axis.z,
+                sa.wall_sigma_rr,
+                sb.wall_sigma_rr
+            );
+            worst = worst.max(d);
+        }
+        use grainlab::analysis::janssen::{analyse, k_saturated};
+        let (ja, jb) = (analyse(&theirs.profile), analyse(&mine));
+        println!("Janssen fit: LAMMPS {:?}\n             grainlab {:?}", ja.fit, jb.fit);
+        // K over the same slabs in both: every slab under the surface but the floor's two (each
+        // code's own fit would choose its slabs by its own y0).
+        let (ka, kb) = (k_saturated(&theirs.profile, 0.0), k_saturated(&mine, 0.0));
+        let after = grainlab::analysis::profile::wall_mobilization(grainlab::scene::Scene::world(&silo), &silo.box_walls().sides());
+        println!(
+            "K over {} slabs: LAMMPS {:.4} (walls {:.4}), grainlab {:.4} (walls {:.4}); wall friction mobilised (of μ_w): LAMMPS {:.3} (vertical {:.3}), grainlab {:.3} (vertical {:.3})",
+            kb.2, ka.0, ka.1, kb.0, kb.1, theirs.after.magnitude, theirs.after.vertical, after.magnitude, after.vertical
+        );
+        assert!(worst < 0.03, "σ_yy differs by {worst:.3e} of the deepest slab's");
+        assert!((ka.0 / kb.0 - 1.0).abs() < 0.05, "K differs: LAMMPS {}, grainlab {}", ka.0, kb.0);
+        let (fa, fb) = (ja.fit.as_ref().expect("LAMMPS's column saturates"), jb.fit.as_ref().expect("grainlab's column saturates"));
+        for (what, a, ea, b, eb) in [("σ0", fa.sigma0, fa.sigma0_err, fb.sigma0, fb.sigma0_err), ("y0", fa.y0, fa.y0_err, fb.y0, fb.y0_err)] {
+            assert!((a - b).abs() < 3.0 * ea.hypot(eb), "{what}: LAMMPS {a:.4e} ± {ea:.1e}, grainlab {b:.4e} ± {eb:.1e}");
+        }
+        assert!(after.vertical > 0.3, "grainlab's walls were mobilised: {after:?}");
+        assert!(
+            (theirs.after.magnitude - after.magnitude).abs() < 0.05 && (theirs.after.vertical - after.vertical).abs() < 0.05,
+            "mobilised wall friction: LAMMPS {:?}, grainlab {after:?}",
+            theirs.after
+        );
+    }
 }

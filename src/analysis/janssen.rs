@@ -147,23 +147,24 @@ impl Analysis {
 }
 
 /// Fits Janssen's curve to `profile` and measures K. The fit counts as determined only when y0
-/// lies within 5 % to 5 times the column's depth and both parameters have finite errors smaller
-/// than themselves: with a top load close to σ0 the curve is flat and y0 is not determined, and
-/// a column much shorter than y0 does not reach saturation. K is taken below y0 (or the lower half
-/// of the column without a fit).
+/// lies within 5 % of the column's depth and the depth itself, and both parameters have finite
+/// errors below a third of their values: a column shorter than y0 has not begun to saturate, so
+/// its σ0 is an extrapolation, and with a top load close to σ0 the curve is flat and y0 is not
+/// determined. K is taken below y0 (or the lower half of the column without a fit).
 pub fn analyse(profile: &Profile) -> Analysis {
     let points = profile_points(profile);
     let depth = (profile.surface - profile.floor).max(0.0);
     let fit = match fit(&points, profile.top_pressure) {
         None => Err(format!("{} slabs below the free surface: at least 3 are needed to fit σ0 and y0", points.len())),
-        Some(f) if !(f.y0 > 0.05 * depth && f.y0 < 5.0 * depth) => Err(format!(
-            "y0 = {:.3e} m is not determined by a column {:.3e} m deep (it must lie between 5 % and 5 times the depth{})",
+        Some(f) if !(f.y0 > 0.05 * depth && f.y0 <= depth) => Err(format!(
+            "y0 = {:.3e} m is not determined by a column {:.3e} m deep (it must lie between 5 % of the depth and the depth: \
+             a longer y0 means the column has not saturated, and σ0 is an extrapolation{})",
             f.y0,
             depth,
             if profile.top_pressure > 0.0 { "; with Q0 close to σ0 the profile is flat" } else { "" }
         )),
-        Some(f) if !(f.y0_err < f.y0 && f.sigma0_err < f.sigma0.abs()) => Err(format!(
-            "the fit's errors are as large as its values (y0 = {:.3e} ± {:.1e} m, σ0 = {:.3e} ± {:.1e} Pa)",
+        Some(f) if !(3.0 * f.y0_err < f.y0 && 3.0 * f.sigma0_err < f.sigma0.abs()) => Err(format!(
+            "the fit's errors are a third of its values or more (y0 = {:.3e} ± {:.1e} m, σ0 = {:.3e} ± {:.1e} Pa)",
             f.y0, f.y0_err, f.sigma0, f.sigma0_err
         )),
         Some(f) => Ok(f),
@@ -200,4 +201,41 @@ pub fn k_saturated(p: &Profile, y0: Real) -> (Real, Real, usize) {
     let kb = sel.iter().map(|s| s.k_local()).sum::<Real>() / n;
     let kw = sel.iter().map(|s| s.wall_sigma_rr / s.sigma_yy()).sum::<Real>() / n;
     (kb, kw, sel.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::profile::Slab;
+
+    /// A column `depth` m deep of 2 mm slabs whose σ_yy follows Janssen's curve (σ0, y0) with a
+    /// relative scatter `noise` alternating in sign.
+    fn column(depth: Real, sigma0: Real, y0: Real, noise: Real) -> Profile {
+        let n = (depth / 2e-3).round() as usize;
+        let slabs = (0..n)
+            .map(|k| {
+                let (y_lo, y_hi) = (k as Real * 2e-3, (k + 1) as Real * 2e-3);
+                let d = depth - 0.5 * (y_lo + y_hi);
+                let s = curve(sigma0, y0, 0.0, d) * (1.0 + if k % 2 == 0 { noise } else { -noise });
+                let mut slab = Slab { y_lo, y_hi, depth: d, packing_fraction: 0.6, grains: 10.0, ..Default::default() };
+                slab.sigma = glam::DMat3::from_diagonal(glam::DVec3::new(0.8 * s, s, 0.8 * s));
+                slab
+            })
+            .collect();
+        Profile { slabs, floor: 0.0, surface: depth, packing_fraction: 0.6, top_pressure: 0.0 }
+    }
+
+    /// A deep column determines its fit; one shorter than its y0 (it has not saturated: σ0 would
+    /// be an extrapolation) and one whose scatter leaves errors of a third of the values do not,
+    /// each with its reason.
+    #[test]
+    fn a_fit_is_determined_only_by_a_column_that_saturates() {
+        let deep = analyse(&column(0.08, 200.0, 0.015, 0.01));
+        let f = deep.fit.expect("a column of 5 y0 determines the fit");
+        assert!((f.y0 / 0.015 - 1.0).abs() < 0.05 && (f.sigma0 / 200.0 - 1.0).abs() < 0.05, "{f:?}");
+        let short = analyse(&column(0.04, 1400.0, 0.11, 0.002)).fit.expect_err("y0 = 111 mm in a 40 mm column");
+        assert!(short.contains("has not saturated"), "{short}");
+        let noisy = analyse(&column(0.03, 200.0, 0.02, 0.25)).fit.expect_err("errors of a third");
+        assert!(noisy.contains("a third of its values"), "{noisy}");
+    }
 }

@@ -5,7 +5,7 @@
 use super::args::{SceneArgs, SetArgs};
 use super::io;
 use crate::error::{Error, Result};
-use crate::lammps::{Deck, ExportRun, Snapshot, read_dump};
+use crate::lammps::{Deck, ExportRun, SiloRun, Snapshot, read_dump};
 use crate::scene::SceneParams;
 use crate::scene::drag::{Drag, DragParams};
 use crate::scene::params::split_assignment;
@@ -30,12 +30,13 @@ pub struct ExportArgs {
     /// --packing` does (without it, grainlab pours the bed).
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Steps the deck runs (LAMMPS: `-var steps N`; default: 2000 for the silo, the whole
-    /// drag_distance for the drag).
+    /// Steps the deck runs (LAMMPS: `-var steps N`; default: for the silo, grainlab's protocol of
+    /// `run silo` phase by phase; with --steps, that many steps with the walls still; for the drag,
+    /// the whole drag_distance).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,
     /// Steps between its dumps of the grains (LAMMPS: `-var dump_every N`; default 250 for the
-    /// silo, 5000 for the drag).
+    /// silo's --steps, 5000 for the drag; the silo's protocol dumps at its samples).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub dump_every: Option<u64>,
     /// Output folder.
@@ -86,7 +87,15 @@ pub fn export(a: &ExportArgs) -> Result<()> {
                 .packing
                 .read()?
                 .ok_or_else(|| Error::Scene("export lammps silo: give the settled packing to export, --packing FILE".into()))?;
-            let run = ExportRun { steps: a.steps.unwrap_or(2000), dump_every: a.dump_every.unwrap_or(250) };
+            let run = match (a.steps, a.dump_every) {
+                (Some(steps), every) => SiloRun::Steps(ExportRun { steps, dump_every: every.unwrap_or(250) }),
+                (None, None) => SiloRun::Protocol,
+                (None, Some(_)) => {
+                    return Err(Error::Scene(
+                        "export lammps silo: --dump-every goes with --steps (the protocol's deck dumps at its samples, every stress_sample_every steps)".into(),
+                    ));
+                }
+            };
             let mut p = SiloParams::default();
             p.set_all(pairs)?;
             p.count = grains.len() as u64;

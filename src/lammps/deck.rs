@@ -90,13 +90,34 @@ pub struct ExportRun {
     pub dump_every: u64,
 }
 
+/// What an exported silo's deck runs.
+pub enum SiloRun {
+    /// grainlab's protocol of `run silo --packing` (src/scene/silo/mod.rs), phase by phase:
+    /// settling until calm, the side walls slid up by `mobilize`, relaxing
+    /// until calm, then `samples` dumps `stress_sample_every` steps apart. The side walls are
+    /// LAMMPS regions that move as grainlab's do and then stop (`fix wall/gran/region`), their
+    /// contacts' tangential springs kept throughout: the motion mobilises the wall friction.
+    Protocol,
+    /// `steps` steps with the walls still, dumped every `dump_every` steps: a step-by-step
+    /// comparison of the two codes, not the silo's measurement.
+    Steps(ExportRun),
+}
+
 /// The deck for the silo `params` holding the grains of `world` (a silo world: floor, x0, x1,
 /// z0, z1; no lid).
-pub fn export_silo(params: &SiloParams, world: &World, run: &ExportRun) -> Result<Deck> {
+pub fn export_silo(params: &SiloParams, world: &World, run: &SiloRun) -> Result<Deck> {
     if params.top_pressure > 0.0 || world.walls().len() != 5 {
-        return Err(Error::Scene("export lammps: the piston lid (top_pressure > 0) has no counterpart in the exported deck".into()));
+        return Err(Error::InvalidParameter {
+            name: "top_pressure".into(),
+            value: params.top_pressure.to_string(),
+            valid: "0 for export lammps: the piston lid, held at its pressure by grainlab, has no counterpart in the exported deck".into(),
+        });
     }
-    write_deck(params, world, run, None)
+    let tail = match run {
+        SiloRun::Steps(run) => Tail::Steps(run),
+        SiloRun::Protocol => Tail::Protocol(protocol(params, world)?),
+    };
+    write_deck(params, world, &tail, None)
 }
 
 /// The deck for the drag `params` from `world`, the drag's world
@@ -123,7 +144,7 @@ pub fn export_drag(params: &DragParams, world: &World, run: &ExportRun) -> Resul
         ramp: m.ramp,
         force_sample_every: params.force_sample_every,
     };
-    write_deck(&params.bed, world, run, Some(&rod))
+    write_deck(&params.bed, world, &Tail::Steps(run), Some(&rod))
 }
 
 /// The intruder of an exported drag.
@@ -140,13 +161,150 @@ struct Rod {
     force_sample_every: u64,
 }
 
-fn write_deck(params: &SiloParams, world: &World, run: &ExportRun, rod: Option<&Rod>) -> Result<Deck> {
+/// What follows the set-up in a deck: a fixed number of steps, or the silo's protocol.
+enum Tail<'a> {
+    Steps(&'a ExportRun),
+    Protocol(Protocol),
+}
+
+/// The silo's protocol in the numbers the deck needs.
+struct Protocol {
+    /// The settling criterion: mean kinetic energy per grain (J), and the longest phase (s).
+    calm: Real,
+    max_settle_time: Real,
+    /// Steps the side walls' mobilising motion lasts (0: none), and their displacement up per
+    /// step (m).
+    mobilize_steps: u64,
+    per_step: Real,
+    /// Samples of the measurement and the steps between them.
+    samples: u64,
+    every: u64,
+    /// A bound on the steps of one settling phase: its timeout and one check more.
+    bound: u64,
+}
+
+/// The protocol of `run silo` for `params`, as the deck runs it.
+fn protocol(params: &SiloParams, world: &World) -> Result<Protocol> {
+    use crate::scene::silo::Mobilize;
+    if params.mobilize_by == Mobilize::Floor && params.mobilize > 0.0 {
+        // The dumps do not carry the floor's height, which `import lammps` would need.
+        return Err(Error::InvalidParameter {
+            name: "mobilize_by".into(),
+            value: "floor".into(),
+            valid: "walls for export lammps (the side walls slide up; a lowered floor is not exported)".into(),
+        });
+    }
+    let dt = world.config().dt;
+    let v = params.mobilize_speed;
+    // grainlab moves a wall by dt·v a step and stops it after the step at which it has moved
+    // `mobilize` (src/scene/silo/mod.rs, Phase::Mobilizing): the same count of steps here.
+    let mut mobilize_steps = 0u64;
+    if params.mobilize > 0.0 {
+        let mut y: Real = 0.0;
+        while y.abs() < params.mobilize {
+            y += dt * v;
+            mobilize_steps += 1;
+        }
+    }
+    Ok(Protocol {
+        calm: params.settle_threshold(),
+        max_settle_time: params.max_settle_time,
+        mobilize_steps,
+        per_step: dt * v,
+        samples: params.samples.max(1),
+        every: params.stress_sample_every,
+        bound: (params.max_settle_time / dt).ceil() as u64 + 100,
+    })
+}
+
+fn write_deck(params: &SiloParams, world: &World, tail: &Tail, rod: Option<&Rod>) -> Result<Deck> {
     let m = &world.materials()[0];
     let pp = world.pair_params(0, 0);
     let wp = world.wall_params(0, 0);
     let e_tsuji = tsuji_restitution(m.restitution)?;
     let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
     let r = |x: Real| format!("{x:.17e}");
+    let law = format!(
+        "granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji",
+        ewall = r(e / (1.0 + nu)),
+        e_tsuji_s = r(e_tsuji),
+        nu_s = r(nu),
+        kt_w = r(8.0 * wp.g_star),
+        xgt_w = r(wp.gt_factor),
+        muw = r(wp.friction),
+    );
+    let (length, width) = (r(params.length), r(params.width));
+    let (run_note, walls) = match tail {
+        Tail::Steps(run) => (
+            format!(
+                "# Run: lmp -in in.grainlab [-var steps N] [-var dump_every N]; in parallel: mpirun -np P lmp -in in.grainlab
+#   {steps} steps with the walls still, dumped every {dump_every} steps: a step-by-step comparison with
+#   grainlab, not the silo's protocol (export without --steps for that).
+",
+                steps = run.steps,
+                dump_every = run.dump_every
+            ),
+            format!(
+                "variable steps      index {steps}
+variable dump_every index {dump_every}
+
+fix xw all wall/gran {law} xplane 0.0 {length} contacts
+fix zw all wall/gran {law} zplane 0.0 {width} contacts
+fix fl all wall/gran {law} yplane 0.0 NULL contacts
+",
+                steps = run.steps,
+                dump_every = run.dump_every
+            ),
+        ),
+        Tail::Protocol(pr) => (
+            "# Run: lmp -in in.grainlab; in parallel: mpirun -np P lmp -in in.grainlab
+#   grainlab's protocol of `run silo` (src/scene/silo/mod.rs): settling, mobilising, relaxing, measuring.
+#   The phases' first steps go to protocol.txt.
+"
+            .to_string(),
+            format!(
+                "# The side walls as regions that move as grainlab's do, then stop (fix wall/gran/region); their
+#   contacts keep their tangential springs, so that the motion mobilises the wall friction. v_sm is the first
+#   step of the mobilising motion (none yet), v_dw the side walls' displacement up (m): {per_step:e} m
+#   a step over {n} steps from v_sm (the floor stays).
+variable sm equal 1.0e15
+variable ks equal step-v_sm
+variable dw equal \"{dw}*((v_ks>0)*(v_ks<{n})*v_ks+(v_ks>={n})*{n})\"
+region xs block 0.0 {length} INF INF INF INF side in move NULL v_dw NULL units box
+region zs block INF INF INF INF 0.0 {width} side in move NULL v_dw NULL units box
+fix xw all wall/gran/region {law} region xs contacts
+fix zw all wall/gran/region {law} region zs contacts
+fix fl all wall/gran {law} yplane 0.0 NULL contacts
+",
+                per_step = pr.per_step,
+                n = pr.mobilize_steps,
+                dw = r(pr.per_step),
+            ),
+        ),
+    };
+    let dumps = |every: &str| {
+        format!(
+            "dump grains all custom {every} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz &
+  f_fl[1] f_fl[2] f_fl[3] f_fl[4] f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_xw[5] f_zw[1] f_zw[2] f_zw[3] f_zw[4] f_zw[7]{rod_columns}
+dump pairs all local {every} dump/pairs.*.txt c_pid[1] c_pid[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
+",
+            rod_columns = if rod.is_some() { " &\n  f_rod[1] f_rod[2] f_rod[3] f_rod[4] f_rod[5] f_rod[6] f_rod[7]" } else { "" },
+        )
+    };
+    let run = match tail {
+        Tail::Steps(_) => format!(
+            "{dumps}dump_modify grains sort id format float %.17g
+dump_modify pairs format float %.17g
+
+thermo_style custom step atoms ke c_rke cpu
+thermo       ${{dump_every}}
+thermo_modify lost error norm no
+run          ${{steps}}
+",
+            dumps = dumps("${dump_every}")
+        ),
+        Tail::Protocol(pr) => protocol_script(pr, &dumps("1")),
+    };
     let mut deck = String::new();
     let _ = write!(
         deck,
@@ -158,13 +316,12 @@ fn write_deck(params: &SiloParams, world: &World, run: &ExportRun, rod: Option<&
 #     grainlab's (LIGGGHTS's) dashpot 2 sqrt(5/6)|beta| sqrt(2 E* a m*)
 #   mindlin k_t = 8 G* = {kt}, x_gammat = sqrt(4 G*/E*) = {xgt}, mu_g = {mug}, mu_w = {muw}
 #   walls: E/(1+nu) = {ewall} (this LAMMPS mixes a wall's modulus as E/(2(1-nu)))
-# Run: lmp -in in.grainlab [-var steps N] [-var dump_every N]; in parallel: mpirun -np P lmp -in in.grainlab
-# Dumps: dump/grains.STEP.txt (per grain: state, total force, and its wall contacts: flag, force on the
+{run_note}# Dumps: dump/grains.STEP.txt (per grain: state, total force, and its wall contacts: flag, force on the
 #   grain, the x or z of the contact point), dump/pairs.STEP.txt (per grain-grain contact: the grains, the
 #   normal and the tangential force on the first). Read them back: grainlab import lammps dump/grains.*.txt --out DIR
-
-variable steps      index {steps}
-variable dump_every index {dump_every}
+# What a data file cannot carry: the contacts' tangential springs. grains.data holds positions,
+#   velocities and spins; every contact starts with no tangential displacement, as grainlab's run of
+#   a packing file does.
 
 units        si
 atom_style   sphere
@@ -184,32 +341,17 @@ pair_coeff   * * hertz/material {e_s} {e_tsuji_s} {nu_s} tangential mindlin {kt}
 timestep     {dt}
 
 fix grav all gravity {g} vector 0.0 -1.0 0.0
-fix xw all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji xplane 0.0 {length} contacts
-fix zw all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji zplane 0.0 {width} contacts
-fix fl all wall/gran granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji yplane 0.0 NULL contacts
-
+{walls}
 {rod_fixes}fix integr all nve/sphere
 
 compute pid all property/local patom1 patom2
 compute pf  all pair/local fx fy fz p1 p2 p3
-dump grains all custom ${{dump_every}} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz &
-  f_fl[1] f_fl[2] f_fl[3] f_fl[4] f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_xw[5] f_zw[1] f_zw[2] f_zw[3] f_zw[4] f_zw[7]{rod_columns}
-dump_modify grains sort id format float %.17g
-dump pairs all local ${{dump_every}} dump/pairs.*.txt c_pid[1] c_pid[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
-dump_modify pairs format float %.17g
-
 compute rke all erotate/sphere
-thermo_style custom step atoms ke c_rke cpu
-thermo       ${{dump_every}}
-thermo_modify lost error norm no
-run          ${{steps}}
-",
+{run}",
         version = env!("CARGO_PKG_VERSION"),
         scene = if rod.is_some() { "drag" } else { "silo" },
         grains = world.particles().len(),
         rest = m.restitution,
-        steps = run.steps,
-        dump_every = run.dump_every,
         skin = r(params.skin),
         e_s = r(e),
         nu_s = r(nu),
@@ -217,18 +359,86 @@ run          ${{steps}}
         kt = r(8.0 * pp.g_star),
         xgt = r(pp.gt_factor),
         mug = r(pp.friction),
-        kt_w = r(8.0 * wp.g_star),
-        xgt_w = r(wp.gt_factor),
         muw = r(wp.friction),
         ewall = r(e / (1.0 + nu)),
         dt = r(world.config().dt),
         g = r(-world.config().gravity.y),
-        length = r(params.length),
-        width = r(params.width),
         rod_fixes = rod.map_or(String::new(), |rod| rod_fixes(rod, world)),
-        rod_columns = if rod.is_some() { " &\n  f_rod[1] f_rod[2] f_rod[3] f_rod[4] f_rod[5] f_rod[6] f_rod[7]" } else { "" },
     );
     Ok(Deck { deck, data: data_file(params, world) })
+}
+
+/// The deck's phases of the silo's protocol; `dumps` defines the two dumps (every step, their
+/// steps then set by v_nd).
+fn protocol_script(pr: &Protocol, dumps: &str) -> String {
+    let r = |x: Real| format!("{x:.17e}");
+    let mut s = format!(
+        "
+# The phases. A settling phase ends at the first multiple of 50 steps after its start at which the mean
+#   kinetic energy per grain (translation and rotation) is below {calm:e} J, or once {maxt} s have
+#   passed (fix halt ... error continue: the script goes on). Each run that follows starts with
+#   LAMMPS's set-up, which computes the forces again (histories untouched).
+compute tke all ke
+variable ekin  equal (c_tke+c_rke)/atoms
+variable p0    equal 0
+variable t0    equal 0.0
+variable stop  equal \"(step>v_p0)&&((v_ekin<{calm_s})||(time-v_t0>{maxt_s}))\"
+thermo_style custom step atoms ke c_rke v_ekin cpu
+thermo       1000
+thermo_modify lost error norm no
+
+print \"settling $(step)\" file protocol.txt
+fix calm all halt 50 v_stop > 0.5 error continue
+run {bound}
+unfix calm
+print \"settled $(step) calm $(v_ekin<{calm_s})\" append protocol.txt
+",
+        calm = pr.calm,
+        maxt = pr.max_settle_time,
+        calm_s = r(pr.calm),
+        maxt_s = r(pr.max_settle_time),
+        bound = pr.bound,
+    );
+    if pr.mobilize_steps > 0 {
+        let _ = write!(
+            s,
+            "
+# Mobilising: the side walls move up for {n} steps.
+variable sm equal $(step)
+print \"mobilizing $(step)\" append protocol.txt
+run {n}
+",
+            n = pr.mobilize_steps,
+        );
+    }
+    let _ = write!(
+        s,
+        "
+# Relaxing, ended as settling is.
+variable p0 equal $(step)
+variable t0 equal $(time)
+print \"relaxing $(step)\" append protocol.txt
+fix calm all halt 50 v_stop > 0.5 error continue
+run {bound}
+unfix calm
+print \"relaxed $(step) calm $(v_ekin<{calm_s})\" append protocol.txt
+
+# Measuring: {samples} samples {every} steps apart, the first as relaxing ends (v_nd: the next dump's step).
+print \"measuring $(step)\" append protocol.txt
+variable s0 equal $(step)
+variable nd equal \"v_s0+{every}*(1+floor((step-v_s0)/{every}))\"
+{dumps}dump_modify grains sort id format float %.17g every v_nd first yes
+dump_modify pairs format float %.17g every v_nd first yes
+run {meas}
+print \"done $(step)\" append protocol.txt
+",
+        bound = pr.bound,
+        calm_s = r(pr.calm),
+        samples = pr.samples,
+        every = pr.every,
+        meas = (pr.samples - 1) * pr.every,
+    );
+    s
 }
 
 /// The deck's lines for the intruder: its region moving with grainlab's motion, its contacts, and

@@ -7,7 +7,7 @@
 pub mod deck;
 mod dump;
 
-pub use deck::{Deck, ExportRun, export_drag, export_silo, tsuji_alpha, tsuji_restitution};
+pub use deck::{Deck, ExportRun, SiloRun, export_drag, export_silo, tsuji_alpha, tsuji_restitution};
 pub use dump::{Dump, Snapshot, read_dump, snapshot_world};
 
 use crate::analysis::drag::ForceSample;

@@ -399,7 +399,7 @@ impl World {
     /// Replaces the recorded contact forces by those another code computed for this
     /// configuration (a LAMMPS dump read back), so that the stress analysis runs on its forces;
     /// every other candidate records none, and each grain's force is the sum of its recorded
-    /// contacts' (its torque zero: not recorded). A contact that is not a neighbour candidate of
+    /// contacts' (its torque zero: not recorded), and each wall's totals those of its recorded contacts. A contact that is not a neighbour candidate of
     /// this world (its grains farther apart than the skin allows) is an error. The next step
     /// recomputes the forces with grainlab's law.
     pub fn set_recorded_contacts(&mut self, pairs: &[RecordedContact], walls: &[RecordedContact]) -> Result<()> {
@@ -431,6 +431,16 @@ impl World {
         }
         for c in walls {
             p.force[c.b as usize] += c.force;
+        }
+        // Each wall's totals, as a step leaves them: the force on the wall, Σ f_n and Σ |f_t|.
+        for w in s.walls.iter_mut() {
+            (w.force, w.normal_force_sum, w.tangential_force_sum) = (Vec3::ZERO, 0.0, 0.0);
+        }
+        for c in walls {
+            let w = &mut s.walls[c.a as usize];
+            w.force -= c.force;
+            w.normal_force_sum += c.normal;
+            w.tangential_force_sum += (c.force - c.force.dot(w.normal) * w.normal).length();
         }
         Ok(())
     }
