@@ -15,11 +15,6 @@ import meshio
 
 
 def frame(path):
-    piece = ET.parse(path).getroot().find("UnstructuredGrid/Piece")
-    if piece.get("NumberOfCells") == "0":
-        # meshio 5 cannot read a grid without cells (valid VTK, which ParaView opens).
-        return {"points": [], "cells": {}, "point_data": {}, "cell_data": {}, "empty": True,
-                "number_of_points": int(piece.get("NumberOfPoints"))}
     m = meshio.read(path)
     cells = {}
     for block in m.cells:

@@ -105,8 +105,13 @@ fn a_silos_series_reads_back_with_its_grains_contacts_and_walls() {
     assert_eq!(lines.len(), touching.len());
     assert!(touching.iter().filter(|b| b.wall.is_none()).count() > n, "a settled packing has more contacts than grains");
     let cd = &c["cell_data"];
-    let (fnv, ftv, mob, fv, kind) =
-        (reals(&cd["normal_force"]), reals(&cd["tangential_force"]), reals(&cd["mobilization"]), reals(&cd["force"]), reals(&cd["kind"]));
+    let (fnv, ftv, mob, fv, kind) = (
+        reals(&cd["normal_force"]),
+        reals(&cd["tangential_force"]),
+        reals(&cd["mobilization"]),
+        reals(&cd["force_on_second_point"]),
+        reals(&cd["kind"]),
+    );
     let cpts = reals(&c["points"]);
     for (k, b) in touching.iter().enumerate() {
         let ends: Vec<usize> = lines[k].as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect();
@@ -190,11 +195,11 @@ fn a_drags_series_holds_the_rod_and_its_contacts_and_survives_a_restart() {
     let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let data = read(&vtk);
 
-    // Frames every 20,000 steps of the whole run and one at its end, at increasing times; the
-    // rod appears once it is in.
+    // Frames every 20,000 steps of the whole run (but step 0, before the pour's first grains)
+    // and one at its end, at increasing times; the rod appears once it is in.
     let steps = summary["steps"].as_u64().unwrap();
     let frames = data["walls"].as_array().unwrap();
-    assert_eq!(frames.len() as u64, steps / 20000 + 1 + u64::from(!steps.is_multiple_of(20000)));
+    assert_eq!(frames.len() as u64, steps / 20000 + u64::from(!steps.is_multiple_of(20000)));
     let times: Vec<f64> = frames.iter().map(|f| f["time"].as_f64().unwrap()).collect();
     assert!(times.windows(2).all(|t| t[0] < t[1]), "{times:?}");
     assert_eq!(*times.last().unwrap(), summary["sim_time"].as_f64().unwrap());
@@ -205,11 +210,15 @@ fn a_drags_series_holds_the_rod_and_its_contacts_and_survives_a_restart() {
     // The last frame's grain–body contacts against the rod's force.
     let wl = frames.last().unwrap();
     let tags = reals(&wl["cell_data"]["wall"]);
-    let k = tags.iter().position(|&t| t == -1.0).unwrap();
-    let rod_force = v3(&reals(&wl["cell_data"]["force"])[3 * k..]);
+    // The rod's cells carry equal shares of its force (32 of them, a power of two: exactly),
+    // which add up to it.
+    let shares = reals(&wl["cell_data"]["force"]);
+    let on_rod_cells: Vec<Vec3> = tags.iter().enumerate().filter(|(_, t)| **t == -1.0).map(|(c, _)| v3(&shares[3 * c..])).collect();
+    assert!(on_rod_cells.iter().all(|&f| f == on_rod_cells[0]), "equal shares");
+    let rod_force = on_rod_cells[0] * on_rod_cells.len() as f64;
     let c = data["contacts"].as_array().unwrap().last().unwrap().clone();
     let cd = &c["cell_data"];
-    let (kind, fv) = (reals(&cd["kind"]), reals(&cd["force"]));
+    let (kind, fv) = (reals(&cd["kind"]), reals(&cd["force_on_second_point"]));
     let pts = reals(&c["points"]);
     let lines = c["cells"]["line"].as_array().unwrap();
     let (r, start) = (2e-3, 9e-3);
@@ -244,6 +253,7 @@ fn a_drags_series_holds_the_rod_and_its_contacts_and_survives_a_restart() {
     let csv = std::fs::read_to_string(out.join("force.csv")).unwrap();
     let last: Vec<f64> = csv.lines().last().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
     assert_eq!((last[3], last[4], last[5]), (rod_force.x, rod_force.y, rod_force.z), "force.csv's last sample is the last frame");
+    assert_eq!(last[0], *times.last().unwrap(), "force.csv and the series share one clock");
 
     // Split two thirds of the way, away from a frame, and continued into the same directory.
     let (out2, vtk2) = (scratch("drag-out2"), scratch("drag-vtk2"));
@@ -266,4 +276,31 @@ fn a_drags_series_holds_the_rod_and_its_contacts_and_survives_a_restart() {
     for d in [out, vtk, out2, vtk2] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+/// A pour's series: no frame before the first grains, and the frames of grains still falling
+/// (no contacts yet: one placeholder vertex of kind −1 and no force) read with meshio.
+#[test]
+fn a_pours_first_frames_read_back() {
+    let mut silo = Silo::new(SiloParams { count: 300, ..SiloParams::default() }).unwrap();
+    let dir = scratch("pour");
+    let mut series = VtkSeries::new(&dir, 1, 0.0).unwrap();
+    silo.world.set_record_forces(true);
+    series.write(&silo.world, silo.world.time()).unwrap();
+    assert_eq!(series.frames(), 0, "a world without grains writes no frame");
+    for _ in 0..3 {
+        silo.advance(1).unwrap();
+        series.write(&silo.world, silo.world.time()).unwrap();
+    }
+    let data = read(&dir);
+    let frames = data["contacts"].as_array().unwrap();
+    assert_eq!(frames.len(), 3);
+    for f in frames {
+        assert_eq!(f["cells"]["vertex"].as_array().map(|v| v.len()), Some(1), "{}", f["cells"]);
+        assert_eq!(reals(&f["cell_data"]["kind"]), [-1.0]);
+        assert_eq!(reals(&f["cell_data"]["force_on_second_point"]), [0.0; 3]);
+    }
+    let grains = data["grains"].as_array().unwrap();
+    assert!(grains.iter().all(|g| !g["cells"]["vertex"].as_array().unwrap().is_empty()), "every frame holds grains");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -15,7 +15,7 @@ impl GrainApp {
         match self.kind {
             SceneKind::Impact => {
                 let d = self.impact()?;
-                let mut csv = String::from("overlap,normal_force,hertz_force\n");
+                let mut csv = String::from("overlap_m,normal_force_N,hertz_force_N\n");
                 for (x, f) in d.shown_trace() {
                     csv.push_str(&format!("{x:e},{f:e},{:e}\n", d.hertz.force(*x)));
                 }
@@ -23,7 +23,7 @@ impl GrainApp {
             }
             SceneKind::Drag if self.drag().is_some_and(|d| !d.samples.is_empty()) => {
                 let d = self.drag()?;
-                Some(("grainlab-drag-force.csv".into(), tables::force_csv(&d.samples, d.params.start)))
+                Some(("grainlab-drag-force.csv".into(), tables::force_csv(&d.samples, d.params.start, d.clock_offset())))
             }
             _ => {
                 let p = self.profile.as_ref()?;

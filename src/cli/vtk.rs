@@ -9,12 +9,19 @@
 //!   scale by `radius`, factor 2.
 //! - `contacts.pvd` → `contacts_NNNNNN.vtu`: one line per touching contact (grain to grain, or
 //!   grain to its contact point on a wall or a body), with cell data `normal_force` f_n (N),
-//!   `tangential_force` |f_t| (N), `mobilization` |f_t|/(μ f_n) (1 at the Coulomb cap), `force`
-//!   (on the grain, N) and `kind` (0 grain–grain, 1 grain–wall, 2 grain–body): the force chains
-//!   (Tube, radius by `normal_force`).
+//!   `tangential_force` |f_t| (N), `mobilization` |f_t|/(μ f_n) (1 at the Coulomb cap),
+//!   `force_on_second_point` (the contact's force on the grain at the line's second point, N: each
+//!   line runs from the other grain, or the contact point, to the grain) and `kind` (0 grain–grain,
+//!   1 grain–wall, 2 grain–body): the force chains (Tube, radius by `normal_force`). A frame
+//!   without contacts holds one placeholder vertex of kind −1 and no force (a grid without cells
+//!   is valid VTK, but meshio 7 cannot read it).
 //! - `walls.pvd` → `walls_NNNNNN.vtu`: each wall as a quadrilateral over the box the grains and
 //!   walls span, each body as a surface of quadrilaterals; cell data `wall` (the wall's index, or
-//!   −1 − b for body b) and `force` (what the grains exert on it, N).
+//!   −1 − b for body b) and `force`, the cell's share of what the grains exert on its wall or body
+//!   (N): a wall's one cell carries it all, a body's cells equal shares, so that the cells of a
+//!   wall or a body add up to its force.
+//!
+//! A frame is written once the world holds grains (a pour's first steps have none).
 //!
 //! Why unstructured grids (`.vtu`) rather than poly data (`.vtp`): ParaView reads both alike, but
 //! `.vtu` is also what meshio and the other independent readers read, which the tests use. The
@@ -80,9 +87,9 @@ impl VtkSeries {
 
     /// Writes a frame of `world` (its contacts need recorded forces) at the run's simulated time
     /// `time` (s) and rewrites the collections, so that the series opens whenever the run stops.
-    /// A second frame at the same time is skipped.
+    /// A second frame at the same time is skipped, and so is a world without grains.
     pub fn write(&mut self, world: &World, time: Real) -> Result<()> {
-        if self.frames.last().is_some_and(|&(t, _)| t == time) {
+        if world.particles().is_empty() || self.frames.last().is_some_and(|&(t, _)| t == time) {
             return Ok(());
         }
         let k = self.frames.len();
@@ -186,11 +193,17 @@ fn contacts(world: &World) -> String {
         force.extend(b.force.to_array());
         kind.push(k);
     });
+    if g.cells.is_empty() {
+        // A grid without cells is valid VTK, but not every reader takes it (meshio 7 fails):
+        // a frame without contacts holds one placeholder vertex, of kind −1 and no force.
+        g.cells.push((VERTEX, vec![0]));
+        (fn_, ft, mob, force, kind) = (vec![0.0], vec![0.0], vec![0.0], vec![0.0; 3], vec![-1]);
+    }
     let d = &mut g.cell_data;
     d.push_str(&array_f64("normal_force", 1, fn_));
     d.push_str(&array_f64("tangential_force", 1, ft));
     d.push_str(&array_f64("mobilization", 1, mob));
-    d.push_str(&array_f64("force", 3, force));
+    d.push_str(&array_f64("force_on_second_point", 3, force));
     d.push_str(&array_i64("kind", kind));
     g.to_xml()
 }
@@ -263,14 +276,16 @@ fn walls(world: &World) -> String {
         let ring = |k: usize| 2.0 * std::f64::consts::PI * k as Real / around as Real;
         match body.shape {
             Shape::Cylinder { .. } => {
+                let share = body.force / around as Real;
                 for k in 0..around {
                     let (a0, a1) = (ring(k), ring(k + 1));
                     let at = |a: Real, z: Real| Vec3::new(c.x + r * a.cos(), c.y + r * a.sin(), z);
-                    quad(&mut g, [at(a0, lo.z), at(a1, lo.z), at(a1, hi.z), at(a0, hi.z)], tag, body.force);
+                    quad(&mut g, [at(a0, lo.z), at(a1, lo.z), at(a1, hi.z), at(a0, hi.z)], tag, share);
                 }
             }
             Shape::Sphere { .. } => {
                 let rows = around / 2;
+                let share = body.force / (around * rows) as Real;
                 let at = |a: Real, k: usize| {
                     let polar = std::f64::consts::PI * k as Real / rows as Real;
                     c + r * Vec3::new(polar.sin() * a.cos(), polar.cos(), polar.sin() * a.sin())
@@ -278,7 +293,7 @@ fn walls(world: &World) -> String {
                 for k in 0..around {
                     for row in 0..rows {
                         let (a0, a1) = (ring(k), ring(k + 1));
-                        quad(&mut g, [at(a0, row), at(a0, row + 1), at(a1, row + 1), at(a1, row)], tag, body.force);
+                        quad(&mut g, [at(a0, row), at(a0, row + 1), at(a1, row + 1), at(a1, row)], tag, share);
                     }
                 }
             }

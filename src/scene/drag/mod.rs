@@ -134,6 +134,12 @@ impl Drag {
         self.bed.world.time() + self.world.as_ref().map_or(0.0, |w| w.time())
     }
 
+    /// The run's clock at the intruder world's time 0 (s): what turns a force sample's time (on
+    /// the intruder's world's clock) into the run's.
+    pub fn clock_offset(&self) -> Real {
+        self.bed.world.time()
+    }
+
     /// Fraction of the run done, roughly (for progress bars): the bed is half.
     pub fn progress(&self) -> Real {
         match self.phase {
@@ -149,10 +155,13 @@ impl Drag {
         self.world.as_ref().map_or(0.0, |w| (w.bodies()[0].position.x - self.params.start).abs())
     }
 
-    /// Advances up to `max_steps` steps through the phases; returns the phase reached.
+    /// Advances up to `max_steps` steps, stopping where the phase (the bed's included) changes;
+    /// returns the phase reached.
     pub fn advance(&mut self, max_steps: u64) -> Result<DragPhase> {
         let mut done = 0;
-        while done < max_steps && self.phase != DragPhase::Done {
+        // So that a caller counts each phase's steps exactly.
+        let start = crate::scene::Scene::phase(self);
+        while done < max_steps && self.phase != DragPhase::Done && crate::scene::Scene::phase(self) == start {
             match self.phase {
                 DragPhase::Bed => {
                     let before = self.bed.world.steps();
