@@ -69,7 +69,11 @@ impl fmt::Display for Error {
                 write!(f, "invalid parameter `{name}` = {value}: valid range is {valid}")
             }
             Error::UnknownKey { key, valid } => {
-                write!(f, "unknown key `{key}`; valid keys are: {}", valid.join(", "))
+                write!(f, "unknown key `{key}`")?;
+                if let Some(near) = closest(key, valid) {
+                    write!(f, " (did you mean `{near}`?)")?;
+                }
+                write!(f, "; valid keys are: {}", valid.join(", "))
             }
             Error::TimeStepTooLarge { dt, critical, criterion, fraction } => write!(
                 f,
@@ -111,4 +115,43 @@ pub fn check(name: &str, value: f64, ok: bool, valid: &str) -> Result<()> {
 /// Checks value > 0 (and finite).
 pub fn check_positive(name: &str, value: f64, unit: &str) -> Result<()> {
     check(name, value, value > 0.0, format!("> 0 {unit}").trim_end())
+}
+
+/// The valid key nearest to a misspelt `key`: the fewest single-character edits (Levenshtein),
+/// at most a third of the key's length (and at least one), the first of equals.
+fn closest<'a>(key: &str, valid: &'a [String]) -> Option<&'a str> {
+    let key: Vec<char> = key.to_lowercase().chars().collect();
+    let limit = (key.len() / 3).max(1);
+    let distance = |b: &str| {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, &a) in key.iter().enumerate() {
+            let mut diagonal = row[0];
+            row[0] = i + 1;
+            for (j, &c) in b.iter().enumerate() {
+                let next = (diagonal + usize::from(a != c)).min(row[j] + 1).min(row[j + 1] + 1);
+                diagonal = row[j + 1];
+                row[j + 1] = next;
+            }
+        }
+        row[b.len()]
+    };
+    valid.iter().map(|v| (distance(v), v)).filter(|(d, _)| *d <= limit).min_by_key(|(d, _)| *d).map(|(_, v)| v.as_str())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_misspelt_key_is_answered_with_the_nearest() {
+        let valid: Vec<String> = ["friction", "wall_friction", "radius", "count"].map(String::from).to_vec();
+        let msg = |k: &str| Error::UnknownKey { key: k.into(), valid: valid.clone() }.to_string();
+        assert!(msg("frction").contains("did you mean `friction`?"), "{}", msg("frction"));
+        assert!(msg("wall_frictoin").contains("did you mean `wall_friction`?"));
+        assert!(msg("Radius").contains("did you mean `radius`?"));
+        // Nothing near: no guess, the list only.
+        let far = msg("temperature");
+        assert!(!far.contains("did you mean") && far.contains("valid keys are: friction, wall_friction"), "{far}");
+    }
 }

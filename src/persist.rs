@@ -311,15 +311,26 @@ pub fn decode_file<'a>(bytes: &'a [u8], kind: &str, name: &str) -> Result<Reader
         )));
     }
     let writer: String = r.get("grainlab version").map_err(|e| err(e.to_string()))?;
+    // The header announces the payload's length: a file shorter than that was cut off (a copy
+    // or a write that did not finish), which is told apart from a damaged one.
+    let header = (|| -> Result<(String, usize, usize)> { Ok((r.get("kind")?, r.get("payload length")?, MAGIC.len() + r.pos)) })();
+    if let Ok((_, n, at)) = &header {
+        let whole = at.saturating_add(*n).saturating_add(8);
+        if bytes.len() < whole {
+            return Err(err(format!(
+                "state file truncated: {} bytes of the {whole} its header announces (written by grainlab {writer})",
+                bytes.len()
+            )));
+        }
+    }
     let stored = u64::from_le_bytes(sum.try_into().expect("8 bytes"));
     if fnv1a(body) != stored {
         return Err(err(format!("state file damaged: its checksum does not match (written by grainlab {writer})")));
     }
-    let found: String = r.get("kind").map_err(|e| err(e.to_string()))?;
+    let (found, n, _) = header.map_err(|e| err(e.to_string()))?;
     if found != kind {
         return Err(err(format!("a state of a `{found}` run, not of a `{kind}` run")));
     }
-    let n: usize = r.get("payload length").map_err(|e| err(e.to_string()))?;
     let payload = r.take(n).map_err(|e| err(e.to_string()))?;
     if !r.finished() {
         return Err(err("state file damaged: bytes after the payload".into()));
@@ -356,7 +367,8 @@ mod tests {
         let k = good.len() - 12;
         flipped[k] ^= 1;
         assert!(msg(&flipped, "silo").contains("checksum does not match"), "{}", msg(&flipped, "silo"));
-        assert!(msg(&good[..good.len() - 3], "silo").contains("checksum"));
+        let cut = msg(&good[..good.len() - 3], "silo");
+        assert!(cut.contains(&format!("truncated: {} bytes of the {}", good.len() - 3, good.len())), "{cut}");
         assert!(msg(&good[..10], "silo").contains("not a grainlab state file"));
         assert!(msg(b"x y z r\n", "silo").contains("not a grainlab state file"));
         assert!(msg(&good, "drag").contains("a state of a `silo` run, not of a `drag` run"));

@@ -304,10 +304,12 @@ fn stress_crosses_and_the_csv_export() {
     let text = std::fs::read_to_string(dir.join("grainlab-profile.csv")).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    assert_eq!(text.lines().count() - 1, h.state().profile().unwrap().slabs.len(), "one row per slab");
+    let profile = h.state().profile().unwrap();
+    let under = profile.slabs.iter().filter(|s| s.y_hi <= profile.surface).count();
+    assert_eq!(text.lines().count() - 1, under, "one row per slab under the free surface");
     for line in text.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
-        assert!(v[col("sigma_1")] >= v[col("sigma_2")] && v[col("sigma_2")] >= v[col("sigma_3")], "{line}");
+        assert!(v[col("sigma_1_Pa")] >= v[col("sigma_2_Pa")] && v[col("sigma_2_Pa")] >= v[col("sigma_3_Pa")], "{line}");
     }
 }
 

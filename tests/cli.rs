@@ -111,10 +111,10 @@ fn readme_lists_every_scene_key_as_the_table_does() {
 fn csv_columns(path: &std::path::Path) -> std::collections::HashMap<String, Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
-    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let names = grainlab::analysis::tables::split_csv_line(lines.next().unwrap());
     let mut cols: std::collections::HashMap<String, Vec<f64>> = names.iter().map(|n| (n.clone(), Vec::new())).collect();
     for l in lines {
-        for (n, v) in names.iter().zip(l.split(',')) {
+        for (n, v) in names.iter().zip(grainlab::analysis::tables::split_csv_line(l)) {
             cols.get_mut(n).unwrap().push(v.parse().unwrap_or(f64::NAN));
         }
     }
@@ -142,25 +142,28 @@ fn a_short_column_writes_everything_and_its_stresses_agree() {
     let why = j["fit_undetermined"].as_str().expect("a reason");
     assert!(why.contains("at least 3"), "{why}");
     let p = csv_columns(&out.join("profile.csv"));
-    let n = p["depth"].len();
-    assert!(n >= 2);
+    // One slab wholly below the surface: the surface's own slab is not a row.
+    let n = p["depth_m"].len();
+    assert!(n >= 1);
     for k in 0..n {
-        let (s1, s2, s3) = (p["sigma_1"][k], p["sigma_2"][k], p["sigma_3"][k]);
-        let trace = p["sigma_xx"][k] + p["sigma_yy"][k] + p["sigma_zz"][k];
+        let (s1, s2, s3) = (p["sigma_1_Pa"][k], p["sigma_2_Pa"][k], p["sigma_3_Pa"][k]);
+        let trace = p["sigma_xx_Pa"][k] + p["sigma_yy_Pa"][k] + p["sigma_zz_Pa"][k];
         let scale = s1.abs().max(1e-9);
         assert!(s1 >= s2 && s2 >= s3, "slab {k}: {s1} {s2} {s3}");
         assert!((s1 + s2 + s3 - trace).abs() < 1e-5 * scale, "slab {k}: Σσ_i {} vs trace {trace}", s1 + s2 + s3);
         let angle = p["major_angle_deg"][k];
         assert!((0.0..=90.0).contains(&angle), "{angle}");
     }
-    assert_eq!(v["principal_stresses"].as_array().unwrap().len(), p["depth"].iter().filter(|d| **d > 0.0).count().min(n));
+    // profile.csv holds the slabs wholly below the surface, the summary's principal stresses too.
+    assert_eq!(v["principal_stresses"].as_array().unwrap().len(), n);
+    assert!(p["depth_m"].iter().all(|d| *d > 0.0), "{:?}", p["depth_m"]);
     let f = csv_columns(&out.join("stress-field.csv"));
     let rows: Vec<f64> = {
-        let mut y = f["y"].clone();
+        let mut y = f["y_m"].clone();
         y.dedup();
         y
     };
-    let nx = f["y"].len() / rows.len();
+    let nx = f["y_m"].len() / rows.len();
     assert!(nx >= 4, "cells of about 2 d across a 20 mm box: {nx}");
     for (iy, _) in rows.iter().enumerate() {
         // Slabs are listed from the floor up, as the rows.
@@ -168,10 +171,10 @@ fn a_short_column_writes_everything_and_its_stresses_agree() {
         if k >= n {
             break;
         }
-        for (cell_col, slab_col) in [("sigma_yy", "sigma_yy"), ("sigma_xx", "sigma_xx"), ("sigma_zz", "sigma_zz")] {
+        for (cell_col, slab_col) in [("sigma_yy_Pa", "sigma_yy_Pa"), ("sigma_xx_Pa", "sigma_xx_Pa"), ("sigma_zz_Pa", "sigma_zz_Pa")] {
             let mean = f[cell_col][iy * nx..(iy + 1) * nx].iter().sum::<f64>() / nx as f64;
             let slab = p[slab_col][k];
-            assert!((mean - slab).abs() < 1e-5 * p["sigma_yy"][0].abs(), "row {iy} {cell_col}: cells {mean} vs slab {slab}");
+            assert!((mean - slab).abs() < 1e-5 * p["sigma_yy_Pa"][0].abs(), "row {iy} {cell_col}: cells {mean} vs slab {slab}");
         }
     }
 }
@@ -192,6 +195,11 @@ fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
     assert!(out.contains("\"stopped_at_step\":90001") && !split.join("summary.json").exists(), "{out}");
     let (code, _, err) = grainlab(&["run", "silo", "--set", "count=300", "--load-state", &s(&state), "--out", &s(&split)]);
     assert!(code == 2 && err.contains("--set count") && err.contains("only `threads`"), "{err}");
+    // A scene file's keys are named as the file's, not as a --set that was not given.
+    let toml = state.with_extension("toml");
+    std::fs::write(&toml, "scene = \"silo\"\ncount = 300\n").unwrap();
+    let (code, _, err) = grainlab(&["run", &s(&toml), "--load-state", &s(&state), "--out", &s(&split)]);
+    assert!(code == 2 && err.contains("`count` of the scene file") && !err.contains("--set"), "{err}");
     let (code, _, err) = grainlab(&["run", "silo-loaded", "--load-state", &s(&state), "--out", &s(&split)]);
     assert!(code == 2 && err.contains("a state of a `silo` run, not of `silo-loaded`"), "{err}");
     let (code, _, err) = grainlab(&["run", "impact", "--save-state", &s(&state), "--out", &s(&split)]);
@@ -212,7 +220,13 @@ fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
         v["parameters"].as_object_mut().unwrap().remove("threads");
         v
     };
-    assert_eq!(summary(&whole), summary(&split));
+    let (mut a, mut b) = (summary(&whole), summary(&split));
+    // The continued run says where it resumed (its wall_seconds are its own leg's).
+    assert!(a.get("resumed_at_step").is_none(), "{a}");
+    assert!(b["resumed_at_step"].as_u64().is_some_and(|s| s > 0 && s < a["steps"].as_u64().unwrap()), "{b}");
+    b.as_object_mut().unwrap().remove("resumed_at_step");
+    a.as_object_mut().unwrap().remove("resumed_at_step");
+    assert_eq!(a, b);
 }
 
 /// Piped into a reader that has gone (`grainlab keys silo | head -1`), the command line ends
@@ -240,5 +254,95 @@ fn an_unwritable_output_path_is_refused_before_the_run_starts() {
         assert!(code == 2 && err.contains(flag) && err.contains("checked before the run starts"), "{err}");
         // A run refused at its end would have written its summary first.
         assert!(!out.join("summary.json").exists());
+    }
+}
+
+/// The leaf paths of a summary: objects joined by `.`, a list of objects as `[]` (a list of
+/// numbers, strings or booleans is one leaf).
+fn summary_paths(v: &serde_json::Value, prefix: &str, out: &mut std::collections::BTreeSet<String>) {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                summary_paths(x, &if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, out);
+            }
+        }
+        Value::Array(a) if a.iter().any(Value::is_object) => {
+            for x in a {
+                summary_paths(x, &format!("{prefix}[]"), out);
+            }
+        }
+        _ => {
+            out.insert(prefix.to_string());
+        }
+    }
+}
+
+/// Every key of a real run's summary.json is in the dictionary that `grainlab outputs SCENE`
+/// prints, and every key there but those of `import lammps` and of a resumed run is in the run's
+/// summary (so the dictionary neither misses keys nor keeps stale ones); docs/outputs.md shows
+/// each scene's dictionary as the command prints it.
+#[test]
+fn every_summary_key_is_documented() {
+    use grainlab::scene::dictionary::{find, summary_keys};
+    let doc = include_str!("../docs/outputs.md");
+    for scene in ["silo", "drag", "impact"] {
+        let (code, out, err) = grainlab(&["outputs", scene]);
+        assert_eq!(code, 0, "{err}");
+        let begin = format!("<!-- outputs {scene} -->\n");
+        let start = doc.find(&begin).unwrap_or_else(|| panic!("docs/outputs.md marks its {scene} keys with {begin:?}")) + begin.len();
+        let end = start + doc[start..].find("<!-- /outputs -->").expect("the table's end marker");
+        assert_eq!(doc[start..end].trim_end(), out.trim_end(), "docs/outputs.md's {scene} keys differ from `grainlab outputs {scene}`");
+    }
+    let packing = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");
+    let silo = ["run", "silo", "--packing", packing, "--set", "mobilize=1e-4", "--set", "mobilize_speed=0.02", "--set", "samples=1"];
+    let drag: Vec<String> =
+        ["run".to_string(), "drag".into()].into_iter().chain(common::small_drag_args(&[("drag_distance", "0.006")])).collect();
+    let drag: Vec<&str> = drag.iter().map(String::as_str).collect();
+    for (scene, args) in [("silo", &silo[..]), ("drag", &drag[..]), ("impact", &["run", "impact"][..])] {
+        let dir = scratch(&format!("outputs-{scene}"));
+        let mut a = args.to_vec();
+        a.extend(["--out", dir.to_str().unwrap()]);
+        let (code, _, err) = grainlab(&a);
+        assert_eq!(code, 0, "{scene}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let mut paths = std::collections::BTreeSet::new();
+        summary_paths(&v, "", &mut paths);
+        let keys = summary_keys(scene).unwrap();
+        let missing: Vec<_> = paths.iter().filter(|p| find(&keys, p).is_none()).collect();
+        assert!(missing.is_empty(), "{scene}: summary keys missing from the dictionary (src/scene/dictionary.rs): {missing:?}");
+        let stale: Vec<_> = keys
+            .iter()
+            .filter(|k| !k.meaning.starts_with("`import lammps`") && !k.meaning.starts_with("present when"))
+            .filter(|k| {
+                let pre = k.key.trim_end_matches('*');
+                !paths.iter().any(|p| p == k.key || p.starts_with(pre) && (k.key.ends_with('*') || p[pre.len()..].starts_with(['.', '['])))
+            })
+            .map(|k| k.key)
+            .collect();
+        assert!(stale.is_empty(), "{scene}: dictionary keys that the run's summary does not have: {stale:?}");
+        // The phases' steps are counted exactly: they add up to the run's, and the silo's
+        // settling phase ends on one of its checks (every 50 steps), its mobilising motion after
+        // 0.1 mm at 4e-6 s × 0.02 m/s a step (1,250 steps, one more if the sum of the steps
+        // rounds below).
+        let phases = v["phases"].as_array().unwrap();
+        let steps = |name: &str| phases.iter().find(|p| p["phase"] == name).and_then(|p| p["steps"].as_u64());
+        assert_eq!(phases.iter().map(|p| p["steps"].as_u64().unwrap()).sum::<u64>(), v["steps"].as_u64().unwrap(), "{scene}: {phases:?}");
+        // A value missing or out of its range says why, in notes.
+        let notes: Vec<&str> = v["notes"].as_array().map_or(vec![], |n| n.iter().filter_map(|x| x.as_str()).collect());
+        if scene == "drag" {
+            assert_eq!(v["F_star"].is_null(), notes.iter().any(|n| n.starts_with("F_star, F_star_err")), "{notes:?}");
+            let i = v["inertial_number"].as_f64().unwrap();
+            assert_eq!(i >= 1e-3, notes.iter().any(|n| n.starts_with("inertial_number")), "I = {i}: {notes:?}");
+            let share = v["drag_budget"]["floor_load_share"].as_f64().unwrap();
+            assert_eq!(share > 1.0, notes.iter().any(|n| n.starts_with("drag_budget.floor_load_share")), "{share}: {notes:?}");
+        }
+        if scene == "silo" {
+            let mobilized = v["wall_mobilization"]["after"].as_f64().unwrap();
+            assert_eq!(mobilized < 0.5, notes.iter().any(|n| n.starts_with("the side walls hold")), "{mobilized}: {notes:?}");
+            assert!(steps("settling").is_some_and(|s| s % 50 == 0), "{phases:?}");
+            assert!(matches!(steps("mobilizing"), Some(1250 | 1251)), "{phases:?}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -37,7 +37,9 @@ fn run_drag_writes_a_drag_consistent_with_its_force_record() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("time,x,travel,Fx,Fy,Fz,torque_z,end_walls_Fx,end_walls_Fy,side_walls_Fx,side_walls_Fy,floor_Fx,floor_Fy")
+        Some(
+            "time_s,x_m,travel_m,Fx_N,Fy_N,Fz_N,torque_z_N_m,end_walls_Fx_N,end_walls_Fy_N,side_walls_Fx_N,side_walls_Fy_N,floor_Fx_N,floor_Fy_N"
+        )
     );
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     let window: Vec<&Vec<f64>> = rows.iter().filter(|r| r[2] >= 3e-3).collect();
@@ -161,14 +163,14 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
     let (a, b) = (ab["A"]["value"].as_f64().unwrap(), ab["B"]["value"].as_f64().unwrap());
     assert!(ab["A"]["stderr"].as_f64().unwrap().is_finite() && ab["B"]["stderr"].as_f64().unwrap().is_finite(), "{ab}");
     let text = csv(&whole);
-    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let header = grainlab::analysis::tables::split_csv_line(text.lines().next().unwrap());
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("sweep.csv has {name}"));
     let (w, g, f) = (col("mu_w"), col("mu_g"), col("F_star"));
     let residuals: Vec<f64> = text
         .lines()
         .skip(1)
         .map(|l| {
-            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            let c: Vec<f64> = grainlab::analysis::tables::split_csv_line(l).iter().map(|x| x.parse().unwrap_or(f64::NAN)).collect();
             c[f] - a * c[w] / (b + c[g])
         })
         .collect();
@@ -222,10 +224,15 @@ fn a_sweep_asked_with_other_parameters_does_not_reuse_its_points() {
     assert_eq!(s["intruder_speed"].as_f64(), Some(0.04));
     assert_eq!(s["parameters"]["intruder_speed"], "0.04");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let split = grainlab::analysis::tables::split_csv_line;
+    let header = split(csv.lines().next().unwrap());
     assert_eq!(header[..3], ["mu_w", "mu_g", "mu_i"], "the swept keys come first");
-    let speed = header.iter().position(|h| *h == "intruder_speed").unwrap();
-    assert_eq!(csv.lines().nth(1).unwrap().split(',').nth(speed), Some("0.04"));
+    // Every dimensional column names its unit (docs/outputs.md).
+    for (name, unit) in [("intruder_speed", "m_per_s"), ("drag_force", "N"), ("sigma0_fit", "Pa"), ("parameters.dt", "s")] {
+        assert!(header.iter().any(|h| *h == format!("{name}_{unit}")), "sweep.csv has {name}_{unit}: {header:?}");
+    }
+    let speed = header.iter().position(|h| *h == "intruder_speed_m_per_s").unwrap();
+    assert_eq!(split(csv.lines().nth(1).unwrap())[speed], "0.04");
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -315,7 +322,7 @@ fn an_interrupted_point_goes_on_from_its_state_file() {
     assert!(log.contains("goes on from its state file"), "{log}");
     assert!(!done.join("point.state").exists(), "a finished point keeps no state file");
     let strip = |mut v: serde_json::Value| {
-        for k in ["wall_seconds", "phases"] {
+        for k in ["wall_seconds", "phases", "resumed_at_step"] {
             v.as_object_mut().unwrap().remove(k);
         }
         v

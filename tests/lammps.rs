@@ -521,7 +521,8 @@ mod full {
         let mut pl = p.clone();
         let (theirs, _) = grainlab::lammps::measure_snapshots(&mut pl, &snapshots).unwrap();
         let mine = silo.profile().unwrap();
-        let under = |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
+        let under =
+            |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
         let (a, b) = (under(&theirs.profile), under(&mine));
         assert_eq!(a.len(), b.len(), "the same slabs under the free surface");
         let scale = b.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
@@ -557,7 +558,8 @@ mod full {
         assert!(worst < 0.03, "σ_yy differs by {worst:.3e} of the deepest slab's");
         assert!((ka.0 / kb.0 - 1.0).abs() < 0.05, "K differs: LAMMPS {}, grainlab {}", ka.0, kb.0);
         let (fa, fb) = (ja.fit.as_ref().expect("LAMMPS's column saturates"), jb.fit.as_ref().expect("grainlab's column saturates"));
-        for (what, a, ea, b, eb) in [("σ0", fa.sigma0, fa.sigma0_err, fb.sigma0, fb.sigma0_err), ("y0", fa.y0, fa.y0_err, fb.y0, fb.y0_err)] {
+        for (what, a, ea, b, eb) in [("σ0", fa.sigma0, fa.sigma0_err, fb.sigma0, fb.sigma0_err), ("y0", fa.y0, fa.y0_err, fb.y0, fb.y0_err)]
+        {
             assert!((a - b).abs() < 3.0 * ea.hypot(eb), "{what}: LAMMPS {a:.4e} ± {ea:.1e}, grainlab {b:.4e} ± {eb:.1e}");
         }
         assert!(after.vertical > 0.3, "grainlab's walls were mobilised: {after:?}");

@@ -326,12 +326,12 @@ pub fn gaussian_f_statistic(without: &LawFit, with: &LawFit) -> Real {
 /// rows without an F* are left out).
 pub fn read_sweep_points(csv: &str) -> Vec<SweepPoint> {
     let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let header = super::tables::split_csv_line(lines.next().unwrap_or(""));
     let col = |name: &str| header.iter().position(|h| *h == name);
     let (Some(w), Some(g), Some(f), e) = (col("mu_w"), col("mu_g"), col("F_star"), col("F_star_err")) else { return Vec::new() };
     lines
         .filter_map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
+            let c = super::tables::split_csv_line(l);
             let num = |k: usize| c.get(k).and_then(|x| x.parse::<Real>().ok());
             Some(SweepPoint { mu_w: num(w)?, mu_g: num(g)?, f_star: num(f)?, f_star_err: e.and_then(num).unwrap_or(Real::NAN) })
         })
@@ -346,7 +346,7 @@ pub fn read_law_csv(csv: &str) -> Option<([Real; 5], bool)> {
         let mut p = [0.0; 5];
         let mut found = 0;
         for l in csv.lines().skip(1) {
-            let c: Vec<&str> = l.split(',').collect();
+            let c = super::tables::split_csv_line(l);
             if c.len() >= 3 && c[0] == model {
                 if let (Some(i), Ok(v)) = (["A", "B", "C", "D", "E"].iter().position(|n| *n == c[1]), c[2].parse::<Real>()) {
                     p[i] = v;

@@ -151,7 +151,7 @@ pub fn import(a: &ImportArgs) -> Result<()> {
     let steps: Vec<u64> = snapshots.iter().map(|s| s.grains.step).collect();
     let dumps: Vec<String> = a.files.iter().map(|f| f.display().to_string()).collect();
     let run = Summary::new().with("source", "lammps").with("dumps", dumps).with("steps", steps).with("samples", snapshots.len());
-    super::run::write_outputs(&a.out, crate::scene::silo::outputs("lammps-import", &p, &measured, run), Summary::new())
+    super::run::write_outputs(&a.out, crate::scene::silo::outputs("lammps-import", &p, &measured, &[], run), Summary::new())
 }
 
 /// `import lammps DIR/rod-force.txt`: LAMMPS's force on the intruder, measured as `run drag`

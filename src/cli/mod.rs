@@ -58,6 +58,12 @@ pub enum Command {
         #[arg(value_parser = clap::builder::PossibleValuesParser::new(crate::scene::SCENES.iter().map(|e| e.name)))]
         scene: String,
     },
+    /// List the keys of a scene's summary.json: path, unit and meaning (a Markdown table).
+    Outputs {
+        /// The scene.
+        #[arg(value_parser = clap::builder::PossibleValuesParser::new(crate::scene::SCENES.iter().map(|e| e.name)))]
+        scene: String,
+    },
     /// Print this machine's processor and the SIMD paths it runs (JSON).
     Cpu,
     /// Run the analytic validation cases; exits non-zero if any is out of tolerance.
@@ -82,6 +88,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Command::Sweep(a) => sweep::sweep(&a),
         Command::Validate { json, only } => return validate::validate(json, &only),
         Command::Keys { scene } => keys::keys(&scene),
+        Command::Outputs { scene } => keys::outputs(&scene),
         Command::Cpu => {
             let paths: Vec<String> = crate::sim::simd::available().iter().map(|p| p.to_string()).collect();
             let auto = crate::sim::WorldBuilder::new(Default::default()).build().map(|w| w.simd_path().to_string());

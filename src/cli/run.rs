@@ -87,8 +87,11 @@ pub fn run(a: &RunArgs) -> Result<()> {
         (Some(path), _) => {
             let threads = match pairs.iter().find(|(k, _)| k != "threads") {
                 Some((k, _)) => {
+                    let given = a.scene.set.set.iter().any(|s| s.split_once('=').is_some_and(|(key, _)| key.trim() == k));
+                    let from = if given { format!("--set {k}") } else { format!("`{k}` of the scene file {}", a.scene.scene) };
                     return Err(Error::Scene(format!(
-                        "--set {k}: a run continued from a state file keeps its saved parameters (only `threads` may change)"
+                        "{from}: a run continued from a state file keeps its saved parameters (only `threads` may change){}",
+                        if given { "" } else { "; name the scene instead of its file (`run SCENE --load-state FILE`)" }
                     )));
                 }
                 None => match pairs.last() {
@@ -106,6 +109,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         (None, Some(grains)) => (entry.from_packing.expect("a scene that keeps state takes a packing"))(&pairs, &grains)?,
         (None, None) => (entry.new)(&pairs)?,
     };
+    let resumed = a.load_state.as_ref().map(|_| scene.steps());
     let files = RunFiles {
         save: a.save_state.as_deref(),
         save_every: a.state_every,
@@ -119,6 +123,9 @@ pub fn run(a: &RunArgs) -> Result<()> {
         return saved;
     };
     let mut extra = Summary::new().with("wall_seconds", start.elapsed().as_secs_f64());
+    if let Some(step) = resumed {
+        extra.set("resumed_at_step", step);
+    }
     extra.set("phases", phases);
     extra.set("parameters", parameters(scene.as_ref()));
     extra.set("grainlab_version", env!("CARGO_PKG_VERSION"));

@@ -3,6 +3,7 @@
 //! whose summary exists is never run again), and the fit of the course's law of F* to the grid.
 
 use crate::analysis::drag::{LawFit, SweepPoint, fit_law, gaussian_f_statistic, law};
+use crate::analysis::tables::{csv_field, with_unit};
 use crate::error::{Error, Result};
 use crate::math::Real;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -406,8 +407,25 @@ fn flatten(v: &Value, prefix: &str, out: &mut Vec<(String, String)>) {
         }
         Value::String(s) => out.push((prefix.into(), s.clone())),
         Value::Null => out.push((prefix.into(), String::new())),
+        // A list of sentences (the notes) as one field.
+        Value::Array(a) if a.iter().all(Value::is_string) => {
+            out.push((prefix.into(), a.iter().filter_map(Value::as_str).collect::<Vec<_>>().join(" | ")))
+        }
         x => out.push((prefix.into(), x.to_string())),
     }
+}
+
+/// A sweep.csv column's name: the summary key with its unit's suffix (docs/outputs.md; a
+/// `parameters.KEY` column takes KEY's unit from docs/keys.md).
+fn column_name(key: &str) -> String {
+    use crate::scene::SceneParams;
+    let unit = match key.strip_prefix("parameters.") {
+        Some(k) => crate::scene::drag::DragParams::key(k).map_or("", |s| s.unit),
+        None => crate::scene::dictionary::find(crate::scene::dictionary::DRAG, key)
+            .or_else(|| crate::scene::dictionary::find(crate::scene::dictionary::RUN, key))
+            .map_or("", |k| k.unit),
+    };
+    with_unit(key, unit)
 }
 
 fn num(v: &Value, key: &str) -> Real {
@@ -426,16 +444,19 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
     for (k, v) in rows.iter().enumerate() {
         let mut cols = Vec::new();
         flatten(v, "", &mut cols);
-        // The wall-clock times differ from run to run; the sweep keeps what the runs measured.
-        cols.retain(|(name, _)| name != "wall_seconds" && name != "phases");
+        // The wall-clock times differ from run to run, as does where a point resumed; the sweep
+        // keeps what the runs measured.
+        cols.retain(|(name, _)| !["wall_seconds", "phases", "resumed_at_step"].contains(&name.as_str()));
         // The swept frictions first.
         cols.sort_by_key(|(name, _)| ["mu_w", "mu_g", "mu_i"].iter().position(|s| s == name).unwrap_or(3));
         if k == 0 {
             header = cols.iter().map(|c| c.0.clone()).collect();
-            csv.push_str(&header.join(","));
+            let named: Vec<String> = header.iter().map(|h| column_name(h)).collect();
+            csv.push_str(&named.join(","));
             csv.push('\n');
         }
-        let line: Vec<String> = header.iter().map(|h| cols.iter().find(|c| &c.0 == h).map_or(String::new(), |c| c.1.clone())).collect();
+        let line: Vec<String> =
+            header.iter().map(|h| cols.iter().find(|c| &c.0 == h).map_or(String::new(), |c| csv_field(&c.1).into_owned())).collect();
         csv.push_str(&line.join(","));
         csv.push('\n');
     }
@@ -501,16 +522,21 @@ fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::R
     })
 }
 
-/// The fitted parameters as CSV (`model,parameter,value,stderr`; `model` is `with_gaussian` or
-/// `without_gaussian`; a model the sweep does not determine has no rows), for spreadsheets and
-/// for the app, which draws the shipped sweep's law ([`crate::analysis::drag::read_law_csv`]).
+/// The fitted parameters as CSV (`model,parameter,value,stderr,undetermined`; `model` is
+/// `with_gaussian` or `without_gaussian`; a model the sweep does not determine has one row, its
+/// parameter `undetermined` and the reason in the last column), for spreadsheets and for the
+/// app, which draws the shipped sweep's law ([`crate::analysis::drag::read_law_csv`]). The
+/// parameters are pure numbers (F* is).
 fn fit_csv(with: &std::result::Result<LawFit, String>, without: &std::result::Result<LawFit, String>) -> String {
-    let mut csv = String::from("model,parameter,value,stderr\n");
+    let mut csv = String::from("model,parameter,value,stderr,undetermined\n");
     for (model, fit, k) in [("with_gaussian", with, 5), ("without_gaussian", without, 2)] {
-        if let Ok(f) = fit {
-            for (i, name) in ["A", "B", "C", "D", "E"].iter().enumerate().take(k) {
-                csv.push_str(&format!("{model},{name},{:e},{:e}\n", f.params[i], f.errors[i]));
+        match fit {
+            Ok(f) => {
+                for (i, name) in ["A", "B", "C", "D", "E"].iter().enumerate().take(k) {
+                    csv.push_str(&format!("{model},{name},{:e},{:e},\n", f.params[i], f.errors[i]));
+                }
             }
+            Err(why) => csv.push_str(&format!("{model},undetermined,,,{}\n", csv_field(why))),
         }
     }
     csv

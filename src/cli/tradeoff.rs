@@ -155,7 +155,9 @@ pub fn tradeoff(a: &TradeoffArgs) -> Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let mut csv = String::from("knob,youngs_modulus,dt_fraction,dt,impact_error,impact_seconds,sigma0,K,silo_seconds,silo_error\n");
+    // impact_seconds_s and silo_seconds_s are wall-clock times; the errors are relative.
+    let mut csv =
+        String::from("knob,youngs_modulus_Pa,dt_fraction,dt_s,impact_error,impact_seconds_s,sigma0_Pa,K,silo_seconds_s,silo_error\n");
     for p in &points {
         csv.push_str(&format!(
             "{},{:e},{},{:e},{:e},{:e},{:.3},{:.4},{:.3},{:e}\n",

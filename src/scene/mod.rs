@@ -5,6 +5,7 @@
 //! the sweep and the app's session step it, save it and take its outputs; [`registry`] lists the
 //! scenes by name. A new scene is a folder here and a line in the registry.
 
+pub mod dictionary;
 pub mod drag;
 pub mod impact;
 pub mod outputs;
@@ -37,7 +38,8 @@ pub trait Scene {
     fn phase(&self) -> &'static str;
     /// Whether the last phase is over.
     fn done(&self) -> bool;
-    /// Advances up to `max_steps` steps (fewer when the run ends).
+    /// Advances up to `max_steps` steps: fewer when the run ends or its phase changes (so that
+    /// each phase's steps are counted exactly; call again to go on).
     fn advance(&mut self, max_steps: u64) -> Result<()>;
     /// Fraction of the run done, roughly (for progress bars).
     fn progress(&self) -> Real;

@@ -26,6 +26,7 @@ impl Drag {
                 .with("floor_load_share_at_rest", self.floor_load_share_at_rest())
                 .into()
         });
+        let notes = notes(r.inertial_number, analysis.fit.as_ref().err(), r.k, m.budget.map(|b| b.floor_share));
         let window = Summary::new()
             .with("from_travel", m.window.0)
             .with("to_travel", m.window.1)
@@ -60,6 +61,8 @@ impl Drag {
             .with("sigma_yy_at_depth", r.sigma_yy_at_depth)
             .with("frontal_area", r.frontal_area)
             .with("inertial_number", r.inertial_number)
+            .with("inertial_regime", inertial_regime(r.inertial_number))
+            .with("notes", notes)
             .with("grains", self.current_world().particles().len())
             .with("grains_removed", r.removed)
             .with("box", Summary::new().with("length", p.bed.length).with("width", p.bed.width))
@@ -80,10 +83,51 @@ impl Drag {
         Ok(Outputs {
             summary,
             tables: vec![
-                ("force.csv", tables::force_csv(&self.samples, p.start)),
+                ("force.csv", tables::force_csv(&self.samples, p.start, self.clock_offset())),
                 ("profile.csv", tables::profile_csv(profile, &theory, fit, profile.top_pressure)),
             ],
             figures: vec![("force.png", force)],
         })
     }
+}
+
+/// The inertial number's regime (GDR MiDi, Eur. Phys. J. E 14, 341 (2004); da Cruz et al., Phys.
+/// Rev. E 72, 021309 (2005)): `quasi-static` below 1e-3, where the drag does not depend on the
+/// speed; `dense flow` up to 0.1; `collisional` beyond.
+pub fn inertial_regime(i: crate::Real) -> &'static str {
+    if i < 1e-3 {
+        "quasi-static"
+    } else if i < 0.1 {
+        "dense flow"
+    } else {
+        "collisional"
+    }
+}
+
+/// Why a value of the summary is missing or to be read with care, one sentence each.
+fn notes(inertial_number: crate::Real, fit: Option<&String>, k: crate::Real, floor_share: Option<crate::Real>) -> Vec<String> {
+    let mut notes = Vec::new();
+    if let Some(why) = fit {
+        notes.push(format!(
+            "F_star, F_star_err, sigma0_fit and y0_fit are null: the bed's Janssen fit is undetermined ({why}); \
+             F_star_local (σ_yy at the intruder's depth) and F_star_formula (σ0 of Janssen's theory) stand in"
+        ));
+    }
+    if !k.is_finite() {
+        notes.push("K is null: no slab of the bed's profile lies under the free surface and above the floor's two".into());
+    }
+    if inertial_number >= 1e-3 {
+        notes.push(format!(
+            "inertial_number {inertial_number:.3e} is not below 1e-3: the drag is not quasi-static ({}), so it depends on \
+             intruder_speed, and F_star is the drag at this speed, not its quasi-static limit",
+            inertial_regime(inertial_number)
+        ));
+    }
+    if let Some(f) = floor_share.filter(|&f| f > 1.0) {
+        notes.push(format!(
+            "drag_budget.floor_load_share {f:.3} is above 1: on balance the walls' friction pulls the grains down (grains the \
+             intruder heaves up slide up along the walls), so the floor carries more than the container's whole vertical load"
+        ));
+    }
+    notes
 }

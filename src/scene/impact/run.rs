@@ -70,6 +70,7 @@ impl Impact {
             .with("rebound_spin", r.rebound_spin)
             .with("rebound_angle_deg", r.rebound_angle_deg)
             .with("steps", r.steps)
+            .with("sim_time", self.world.time())
             .with("dt", r.dt)
             .with("hertz", hertz);
         Ok(Outputs { summary, ..Outputs::default() })

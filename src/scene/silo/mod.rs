@@ -210,10 +210,12 @@ impl Silo {
         (0..p.len()).map(|i| p.x[i].y + p.radius[i]).fold(0.0, Real::max)
     }
 
-    /// Advances up to `max_steps` steps through the phases; returns the phase reached.
+    /// Advances up to `max_steps` steps, stopping where the phase changes (so that a caller
+    /// counts each phase's steps exactly); returns the phase reached.
     pub fn advance(&mut self, max_steps: u64) -> Result<Phase> {
         let mut done = 0;
-        while done < max_steps && self.phase != Phase::Done {
+        let start = self.phase;
+        while done < max_steps && self.phase != Phase::Done && self.phase == start {
             match self.phase {
                 Phase::Pouring => {
                     if self.world.time() >= self.next_batch {

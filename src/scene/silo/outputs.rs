@@ -50,13 +50,14 @@ impl Silo {
                     .with("magnitude_after", after.magnitude),
             );
         let measured = Measured { profile: self.profile()?, field: self.stress_field()?, after, particles: self.world.particles().len() };
-        Ok(outputs(name, &self.params, &measured, run))
+        Ok(outputs(name, &self.params, &measured, &self.settled, run))
     }
 }
 
-/// The outputs of a silo's measurement `m` with the parameters `params`, the entries of `run`
-/// added to the summary.
-pub fn outputs(name: &str, params: &SiloParams, m: &Measured, run: Summary) -> Outputs {
+/// The outputs of a silo's measurement `m` with the parameters `params`, whose settling phases
+/// ended calm or not as `settled` says (empty: not known), the entries of `run` added to the
+/// summary.
+pub fn outputs(name: &str, params: &SiloParams, m: &Measured, settled: &[bool], run: Summary) -> Outputs {
     let (profile, field, after) = (&m.profile, &m.field, m.after);
     let q0 = profile.top_pressure;
     let analysis = janssen::analyse(profile);
@@ -101,6 +102,20 @@ pub fn outputs(name: &str, params: &SiloParams, m: &Measured, run: Summary) -> O
         .with("sigma0_theory_mobilized_box", box_mob.sigma0)
         .with("K_from_y0_fit", fit.map(|f| theory.y0 * k_bulk / f.y0))
         .with("K_from_y0_fit_mobilized", fit.map(|f| theory_mob.y0 * k_bulk / f.y0));
+    let mut notes = Vec::new();
+    if settled.contains(&false) {
+        notes.push(format!(
+            "a settling phase timed out (max_settle_time = {} s) before the bed was calm (settled: {settled:?}): the profile was measured in a bed still moving",
+            params.max_settle_time
+        ));
+    }
+    if after.vertical < 0.5 {
+        notes.push(format!(
+            "the side walls hold the grains up with {:.2} of μ_w (wall_mobilization.after): Janssen's curve for the full μ_w (y0_theory) does not apply; \
+             compare with the mobilised one (y0_theory_mobilized_box)",
+            after.vertical
+        ));
+    }
     let mut summary = Summary::new()
         .with("scene", name)
         .with("particles", m.particles)
@@ -108,7 +123,8 @@ pub fn outputs(name: &str, params: &SiloParams, m: &Measured, run: Summary) -> O
         .with("fill_height", profile.surface - profile.floor)
         .with("top_pressure", q0)
         .with("janssen", janssen)
-        .with("principal_stresses", Entry::List(principal));
+        .with("principal_stresses", Entry::List(principal))
+        .with("notes", notes);
     summary.extend(run);
     Outputs {
         summary,
