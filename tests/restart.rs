@@ -124,7 +124,8 @@ fn damaged_state_files_are_refused_with_the_reason() {
     flipped[k] ^= 0x10;
     let e = err(&flipped);
     assert!(e.starts_with("run.state: ") && e.contains("checksum does not match"), "{e}");
-    assert!(err(&good[..good.len() - 100]).contains("checksum"), "{}", err(&good[..good.len() - 100]));
+    let cut = err(&good[..good.len() - 100]);
+    assert!(cut.contains(&format!("truncated: {} bytes of the {}", good.len() - 100, good.len())), "{cut}");
     let e = err(b"0.001 0.002 0.003 0.001\n");
     assert!(e.contains("not a grainlab state file"), "{e}");
     let mut future = good.clone();
