@@ -52,8 +52,8 @@ fn k_slider_changes_the_theory_curve() {
     assert_eq!(h.state().k_theory, 1.5 * k0);
     // Janssen: y0 = A/(P μ_w K) ∝ 1/K (σ0 = φρg y0 also moves with φ, which changes between frames).
     assert!((a.y0 / b.y0 - 1.5).abs() < 1e-12, "y0 {} → {}", a.y0, b.y0);
-    // The legend names the curve with the slider's K.
-    h.get_by_label(&format!("Janssen, K = {:.2}", 1.5 * k0));
+    // The legend names the "what if" curve with the slider's K.
+    h.get_by_label_contains(&format!("what if: K {:.2} and the full μ_w", 1.5 * k0));
 }
 
 #[test]
@@ -247,9 +247,14 @@ fn keys_play_step_reset_and_help() {
     h.step();
     assert!(steps(&h) > paused + 1, "space plays again");
     assert!(time(&h) > 0.0);
+    // Paused, so that the reset world is seen before it steps.
+    h.key_press(egui::Key::Space);
+    h.step();
     h.key_press(egui::Key::R);
     h.step();
-    assert!(time(&h) < 0.05, "r resets: {} s", time(&h));
+    assert_eq!(time(&h), 0.0, "r resets");
+    h.key_press(egui::Key::Space);
+    h.step();
     assert!(h.query_by_label("Keys").is_none());
     h.key_press(egui::Key::H);
     h.step();
@@ -328,4 +333,82 @@ fn fullscreen_key_and_button() {
     assert!(first && (second || h.ctx.input(|i| i.viewport().fullscreen == Some(true))), "{first} then {second}");
     let asked = h.output().viewport_output.values().any(|v| v.commands.iter().any(|c| matches!(c, egui::ViewportCommand::Fullscreen(_))));
     assert!(asked, "the button's command reaches the window");
+}
+
+/// A drag link sets the bed's keys as well as the intruder's (μ_g, μ_w, count), with no
+/// message; the panel shows them, and the link the app writes back has them and opens the same
+/// state. Sliders moved in the panel are in the link too.
+#[test]
+fn a_drag_link_keeps_the_beds_keys_both_ways() {
+    let mut h = harness();
+    let m = h.state_mut().apply_link("?scene=drag&mu_w=0.8&mu_g=0.3&count=900");
+    assert!(m.is_empty(), "{m:?}");
+    h.step();
+    let value = |h: &Harness<'_, GrainApp>, label: &str| slider(h, label).accesskit_node().numeric_value().expect("a slider has a value");
+    assert_eq!(value(&h, "μ_g grains"), 0.3);
+    assert_eq!(value(&h, "μ_w walls"), 0.8);
+    assert_eq!(value(&h, "count"), 900.0);
+    let link = h.state().link();
+    for part in ["scene=drag", "mu_g=0.3", "mu_w=0.8", "count=900"] {
+        assert!(link.split('&').any(|p| p == part), "{part} missing from {link}");
+    }
+    slider(&h, "μ_g grains").set_value_accesskit(0.18);
+    h.step();
+    assert!(h.state().link().split('&').any(|p| p == "mu_g=0.18"), "{}", h.state().link());
+    let mut again = GrainApp::headless();
+    let link = h.state().link();
+    assert!(again.apply_link(&link).is_empty());
+    assert_eq!(again.link(), link);
+}
+
+/// After the silo's run has finished, a friction slider still acts: the walls slide up again
+/// and the silo measures anew under the new μ_w (the wall friction then mobilised is the new
+/// one's), and while it is finished the readouts say so instead of a rate of steps never run.
+#[test]
+fn a_friction_changed_after_the_run_measures_again() {
+    let mut app = GrainApp::headless();
+    assert!(app.apply_link("scene=silo&count=300").is_empty());
+    let done = |app: &GrainApp| app.silo().unwrap().phase() == grainlab::scene::silo::Phase::Done;
+    for _ in 0..20_000 {
+        if done(&app) {
+            break;
+        }
+        app.tick(1.0 / 60.0, 50.0);
+    }
+    assert!(done(&app), "the 300-grain silo finishes");
+    let (steps, y0) = (app.world().unwrap().steps(), app.silo().unwrap().box_walls().sides());
+    app.tick(1.0 / 60.0, 20.0);
+    assert_eq!(app.world().unwrap().steps(), steps, "a finished run does not step");
+    assert!(app.status().contains("done"), "{}", app.status());
+    app.set_wall_friction(0.8);
+    assert_eq!(app.silo().unwrap().phase(), grainlab::scene::silo::Phase::Mobilizing, "the walls slide again");
+    for _ in 0..20_000 {
+        if done(&app) {
+            break;
+        }
+        app.tick(1.0 / 60.0, 50.0);
+    }
+    assert!(done(&app), "and the silo measures anew");
+    let s = app.silo().unwrap();
+    assert!(s.world.steps() > steps);
+    assert!(s.world.walls().iter().all(|w| w.friction == 0.8));
+    let m = grainlab::analysis::profile::wall_mobilization(&s.world, &y0);
+    assert!(m.vertical > 0.3, "the new μ_w is mobilised: {m:?}");
+    assert!(s.profile().is_ok());
+}
+
+/// A preset changes the scene, not the look: the projector theme and the stress crosses stay.
+#[test]
+fn a_preset_keeps_the_theme_and_the_crosses() {
+    let mut h = harness();
+    h.get_by_label("projector").click();
+    h.get_by_label("stress crosses").click();
+    h.step();
+    assert_eq!(h.state().theme, grainlab::app::Theme::Projector);
+    h.get_by_label("frictionless walls").click();
+    h.step();
+    let app = h.state();
+    assert_eq!(app.theme, grainlab::app::Theme::Projector, "the theme stays");
+    assert!(app.crosses, "the crosses stay");
+    assert!(app.silo().unwrap().world.walls().iter().all(|w| w.friction == 0.0), "the preset applied");
 }

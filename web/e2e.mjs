@@ -61,6 +61,8 @@ await linkPage.goto(`${url}?${query}`);
 await linkPage.waitForFunction(() => /profile slabs/.test(document.title) && / link /.test(document.title), null, { timeout: 120000, polling: 100 });
 await linkPage.waitForTimeout(3000);
 const linked = await linkPage.title();
+// The address bar follows the app's state (history.replaceState): the link without mu_x.
+const linkedUrl = new URL(linkPage.url()).search;
 const linkShot = join(ud, 'grainlab-browser-projector.png');
 await linkPage.screenshot({ path: linkShot });
 const panelMean = Number(execFileSync('/usr/bin/convert', [linkShot, '-crop', '280x700+5+50', '-colorspace', 'Gray', '-format', '%[fx:mean]', 'info:']).toString());
@@ -89,6 +91,15 @@ if (!existsSync(join(snapDir, 'dump/grains.2000.txt'))) {
     '--steps', '2000', '--dump-every', '1000', '--out', snapDir], { cwd: repo, stdio: ['ignore', 'ignore', 'inherit'] });
   execFileSync('lmp', ['-in', 'in.grainlab', '-log', 'none', '-screen', 'none'], { cwd: snapDir });
 }
+// A drag link keeps the bed's keys (μ_g, μ_w, count) as well as the intruder's.
+const dragPage = await ctx.newPage();
+dragPage.on('pageerror', e => errors.push(String(e)));
+await dragPage.goto(`${url}?scene=drag&mu_w=0.8&mu_g=0.3&count=900`);
+await dragPage.waitForFunction(() => / link scene=drag/.test(document.title), null, { timeout: 120000, polling: 100 });
+await dragPage.waitForTimeout(1000);
+const dragLinked = await dragPage.title();
+const dragUrl = new URL(dragPage.url()).search;
+await dragPage.close();
 const dropPage = await ctx.newPage();
 dropPage.on('pageerror', e => errors.push(String(e)));
 await dropPage.goto(url);
@@ -132,6 +143,14 @@ for (const part of ['scene=silo', 'mu_g=0.3', 'mu_w=0.8', 'count=800', 'K=0.6', 
   if (!own.split('&').includes(part)) fail.push(`the link's ${part} is not in the app's state: "${own}"`);
 }
 if (own.includes('mu_x')) fail.push(`the unknown key mu_x was taken: "${own}"`);
+console.log(`address bar: ${linkedUrl}`);
+if (linkedUrl !== `?${own}`) fail.push(`the address bar does not follow the state: "${linkedUrl}" against the app's "${own}"`);
+const dragOwn = (dragLinked.match(/ link (\S+)$/) || [])[1] || '';
+console.log(`drag link page: ${dragLinked}; address bar ${dragUrl}`);
+for (const part of ['scene=drag', 'mu_g=0.3', 'mu_w=0.8', 'count=900']) {
+  if (!dragOwn.split('&').includes(part)) fail.push(`the drag link's ${part} is not in the app's state: "${dragOwn}"`);
+}
+if (dragUrl !== `?${dragOwn}`) fail.push(`the drag page's address bar does not follow its state: "${dragUrl}"`);
 if (!/ 800 grains/.test(linked) && !/ [1-7]\d\d grains/.test(linked)) fail.push(`count=800 not applied: "${linked}"`);
 if (!(panelMean > 0.75)) fail.push(`projector mode is not light (panel mean ${panelMean})`);
 console.log(`after f: fullscreen ${fullscreen}`);
@@ -143,4 +162,4 @@ console.log(`dropped dumps: ${dropped} (screenshot ${dropShot})`);
 const d = dropped.match(/(\d+) grains, (\d+) profile slabs.*phase snapshot/);
 if (!d || Number(d[1]) !== 2000 || Number(d[2]) < 3) fail.push(`the dropped dumps are not shown as a snapshot of 2000 grains with a profile: "${dropped}"`);
 if (fail.length) { console.error(fail.join('\n')); process.exit(1); }
-console.log('browser end-to-end: 3 passed, 0 failed');
+console.log('browser end-to-end: 4 passed, 0 failed');

@@ -73,6 +73,9 @@ pub struct DragMeasurement {
     pub samples: usize,
     /// Blocks of the error estimate.
     pub blocks: usize,
+    /// The mean drag over the first and the second half of the window (N), and the standard
+    /// error of their difference (N): see [`DragMeasurement::steady`].
+    pub halves: (Real, Real, Real),
     /// The window's travel, from and to (m).
     pub window: (Real, Real),
     /// Where the drag goes, when every sample in the window has the walls' forces.
@@ -112,6 +115,9 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
     }
     let drag: Vec<Real> = window.iter().map(|s| -s.force.x * dir).collect();
     let lift: Vec<Real> = window.iter().map(|s| s.force.y).collect();
+    let half = drag.len() / 2;
+    let ((first, e1), (second, e2)) = (block_mean(&drag[..half]), block_mean(&drag[half..]));
+    let halves = (first, second, e1.hypot(e2));
     let (drag, drag_stderr) = block_mean(&drag);
     let (lift, lift_stderr) = block_mean(&lift);
     let torque = window.iter().map(|s| s.torque).sum::<Real>() / window.len() as Real;
@@ -134,9 +140,20 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
         torque,
         samples: window.len(),
         blocks: BLOCKS,
+        halves,
         window: (diameter, distance),
         budget,
     })
+}
+
+impl DragMeasurement {
+    /// Whether the window's force is steady: its two halves' means differ by less than three
+    /// standard errors of the difference (each half's error from its block means). A force still
+    /// rising or falling has no steady mean, whatever its error says.
+    pub fn steady(&self) -> bool {
+        let (a, b, e) = self.halves;
+        (b - a).abs() < 3.0 * e
+    }
 }
 
 /// One point of a sweep: the frictions and the measured F* with its error.
@@ -363,6 +380,27 @@ pub fn read_law_csv(csv: &str) -> Option<([Real; 5], bool)> {
 
 #[cfg(test)]
 mod tests {
+    /// A force that fluctuates about a constant is steady; one that climbs through the window
+    /// (0.05 to 0.11 N, as a run whose running mean still rises) is not, though its mean has
+    /// a small error.
+    #[test]
+    fn a_climbing_force_is_not_steady() {
+        let sample = |k: usize, f: f64| ForceSample {
+            time: k as f64 * 1e-4,
+            x: k as f64 * 1e-5,
+            force: crate::math::Vec3::new(-f, 0.0, 0.0),
+            torque: 0.0,
+            walls: None,
+        };
+        let noise = |k: usize| 0.01 * (((k * 7919) % 101) as f64 / 50.0 - 1.0);
+        let flat: Vec<ForceSample> = (0..2000).map(|k| sample(k, 0.08 + noise(k))).collect();
+        let climb: Vec<ForceSample> = (0..2000).map(|k| sample(k, 0.05 + 0.06 * k as f64 / 2000.0 + noise(k))).collect();
+        let (a, b) = (measure(&flat, 0.0, 1e-3, 0.02).unwrap(), measure(&climb, 0.0, 1e-3, 0.02).unwrap());
+        assert!(a.steady(), "{:?}", a.halves);
+        assert!(!b.steady(), "{:?}", b.halves);
+        assert!(b.drag_stderr < 0.1 * b.drag, "the climbing mean's own error is small: {} ± {}", b.drag, b.drag_stderr);
+    }
+
     /// F* = 2 μ_w, whatever μ_g: A μ_w/(B + μ_g) fits it only as B → ∞ with A/B = 2, so A and B
     /// are not determined, and the fit says so instead of giving numbers.
     #[test]

@@ -57,12 +57,12 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "heavy lid",
-        shows: "a lid pressing Q0 = 2 σ0: the stress relaxes from Q0 down to σ0 with depth, as Q0 e^(−z/y0)",
+        shows: "a lid pressing Q0 = 2 σ0: the stress relaxes from Q0 at the top down to σ0 with depth, as σ0 + (Q0 − σ0) e^(−z/y0)",
         query: "scene=silo-loaded",
     },
     Preset {
         name: "very rough grains",
-        shows: "μ_g = 1: the grains lock into arches, K falls and the stress saturates higher",
+        shows: "μ_g = 1: rougher grains; compare K and σ_yy with Janssen's silo: the walls' friction sets the saturation, the grains' changes K only a little",
         query: "scene=silo&mu_g=1",
     },
     Preset {

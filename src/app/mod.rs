@@ -104,6 +104,9 @@ pub struct GrainApp {
     fullscreen_asked: Option<bool>,
     /// Principal-stress crosses over the 3D view's mid-plane.
     pub crosses: bool,
+    /// The stress plot's axis fixed to the column's hydrostatic stress ρ φ g H (so that presets
+    /// can be compared) rather than fitted to the data.
+    pub fixed_stress_axis: bool,
     /// The stress field the crosses show (computed only while they are on).
     field: Option<crate::analysis::field::StressField>,
     /// Another code's snapshot, shown instead of a running silo.
@@ -162,6 +165,7 @@ impl GrainApp {
             view_shot: Default::default(),
             exported: None,
             crosses: false,
+            fixed_stress_axis: false,
             field: None,
             opened: None,
             drops: Default::default(),
@@ -290,7 +294,9 @@ impl GrainApp {
         egui::Panel::left("panel").resizable(true).default_size(300.0).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| self.panel(ui));
         });
-        egui::Panel::right("plot").resizable(true).default_size(340.0).show(ui, |ui| self.plot(ui));
+        // The plots take over a third of the window: their legends and ticks need the width.
+        let plot_width = (0.36 * ui.available_width()).max(340.0);
+        egui::Panel::right("plot").resizable(true).default_size(plot_width).show(ui, |ui| self.plot(ui));
         egui::CentralPanel::default().show(ui, |ui| self.view3d(ui));
         if self.show_help {
             self.help(ui.ctx());
@@ -400,7 +406,9 @@ impl GrainApp {
     /// The help overlay: the keys, and what each control does.
     fn help(&mut self, ctx: &egui::Context) {
         let mut open = true;
-        egui::Window::new("Help").open(&mut open).collapsible(false).default_width(460.0).show(ctx, |ui| {
+        // Over the 3D view, beside the panel: the panel stays in sight.
+        let at = ctx.content_rect().center_top() + egui::vec2(-230.0, 40.0);
+        egui::Window::new("Help").open(&mut open).collapsible(false).default_width(460.0).default_pos(at).show(ctx, |ui| {
             ui.strong("Keys");
             for (k, what) in [
                 ("space", "play / pause"),
@@ -423,6 +431,19 @@ impl GrainApp {
                 "colour by, force chains, stress crosses: what the 3D view shows",
                 "drag the view to turn it, scroll to zoom, click a grain for its contacts",
                 "drop a LAMMPS dump of an exported deck (grains.STEP.txt with pairs.STEP.txt) to see it",
+            ] {
+                ui.label(line);
+            }
+            ui.separator();
+            ui.strong("The plots and their words");
+            for line in [
+                "σ_yy: the vertical stress in a slab of the column (Pa), from the contact forces: σ_ij = (1/V) Σ f_i r_j",
+                "σ_rr: the horizontal stress, the mean of σ_xx and σ_zz; K = σ_rr/σ_yy, measured below y0",
+                "Janssen: σ_yy = σ0 (1 − e^(−z/y0)) with y0 = A/(P μ_w K): the walls' friction carries the weight, so σ_yy saturates at σ0",
+                "mobilised: the part of μ_w the walls actually use, Σ f_t,y / (μ_w Σ f_n); 1 means every wall contact slides",
+                "the measured curve uses the measured K and the mobilised μ_w; the dashed \"what if\" curve the K slider and the full μ_w",
+                "σ1, σ3 and the angle: the principal stresses of each slab and the major direction's tilt from the vertical",
+                "F* = F/(σ0 D W): the drag F on the rod over the saturation stress σ0 and its frontal area D × W",
             ] {
                 ui.label(line);
             }

@@ -53,6 +53,9 @@ impl GrainApp {
             ui.checkbox(&mut self.crosses, "stress crosses")
                 .on_hover_text("the principal stresses on cells of 2 d in the mid-plane: arms along σ_major and σ_minor");
         });
+        ui.checkbox(&mut self.fixed_stress_axis, "stress axis to ρ φ g H").on_hover_text(
+            "the plot's stress axis runs to the column's hydrostatic stress at the floor, whatever the data: presets compare on one scale",
+        );
         ui.horizontal(|ui| {
             if ui.button("export CSV").on_hover_text("the plot's data (key e)").clicked() {
                 self.export_csv_and_report();
@@ -68,7 +71,11 @@ impl GrainApp {
         if let Some(w) = self.world() {
             let n = w.particles().len();
             ui.label(format!("simulated time: {:.4} s", w.time()));
-            ui.label(format!("steps/s: {:.0}   particle-steps/s: {:.2e}", self.steps_per_second, self.steps_per_second * n as f64));
+            if self.live.as_ref().is_some_and(|l| l.scene().done()) {
+                ui.label("steps/s: none, the run has finished");
+            } else {
+                ui.label(format!("steps/s: {:.0}   particle-steps/s: {:.2e}", self.steps_per_second, self.steps_per_second * n as f64));
+            }
             ui.label(format!("frame rate: {:.0} fps   step budget: {:.1} ms", self.frames.fps, self.frames.budget_ms));
         }
         if let Some(e) = &self.error {
@@ -94,7 +101,9 @@ impl GrainApp {
             ui.label("presets:");
             for p in PRESETS {
                 if ui.button(p.name).on_hover_text(p.shows).clicked() {
-                    self.apply_link(p.query);
+                    // A preset changes the scene, not the look: the theme and the crosses stay.
+                    let look = format!("theme={}&crosses={}", self.theme.name(), if self.crosses { "on" } else { "off" });
+                    self.apply_link(&format!("{}&{look}", p.query));
                 }
             }
         });
@@ -160,7 +169,8 @@ impl GrainApp {
 
     fn silo_panel(&mut self, ui: &mut egui::Ui) {
         ui.separator();
-        ui.label("Friction (live)");
+        let done = self.silo().is_some_and(|s| s.phase() == crate::scene::silo::Phase::Done);
+        ui.label(if done { "Friction (live: a change slides the walls again and measures anew)" } else { "Friction (live)" });
         let mut p = self.params.clone();
         if key_slider(ui, &mut p, "friction", "μ_g grains").changed() {
             self.set_grain_friction(p.material.friction);
@@ -200,7 +210,7 @@ impl GrainApp {
             ui.separator();
             ui.label(format!("phase: {}   grains: {}", s.phase().name(), s.world.particles().len()));
             let m = wall_mobilization(&s.world, &s.box_walls().sides());
-            ui.label(format!("wall friction mobilised: {:.2}", m.vertical));
+            ui.label(format!("wall friction mobilised: {:.2} of μ_w (Σ f_t,y / μ_w Σ f_n; Janssen assumes 1)", m.vertical));
         }
     }
 
@@ -256,17 +266,38 @@ impl GrainApp {
             ui.label(format!("rod at h = {:.1} D{y0}; the drag saturates with depth from h ≈ 10 D", p.depth / p.diameter));
         }
         if let Some(m) = d.measurement_so_far() {
-            ui.label(format!("drag F = {:.3e} ± {:.1e} N (lift {:.2e} N)", m.drag, m.drag_stderr, m.lift));
+            if m.steady() {
+                ui.label(format!("drag F = {:.3e} ± {:.1e} N (lift {:.2e} N)", m.drag, m.drag_stderr, m.lift));
+            } else {
+                let (a, b, _) = m.halves;
+                ui.label(format!(
+                    "no steady drag yet: the force averages {a:.2e} N over the first half of the travel so far, {b:.2e} N over the second (lift {:.2e} N)",
+                    m.lift
+                ));
+            }
             if let Some(f) = d.f_star_of(&m) {
-                ui.label(format!("F* = F/(σ0 D W) = {f:.2}"));
+                let p = &d.params;
+                let err = f * m.drag_stderr / m.drag;
+                let size = match p.shape {
+                    IntruderShape::Cylinder => format!("F/(σ0 D W), D = {:.1} mm, W = {:.1} mm", p.diameter * 1e3, p.bed.width * 1e3),
+                    IntruderShape::Sphere => format!("F/(σ0 π D²/4), D = {:.1} mm", p.diameter * 1e3),
+                };
+                let steady = if m.steady() { "" } else { " (not steady)" };
+                ui.label(format!("F* = {size} = {f:.2} ± {err:.2}{steady}"));
             }
             if let Some(b) = m.budget {
                 let pct = |x: f64| 100.0 * x / m.drag;
+                let negative = [b.sides, b.ends, b.floor].iter().any(|&x| x < 0.0);
                 ui.label(format!(
-                    "the drag goes to: side walls {:.0} %, end walls {:.0} %, floor {:.0} %",
+                    "the drag goes to: side walls {:.0} %, end walls {:.0} %, floor {:.0} %{}",
                     pct(b.sides),
                     pct(b.ends),
-                    pct(b.floor)
+                    pct(b.floor),
+                    if negative {
+                        " (a negative share pushes the grains along the motion: the others carry more than the drag)"
+                    } else {
+                        ""
+                    }
                 ));
                 ui.label(format!(
                     "the floor carries {:.0} % of the load ({:.0} % at rest)",

@@ -11,6 +11,15 @@ use crate::scene::silo::Phase;
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
+/// One colour per quantity across the plots (Tableau's palette, readable on both themes): σ_yy
+/// and the Janssen curve it follows, σ_rr, the fit, and the principal stresses apart from both.
+const SIGMA_YY: egui::Color32 = egui::Color32::from_rgb(31, 119, 180);
+const SIGMA_RR: egui::Color32 = egui::Color32::from_rgb(255, 127, 14);
+const FIT: egui::Color32 = egui::Color32::from_rgb(44, 160, 44);
+const WHAT_IF: egui::Color32 = egui::Color32::from_rgb(150, 150, 150);
+const SIGMA_1: egui::Color32 = egui::Color32::from_rgb(148, 103, 189);
+const SIGMA_3: egui::Color32 = egui::Color32::from_rgb(140, 86, 75);
+
 impl GrainApp {
     pub(super) fn plot(&mut self, ui: &mut egui::Ui) {
         if let Some(d) = self.impact() {
@@ -39,7 +48,7 @@ impl GrainApp {
         let fit = analysis.fit.as_ref().ok().copied().filter(|_| poured);
         let (k_measured, k_slabs) = (analysis.k, analysis.k_slabs);
         let rr_name = if k_slabs > 0 && k_measured.is_finite() {
-            format!("σ_rr measured; K = σ_rr/σ_yy = {k_measured:.2}")
+            format!("σ_rr; K = σ_rr/σ_yy = {k_measured:.2}")
         } else {
             "σ_rr measured".to_string()
         };
@@ -51,32 +60,68 @@ impl GrainApp {
                 })
                 .collect()
         };
+        // Janssen's curve as this column measures it: the measured K and the friction the walls
+        // have mobilised (μ_w × the mobilised fraction), once both exist; the slider's K with the
+        // full μ_w is the "what if" curve beside it.
+        let measured = self.bed().and_then(|s| {
+            let m = crate::analysis::profile::wall_mobilization(&s.world, &s.box_walls().sides());
+            let mu = s.params.wall_friction * m.vertical;
+            let (l, w) = s.box_size();
+            (poured && k_measured.is_finite() && k_measured > 0.0 && mu > 1e-3).then(|| {
+                (crate::analysis::janssen::Janssen::theory_box(p.packing_fraction, s.params.material.density, mu, k_measured, l, w), mu)
+            })
+        });
+        // The hydrostatic stress at the floor, ρ φ g H: the axis's end when it is fixed.
+        let hydrostatic =
+            self.bed().map_or(0.0, |s| s.params.material.density) * p.packing_fraction * crate::sim::STANDARD_GRAVITY * depth_max;
+        // The legend goes below the plot, off the data (a legend inside covers the deep slabs,
+        // where the saturation shows, and a long entry is cut at the plot's edge).
+        let what_if = format!("what if: K {:.2} and the full μ_w (dashed)", self.k_theory);
+        let mut legend = vec![(SIGMA_YY, "• σ_yy measured".to_string()), (SIGMA_RR, format!("• {rr_name}"))];
+        if let Some((j, mu)) = measured {
+            legend.push((SIGMA_YY, format!("— Janssen: K {k_measured:.2}, μ_w {mu:.2} mobilised; σ0 = {:.0} Pa (dashed)", j.sigma0)));
+        }
+        legend.push((WHAT_IF, format!("— {what_if}")));
+        if let Some(f) = fit {
+            legend.push((FIT, format!("— fit: y0 = {:.1} mm, σ0 = {:.0} Pa", f.y0 * 1e3, f.sigma0)));
+        }
         let total = ui.available_height();
         Plot::new("profile")
-            .legend(Legend::default().position(egui_plot::Corner::LeftBottom))
             .include_x(0.0)
+            .include_x(if self.fixed_stress_axis { hydrostatic + p.top_pressure } else { 0.0 })
             .custom_x_axes(vec![x_axis("stress (Pa)")])
-            .y_axis_label("−depth (mm)")
+            .custom_y_axes(vec![depth_axis("depth (mm), downwards")])
             .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
-            .height(0.58 * total)
+            .height(0.5 * total)
             .show(ui, |plot| {
-                plot.points(Points::new("σ_yy measured", pts.iter().map(|(z, sy)| [*sy, -z * 1e3]).collect::<PlotPoints>()).radius(3.0));
+                plot.points(Points::new("", pts.iter().map(|(z, sy)| [*sy, -z * 1e3]).collect::<PlotPoints>()).radius(4.0).color(SIGMA_YY));
                 plot.points(
                     Points::new(
-                        rr_name,
+                        "",
                         p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| [s.sigma_rr(), -s.depth * 1e3]).collect::<PlotPoints>(),
                     )
-                    .radius(2.5),
+                    .radius(3.5)
+                    .color(SIGMA_RR),
                 );
-                plot.line(Line::new(format!("Janssen, K = {:.2}", self.k_theory), curve(&|z| theory.sigma_yy(z, p.top_pressure))));
+                if let Some((j, _)) = measured {
+                    plot.line(Line::new("", curve(&|z| j.sigma_yy(z, p.top_pressure))).width(2.5).color(SIGMA_YY));
+                    // Where σ_yy saturates.
+                    plot.vline(egui_plot::VLine::new("", j.sigma0).style(egui_plot::LineStyle::dashed_loose()).color(SIGMA_YY).width(1.5));
+                }
+                plot.line(
+                    Line::new("", curve(&|z| theory.sigma_yy(z, p.top_pressure)))
+                        .style(egui_plot::LineStyle::dashed_dense())
+                        .width(2.0)
+                        .color(WHAT_IF),
+                );
                 // The fit, when the column constrains it (see above).
                 if let Some(f) = fit {
-                    plot.line(Line::new(
-                        format!("fit: y0 = {:.1} mm", f.y0 * 1e3),
-                        curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z)),
-                    ));
+                    plot.line(Line::new("", curve(&|z| janssen::curve(f.sigma0, f.y0, p.top_pressure, z))).width(2.5).color(FIT));
                 }
             });
+        for (color, name) in legend {
+            ui.colored_label(color, egui::RichText::new(name).strong());
+        }
         Self::principal_plots(p, ui);
     }
 
@@ -89,13 +134,13 @@ impl GrainApp {
             .legend(Legend::default())
             .include_x(0.0)
             .custom_x_axes(vec![x_axis("principal stress (Pa)")])
-            .y_axis_label("−depth (mm)")
+            .custom_y_axes(vec![depth_axis("depth (mm)")])
             .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
             .height(h)
             .show(ui, |plot| {
-                for (k, name) in [(0, "σ1 (major)"), (2, "σ3 (minor)")] {
+                for (k, name, color) in [(0, "σ1 (major)", SIGMA_1), (2, "σ3 (minor)", SIGMA_3)] {
                     let pts: PlotPoints = slabs.iter().map(|(z, (v, _))| [v[k], -z * 1e3]).collect();
-                    plot.line(Line::new(name, pts).width(2.0));
+                    plot.line(Line::new(name, pts).width(2.5).color(color));
                 }
             });
         Plot::new("principal-angle")
@@ -103,12 +148,14 @@ impl GrainApp {
             .include_x(0.0)
             .include_x(90.0)
             .custom_x_axes(vec![x_axis("major direction from the vertical (°)")])
-            .y_axis_label("−depth (mm)")
+            // Ticks at 0, 30, 60, 90° (egui_plot's own spacing leaves a narrow plot its "0" alone).
+            .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [10.0, 30.0, 90.0]))
+            .custom_y_axes(vec![depth_axis("depth (mm)")])
             .link_axis(egui::Id::unique("grainlab-depth-axis"), [false, true])
             .height(h)
             .show(ui, |plot| {
                 let pts: PlotPoints = slabs.iter().map(|(z, (_, a))| [*a, -z * 1e3]).collect();
-                plot.points(Points::new("angle of σ1", pts).radius(3.0));
+                plot.points(Points::new("angle of σ1", pts).radius(4.0).color(SIGMA_1));
             });
     }
 
@@ -127,7 +174,8 @@ impl GrainApp {
         }
         let m = d.measurement_so_far();
         Plot::new("drag-travel")
-            .legend(Legend::default())
+            // Top left: the force rises with travel, so that corner holds no data.
+            .legend(Legend::default().position(egui_plot::Corner::LeftTop))
             .include_x(0.0)
             .include_x(p.drag_distance * 1e3)
             .include_y(0.0)
@@ -135,7 +183,7 @@ impl GrainApp {
             .y_axis_label("drag on the intruder (N)")
             .height(ui.available_height())
             .show(ui, |plot| {
-                plot.line(Line::new("drag (against the motion)", force));
+                plot.line(Line::new("drag (against the motion)", force).width(1.5));
                 plot.line(Line::new("running mean from 1 D of travel", PlotPoints::new(running)).width(2.5));
                 if let Some(m) = m {
                     let (a, b) = (p.diameter * 1e3, d.travel() * 1e3);
@@ -159,11 +207,15 @@ impl GrainApp {
         let w_max = sweep.points.iter().map(|p| p.mu_w).fold(1.0, Real::max);
         let live = d.measurement_so_far().and_then(|m| Some((d.params.bed.wall_friction, d.f_star_of(&m)?, m)));
         ui.label(format!("F* of the shipped sweep ({}) and of this run:", sweep.what));
+        // The live marker in the theme's strongest ink: white on the dark theme, black on the
+        // projector's white plot.
+        let ink = ui.visuals().strong_text_color();
         Plot::new("sweep-fstar")
             .legend(Legend::default().position(egui_plot::Corner::LeftTop))
             .include_x(0.0)
             .include_y(0.0)
             .custom_x_axes(vec![x_axis("wall friction μ_w")])
+            .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [0.1, 0.2, 1.0]))
             .y_axis_label("F* = F/(σ0 D W)")
             .height(ui.available_height())
             .show(ui, |plot| {
@@ -184,14 +236,9 @@ impl GrainApp {
                 if let Some((w, f, m)) = live {
                     let err = f * m.drag_stderr / m.drag;
                     let name = format!("this run: F* = {f:.2} ± {err:.2} (μ_g = {})", d.params.bed.material.friction);
-                    plot.line(
-                        Line::new(name.clone(), PlotPoints::new(vec![[w, f - err], [w, f + err]])).color(egui::Color32::WHITE).width(2.0),
-                    );
+                    plot.line(Line::new(name.clone(), PlotPoints::new(vec![[w, f - err], [w, f + err]])).color(ink).width(2.5));
                     plot.points(
-                        Points::new(name, PlotPoints::new(vec![[w, f]]))
-                            .radius(6.0)
-                            .color(egui::Color32::WHITE)
-                            .shape(egui_plot::MarkerShape::Diamond),
+                        Points::new(name, PlotPoints::new(vec![[w, f]])).radius(6.0).color(ink).shape(egui_plot::MarkerShape::Diamond),
                     );
                 }
             });
@@ -228,6 +275,15 @@ fn x_axis(label: &str) -> egui_plot::AxisHints<'static> {
     egui_plot::AxisHints::new_x().label(label.to_string()).label_spacing(32.0..=48.0)
 }
 
+/// The depth axis: the plots draw depth downwards (y = −depth), and its ticks read as depths,
+/// positive (mm).
+fn depth_axis(label: &str) -> egui_plot::AxisHints<'static> {
+    egui_plot::AxisHints::new_y().label(label.to_string()).formatter(|mark, _| {
+        let decimals = (-mark.step_size.log10().round()).max(0.0) as usize;
+        format!("{:.*}", decimals, (-mark.value).max(0.0) + 0.0)
+    })
+}
+
 /// The sweep that ships with the app (`data/sweeps/drag-default/`, made by the command in its
 /// README): its points and fitted law.
 struct ShippedSweep {
@@ -241,6 +297,6 @@ fn shipped_sweep() -> &'static ShippedSweep {
     S.get_or_init(|| ShippedSweep {
         points: read_sweep_points(include_str!("../../data/sweeps/drag-default/sweep.csv")),
         law: read_law_csv(include_str!("../../data/sweeps/drag-default/fit.csv")),
-        what: "default drag, 3,000 grains, E = 1e7 Pa",
+        what: "the command line's default drag: 3,000 grains in a 60 × 10 mm box, E = 1e7 Pa; not this app's smaller bed, so read it as the law's shape",
     })
 }

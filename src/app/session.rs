@@ -112,8 +112,12 @@ impl GrainApp {
         }
         self.target_length = self.params.length;
         self.target_width = self.params.width;
-        self.camera.target = glam::Vec3::new(0.5 * self.params.length as f32, 0.02, 0.5 * self.params.width as f32);
-        self.camera.distance = 0.12;
+        // Framed on the column the pour will fill (its height from the grains' volume at a
+        // packing fraction of 0.58), so that a tall column is seen whole.
+        let p = &self.params;
+        let height = p.count as Real * crate::math::sphere_volume(p.radius) / (p.length * p.width * 0.58);
+        self.camera.target = glam::Vec3::new(0.5 * p.length as f32, 0.5 * height.max(0.04) as f32, 0.5 * p.width as f32);
+        self.camera.distance = (1.7 * height).max(0.12) as f32;
     }
 
     /// Sets the wall friction μ_w live (next step).
@@ -126,7 +130,7 @@ impl GrainApp {
             Some(Live::Silo(s)) => {
                 self.params.wall_friction = mu;
                 s.params.wall_friction = mu;
-                s.world.set_wall_friction(mu)
+                s.world.set_wall_friction(mu).and_then(|()| remeasure_if_done(s))
             }
             _ => {
                 self.params.wall_friction = mu;
@@ -148,7 +152,7 @@ impl GrainApp {
             Some(Live::Silo(s)) => {
                 self.params.material.friction = mu;
                 s.params.material.friction = mu;
-                s.world.set_grain_friction(mu)
+                s.world.set_grain_friction(mu).and_then(|()| remeasure_if_done(s))
             }
             _ => {
                 self.params.material.friction = mu;
@@ -218,12 +222,15 @@ impl GrainApp {
                         failed = Some(e);
                         break;
                     }
-                    match s.advance(chunk) {
-                        Ok(_) => steps += chunk,
-                        Err(e) => {
-                            failed = Some(e);
-                            break;
-                        }
+                    let before = s.world.steps();
+                    if let Err(e) = s.advance(chunk) {
+                        failed = Some(e);
+                        break;
+                    }
+                    steps += s.world.steps() - before;
+                    if s.phase() == crate::scene::silo::Phase::Done {
+                        // Finished: nothing to step until a slider measures again.
+                        break;
                     }
                 }
             }
@@ -311,8 +318,23 @@ impl GrainApp {
 
     #[cfg(target_arch = "wasm32")]
     pub(super) fn publish_status(&self) {
-        if let Some(doc) = web_sys::window().and_then(|w| w.document()) {
+        let Some(window) = web_sys::window() else { return };
+        if let Some(doc) = window.document() {
             doc.set_title(&self.status());
         }
+        // The address bar follows the state, so that a reload or a bookmark keeps what is on
+        // screen (replaced, not pushed: the back button leaves the page as before).
+        let query = format!("?{}", self.link());
+        if window.location().search().ok().as_deref() != Some(query.as_str())
+            && let Ok(history) = window.history()
+        {
+            let _ = history.replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(&query));
+        }
     }
+}
+
+/// A finished silo whose friction has just changed measures again under it (see
+/// [`Silo::remeasure`]): the walls slide up once more, so that the friction is mobilised anew.
+fn remeasure_if_done(s: &mut crate::scene::silo::Silo) -> crate::error::Result<()> {
+    if s.phase() == crate::scene::silo::Phase::Done { s.remeasure() } else { Ok(()) }
 }

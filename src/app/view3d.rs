@@ -247,27 +247,23 @@ impl GrainApp {
                 egui::Color32::from_rgb((c[0] * 255.0) as u8, (c[1] * 255.0) as u8, (c[2] * 255.0) as u8),
             );
         }
-        let unit = match self.color_by {
-            ColorBy::Speed => "m/s",
-            ColorBy::Force => "N",
-            ColorBy::Stress => "Pa",
-            ColorBy::Height => "m",
+        let (quantity, unit) = match self.color_by {
+            ColorBy::Speed => ("speed |v|", "m/s"),
+            ColorBy::Force => ("contact force |f|", "N"),
+            ColorBy::Stress => ("grain σ_yy", "Pa"),
+            ColorBy::Height => ("height", "m"),
         };
-        let ink = ui.visuals().text_color();
+        // Large enough to read from the back of a lecture room, in the theme's strongest ink.
+        let (ink, font) = (ui.visuals().strong_text_color(), egui::FontId::proportional(16.0));
+        painter.text(bar.left_top() - egui::vec2(4.0, 24.0), egui::Align2::RIGHT_BOTTOM, quantity, font.clone(), ink);
         painter.text(
             bar.left_top() - egui::vec2(4.0, 4.0),
             egui::Align2::RIGHT_BOTTOM,
-            format!("{}{vmax:.2e} {unit}", if robust { "≥ " } else { "" }),
-            egui::FontId::proportional(12.0),
+            format!("{}{} {unit}", if robust { "≥ " } else { "" }, short_number(vmax)),
+            font.clone(),
             ink,
         );
-        painter.text(
-            bar.left_bottom() + egui::vec2(-4.0, 4.0),
-            egui::Align2::RIGHT_TOP,
-            format!("0 {unit}"),
-            egui::FontId::proportional(12.0),
-            ink,
-        );
+        painter.text(bar.left_bottom() + egui::vec2(-4.0, 4.0), egui::Align2::RIGHT_TOP, format!("0 {unit}"), font, ink);
         // Click a grain: the nearest projected centre within its radius.
         if response.clicked() {
             if let Some(pos) = response.interact_pointer_pos() {
@@ -283,6 +279,20 @@ impl GrainApp {
                 self.selected = best.1;
             }
         }
+    }
+}
+
+/// A number as a reader takes it in at a glance: three significant figures, plain between 0.01
+/// and 10,000 (`1.00`, `0.0312`, `245`), else in powers of ten (`2.45e-5`).
+fn short_number(x: f32) -> String {
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if (0.01..10_000.0).contains(&a) {
+        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.2e}")
     }
 }
 

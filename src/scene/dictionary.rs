@@ -129,6 +129,11 @@ pub const DRAG: &[OutputKey] = &[
     k("mu_i", "1", "the intruder's friction coefficient with the grains"),
     k("drag_force", "N", "F, the mean force of the grains against the motion over the steady window"),
     k("drag_force_stderr", "N", "its standard error, from block averages"),
+    k(
+        "steady",
+        "bool",
+        "whether the force is steady over the window: the means of its two halves differ by less than three standard errors of their difference (false: see notes)",
+    ),
     k("lift_force", "N", "the mean upward force of the grains on the intruder"),
     k("lift_force_stderr", "N", "its standard error"),
     k("torque", "N m", "the mean torque of the grains on the intruder about its axis (z)"),

@@ -26,7 +26,14 @@ impl Drag {
                 .with("floor_load_share_at_rest", self.floor_load_share_at_rest())
                 .into()
         });
-        let notes = notes(r.inertial_number, analysis.fit.as_ref().err(), r.k, m.budget.map(|b| b.floor_share));
+        let mut notes = notes(r.inertial_number, analysis.fit.as_ref().err(), r.k, m.budget.map(|b| b.floor_share));
+        if !m.steady() {
+            let (a, b, e) = m.halves;
+            notes.push(format!(
+                "the drag is not steady over the window: its first half averages {a:.4e} N, its second {b:.4e} N (their difference \
+                 ± {e:.1e} N), so drag_force depends on where the window ends; drag further, or deeper in the bed"
+            ));
+        }
         let window = Summary::new()
             .with("from_travel", m.window.0)
             .with("to_travel", m.window.1)
@@ -45,6 +52,7 @@ impl Drag {
             .with("mu_i", p.mu_i())
             .with("drag_force", m.drag)
             .with("drag_force_stderr", m.drag_stderr)
+            .with("steady", m.steady())
             .with("lift_force", m.lift)
             .with("lift_force_stderr", m.lift_stderr)
             .with("torque", m.torque)

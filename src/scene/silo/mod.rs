@@ -151,6 +151,36 @@ impl Silo {
         }
     }
 
+    /// Measures again from the present state, as a run does after its settling: the side walls
+    /// slide up by `mobilize` once more, the bed relaxes, and the samples start anew. A friction
+    /// changed after a run ends is so mobilised under its new value (the app's live sliders). The
+    /// side walls' planes do not change as they slide along them, so their height is set back to
+    /// 0 first (the mobilising phase measures the slide from there). A silo mobilised by its
+    /// floor, or one without grains, is refused.
+    pub fn remeasure(&mut self) -> Result<()> {
+        if self.params.mobilize_by == Mobilize::Floor {
+            return Err(Error::InvalidParameter {
+                name: "mobilize_by".into(),
+                value: "floor".into(),
+                valid: "walls to measure again (a floor lowered again would leave the box)".into(),
+            });
+        }
+        if matches!(self.phase, Phase::Pouring) || self.world.particles().is_empty() {
+            return Err(Error::Scene("the silo is still pouring: it measures once it has settled".into()));
+        }
+        for w in self.walls.sides() {
+            let point = self.world.walls()[w].point;
+            self.world.set_wall_point(w, Vec3::new(point.x, 0.0, point.z))?;
+            self.world.set_wall_velocity(w, Vec3::ZERO)?;
+        }
+        self.accumulator = crate::analysis::profile::ProfileAccumulator::new(self.params.slab);
+        self.field = crate::analysis::field::FieldAccumulator::new(self.params.slab);
+        self.balance = ForceBalance::default();
+        self.samples_taken = 0;
+        self.mobilization_before = Some(crate::analysis::profile::wall_mobilization(&self.world, &self.walls.sides()));
+        self.start_mobilizing()
+    }
+
     /// The current phase.
     pub fn phase(&self) -> Phase {
         self.phase

@@ -195,11 +195,19 @@ impl SiloParams {
 
     /// The app's silo, chosen from `grainlab tradeoff`: 1,500 soft grains (E = 1e6 Pa) with
     /// dt = 2e-5 s ≈ 0.2 × the critical step, five times fewer steps per simulated second than a
-    /// research run (the README's trade-off section gives the errors this costs). The protocol is
-    /// the research one: the walls slide up 1 d, so the wall friction is mobilised and σ_yy
-    /// saturates as Janssen says.
+    /// research run (the README's trade-off section gives the errors this costs), in a 12 × 12 mm
+    /// box: a column about 80 mm deep, several times its y0 (about 9 mm once the walls are
+    /// mobilised), so that the saturation is the first thing on the plot. The protocol is the
+    /// research one: the walls slide up 1 d, so the wall friction is mobilised.
     pub fn demo() -> SiloParams {
-        SiloParams { count: 1500, material: Material { youngs_modulus: 1e6, ..Material::default() }, dt: 2e-5, ..SiloParams::default() }
+        SiloParams {
+            count: 1500,
+            material: Material { youngs_modulus: 1e6, ..Material::default() },
+            dt: 2e-5,
+            length: 0.012,
+            width: 0.012,
+            ..SiloParams::default()
+        }
     }
 
     /// `self` with dt at most `fraction` × the critical step of its grains: stiffer grains need a
