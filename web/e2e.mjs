@@ -5,7 +5,8 @@
 // press space and h, and download the plot's CSV with e; then drop LAMMPS's dumps of the exported
 // 2,000-grain silo on a page (made with `grainlab export lammps` and Debian's `lmp` if missing) and
 // check that the app shows them as a snapshot. Prints the wasm size and the time to first frame.
-//   node web/e2e.mjs [seconds]      (after web/build.sh; prints the screenshot's path)
+//   node web/e2e.mjs [seconds]      (after web/build.sh; prints the screenshot's path; given 60 s or more, the
+//                                   default silo must fill and settle within them)
 import { chromium } from 'playwright-core';
 import { createServer } from 'http';
 import { readFileSync, mkdtempSync, statSync, existsSync } from 'fs';
@@ -36,9 +37,13 @@ const errors = [];
 page.on('pageerror', e => errors.push(String(e)));
 const tGoto = Date.now();
 await page.goto(url);
+// A message says the simulator is loading until the first frame, then goes.
+const loadingShown = await page.evaluate(() => document.getElementById('loading')?.textContent || '');
 // Time to first frame: until the app's first frame has set the page title (its status).
 await page.waitForFunction(() => document.title.startsWith('grainlab:'), null, { timeout: 120000, polling: 50 });
 const firstFrame = (Date.now() - tGoto) / 1000;
+await page.waitForTimeout(500);
+const loadingGone = await page.evaluate(() => document.getElementById('loading') === null);
 const wasmBytes = statSync(join(dist, 'grainlab_bg.wasm')).size;
 // Poll the status once a second: when the pour has filled and settled (phase past "settling").
 const t0 = Date.now();
@@ -131,9 +136,14 @@ console.log(`3D view pixel standard deviation: ${sd.toFixed(4)}`);
 const m = title.match(/(\d+) grains, (\d+) profile slabs, ([\d.e+-]+) particle-steps/);
 const fail = [];
 if (errors.length) fail.push(`page errors: ${errors.join('; ')}`);
+// A lecture's minute: given 60 s or more, the default silo must have filled and settled in them.
+if (seconds >= 60 && settledAfter === null) fail.push(`the silo had not filled and settled after ${seconds} s: "${title}"`);
 if (!m || Number(m[1]) < 100) fail.push(`too few grains: "${title}"`);
 if (!m || Number(m[2]) < 3) fail.push(`the plot has no data: "${title}"`);
 if (!(sd > 0.05)) fail.push(`the 3D view looks blank (standard deviation ${sd})`);
+console.log(`loading message before the first frame: "${loadingShown}"; gone after it: ${loadingGone}`);
+if (!loadingShown.includes('loading')) fail.push(`no loading message before the first frame: "${loadingShown}"`);
+if (!loadingGone) fail.push('the loading message stays after the first frame');
 console.log(`link page: ${linked}`);
 console.log(`projector screenshot: ${linkShot} (panel mean brightness ${panelMean.toFixed(3)})`);
 console.log(`after space: ${paused.replace(/.* (running|paused).*/, '$1')}; after h: ${/help shown/.test(helped) ? 'help shown' : 'no help'}`);

@@ -122,6 +122,10 @@ impl GrainApp {
         for (color, name) in legend {
             ui.colored_label(color, egui::RichText::new(name).strong());
         }
+        // Why there is no fit, once the column has settled (a column still filling has none).
+        if poured && let Err(why) = &analysis.fit {
+            ui.label(egui::RichText::new(format!("no Janssen fit: {why}")).small());
+        }
         Self::principal_plots(p, ui);
     }
 

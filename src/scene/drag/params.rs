@@ -114,7 +114,8 @@ impl SceneParams for DragParams {
 }
 
 impl DragParams {
-    /// The app's drag: soft grains (E = 1e6 Pa, dt = 2e-5 s, as the app's silo), 1,200 of them in
+    /// The app's drag: soft grains (E = 1e6 Pa, dt = 2e-5 s, poured and mobilised as the app's
+    /// silo), 1,200 of them in
     /// a 40 × 8 mm box, a 6 mm rod 12 mm deep dragged 20 mm at 0.04 m/s: it pours, settles and
     /// drags in well under a minute of a browser's time.
     pub fn demo() -> DragParams {

@@ -196,9 +196,10 @@ impl SiloParams {
     /// The app's silo, chosen from `grainlab tradeoff`: 1,500 soft grains (E = 1e6 Pa) with
     /// dt = 2e-5 s ≈ 0.2 × the critical step, five times fewer steps per simulated second than a
     /// research run (the README's trade-off section gives the errors this costs), in a 12 × 12 mm
-    /// box: a column about 80 mm deep, several times its y0 (about 9 mm once the walls are
-    /// mobilised), so that the saturation is the first thing on the plot. The protocol is the
-    /// research one: the walls slide up 1 d, so the wall friction is mobilised.
+    /// box: a column about 80 mm deep, many times its y0, so that the saturation is the first
+    /// thing on the plot. The walls slide up 1 d, as in the research protocol, but at 2 cm/s, and
+    /// the grains are poured half a layer a batch: 28,650 steps to a measured profile rather than
+    /// 50,050 (docs/app.md gives what this changes).
     pub fn demo() -> SiloParams {
         SiloParams {
             count: 1500,
@@ -206,6 +207,8 @@ impl SiloParams {
             dt: 2e-5,
             length: 0.012,
             width: 0.012,
+            batch_fraction: 0.5,
+            mobilize_speed: 0.02,
             ..SiloParams::default()
         }
     }
