@@ -295,7 +295,7 @@ impl GrainApp {
             egui::ScrollArea::vertical().show(ui, |ui| self.panel(ui));
         });
         // The plots take over a third of the window: their legends and ticks need the width.
-        let plot_width = (0.36 * ui.available_width()).max(340.0);
+        let plot_width = (0.36 * ui.ctx().content_rect().width()).max(340.0);
         egui::Panel::right("plot").resizable(true).default_size(plot_width).show(ui, |ui| self.plot(ui));
         egui::CentralPanel::default().show(ui, |ui| self.view3d(ui));
         if self.show_help {

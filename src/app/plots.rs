@@ -134,8 +134,10 @@ impl GrainApp {
     fn principal_plots(p: &crate::analysis::profile::Profile, ui: &mut egui::Ui) {
         let slabs: Vec<_> = p.slabs.iter().filter(|s| s.y_hi <= p.surface).map(|s| (s.depth, s.principal())).collect();
         let h = 0.5 * (ui.available_height() - 8.0).max(60.0);
+        // Legends in the corners the data leave empty: small stresses deep down, small angles
+        // near the surface.
         Plot::new("principal")
-            .legend(Legend::default())
+            .legend(Legend::default().position(egui_plot::Corner::LeftBottom))
             .include_x(0.0)
             .custom_x_axes(vec![x_axis("principal stress (Pa)")])
             .custom_y_axes(vec![depth_axis("depth (mm)")])
@@ -148,7 +150,7 @@ impl GrainApp {
                 }
             });
         Plot::new("principal-angle")
-            .legend(Legend::default())
+            .legend(Legend::default().position(egui_plot::Corner::LeftTop))
             .include_x(0.0)
             .include_x(90.0)
             .custom_x_axes(vec![x_axis("major direction from the vertical (°)")])
