@@ -93,18 +93,23 @@ fn validate_reports_its_checks_as_json() {
     assert!(!checks.is_empty() && checks.iter().all(|c| c["case"].as_str().unwrap().starts_with("T7")), "{v}");
 }
 
+/// Each scene's section of the page `doc` (named `name` in messages), between `<!-- COMMAND
+/// SCENE -->` and `<!-- /COMMAND -->`, is what `grainlab COMMAND SCENE` prints.
+fn doc_matches_command(doc: &str, name: &str, command: &str, scenes: &[&str]) {
+    for scene in scenes {
+        let (code, out, err) = grainlab(&[command, scene]);
+        assert_eq!(code, 0, "{err}");
+        let begin = format!("<!-- {command} {scene} -->\n");
+        let start = doc.find(&begin).unwrap_or_else(|| panic!("{name} marks its {scene} section with {begin:?}")) + begin.len();
+        let end = start + doc[start..].find(&format!("<!-- /{command} -->")).expect("the section's end marker");
+        assert_eq!(doc[start..end].trim_end(), out.trim_end(), "{name}'s {scene} section differs from `grainlab {command} {scene}`");
+    }
+}
+
 /// The keys `grainlab keys` lists are docs/keys.md's, key for key: one table drives both.
 #[test]
 fn readme_lists_every_scene_key_as_the_table_does() {
-    let readme = include_str!("../docs/keys.md");
-    for scene in ["silo", "impact", "drag"] {
-        let (code, out, err) = grainlab(&["keys", scene]);
-        assert_eq!(code, 0, "{err}");
-        let begin = format!("<!-- keys {scene} -->\n");
-        let start = readme.find(&begin).unwrap_or_else(|| panic!("docs/keys.md marks its {scene} keys with {begin:?}")) + begin.len();
-        let end = start + readme[start..].find("<!-- /keys -->").expect("the list's end marker");
-        assert_eq!(readme[start..end].trim_end(), out.trim_end(), "docs/keys.md's {scene} keys differ from `grainlab keys {scene}`");
-    }
+    doc_matches_command(include_str!("../docs/keys.md"), "docs/keys.md", "keys", &["silo", "impact", "drag"]);
 }
 
 /// The columns of a CSV file by name.
@@ -285,15 +290,7 @@ fn summary_paths(v: &serde_json::Value, prefix: &str, out: &mut std::collections
 #[test]
 fn every_summary_key_is_documented() {
     use grainlab::scene::dictionary::{find, summary_keys};
-    let doc = include_str!("../docs/outputs.md");
-    for scene in ["silo", "drag", "impact"] {
-        let (code, out, err) = grainlab(&["outputs", scene]);
-        assert_eq!(code, 0, "{err}");
-        let begin = format!("<!-- outputs {scene} -->\n");
-        let start = doc.find(&begin).unwrap_or_else(|| panic!("docs/outputs.md marks its {scene} keys with {begin:?}")) + begin.len();
-        let end = start + doc[start..].find("<!-- /outputs -->").expect("the table's end marker");
-        assert_eq!(doc[start..end].trim_end(), out.trim_end(), "docs/outputs.md's {scene} keys differ from `grainlab outputs {scene}`");
-    }
+    doc_matches_command(include_str!("../docs/outputs.md"), "docs/outputs.md", "outputs", &["silo", "drag", "impact"]);
     let packing = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");
     let silo = ["run", "silo", "--packing", packing, "--set", "mobilize=1e-4", "--set", "mobilize_speed=0.02", "--set", "samples=1"];
     let drag: Vec<String> =

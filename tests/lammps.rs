@@ -102,6 +102,35 @@ fn grainlab_profile(world: &mut grainlab::sim::World, samples: usize, every: u64
     acc.profile().unwrap()
 }
 
+/// The largest difference of σ_yy between LAMMPS's profile `a` and grainlab's `b`, slab by slab
+/// under the free surface, as a fraction of grainlab's deepest slab's (each slab printed, with
+/// σ_xx, σ_zz and the walls' σ_rr beside it).
+fn sigma_yy_difference(a: &grainlab::analysis::profile::Profile, b: &grainlab::analysis::profile::Profile) -> f64 {
+    let under = |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
+    let (a, b) = (under(a), under(b));
+    assert_eq!(a.len(), b.len(), "the same slabs under the free surface");
+    let scale = b.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
+    let mut worst = 0.0f64;
+    for (sa, sb) in a.iter().zip(&b) {
+        let d = (sa.sigma_yy() - sb.sigma_yy()).abs() / scale;
+        println!(
+            "depth {:5.1} mm: σ_yy LAMMPS {:8.3} Pa, grainlab {:8.3} Pa ({:+.2e} of the deepest); σ_xx {:7.2} / {:7.2}, σ_zz {:7.2} / {:7.2}, wall σ_rr {:7.2} / {:7.2} Pa",
+            sb.depth * 1e3,
+            sa.sigma_yy(),
+            sb.sigma_yy(),
+            d,
+            sa.sigma.x_axis.x,
+            sb.sigma.x_axis.x,
+            sa.sigma.z_axis.z,
+            sb.sigma.z_axis.z,
+            sa.wall_sigma_rr,
+            sb.wall_sigma_rr
+        );
+        worst = worst.max(d);
+    }
+    worst
+}
+
 /// 2,000 steps from the same packing in both codes, the stress profile sampled every 250 steps:
 /// grainlab's analysis of LAMMPS's dumped contact forces (`import lammps`) against grainlab's own
 /// run, slab by slab within 2 % of the deepest slab's σ_yy, and K within 2 %. The dumps also close
@@ -144,22 +173,7 @@ fn lammps_and_grainlab_give_the_same_stress_profile_after_2000_steps() {
     let lammps = grainlab::lammps::measure_snapshots(&mut params, &snapshots).unwrap().0.profile;
     let ours = grainlab_profile(&mut grainlab_world(), 8, 250, params.slab);
 
-    let under = |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
-    let (a, b) = (under(&lammps), under(&ours));
-    assert_eq!(a.len(), b.len(), "the same slabs under the free surface");
-    let scale = b.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
-    let mut worst = 0.0f64;
-    for (sa, sb) in a.iter().zip(&b) {
-        let d = (sa.sigma_yy() - sb.sigma_yy()).abs() / scale;
-        println!(
-            "depth {:5.1} mm: σ_yy LAMMPS {:8.3} Pa, grainlab {:8.3} Pa ({:+.2e} of the deepest)",
-            sb.depth * 1e3,
-            sa.sigma_yy(),
-            sb.sigma_yy(),
-            d
-        );
-        worst = worst.max(d);
-    }
+    let worst = sigma_yy_difference(&lammps, &ours);
     assert!(worst < 0.02, "σ_yy differs by {worst:.3e} of the deepest slab's");
     let (ja, jb) = (grainlab::analysis::janssen::analyse(&lammps), grainlab::analysis::janssen::analyse(&ours));
     println!("K: LAMMPS {:.4}, grainlab {:.4}", ja.k, jb.k);
@@ -521,29 +535,7 @@ mod full {
         let mut pl = p.clone();
         let (theirs, _) = grainlab::lammps::measure_snapshots(&mut pl, &snapshots).unwrap();
         let mine = silo.profile().unwrap();
-        let under =
-            |pr: &grainlab::analysis::profile::Profile| pr.slabs.iter().filter(|s| s.y_hi <= pr.surface).cloned().collect::<Vec<_>>();
-        let (a, b) = (under(&theirs.profile), under(&mine));
-        assert_eq!(a.len(), b.len(), "the same slabs under the free surface");
-        let scale = b.iter().map(|s| s.sigma_yy()).fold(0.0, f64::max);
-        let mut worst = 0.0f64;
-        for (sa, sb) in a.iter().zip(&b) {
-            let d = (sa.sigma_yy() - sb.sigma_yy()).abs() / scale;
-            println!(
-                "depth {:5.1} mm: σ_yy LAMMPS {:8.3} Pa, grainlab {:8.3} Pa ({:+.2e} of the deepest); σ_xx {:7.2} / {:7.2}, σ_zz {:7.2} / {:7.2}, wall σ_rr {:7.2} / {:7.2} Pa",
-                sb.depth * 1e3,
-                sa.sigma_yy(),
-                sb.sigma_yy(),
-                d,
-                sa.sigma.x_axis.x,
-                sb.sigma.x_axis.x,
-                sa.sigma.z_axis.z,
-                sb.sigma.z_axis.z,
-                sa.wall_sigma_rr,
-                sb.wall_sigma_rr
-            );
-            worst = worst.max(d);
-        }
+        let worst = sigma_yy_difference(&theirs.profile, &mine);
         use grainlab::analysis::janssen::{analyse, k_saturated};
         let (ja, jb) = (analyse(&theirs.profile), analyse(&mine));
         println!("Janssen fit: LAMMPS {:?}\n             grainlab {:?}", ja.fit, jb.fit);

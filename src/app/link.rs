@@ -62,7 +62,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "very rough grains",
-        shows: "μ_g = 1: rougher grains; compare K and σ_yy with Janssen's silo: the walls' friction sets the saturation, the grains' changes K only a little",
+        shows: "μ_g = 1: rougher grains; compare K, y0 and σ0 with Janssen's silo",
         query: "scene=silo&mu_g=1",
     },
     Preset {
