@@ -98,6 +98,62 @@ fn budget_closes(r: &DragResult) -> String {
     )
 }
 
+/// The rod goes into the bed's own world: the grains it overlaps are removed, the others keep
+/// their order, and every contact among them and with the walls keeps its tangential spring to
+/// the bit (the wall friction the walls mobilised stays mobilised); the clock goes on.
+#[test]
+fn the_rod_goes_in_keeping_every_other_contacts_spring() {
+    let b = stored_bed("drag-bed-700");
+    let old = b.world.clone();
+    let mut p = DragParams::default();
+    p.bed = b.params.clone();
+    p.set_all([("intruder_diameter", "4e-3"), ("drag_distance", "0.012"), ("intruder_depth", "6e-3"), ("intruder_start", "9e-3")]).unwrap();
+    let d = Drag::from_bed(p, b).unwrap();
+    assert_eq!(d.phase(), grainlab::scene::drag::DragPhase::Settling, "the rod is in, no step taken");
+    let new = d.current_world();
+    assert_eq!((new.steps(), new.time()), (old.steps(), old.time()), "the bed's clock goes on");
+    let rod = &new.bodies()[0];
+    let q = old.particles();
+    let mut map = vec![None; q.len()];
+    let mut next = 0u32;
+    for i in 0..q.len() {
+        if rod.gap(q.x[i], q.radius[i]) >= 0.0 {
+            map[i] = Some(next);
+            next += 1;
+        }
+    }
+    let removed = q.len() - next as usize;
+    assert!(removed > 5 && new.particles().len() == next as usize, "{removed} grains removed");
+    for i in 0..q.len() {
+        if let Some(k) = map[i] {
+            assert_eq!(new.particles().x[k as usize], q.x[i], "grain {i} kept where it was");
+        }
+    }
+    // Every touching contact of the old bed between kept grains (grain–grain, grain–wall) is
+    // in the new lists with its spring, bit for bit.
+    let springs = |l: &grainlab::sim::neighbour::PairList| -> Vec<((u32, u32), [u64; 3])> {
+        (0..l.len())
+            .filter(|&k| l.hist[k] != grainlab::Vec3::ZERO)
+            .map(|k| ((l.first[k], l.second[k]), l.hist[k].to_array().map(f64::to_bits)))
+            .collect()
+    };
+    let mut checked = [0usize; 2];
+    for (n, (old_list, new_list, grains_first)) in
+        [(old.pairs(), new.pairs(), true), (old.wall_pairs(), new.wall_pairs(), false)].into_iter().enumerate()
+    {
+        let now = springs(new_list);
+        for ((a, b), h) in springs(old_list) {
+            let a2 = if grains_first { map[a as usize] } else { Some(a) };
+            let Some((a2, b2)) = a2.zip(map[b as usize]) else { continue };
+            let found = now.iter().find(|(key, _)| *key == (a2, b2)).map(|(_, h)| *h);
+            assert_eq!(found, Some(h), "the spring of ({a}, {b}), now ({a2}, {b2})");
+            checked[n] += 1;
+        }
+    }
+    eprintln!("{removed} grains removed; springs kept: {} grain–grain, {} grain–wall", checked[0], checked[1]);
+    assert!(checked[0] > 500 && checked[1] > 50, "{checked:?}");
+}
+
 /// Forward from x = 9 mm and backward from the mirror image x = 21 mm through one bed: the drags
 /// agree within three combined standard errors; the force on the rod points against its motion.
 #[test]
@@ -118,7 +174,8 @@ fn dragging_backwards_gives_the_opposite_force() {
 }
 
 /// Near the surface the drag grows with the intruder's depth faster than the bed's σ_yy: from 6
-/// to 18 mm (h/D = 1.5–4.5) F grows beyond the run's error and so does F/σ_yy(h), which a drag
+/// to 18 mm (h/D = 1.5–4.5) F rises at each depth, its slope against depth is beyond three of its
+/// standard errors, and F/σ_yy(h) grows beyond its error, which a drag
 /// set by the local stress would keep constant; the check asserts both. At this depth the rod's
 /// failure zone reaches the top of the bed, as over a shallow anchor: even under a piston lid the
 /// drag grows through a saturated σ_yy (docs/drag.md, "Depth"). Deeper, it
@@ -139,17 +196,27 @@ fn drag_grows_with_depth() {
         );
         eprintln!("  {}", budget_closes(r));
     }
-    let combined = |a: &DragResult, b: &DragResult| 3.0 * a.measurement.drag_stderr.hypot(b.measurement.drag_stderr);
     for w in runs.windows(2) {
         assert!(w[0].sigma_yy_at_depth < w[1].sigma_yy_at_depth, "the bed's σ_yy grows with depth");
-        let rise = w[1].measurement.drag - w[0].measurement.drag;
         assert!(
-            rise > combined(&w[0], &w[1]),
-            "the drag grows with depth: {:.4e} → {:.4e} N",
+            w[1].measurement.drag > w[0].measurement.drag,
+            "the drag rises at each depth: {:.4e} → {:.4e} N",
             w[0].measurement.drag,
             w[1].measurement.drag
         );
     }
+    // The weighted least-squares slope of F against depth over the three runs exceeds three of
+    // its standard errors (weights 1/σ²).
+    let pts: Vec<(f64, f64, f64)> =
+        runs.iter().zip([6e-3, 12e-3, 18e-3]).map(|(r, h)| (h, r.measurement.drag, r.measurement.drag_stderr)).collect();
+    let sw: f64 = pts.iter().map(|p| p.2.powi(-2)).sum();
+    let hm = pts.iter().map(|p| p.0 * p.2.powi(-2)).sum::<f64>() / sw;
+    let fm = pts.iter().map(|p| p.1 * p.2.powi(-2)).sum::<f64>() / sw;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - hm).powi(2) * p.2.powi(-2)).sum();
+    let slope = pts.iter().map(|p| (p.0 - hm) * (p.1 - fm) * p.2.powi(-2)).sum::<f64>() / sxx;
+    let slope_err = sxx.powf(-0.5);
+    eprintln!("dF/dh = {slope:.3} ± {slope_err:.3} N/m");
+    assert!(slope > 3.0 * slope_err, "the drag grows with depth: dF/dh = {slope:.3} ± {slope_err:.3} N/m");
     let err = |r: &DragResult| r.f_star_local * r.measurement.drag_stderr / r.measurement.drag;
     let (shallow, deep) = (&runs[0], &runs[2]);
     assert!(

@@ -232,8 +232,12 @@ fn lammps_drags_the_exported_intruder_with_grainlabs_forces() {
         bed.advance(1000).unwrap();
     }
     for shape in ["sphere", "cylinder"] {
+        // The springs cleared as the rod goes in too, so that the grains settle onto it (with
+        // their springs kept, the bed can arch over the small sphere's hole) and the first
+        // steps compare many contacts with the intruder.
         let prepared = |every: u64| {
             let mut d = Drag::from_bed(drag_params(shape, every), bed.clone()).unwrap();
+            d.clear_contact_history().unwrap();
             d.prepare().unwrap();
             d.clear_contact_history().unwrap();
             d

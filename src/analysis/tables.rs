@@ -108,10 +108,9 @@ pub fn field_csv(field: &StressField, surface: Real) -> String {
 
 /// The force on the intruder against time and travel (from `start`, m), and the grains' forces on
 /// the end walls, the side walls and the floor along x and y (empty where a sample has none),
-/// every figure to its last bit (the shortest text that reads back the same f64). A sample's
-/// time, on the intruder's world's clock, is written on the run's: plus `clock` (s), the run's
-/// time when that world began.
-pub fn force_csv(samples: &[ForceSample], start: Real, clock: Real) -> String {
+/// every figure to its last bit (the shortest text that reads back the same f64), at the run's
+/// time.
+pub fn force_csv(samples: &[ForceSample], start: Real) -> String {
     let mut csv = String::from(
         "time_s,x_m,travel_m,Fx_N,Fy_N,Fz_N,torque_z_N_m,end_walls_Fx_N,end_walls_Fy_N,side_walls_Fx_N,side_walls_Fy_N,floor_Fx_N,floor_Fy_N\n",
     );
@@ -121,7 +120,7 @@ pub fn force_csv(samples: &[ForceSample], start: Real, clock: Real) -> String {
         });
         csv.push_str(&format!(
             "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{walls}\n",
-            clock + s.time,
+            s.time,
             s.x,
             (s.x - start).abs(),
             s.force.x,

@@ -23,7 +23,7 @@ impl GrainApp {
             }
             SceneKind::Drag if self.drag().is_some_and(|d| !d.samples.is_empty()) => {
                 let d = self.drag()?;
-                Some(("grainlab-drag-force.csv".into(), tables::force_csv(&d.samples, d.params.start, d.clock_offset())))
+                Some(("grainlab-drag-force.csv".into(), tables::force_csv(&d.samples, d.params.start)))
             }
             _ => {
                 let p = self.profile.as_ref()?;

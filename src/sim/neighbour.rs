@@ -219,6 +219,34 @@ impl PairList {
         }
     }
 
+    /// Renumbers the grains of the list after a removal: `map[i]` is grain i's new id, `u32::MAX`
+    /// if it was removed. Pairs with a removed grain go; the others keep their history, in their
+    /// order (the map keeps the grains' order, so the list stays sorted). `grains_first`: the first
+    /// member is a grain too (grain–grain pairs), not a wall's or body's index.
+    pub(crate) fn renumber(&mut self, map: &[u32], grains_first: bool) {
+        let recorded = self.force.len() == self.first.len();
+        let mut w = 0;
+        for k in 0..self.first.len() {
+            let a = if grains_first { map[self.first[k] as usize] } else { self.first[k] };
+            let b = map[self.second[k] as usize];
+            if a == u32::MAX || b == u32::MAX {
+                continue;
+            }
+            (self.first[w], self.second[w], self.hist[w]) = (a, b, self.hist[k]);
+            if recorded {
+                (self.force[w], self.normal[w]) = (self.force[k], self.normal[k]);
+            }
+            w += 1;
+        }
+        self.first.truncate(w);
+        self.second.truncate(w);
+        self.hist.truncate(w);
+        if recorded {
+            self.force.truncate(w);
+            self.normal.truncate(w);
+        }
+    }
+
     /// Ensures the recording arrays match the list length (after recording is switched on).
     pub(crate) fn ensure_recording(&mut self, record: bool) {
         let n = if record { self.first.len() } else { 0 };

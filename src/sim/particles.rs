@@ -1,5 +1,6 @@
-//! Grain state, one `Vec` per field (structure of arrays). Index = grain id; ids never change
-//! (grains are only appended), so contact-history keys stay valid.
+//! Grain state, one `Vec` per field (structure of arrays). Index = grain id; grains are appended,
+//! and removed only by `World::remove_grains`, which renumbers the contact histories' keys with
+//! the ids it changes.
 
 use crate::math::{Real, Vec3, Vec3A};
 
@@ -62,6 +63,26 @@ impl Particles {
         self.inv_mass.shrink_to_fit();
         self.inv_inertia.shrink_to_fit();
         self.material.shrink_to_fit();
+    }
+
+    /// Keeps the grains whose `keep` is true, in their order.
+    pub(crate) fn retain(&mut self, keep: &[bool]) {
+        fn cut<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        cut(&mut self.x, keep);
+        cut(&mut self.v, keep);
+        cut(&mut self.omega, keep);
+        cut(&mut self.force, keep);
+        cut(&mut self.torque, keep);
+        cut(&mut self.radius, keep);
+        cut(&mut self.inv_mass, keep);
+        cut(&mut self.inv_inertia, keep);
+        cut(&mut self.material, keep);
     }
 
     /// Mass of grain `i` (kg).

@@ -2,7 +2,8 @@
 //! poured and prepared as the silo is (rain fill, settling, the side walls slid up to mobilise
 //! their friction) in a box long along x, its Janssen profile measured (σ0, y0, K); then a
 //! horizontal cylinder spanning the width W (or a sphere) is placed with its centre at a depth
-//! below the free surface, the grains it overlaps removed, the bed settled around it, and the
+//! below the free surface, the grains it overlaps removed from the bed's world (the others keep
+//! their contacts' springs, the walls' mobilised friction with them), the bed settled around it, and the
 //! intruder dragged along x at a constant speed while the force on it is recorded.
 //!
 //! Why the intruder is placed after the pour rather than poured around: the bed's Janssen profile,
@@ -22,8 +23,8 @@ use crate::analysis::janssen::{self, Analysis, Janssen};
 use crate::analysis::profile::Profile;
 use crate::error::{Error, Result, check};
 use crate::math::{Real, Vec3};
+use crate::sim::World;
 use crate::sim::body::{Body, Motion};
-use crate::sim::{Particles, World};
 
 /// The phases of a drag run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -123,21 +124,14 @@ impl Drag {
         self.world.as_ref().unwrap_or(&self.bed.world)
     }
 
-    /// Steps since the run began: the bed's, then those around the intruder (whose world starts
-    /// its own count at 0).
+    /// Steps since the run began: the intruder's world goes on from the bed's, with its count.
     pub fn steps(&self) -> u64 {
-        self.bed.world.steps() + self.world.as_ref().map_or(0, |w| w.steps())
+        self.current_world().steps()
     }
 
     /// Simulated time since the run began (s), likewise.
     pub fn time(&self) -> Real {
-        self.bed.world.time() + self.world.as_ref().map_or(0.0, |w| w.time())
-    }
-
-    /// The run's clock at the intruder world's time 0 (s): what turns a force sample's time (on
-    /// the intruder's world's clock) into the run's.
-    pub fn clock_offset(&self) -> Real {
-        self.bed.world.time()
+        self.current_world().time()
     }
 
     /// Fraction of the run done, roughly (for progress bars): the bed is half.
@@ -322,9 +316,11 @@ impl Drag {
         Some(m.drag / (sigma0 * self.params.frontal_area()))
     }
 
-    /// Measures the bed's profile, then puts the intruder in: the grains it overlaps are removed
-    /// (a new world of the others, with their velocities and spins; contact springs start anew)
-    /// and the bed settles around it.
+    /// Measures the bed's profile, then puts the intruder in the bed's own world: the grains it
+    /// overlaps are removed ([`World::remove_grains`]); every other grain keeps its state and
+    /// every contact among them and with the walls keeps its tangential spring, so the wall
+    /// friction the walls mobilised stays mobilised. The walls stop, and the bed settles around
+    /// the rod.
     fn insert(&mut self) -> Result<()> {
         let profile = self.bed.profile()?;
         let analysis = janssen::analyse(&profile);
@@ -332,22 +328,14 @@ impl Drag {
         let centre = Vec3::new(p.start, profile.surface - p.depth, 0.5 * p.bed.width);
         let mut body = Body::new(p.body_shape(), centre, Motion { velocity: Vec3::ZERO, ramp: 0.0, start: 0.0 }, p.mu_i());
         body.material = Some(0);
-        let old = &self.bed.world;
-        let q = old.particles();
-        let mut grains = Particles::default();
-        for i in 0..q.len() {
-            if body.gap(q.x[i], q.radius[i]) >= 0.0 {
-                grains.push(q.x[i], q.v[i], q.omega[i], q.radius[i], old.materials()[q.material[i] as usize].density, q.material[i]);
-            }
+        let mut world = self.bed.world.clone();
+        for w in 0..world.walls().len() {
+            world.set_wall_velocity(w, Vec3::ZERO)?;
         }
-        self.removed = q.len() - grains.len();
-        let mut walls = old.walls().to_vec();
-        for w in &mut walls {
-            w.velocity = Vec3::ZERO;
-        }
-        let mut config = old.config().clone();
-        config.record_forces = self.record_forces;
-        let mut world = World::new(config, old.materials().to_vec(), grains, walls)?;
+        world.set_record_forces(self.record_forces);
+        let q = world.particles();
+        let inside: Vec<bool> = (0..q.len()).map(|i| body.gap(q.x[i], q.radius[i]) < 0.0).collect();
+        self.removed = world.remove_grains(|i| inside[i])?;
         world.add_body(body)?;
         self.world = Some(world);
         self.profile = Some((profile, analysis));

@@ -91,7 +91,7 @@ impl Drag {
         Ok(Outputs {
             summary,
             tables: vec![
-                ("force.csv", tables::force_csv(&self.samples, p.start, self.clock_offset())),
+                ("force.csv", tables::force_csv(&self.samples, p.start)),
                 ("profile.csv", tables::profile_csv(profile, &theory, fit, profile.top_pressure)),
             ],
             figures: vec![("force.png", force)],

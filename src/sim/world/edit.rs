@@ -142,6 +142,40 @@ impl World {
         Ok(w)
     }
 
+    /// Removes the grains for which `remove(i)` holds (the room an intruder takes), keeping the
+    /// others in their order (their ids close up) with every contact history among them and with
+    /// the walls and bodies, to the bit; the forces are then computed again without the removed
+    /// grains (no history advances). Returns how many were removed. Refused while the energy
+    /// ledger is on (the energy the grains take away is not one of its terms).
+    pub fn remove_grains(&mut self, remove: impl Fn(usize) -> bool) -> Result<usize> {
+        let n = self.state.particles.len();
+        let keep: Vec<bool> = (0..n).map(|i| !remove(i)).collect();
+        let kept = keep.iter().filter(|k| **k).count();
+        if kept == n {
+            return Ok(0);
+        }
+        if self.state.ledger.is_some() {
+            return Err(Error::Scene("grains cannot be removed while the energy ledger is on".into()));
+        }
+        let mut map = vec![u32::MAX; n];
+        let mut next = 0;
+        for (i, k) in keep.iter().enumerate() {
+            if *k {
+                map[i] = next;
+                next += 1;
+            }
+        }
+        let s = &mut self.state;
+        s.particles.retain(&keep);
+        s.pairs.renumber(&map, true);
+        s.wall_pairs.renumber(&map, false);
+        s.body_pairs.renumber(&map, false);
+        s.skin.stale = true;
+        self.compute_forces()?;
+        self.take_checkpoint();
+        Ok(n - kept)
+    }
+
     /// Adds a rigid body (an intruder) and returns its index. No grain may lie inside it beyond
     /// the allowed initial overlap, and the time step is checked with its contacts.
     pub fn add_body(&mut self, body: Body) -> Result<usize> {

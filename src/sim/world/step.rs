@@ -312,7 +312,14 @@ impl World {
         s.stats.max_overlap_ratio = worst.ratio;
 
         if worst.ratio > self.config.guard.max_overlap_ratio {
-            return Err(format!("{} (guard limit {})", worst.describe(), self.config.guard.max_overlap_ratio));
+            // A body moves as prescribed, whatever force that takes: a grain pressed into it this
+            // far is carrying more than grains this soft can within Hertz's law.
+            let why = if worst.with == crate::sim::pass::Touching::Body {
+                "; the body pushes harder than grains this soft can carry: stiffer grains (youngs_modulus), less friction or a shallower body"
+            } else {
+                ""
+            };
+            return Err(format!("{} (guard limit {}){why}", worst.describe(), self.config.guard.max_overlap_ratio));
         }
         Ok(fuse.is_some().then_some(result.drift))
     }
