@@ -126,6 +126,11 @@ fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
     }
     assert!(dragging(&h), "the rod is dragged within 2000 frames: {}", h.state().status());
     h.step();
+    // The shipped sweep was made with this very drag (data/sweeps/drag-app): no warning, until the
+    // speed below leaves the sweep's.
+    let sweep_label =
+        |h: &Harness<'_, GrainApp>| h.get_by_label_contains("F* of the app's drag at each").accesskit_node().value().unwrap_or_default();
+    assert!(!sweep_label(&h).contains("differ"), "{}", sweep_label(&h));
     slider(&h, "μ_i intruder").set_value_accesskit(0.2);
     h.step();
     slider(&h, "speed (m/s)").set_value_accesskit(0.02);
@@ -140,6 +145,7 @@ fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
     assert!(w.walls().iter().all(|wall| wall.friction == 0.3), "μ_w on the walls");
     assert!(h.state().error().is_none(), "{:?}", h.state().error());
     h.get_by_label("running mean from 1 D of travel");
+    assert!(sweep_label(&h).contains("this run's intruder_speed, intruder_friction differ from the sweep's"), "{}", sweep_label(&h));
     // Where the drag goes, and the floor's share of the load beside the bed's at rest.
     h.get_by_label_contains("the drag goes to: side walls");
     // The rod's depth in its diameters and in y0 (the demo's 12 mm rod of 6 mm: 2.0 D).

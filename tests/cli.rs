@@ -67,6 +67,28 @@ fn shipped_scene_files_start() {
     }
 }
 
+/// The app's scenes as files (scenes/app-silo.toml, scenes/app-drag.toml) hold the app's own
+/// parameters (SiloParams::demo, DragParams::demo), key for key, so that what the command line
+/// measures with them (data/sweeps/drag-app, docs/app.md) is what the app runs.
+#[test]
+fn the_app_scene_files_are_the_apps_scenes() {
+    use grainlab::scene::SceneParams;
+    use grainlab::scene::drag::DragParams;
+    use grainlab::scene::silo::SiloParams;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let pairs = |name: &str| -> Vec<(String, String)> {
+        let text = std::fs::read_to_string(dir.join(name)).unwrap();
+        let table: toml::Table = text.parse().unwrap();
+        table.into_iter().filter(|(k, _)| k != "scene").map(|(k, v)| (k, v.to_string().trim_matches('"').to_string())).collect()
+    };
+    let mut silo = SiloParams::default();
+    silo.set_all(pairs("app-silo.toml").iter().map(|(k, v)| (k.as_str(), v.as_str()))).unwrap();
+    assert_eq!(silo.key_values(), SiloParams::demo().key_values());
+    let mut drag = DragParams::default();
+    drag.set_all(pairs("app-drag.toml").iter().map(|(k, v)| (k.as_str(), v.as_str()))).unwrap();
+    assert_eq!(drag.key_values(), DragParams::demo().key_values());
+}
+
 /// A SIMD path forced by the environment that does not exist is refused with the variable's name
 /// and the valid names.
 #[test]

@@ -330,3 +330,47 @@ fn an_interrupted_point_goes_on_from_its_state_file() {
     assert_eq!(strip(summary(&done)), strip(summary(&whole.join("points/mu_w=0.3_mu_g=0.4"))));
     let _ = (std::fs::remove_dir_all(&whole), std::fs::remove_dir_all(&broken));
 }
+
+/// `--seeds` runs each point once per seed, each on a bed poured anew: the beds differ, and
+/// means.csv gives the point's mean F* over them with the standard deviation between the beds and
+/// the larger of s/√n and the runs' own errors combined, recomputed here from the points'
+/// summaries; a seed given twice is refused, naming it.
+#[test]
+fn a_sweep_over_seeds_averages_each_point_over_its_beds() {
+    let exe = env!("CARGO_BIN_EXE_grainlab");
+    let out = scratch("seeds");
+    let args = |seeds: &str| {
+        let mut a =
+            with_small(["sweep", "drag", "--mu-w", "0.5", "--mu-g", "0.5", "--jobs", "2", "--seeds", seeds].map(String::from).to_vec());
+        a.extend(["--out".to_string(), out.display().to_string()]);
+        a
+    };
+    let o = Command::new(exe).args(args("3,3")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("seeds") && err.contains('3') && err.contains("distinct"), "{err}");
+    let o = Command::new(exe).args(args("1,2")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs: Vec<serde_json::Value> =
+        ["1", "2"].iter().map(|s| summary(&out.join(format!("points/mu_w=0.5_mu_g=0.5_seed={s}")))).collect();
+    let f: Vec<f64> = runs.iter().map(|s| s["F_star"].as_f64().unwrap()).collect();
+    let e: Vec<f64> = runs.iter().map(|s| s["F_star_err"].as_f64().unwrap()).collect();
+    assert_eq!(runs[1]["parameters"]["seed"], "2");
+    assert_ne!(f[0], f[1], "two seeds pour two beds");
+    let mean = 0.5 * (f[0] + f[1]);
+    let sd = (f[0] - f[1]).abs() / 2f64.sqrt();
+    let err = (sd / 2f64.sqrt()).max((e[0] * e[0] + e[1] * e[1]).sqrt() / 2.0);
+    let means = std::fs::read_to_string(out.join("means.csv")).unwrap();
+    let mut lines = means.lines();
+    assert_eq!(lines.next(), Some("mu_w,mu_g,mu_i,beds,F_star,F_star_err,F_star_sd_between_beds"));
+    let row: Vec<f64> = lines.next().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(lines.next(), None, "one point");
+    assert_eq!(row[3], 2.0);
+    for (got, want, what) in [(row[4], mean, "mean"), (row[5], err, "error"), (row[6], sd, "sd")] {
+        assert!((got - want).abs() <= 1e-12 * want.abs(), "{what}: {got} vs {want}");
+    }
+    // What the app reads of a shipped sweep's means.
+    let points = grainlab::analysis::drag::read_sweep_points(&means);
+    assert_eq!(points.len(), 1);
+    assert_eq!((points[0].f_star, points[0].f_star_err), (row[4], row[5]));
+    let _ = std::fs::remove_dir_all(&out);
+}

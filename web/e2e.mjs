@@ -6,7 +6,8 @@
 // 2,000-grain silo on a page (made with `grainlab export lammps` and Debian's `lmp` if missing) and
 // check that the app shows them as a snapshot. Prints the wasm size and the time to first frame.
 //   node web/e2e.mjs [seconds]      (after web/build.sh; prints the screenshot's path; given 60 s or more, the
-//                                   default silo must fill and settle within them)
+//                                   default silo must fill and settle within them, and the default
+//                                   drag, opened afterwards, must be dragging within as many)
 import { chromium } from 'playwright-core';
 import { createServer } from 'http';
 import { readFileSync, mkdtempSync, statSync, existsSync } from 'fs';
@@ -56,6 +57,7 @@ while (Date.now() - t0 < seconds * 1000) {
 const shot = join(ud, 'grainlab-browser.png');
 await page.screenshot({ path: shot });
 const title = await page.title();
+await page.close();
 
 // A link with parameters opens with them (the status carries the app's own link back), in
 // projector mode (light); the keys act; e downloads the plot's CSV.
@@ -124,6 +126,24 @@ await dropPage.waitForTimeout(2000);
 dropped = await dropPage.title();
 const dropShot = join(ud, 'grainlab-browser-snapshot.png');
 await dropPage.screenshot({ path: dropShot });
+await dropPage.close();
+// The default drag, alone on the machine as in a lecture: given 60 s or more, its rod must be
+// dragging (the force curve drawn) within them; the time it starts and ends is printed.
+let dragStarted = null, dragDone = null, dragTitle = '';
+if (seconds >= 60) {
+  const dp = await ctx.newPage();
+  dp.on('pageerror', e => errors.push(String(e)));
+  const tDrag = Date.now();
+  await dp.goto(`${url}?scene=drag`);
+  while (Date.now() - tDrag < seconds * 1000 && dragDone === null) {
+    await dp.waitForTimeout(1000);
+    dragTitle = await dp.title();
+    const at = (Date.now() - tDrag) / 1000;
+    if (dragStarted === null && /phase (dragging|done)/.test(dragTitle)) dragStarted = at;
+    if (/phase done/.test(dragTitle)) dragDone = at;
+  }
+  await dp.close();
+}
 await ctx.close();
 server.close();
 console.log(`screenshot: ${shot}`);
@@ -159,6 +179,10 @@ const dragOwn = (dragLinked.match(/ link (\S+)$/) || [])[1] || '';
 console.log(`drag link page: ${dragLinked}; address bar ${dragUrl}`);
 for (const part of ['scene=drag', 'mu_g=0.3', 'mu_w=0.8', 'count=900']) {
   if (!dragOwn.split('&').includes(part)) fail.push(`the drag link's ${part} is not in the app's state: "${dragOwn}"`);
+}
+if (seconds >= 60) {
+  console.log(`the default drag: dragging after ${dragStarted === null ? 'more than ' + seconds : dragStarted.toFixed(0)} s, done after ${dragDone === null ? 'more than ' + seconds : dragDone.toFixed(0)} s of wall time (${dragTitle})`);
+  if (dragStarted === null) fail.push(`the default drag was not dragging after ${seconds} s: "${dragTitle}"`);
 }
 if (dragUrl !== `?${dragOwn}`) fail.push(`the drag page's address bar does not follow its state: "${dragUrl}"`);
 if (!/ 800 grains/.test(linked) && !/ [1-7]\d\d grains/.test(linked)) fail.push(`count=800 not applied: "${linked}"`);

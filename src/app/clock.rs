@@ -5,8 +5,11 @@ use web_time::Instant;
 /// Frame rate and the simulation's share of each frame. The step budget shrinks when drawing is
 /// slow so that the UI keeps `TARGET_FPS`; it never exceeds `MAX_BUDGET_MS` (which leaves a
 /// 60 Hz frame room to draw). When drawing alone is too slow for `TARGET_FPS` (software
-/// rendering), the simulation still gets a quarter of the drawing time (up to `SLOW_BUDGET_MS`):
-/// the frame rate then drops by at most 20 % below what drawing allows, and the grains keep moving.
+/// rendering), the frame rate is lost already, and the simulation gets the drawing's time beyond
+/// a `TARGET_FPS` frame (up to `SLOW_BUDGET_MS`): nearly an equal share when drawing is much
+/// slower, so the frame rate drops by at most half below what drawing allows, and the run reaches
+/// what it is there to show (a settled silo, a drag curve) in a fraction of the time a smaller
+/// share would take.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameClock {
     last: Option<Instant>,
@@ -27,7 +30,7 @@ pub const TARGET_FPS: f64 = 40.0;
 pub const MAX_BUDGET_MS: f64 = 14.0;
 
 /// Largest step budget when drawing alone is slower than `TARGET_FPS` (ms per frame).
-pub const SLOW_BUDGET_MS: f64 = 50.0;
+pub const SLOW_BUDGET_MS: f64 = 250.0;
 
 impl FrameClock {
     pub(crate) fn new() -> FrameClock {
@@ -43,7 +46,8 @@ impl FrameClock {
             self.fps = (1.0 - a) * self.fps + a * 1e3 / frame_ms.max(1e-3);
             self.other_ms = (1.0 - a) * self.other_ms + a * (frame_ms - sim_ms).max(0.0);
             let fast = (1e3 / TARGET_FPS - self.other_ms).min(MAX_BUDGET_MS);
-            self.budget_ms = fast.max(0.25 * self.other_ms).clamp(1.0, SLOW_BUDGET_MS);
+            let slow = self.other_ms - 1e3 / TARGET_FPS;
+            self.budget_ms = fast.max(slow).clamp(1.0, SLOW_BUDGET_MS);
         }
         self.frames += 1;
         self.last = Some(now);

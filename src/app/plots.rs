@@ -212,7 +212,13 @@ impl GrainApp {
         mu_g.dedup();
         let w_max = sweep.points.iter().map(|p| p.mu_w).fold(1.0, Real::max);
         let live = d.measurement_so_far().and_then(|m| Some((d.params.bed.wall_friction, d.f_star_of(&m)?, m)));
-        ui.label(format!("F* of the shipped sweep ({}) and of this run:", sweep.what));
+        ui.label(format!(
+            "F* of the app's drag at each μ_w, μ_g (mean ± error over 3 beds; I ≈ 0.06, not quasi-static){} and of this run:",
+            match differs_from_sweep(&d.params) {
+                Some(keys) => format!("; this run's {keys} differ from the sweep's, so compare shapes only"),
+                None => String::new(),
+            }
+        ));
         // The live marker in the theme's strongest ink: white on the dark theme, black on the
         // projector's white plot.
         let ink = ui.visuals().strong_text_color();
@@ -236,7 +242,17 @@ impl GrainApp {
                             .collect();
                         plot.line(Line::new(name.clone(), curve));
                     }
-                    let pts: PlotPoints = sweep.points.iter().filter(|p| p.mu_g == g).map(|p| [p.mu_w, p.f_star]).collect();
+                    let at_g: Vec<&SweepPoint> = sweep.points.iter().filter(|p| p.mu_g == g).collect();
+                    if sweep.law.is_none() {
+                        // No law fitted: the means joined, dashed, so that each μ_g reads as a set.
+                        let joined: PlotPoints = at_g.iter().map(|p| [p.mu_w, p.f_star]).collect();
+                        plot.line(Line::new(name.clone(), joined).style(egui_plot::LineStyle::dashed_loose()));
+                    }
+                    for p in &at_g {
+                        let bar = PlotPoints::new(vec![[p.mu_w, p.f_star - p.f_star_err], [p.mu_w, p.f_star + p.f_star_err]]);
+                        plot.line(Line::new(name.clone(), bar).width(1.5));
+                    }
+                    let pts: PlotPoints = at_g.iter().map(|p| [p.mu_w, p.f_star]).collect();
                     plot.points(Points::new(name, pts).radius(3.5));
                 }
                 if let Some((w, f, m)) = live {
@@ -290,19 +306,28 @@ fn depth_axis(label: &str) -> egui_plot::AxisHints<'static> {
     })
 }
 
-/// The sweep that ships with the app (`data/sweeps/drag-default/`, made by the command in its
-/// README): its points and fitted law.
+/// The keys, other than the swept μ_g, μ_w and the seed, in which `p` differs from the app's
+/// drag that the shipped sweep was made with (`None` when it is that drag).
+fn differs_from_sweep(p: &crate::scene::drag::DragParams) -> Option<String> {
+    use crate::scene::SceneParams;
+    let swept = ["friction", "wall_friction", "seed", "threads"];
+    let demo = crate::scene::drag::DragParams::demo().key_values();
+    let keys: Vec<&str> = p.key_values().iter().zip(&demo).filter(|(a, b)| a != b && !swept.contains(&a.0)).map(|(a, _)| a.0).collect();
+    (!keys.is_empty()).then(|| keys.join(", "))
+}
+
+/// The sweep that ships with the app (`data/sweeps/drag-app/`, the app's own drag at each μ_w, μ_g
+/// on three beds, made by the command in its README): its points (the means over the beds) and
+/// fitted law, if the sweep determines one.
 struct ShippedSweep {
     points: Vec<SweepPoint>,
     law: Option<([Real; 5], bool)>,
-    what: &'static str,
 }
 
 fn shipped_sweep() -> &'static ShippedSweep {
     static S: std::sync::OnceLock<ShippedSweep> = std::sync::OnceLock::new();
     S.get_or_init(|| ShippedSweep {
-        points: read_sweep_points(include_str!("../../data/sweeps/drag-default/sweep.csv")),
-        law: read_law_csv(include_str!("../../data/sweeps/drag-default/fit.csv")),
-        what: "the command line's default drag: 3,000 grains in a 60 × 10 mm box, E = 1e7 Pa; not this app's smaller bed, so read it as the law's shape",
+        points: read_sweep_points(include_str!("../../data/sweeps/drag-app/means.csv")),
+        law: read_law_csv(include_str!("../../data/sweeps/drag-app/fit.csv")),
     })
 }

@@ -435,7 +435,7 @@ pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>)
         let y_max =
             rows.iter().map(|v| num(v, key) + num(v, err_key).max(0.0)).filter(|x| x.is_finite()).fold(0.0, Real::max).max(1e-12) * 1.15;
         let mut chart = ChartBuilder::on(panel)
-            .caption(format!("{label} against {x_name}, one curve per μ_g"), ("sans-serif", 18))
+            .caption(format!("{label} against {x_name} (lines: mean over beds)"), ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(65)
@@ -476,7 +476,15 @@ pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>)
                     chart.draw_series(LineSeries::new(curve, c.stroke_width(2))).map_err(err)?;
                 }
             } else {
-                chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(1))).map_err(err)?;
+                // Through the mean at each x (over the seeds' beds when there are several).
+                let mut means: Vec<(Real, Real, Real)> = Vec::new();
+                for p in &pts {
+                    match means.last_mut() {
+                        Some(m) if m.0 == p.0 => (m.1, m.2) = (m.1 + p.1, m.2 + 1.0),
+                        _ => means.push((p.0, p.1, 1.0)),
+                    }
+                }
+                chart.draw_series(LineSeries::new(means.iter().map(|m| (m.0, m.1 / m.2)), c.stroke_width(1))).map_err(err)?;
             }
         }
         legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)?;

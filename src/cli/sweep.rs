@@ -1,6 +1,8 @@
-//! `grainlab sweep drag`: one drag run per point of a μ_w × μ_g (× μ_i) grid, N at once, each a
-//! `grainlab run drag` of its own (deterministic: the same numbers whatever N), resumable (a point
-//! whose summary exists is never run again), and the fit of the course's law of F* to the grid.
+//! `grainlab sweep drag`: one drag run per point of a μ_w × μ_g (× μ_i) grid and per seed of its
+//! bed, N at once, each a `grainlab run drag` of its own (deterministic: the same numbers whatever
+//! N), resumable (a point whose summary exists is never run again), and the fit of the course's
+//! law of F* to the grid (to the mean over the seeds at each point, with the scatter between beds
+//! in its error).
 
 use crate::analysis::drag::{LawFit, SweepPoint, fit_law, gaussian_f_statistic, law};
 use crate::analysis::tables::{csv_field, with_unit};
@@ -27,6 +29,10 @@ pub struct SweepArgs {
     /// Intruder frictions μ_i, comma-separated (default: each point's μ_w).
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     pub mu_i: Vec<Real>,
+    /// Seeds of the bed's pour, comma-separated: each point is run once per seed, on a bed poured
+    /// anew (default: the scene's seed, one bed per point).
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub seeds: Vec<u64>,
     /// Points run at once (default: the machine's cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -46,7 +52,8 @@ pub struct SweepArgs {
     /// the sweep refuses them, naming what differs).
     #[arg(long)]
     pub rerun_changed: bool,
-    /// Output folder: points/, sweep.csv, fit.json, sweep.png.
+    /// Output folder: points/, sweep.csv (one row per run), means.csv (one per point, over its
+    /// seeds), fit.json, fit.csv, sweep.png.
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -57,6 +64,8 @@ struct Point {
     mu_w: Real,
     mu_g: Real,
     mu_i: Option<Real>,
+    /// The bed's seed, when the sweep names seeds.
+    seed: Option<u64>,
 }
 
 impl Point {
@@ -65,12 +74,18 @@ impl Point {
         if let Some(i) = self.mu_i {
             s.push_str(&format!("_mu_i={i}"));
         }
+        if let Some(seed) = self.seed {
+            s.push_str(&format!("_seed={seed}"));
+        }
         s
     }
     fn sets(&self) -> Vec<String> {
         let mut v = vec![format!("wall_friction={}", self.mu_w), format!("friction={}", self.mu_g)];
         if let Some(i) = self.mu_i {
             v.push(format!("intruder_friction={i}"));
+        }
+        if let Some(seed) = self.seed {
+            v.push(format!("seed={seed}"));
         }
         v
     }
@@ -93,12 +108,22 @@ fn grid(a: &SweepArgs) -> Result<Vec<Point>> {
     check("mu_w", &a.mu_w)?;
     check("mu_g", &a.mu_g)?;
     check("mu_i", &a.mu_i)?;
+    if let Some(k) = (1..a.seeds.len()).find(|&k| a.seeds[..k].contains(&a.seeds[k])) {
+        return Err(Error::InvalidParameter {
+            name: "seeds".into(),
+            value: a.seeds[k].to_string(),
+            valid: "distinct seeds (this one comes twice)".into(),
+        });
+    }
     let mu_i: Vec<Option<Real>> = if a.mu_i.is_empty() { vec![None] } else { a.mu_i.iter().map(|x| Some(*x)).collect() };
+    let seeds: Vec<Option<u64>> = if a.seeds.is_empty() { vec![None] } else { a.seeds.iter().map(|s| Some(*s)).collect() };
     let mut points = Vec::new();
     for &mu_w in &a.mu_w {
         for &mu_g in &a.mu_g {
             for &mu_i in &mu_i {
-                points.push(Point { mu_w, mu_g, mu_i });
+                for &seed in &seeds {
+                    points.push(Point { mu_w, mu_g, mu_i, seed });
+                }
             }
         }
     }
@@ -141,7 +166,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         check_collected(&summaries)?;
         super::io::create_dir(&a.out)?;
         let summaries: Vec<Value> = summaries.into_iter().map(|(_, v)| v).collect();
-        return write_outputs(&a.out, &summaries);
+        return write_outputs(&a.out, &summaries, &[]);
     }
     let points = grid(a)?;
     let dir = a.out.join("points");
@@ -275,11 +300,22 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         }
     }
     bar.finish_and_clear();
-    if !failures.is_empty() {
-        return Err(Error::Scene(format!("{} of {} points failed:\n{}", failures.len(), points.len(), failures.join("\n"))));
+    // The outputs of the points that finished, with the failed ones named in fit.json; the sweep
+    // then fails, naming them (running it again retries them).
+    let finished: Vec<&Point> = points.iter().filter(|p| dir.join(p.name()).join("summary.json").is_file()).collect();
+    let summaries = finished.iter().map(|p| read_summary(&dir.join(p.name()))).collect::<Result<Vec<_>>>()?;
+    if !summaries.is_empty() {
+        write_outputs(&a.out, &summaries, &failures)?;
     }
-    let summaries = points.iter().map(|p| read_summary(&dir.join(p.name()))).collect::<Result<Vec<_>>>()?;
-    write_outputs(&a.out, &summaries)
+    if !failures.is_empty() {
+        return Err(Error::Scene(format!(
+            "{} of {} points failed (the outputs hold the others; fit.json names these):\n{}",
+            failures.len(),
+            points.len(),
+            failures.join("\n")
+        )));
+    }
+    Ok(())
 }
 
 fn shell_quote(s: &str) -> String {
@@ -342,21 +378,27 @@ fn read_summaries(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
 }
 
 /// The swept keys: what may differ between the points of one sweep.
-const SWEPT: [&str; 3] = ["wall_friction", "friction", "intruder_friction"];
+const SWEPT: [&str; 4] = ["wall_friction", "friction", "intruder_friction", "seed"];
+
+/// The seed of a point's bed, from its summary's parameters.
+fn seed_of(v: &Value) -> String {
+    v["parameters"]["seed"].as_str().unwrap_or("").to_string()
+}
 
 /// Refuses a collection whose points come twice or were run with different parameters apart from
 /// the swept frictions (and the thread count), naming them.
 fn check_collected(points: &[(PathBuf, Value)]) -> Result<()> {
-    let key = |v: &Value| (num(v, "mu_w").to_bits(), num(v, "mu_g").to_bits(), num(v, "mu_i").to_bits());
+    let key = |v: &Value| (num(v, "mu_w").to_bits(), num(v, "mu_g").to_bits(), num(v, "mu_i").to_bits(), seed_of(v));
     for (k, (a, va)) in points.iter().enumerate() {
         if let Some((b, _)) = points[..k].iter().find(|(_, vb)| key(vb) == key(va)) {
             return Err(Error::Scene(format!(
-                "sweep --collect: {} and {} are the same point (mu_w = {}, mu_g = {}, mu_i = {})",
+                "sweep --collect: {} and {} are the same point (mu_w = {}, mu_g = {}, mu_i = {}, seed {})",
                 b.display(),
                 a.display(),
                 num(va, "mu_w"),
                 num(va, "mu_g"),
-                num(va, "mu_i")
+                num(va, "mu_i"),
+                seed_of(va)
             )));
         }
     }
@@ -387,7 +429,7 @@ fn check_collected(points: &[(PathBuf, Value)]) -> Result<()> {
             .collect();
         if &v["scene"] != scene0 || !differ.is_empty() {
             return Err(Error::Scene(format!(
-                "sweep --collect: {} and {} are points of different sweeps ({}): one sweep varies only μ_w, μ_g and μ_i",
+                "sweep --collect: {} and {} are points of different sweeps ({}): one sweep varies only μ_w, μ_g, μ_i and the seed",
                 first.display(),
                 dir.display(),
                 if differ.is_empty() { format!("scene {scene0} / {}", v["scene"]) } else { differ.join(", ") }
@@ -432,11 +474,13 @@ fn num(v: &Value, key: &str) -> Real {
     v[key].as_f64().unwrap_or(Real::NAN)
 }
 
-fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
-    // Rows in grid order (μ_w, μ_g, μ_i), whatever order the points finished in.
+/// sweep.csv, means.csv, fit.json, fit.csv and sweep.png of the finished points' `summaries`;
+/// `failed` names the points that did not finish, with their errors (in fit.json).
+fn write_outputs(out: &Path, summaries: &[Value], failed: &[String]) -> Result<()> {
+    // Rows in grid order (μ_w, μ_g, μ_i, seed), whatever order the points finished in.
     let mut rows: Vec<&Value> = summaries.iter().collect();
     rows.sort_by(|a, b| {
-        let key = |v: &Value| (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"));
+        let key = |v: &Value| (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"), seed_of(v).parse::<Real>().unwrap_or(Real::NAN));
         key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal)
     });
     let mut csv = String::new();
@@ -461,15 +505,15 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
         csv.push('\n');
     }
     super::io::write(&out.join("sweep.csv"), csv)?;
-    let points: Vec<SweepPoint> = rows
-        .iter()
-        .filter(|v| v["F_star"].is_number())
-        .map(|v| SweepPoint { mu_w: num(v, "mu_w"), mu_g: num(v, "mu_g"), f_star: num(v, "F_star"), f_star_err: num(v, "F_star_err") })
-        .collect();
+    let means = bed_means(&rows);
+    super::io::write(&out.join("means.csv"), means_csv(&means))?;
+    let points: Vec<SweepPoint> = means.iter().map(|m| m.point).collect();
     let mu_i: Vec<Real> = rows.iter().map(|v| num(v, "mu_i") - num(v, "mu_w")).collect();
     let intruder_as_walls = mu_i.iter().all(|d| d.abs() < 1e-12);
     let (with, without) = if intruder_as_walls { fit_both(&points) } else { (Err(MU_I_WHY.into()), Err(MU_I_WHY.into())) };
-    let fit_json = fit_json(&with, &without, points.len());
+    let beds = means.iter().map(|m| m.beds).min().unwrap_or(0);
+    let mut fit_json = fit_json(&with, &without, points.len(), beds);
+    fit_json["failed_points"] = json!(failed);
     super::io::write(&out.join("fit.json"), serde_json::to_string_pretty(&fit_json).unwrap())?;
     super::io::write(&out.join("fit.csv"), fit_csv(&with, &without))?;
     // The surface drawn: the full law if fitted, else the law without its Gaussian term.
@@ -477,6 +521,53 @@ fn write_outputs(out: &Path, summaries: &[Value]) -> Result<()> {
     super::plot::sweep_png(&out.join("sweep.png"), &rows, fit)?;
     println!("{}", serde_json::to_string(&fit_json).unwrap());
     Ok(())
+}
+
+/// One point of the grid over its beds: the mean F* and its error (the fit's point), μ_i, how many
+/// beds (seeds) it was measured on, and the standard deviation of their F* (NaN for one bed).
+struct BedMean {
+    point: SweepPoint,
+    mu_i: Real,
+    beds: usize,
+    sd: Real,
+}
+
+/// The points' means over their beds, from rows in grid order (a point's seeds adjacent). A
+/// point's error is the larger of the standard error of its beds' scatter (s/√n, which holds the
+/// runs' own noise as well as the beds') and the runs' own errors combined (√(Σ e²)/n): with two or
+/// three beds s is itself uncertain, and the larger keeps the fit's weights from trusting a chance
+/// agreement between beds. Runs without F* (no determined σ0) are left out.
+fn bed_means(rows: &[&Value]) -> Vec<BedMean> {
+    let mut out: Vec<BedMean> = Vec::new();
+    let mut group: Vec<(Real, Real)> = Vec::new();
+    let key = |v: &Value| (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"));
+    let rows: Vec<&&Value> = rows.iter().filter(|v| v["F_star"].is_number()).collect();
+    for (k, v) in rows.iter().enumerate() {
+        group.push((num(v, "F_star"), num(v, "F_star_err")));
+        if rows.get(k + 1).is_some_and(|next| key(next) == key(v)) {
+            continue;
+        }
+        let n = group.len() as Real;
+        let mean = group.iter().map(|g| g.0).sum::<Real>() / n;
+        let own = group.iter().map(|g| g.1 * g.1).sum::<Real>().sqrt() / n;
+        let sd = if group.len() > 1 { (group.iter().map(|g| (g.0 - mean).powi(2)).sum::<Real>() / (n - 1.0)).sqrt() } else { Real::NAN };
+        let err = if sd.is_nan() { own } else { (sd / n.sqrt()).max(own) };
+        let (mu_w, mu_g, mu_i) = key(v);
+        out.push(BedMean { point: SweepPoint { mu_w, mu_g, f_star: mean, f_star_err: err }, mu_i, beds: group.len(), sd });
+        group.clear();
+    }
+    out
+}
+
+/// means.csv: one row per point of the grid, the mean over its beds (what the fit and the app use).
+fn means_csv(means: &[BedMean]) -> String {
+    let mut csv = String::from("mu_w,mu_g,mu_i,beds,F_star,F_star_err,F_star_sd_between_beds\n");
+    for m in means {
+        let sd = if m.sd.is_nan() { String::new() } else { m.sd.to_string() };
+        let p = &m.point;
+        csv.push_str(&format!("{},{},{},{},{},{},{sd}\n", p.mu_w, p.mu_g, m.mu_i, m.beds, p.f_star, p.f_star_err));
+    }
+    csv
 }
 
 const MU_I_WHY: &str = "μ_i differs from μ_w at some points: the law F*(μ_w, μ_g) is fitted to sweeps with μ_i = μ_w";
@@ -498,7 +589,7 @@ fn fit_both(points: &[SweepPoint]) -> (std::result::Result<LawFit, String>, std:
     (with, without)
 }
 
-fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::Result<LawFit, String>, n: usize) -> Value {
+fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::Result<LawFit, String>, n: usize, beds: usize) -> Value {
     let names = ["A", "B", "C", "D", "E"];
     let one = |fit: &std::result::Result<LawFit, String>, k: usize| match fit {
         Ok(fit) => json!({
@@ -514,6 +605,8 @@ fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::R
     json!({
         "law": "F* = A mu_w/(B + mu_g) + C exp(-D (mu_w - E)^2)",
         "points": n,
+        "beds_per_point": beds,
+        "errors": "each point's F* is the mean over its beds (seeds); its error the larger of the beds' scatter s/sqrt(n) and the runs' own errors combined (sqrt(sum e^2)/n); with one bed, the run's own error (block means, no scatter between beds)",
         "with_gaussian": one(with, 5),
         "without_gaussian": one(without, 2),
         "gaussian_F_statistic": f,

@@ -114,13 +114,15 @@ impl SceneParams for DragParams {
 }
 
 impl DragParams {
-    /// The app's drag: soft grains (E = 1e6 Pa, dt = 2e-5 s, poured and mobilised as the app's
-    /// silo), 1,200 of them in
-    /// a 40 × 8 mm box, a 6 mm rod 12 mm deep dragged 20 mm at 0.04 m/s: it pours, settles and
-    /// drags in well under a minute of a browser's time.
+    /// The app's drag: 1,200 grains of the command line's stiffness (E = 1e7 Pa, dt = 8e-6 s,
+    /// 0.19 × the critical step), poured and mobilised as the app's silo, in a 40 × 8 mm box, a
+    /// 6 mm rod 12 mm deep dragged 20 mm at 0.04 m/s (scenes/app-drag.toml). The app's silo's
+    /// softer grains (1e6 Pa) cannot carry the rod's force at μ_w near 1: a grain is pressed
+    /// into the rod by a quarter of its radius, and the run stops.
     pub fn demo() -> DragParams {
         let mut bed = SiloParams::demo();
-        (bed.count, bed.length, bed.width, bed.samples) = (1200, 0.04, 0.008, 4);
+        bed.material.youngs_modulus = 1e7;
+        (bed.count, bed.length, bed.width, bed.samples, bed.dt) = (1200, 0.04, 0.008, 4, 8e-6);
         DragParams { bed, depth: 0.012, start: 0.01, speed: 0.04, drag_distance: 0.02, ..DragParams::default() }
     }
 
