@@ -259,19 +259,23 @@ impl GrainApp {
                 Ok(f) => ui.label(format!("bed: σ0 = {:.0} Pa, y0 = {:.1} mm, K = {:.2}", f.sigma0, f.y0 * 1e3, a.k)),
                 Err(why) => ui.label(format!("bed: no Janssen fit ({why})")),
             };
-            // How deep the rod is, in its diameters and in y0: the drag follows the saturated bed
-            // only from about 10 D down (README, "The drag on a rigid intruder": Depth).
+            // How deep the rod is, in its diameters and in y0, and where the drag was seen to
+            // saturate with depth, in the one box it was (docs/drag.md, "Depth").
             let p = &d.params;
             let y0 = a.fit.as_ref().map_or(String::new(), |f| format!(" = {:.1} y0", p.depth / f.y0));
-            ui.label(format!("rod at h = {:.1} D{y0}; the drag saturates with depth from h ≈ 10 D", p.depth / p.diameter));
+            ui.label(format!(
+                "rod at h = {:.1} D{y0} (in a 30 × 10 mm box, one bed, a 4 mm rod's drag stopped growing with depth from h ≈ 10 D)",
+                p.depth / p.diameter
+            ));
         }
         if let Some(m) = d.measurement_so_far() {
             if m.steady() {
                 ui.label(format!("drag F = {:.3e} ± {:.1e} N (lift {:.2e} N)", m.drag, m.drag_stderr, m.lift));
             } else {
                 let (a, b, _) = m.halves;
+                let (what, so_far) = if d.phase() == DragPhase::Done { ("no steady drag", "") } else { ("no steady drag yet", " so far") };
                 ui.label(format!(
-                    "no steady drag yet: the force averages {a:.2e} N over the first half of the travel so far, {b:.2e} N over the second (lift {:.2e} N)",
+                    "{what}: the force averages {a:.2e} N over the first half of the travel{so_far}, {b:.2e} N over the second (lift {:.2e} N)",
                     m.lift
                 ));
             }

@@ -231,8 +231,10 @@ impl GrainApp {
             .y_axis_label("F* = F/(σ0 D W)")
             .height(ui.available_height())
             .show(ui, |plot| {
-                for &g in &mu_g {
+                for (k, &g) in mu_g.iter().enumerate() {
                     let name = format!("μ_g = {g}");
+                    // One colour per μ_g for its curve, bars and points (and its legend entry).
+                    let color = SWEEP_INKS[k % SWEEP_INKS.len()];
                     if let Some((p, gaussian)) = sweep.law {
                         let curve: PlotPoints = (0..=60)
                             .map(|k| {
@@ -240,20 +242,20 @@ impl GrainApp {
                                 [w, law(&p, w, g, gaussian)]
                             })
                             .collect();
-                        plot.line(Line::new(name.clone(), curve));
+                        plot.line(Line::new(name.clone(), curve).color(color));
                     }
                     let at_g: Vec<&SweepPoint> = sweep.points.iter().filter(|p| p.mu_g == g).collect();
                     if sweep.law.is_none() {
                         // No law fitted: the means joined, dashed, so that each μ_g reads as a set.
                         let joined: PlotPoints = at_g.iter().map(|p| [p.mu_w, p.f_star]).collect();
-                        plot.line(Line::new(name.clone(), joined).style(egui_plot::LineStyle::dashed_loose()));
+                        plot.line(Line::new(name.clone(), joined).color(color).style(egui_plot::LineStyle::dashed_loose()));
                     }
                     for p in &at_g {
                         let bar = PlotPoints::new(vec![[p.mu_w, p.f_star - p.f_star_err], [p.mu_w, p.f_star + p.f_star_err]]);
-                        plot.line(Line::new(name.clone(), bar).width(1.5));
+                        plot.line(Line::new(name.clone(), bar).color(color).width(1.5));
                     }
                     let pts: PlotPoints = at_g.iter().map(|p| [p.mu_w, p.f_star]).collect();
-                    plot.points(Points::new(name, pts).radius(3.5));
+                    plot.points(Points::new(name, pts).color(color).radius(3.5));
                 }
                 if let Some((w, f, m)) = live {
                     let err = f * m.drag_stderr / m.drag;
@@ -305,6 +307,11 @@ fn depth_axis(label: &str) -> egui_plot::AxisHints<'static> {
         format!("{:.*}", decimals, (-mark.value).max(0.0) + 0.0)
     })
 }
+
+/// The sweep's colours, one per μ_g: Tableau's red, green and blue, which read on the dark theme
+/// and on the projector's white.
+const SWEEP_INKS: [egui::Color32; 3] =
+    [egui::Color32::from_rgb(214, 39, 40), egui::Color32::from_rgb(44, 160, 44), egui::Color32::from_rgb(31, 119, 180)];
 
 /// The keys, other than the swept μ_g, μ_w and the seed, in which `p` differs from the app's
 /// drag that the shipped sweep was made with (`None` when it is that drag).
