@@ -365,3 +365,44 @@ fn every_summary_key_is_documented() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// `tradeoff --experiment silo`: every setting on every bed, as runs of their own; settings.csv's
+/// shift of each figure is the setting's mean over its beds minus the reference's (the stiffest
+/// E, the finest step), over the reference's standard deviation between beds, recomputed here
+/// from runs.csv; the reference's own shift is 0. A fraction outside (0, 1] is refused, named.
+#[test]
+fn an_experiments_tradeoff_measures_shifts_against_the_scatter_between_beds() {
+    let out = scratch("tradeoff-experiment");
+    let o = out.to_str().unwrap();
+    let base = ["tradeoff", "--experiment", "silo", "--set", "count=400", "--set", "length=0.01", "--set", "width=0.01", "--youngs", "1e6"];
+    let (code, _, err) = grainlab(&[&base[..], &["--dt-fractions", "0.1,1.5", "--out", o]].concat());
+    assert!(code != 0 && err.contains("dt-fractions") && err.contains("1.5") && err.contains("0 < f ≤ 1"), "{err}");
+    let (code, stdout, err) = grainlab(&[&base[..], &["--dt-fractions", "0.1,0.2", "--seeds", "1,2", "--jobs", "2", "--out", o]].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("\"chosen\""), "{stdout}");
+    let table = |name: &str| -> Vec<Vec<f64>> {
+        let text = std::fs::read_to_string(out.join(name)).unwrap();
+        text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect()
+    };
+    let (runs, settings) = (table("runs.csv"), table("settings.csv"));
+    assert_eq!((runs.len(), settings.len()), (4, 2));
+    // runs.csv: E, f, dt, seed, steps, wall s, σ0, y0, K; settings.csv: E, f, dt, steps, wall s,
+    // then per figure mean, sd, shift/scatter, its error.
+    let stats = |f: f64, c: usize| {
+        // A bed whose fit is undetermined has no figure and is left out, as the tradeoff does.
+        let v: Vec<f64> = runs.iter().filter(|r| r[1] == f).map(|r| r[c]).filter(|x| x.is_finite()).collect();
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt())
+    };
+    for (k, c) in [6, 7, 8].into_iter().enumerate() {
+        let ((m0, sd0), (m, _)) = (stats(0.1, c), stats(0.2, c));
+        let reference = settings.iter().find(|s| s[1] == 0.1).unwrap();
+        let coarse = settings.iter().find(|s| s[1] == 0.2).unwrap();
+        assert_eq!(reference[5 + 4 * k + 2], 0.0, "the reference's own shift");
+        let want = (m - m0) / sd0;
+        let got = coarse[5 + 4 * k + 2];
+        assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "figure {k}: shift/scatter {got} vs {want}");
+    }
+    assert!(out.join("tradeoff.png").is_file() && out.join("tradeoff.json").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -10,6 +10,7 @@ pub mod io;
 mod keys;
 pub mod lammps;
 pub mod plot;
+mod points;
 pub mod run;
 mod scene_file;
 mod sweep;

@@ -540,6 +540,59 @@ pub fn tradeoff_png(path: &Path, panels: [(&str, Vec<(&'static str, Real, Real)>
     Ok(())
 }
 
+/// An experiment's tradeoff: each quantity's shift from the reference over the scatter between
+/// beds, the largest of them, against the setting's wall time, one line per E (labelled), with
+/// the budget (a third of the scatter) drawn dashed.
+pub fn experiment_tradeoff_png(path: &Path, title: &str, curves: &[(String, Vec<(Real, Real)>)]) -> Result<()> {
+    ensure_font();
+    let root = BitMapBackend::new(path, (800, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let pts: Vec<(Real, Real)> = curves.iter().flat_map(|c| c.1.iter().map(|&(t, e)| (t.max(1e-3), e.max(1e-3)))).collect();
+    let (tmin, tmax) = pts.iter().fold((f64::MAX, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+    let emax = pts.iter().fold(1.0f64, |a, p| a.max(p.1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 16))
+        .margin(14)
+        .x_label_area_size(42)
+        .y_label_area_size(62)
+        .build_cartesian_2d((tmin / 1.5..tmax * 1.5).log_scale(), (0.01..emax * 3.0).log_scale())
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time of a run (s)")
+        .y_desc("largest |shift| / scatter between beds")
+        .x_label_formatter(&log_tick)
+        .y_label_formatter(&log_tick)
+        .x_labels(15)
+        .y_labels(15)
+        .light_line_style(RGBColor(238, 238, 238))
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(err)?;
+    const INKS: [RGBColor; 5] =
+        [RGBColor(200, 30, 30), RGBColor(0, 125, 60), RGBColor(30, 60, 200), RGBColor(160, 90, 0), RGBColor(0, 0, 0)];
+    let budget = vec![(tmin / 1.5, 1.0 / 3.0), (tmax * 1.5, 1.0 / 3.0)];
+    chart
+        .draw_series(DashedLineSeries::new(budget, 6, 4, RGBColor(90, 90, 90).stroke_width(1)))
+        .map_err(err)?
+        .label("budget: a third of the scatter")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(90, 90, 90).stroke_width(1)));
+    for (k, (label, line)) in curves.iter().enumerate() {
+        let color = INKS[k % INKS.len()];
+        let mut line: Vec<(Real, Real)> = line.iter().map(|&(t, e)| (t.max(1e-3), e.max(1e-3))).collect();
+        line.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, color.filled()))).map_err(err)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

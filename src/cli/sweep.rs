@@ -8,9 +8,7 @@ use crate::analysis::drag::{LawFit, SweepPoint, fit_law, gaussian_f_statistic, l
 use crate::analysis::tables::{csv_field, with_unit};
 use crate::error::{Error, Result};
 use crate::math::Real;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The options of `grainlab sweep drag`.
@@ -130,34 +128,12 @@ fn grid(a: &SweepArgs) -> Result<Vec<Point>> {
     Ok(points)
 }
 
-/// The `grainlab run` command of point `p`: the sweep's scene (its name or file), its packing,
-/// its `--set`s and then the point's frictions.
-fn command_line(exe: &str, a: &SweepArgs, p: &Point, out: &Path) -> Vec<String> {
-    let mut v = vec![exe.to_string(), "run".into(), a.scene.scene.clone()];
-    if let Some(f) = &a.scene.packing.packing {
-        v.extend([
-            "--packing".into(),
-            f.display().to_string(),
-            "--packing-up".into(),
-            format!("{:?}", a.scene.packing.packing_up).to_lowercase(),
-        ]);
-    }
-    for s in a.scene.set.set.iter().cloned().chain(p.sets()) {
-        v.push("--set".into());
-        v.push(s);
-    }
-    v.push("--out".into());
-    v.push(out.display().to_string());
-    v
-}
-
 /// Runs the sweep (or prints its commands, or collects finished points) and writes its outputs.
 pub fn sweep(a: &SweepArgs) -> Result<()> {
     let (entry, file_pairs) = super::scene_file::resolve(&a.scene.scene, &[])?;
     if entry.name != "drag" {
         return Err(Error::Scene(format!("sweep: the scene `{}` is not swept; valid sweeps are: drag", entry.name)));
     }
-    let io = |e: std::io::Error| super::io::error("write to", &a.out, e);
     if !a.collect.is_empty() {
         let mut summaries = Vec::new();
         for dir in &a.collect {
@@ -172,138 +148,27 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let dir = a.out.join("points");
     if a.emit_commands {
         for p in &points {
-            let line = command_line("grainlab", a, p, &dir.join(p.name()));
-            println!("{}", line.iter().map(|s| shell_quote(s)).collect::<Vec<_>>().join(" "));
+            let line = super::points::command_line("grainlab", &a.scene, &p.sets(), &dir.join(p.name()));
+            println!("{}", line.iter().map(|s| super::points::shell_quote(s)).collect::<Vec<_>>().join(" "));
         }
         return Ok(());
     }
-    // Every point's parameters (the scene file's keys, the sweep's, the point's, and the count of
-    // the packing if one is given), checked before anything runs.
-    let packed = a.scene.packing.read()?.map(|g| g.len());
-    let mut asked = Vec::new();
-    for p in &points {
-        let mut pairs = file_pairs.clone();
-        for s in a.scene.set.set.iter().cloned().chain(p.sets()) {
-            let (k, v) = crate::scene::params::split_assignment(&s)?;
-            pairs.push((k.to_string(), v.to_string()));
-        }
-        if let Some(n) = packed {
-            pairs.push(("count".into(), n.to_string()));
-        }
-        (entry.check)(&pairs)?;
-        asked.push((entry.parameters)(&pairs)?);
-    }
-    // A finished point is reused only if it was run with every parameter asked for now.
-    let mut changed = Vec::new();
-    for (p, want) in points.iter().zip(&asked) {
-        let done = dir.join(p.name());
-        if !done.join("summary.json").is_file() {
-            continue;
-        }
-        let differs = differences(&read_summary(&done)?, want);
-        if !differs.is_empty() {
-            if a.rerun_changed {
-                std::fs::remove_dir_all(&done).map_err(|e| super::io::error("remove", &done, e))?;
-            } else {
-                changed.push(format!("{}: {}", p.name(), differs.join(", ")));
-            }
-        }
-    }
-    if !changed.is_empty() {
-        return Err(Error::Scene(format!(
-            "{} finished point(s) in {} were run with other parameters than asked now:\n{}\n(--rerun-changed runs them again; or give another --out)",
-            changed.len(),
-            dir.display(),
-            changed.join("\n")
-        )));
-    }
-    super::io::create_dir(&dir)?;
-    let exe = std::env::current_exe().map_err(|e| Error::Scene(format!("cannot find grainlab's own executable: {e}")))?;
-    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    let todo: Vec<(&Point, String)> = points
-        .iter()
-        .zip(&asked)
-        .filter(|(p, _)| !dir.join(p.name()).join("summary.json").is_file())
-        .map(|(p, want)| (p, want.iter().map(|(k, v)| format!("{k}={v}\n")).collect()))
-        .collect();
-    let bar = ProgressBar::new(points.len() as u64);
-    bar.set_style(ProgressStyle::with_template("sweep {bar:30} {pos}/{len} points, {elapsed} elapsed, about {eta} left {msg}").unwrap());
-    bar.set_position((points.len() - todo.len()) as u64);
-    bar.reset_eta();
-    let mut running: Vec<(std::process::Child, &Point, PathBuf)> = Vec::new();
-    let mut next = 0;
-    let mut failures = Vec::new();
-    while next < todo.len() || !running.is_empty() {
-        while running.len() < jobs && next < todo.len() {
-            let (p, want) = &todo[next];
-            next += 1;
-            // A point runs into a folder of its own, keeping its state file there (every few
-            // minutes), and is renamed when it has finished. An interrupted point goes on from its
-            // state file when it was started with the parameters asked for now, else from the start.
-            let tmp = dir.join(format!("{}.running", p.name()));
-            let (state, asked_file) = (tmp.join("point.state"), tmp.join("parameters.txt"));
-            let resume = state.is_file() && std::fs::read_to_string(&asked_file).is_ok_and(|s| &s == want);
-            let every = ["--state-every".to_string(), a.state_every.to_string()];
-            let mut args = if resume {
-                let out = tmp.display().to_string();
-                let state = state.display().to_string();
-                let mut log = std::fs::OpenOptions::new().append(true).open(tmp.join("log.txt")).map_err(io)?;
-                let _ = writeln!(log, "sweep: the point goes on from its state file {state}");
-                vec![
-                    String::new(),
-                    "run".into(),
-                    entry.name.into(),
-                    "--load-state".into(),
-                    state.clone(),
-                    "--save-state".into(),
-                    state,
-                    "--out".into(),
-                    out,
-                ]
-            } else {
-                let _ = std::fs::remove_dir_all(&tmp);
-                super::io::create_dir(&tmp)?;
-                super::io::write(&asked_file, want)?;
-                let mut args = command_line("", a, p, &tmp);
-                args.extend(["--save-state".into(), state.display().to_string()]);
-                args
-            };
-            args.extend(every);
-            let log = std::fs::OpenOptions::new().create(true).append(true).open(tmp.join("log.txt")).map_err(io)?;
-            let child = std::process::Command::new(&exe)
-                .args(&args[1..])
-                .stdout(log.try_clone().map_err(io)?)
-                .stderr(log)
-                .spawn()
-                .map_err(|e| Error::Scene(format!("cannot start a point's run: {e}")))?;
-            running.push((child, *p, tmp));
-        }
-        std::thread::sleep(std::time::Duration::from_millis(200));
-        let mut k = 0;
-        while k < running.len() {
-            if let Some(status) = running[k].0.try_wait().map_err(io)? {
-                let (_, p, tmp) = running.remove(k);
-                if status.success() {
-                    let done = dir.join(p.name());
-                    let _ = std::fs::remove_dir_all(&done);
-                    // The state file served to go on after an interruption; the results stay.
-                    let _ = std::fs::remove_file(tmp.join("point.state"));
-                    std::fs::rename(&tmp, &done).map_err(io)?;
-                } else {
-                    let log = std::fs::read_to_string(tmp.join("log.txt")).unwrap_or_default();
-                    failures.push(format!("{}: {}", p.name(), log.lines().rev().find(|l| l.starts_with("error")).unwrap_or("failed")));
-                }
-                bar.inc(1);
-            } else {
-                k += 1;
-            }
-        }
-    }
-    bar.finish_and_clear();
+    let jobs: Vec<super::points::Job> = points.iter().map(|p| super::points::Job { name: p.name(), sets: p.sets() }).collect();
+    let batch = super::points::Batch {
+        entry,
+        file_pairs: &file_pairs,
+        scene: &a.scene,
+        dir: &dir,
+        jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        state_every: a.state_every,
+        rerun_changed: a.rerun_changed,
+        label: "sweep",
+    };
+    let failures = super::points::run(&batch, &jobs)?;
     // The outputs of the points that finished, with the failed ones named in fit.json; the sweep
     // then fails, naming them (running it again retries them).
     let finished: Vec<&Point> = points.iter().filter(|p| dir.join(p.name()).join("summary.json").is_file()).collect();
-    let summaries = finished.iter().map(|p| read_summary(&dir.join(p.name()))).collect::<Result<Vec<_>>>()?;
+    let summaries = finished.iter().map(|p| super::points::read_summary(&dir.join(p.name()))).collect::<Result<Vec<_>>>()?;
     if !summaries.is_empty() {
         write_outputs(&a.out, &summaries, &failures)?;
     }
@@ -318,48 +183,12 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
-fn shell_quote(s: &str) -> String {
-    if s.chars().all(|c| c.is_ascii_alphanumeric() || "-_=./,:".contains(c)) {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', "'\\''"))
-    }
-}
-
-fn read_summary(dir: &Path) -> Result<Value> {
-    let path = dir.join("summary.json");
-    let text = super::io::read_text(&path, "a point's summary")?;
-    serde_json::from_str(&text).map_err(|e| Error::Scene(format!("{}: {e}", path.display())))
-}
-
-/// What differs between the parameters a point was run with (its summary's `parameters` and
-/// `grainlab_version`) and those asked for, as `key: ran X, asked Y` (the thread count, which
-/// changes no result, left out).
-fn differences(summary: &Value, want: &[(&'static str, String)]) -> Vec<String> {
-    let Some(ran) = summary["parameters"].as_object() else {
-        return vec!["its summary records no parameters (run by an older grainlab)".into()];
-    };
-    let mut out: Vec<String> = want
-        .iter()
-        .filter(|(k, _)| *k != "threads")
-        .filter_map(|(k, v)| {
-            let r = ran.get(*k).and_then(|x| x.as_str()).unwrap_or("missing");
-            (r != v).then(|| format!("{k}: ran {r}, asked {v}"))
-        })
-        .collect();
-    let version = summary["grainlab_version"].as_str().unwrap_or("unknown");
-    if version != env!("CARGO_PKG_VERSION") {
-        out.push(format!("grainlab version: ran {version}, this is {}", env!("CARGO_PKG_VERSION")));
-    }
-    out
-}
-
 /// The summaries under `dir`, each with its folder: its own, or its points' (a sweep's folder or
 /// a folder of points). A point's folder without a summary (an unfinished or failed point) is an
 /// error that names it.
 fn read_summaries(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
     if dir.join("summary.json").is_file() {
-        return Ok(vec![(dir.to_path_buf(), read_summary(dir)?)]);
+        return Ok(vec![(dir.to_path_buf(), super::points::read_summary(dir)?)]);
     }
     let base = if dir.join("points").is_dir() { dir.join("points") } else { dir.to_path_buf() };
     let mut names: Vec<PathBuf> = std::fs::read_dir(&base)
@@ -374,7 +203,7 @@ fn read_summaries(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
     if names.is_empty() {
         return Err(Error::Scene(format!("sweep --collect: {} holds no points", dir.display())));
     }
-    names.into_iter().map(|p| read_summary(&p).map(|v| (p, v))).collect()
+    names.into_iter().map(|p| super::points::read_summary(&p).map(|v| (p, v))).collect()
 }
 
 /// The swept keys: what may differ between the points of one sweep.

@@ -17,7 +17,7 @@ use crate::scene::impact::ImpactParams;
 use crate::scene::silo::{Silo, SiloParams};
 use crate::sim::Material;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde_json::json;
+use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -113,10 +113,34 @@ pub struct TradeoffArgs {
     /// Grains of the small silo of each point.
     #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
     pub silo_count: u64,
+    /// Measure an experiment instead: silo or drag (or a TOML file of one), with the keys of
+    /// `--set`, at every E of `--youngs` and dt fraction of `--dt-fractions`, on every bed of
+    /// `--seeds`: its reported figures against the stiffest, finest setting, over the scatter
+    /// between its beds.
+    #[arg(long, value_name = "SCENE")]
+    pub experiment: Option<String>,
+    #[command(flatten)]
+    pub set: super::args::SetArgs,
+    /// The experiment's Young's moduli E (Pa), comma-separated.
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_value = "1e6,1e7,1e8")]
+    pub youngs: Vec<Real>,
+    /// The experiment's time steps as fractions of its grains' critical step, comma-separated.
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_value = "0.05,0.1,0.2,0.3,0.4")]
+    pub dt_fractions: Vec<Real>,
+    /// The experiment's beds (seeds of the pour), comma-separated: every setting runs on each.
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_value = "1,2,3")]
+    pub seeds: Vec<u64>,
+    /// The experiment's runs at once (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
 }
 
-/// Runs the sweep, writes DIR/tradeoff.csv and DIR/tradeoff.png, prints the Pareto fronts.
+/// Runs the sweep, writes DIR/tradeoff.csv and DIR/tradeoff.png, prints the Pareto fronts (or,
+/// with `--experiment`, the experiment's study).
 pub fn tradeoff(a: &TradeoffArgs) -> Result<()> {
+    if let Some(scene) = &a.experiment {
+        return experiment(a, scene);
+    }
     let (out, quick, silo_count) = (a.out.as_path(), a.quick, a.silo_count);
     super::io::create_dir(out)?;
     let (es, fs): (Vec<Real>, Vec<Real>) =
@@ -196,5 +220,206 @@ pub fn tradeoff(a: &TradeoffArgs) -> Result<()> {
     });
     super::io::write(&out.join("tradeoff.json"), serde_json::to_string_pretty(&summary).unwrap())?;
     println!("{}", serde_json::to_string_pretty(&summary).unwrap());
+    Ok(())
+}
+
+/// The figures an experiment reports, by their summary.json paths, with a short name.
+fn reported(scene: &str) -> &'static [(&'static str, &'static str)] {
+    match scene {
+        "drag" => &[("F", "/drag_force"), ("F*", "/F_star")],
+        _ => &[("σ0", "/janssen/sigma0_fit"), ("y0", "/janssen/y0_fit"), ("K", "/janssen/K_measured")],
+    }
+}
+
+/// One setting of the study over its beds.
+struct Setting {
+    youngs_modulus: Real,
+    fraction: Real,
+    dt: Real,
+    /// Per reported figure: the mean over the beds, their standard deviation, how many.
+    stats: Vec<(Real, Real, usize)>,
+    /// Mean wall time of a run (s) and its steps.
+    seconds: Real,
+    steps: Real,
+}
+
+/// `tradeoff --experiment SCENE`: the scene at each (E, dt fraction) on each seed, run as
+/// `grainlab run` processes (resumable, as the sweep's points). The reference is the stiffest E at
+/// the finest fraction; a setting's shift in a figure is its mean over the beds minus the
+/// reference's, over the reference's scatter between beds (their standard deviation). The budget
+/// is a third of that scatter; the chosen setting is the cheapest whose every shift is within it.
+/// With n beds a shift is itself uncertain by about the scatter × √(2/n), which the output gives
+/// beside each shift: with three beds a shift cannot be shown to be below a third of the scatter.
+fn experiment(a: &TradeoffArgs, scene_arg: &str) -> Result<()> {
+    use super::points::{Batch, Job, read_summary};
+    let (entry, file_pairs) = super::scene_file::resolve(scene_arg, &[])?;
+    if !["silo", "drag"].contains(&entry.name) {
+        return Err(Error::Scene(format!("tradeoff --experiment: the scene `{}` is not studied; valid: silo, drag", entry.name)));
+    }
+    let check_list = |name: &str, v: &[Real], ok: fn(Real) -> bool, valid: &str| -> Result<()> {
+        match v.iter().find(|x| !ok(**x)) {
+            Some(x) => Err(Error::InvalidParameter { name: name.into(), value: x.to_string(), valid: valid.into() }),
+            None => Ok(()),
+        }
+    };
+    check_list("youngs", &a.youngs, |e| e.is_finite() && e > 0.0, "Young's moduli > 0 Pa")?;
+    check_list("dt-fractions", &a.dt_fractions, |f| f.is_finite() && f > 0.0 && f <= 1.0, "fractions of the critical step, 0 < f ≤ 1")?;
+    // The bed's parameters, to find each E's critical step (the bed's grain–grain limit; a drag's
+    // rod, a wall of infinite mass, may have a shorter one: max_dt_fraction = 1 lets the study go
+    // past the allowed fraction, as it is there to do).
+    let mut pairs = file_pairs.clone();
+    for s in &a.set.set {
+        let (k, v) = crate::scene::params::split_assignment(s)?;
+        pairs.push((k.to_string(), v.to_string()));
+    }
+    let bed = |e: Real| -> Result<SiloParams> {
+        let mut bed = if entry.name == "drag" {
+            let mut d = crate::scene::drag::DragParams::default();
+            d.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+            d.bed
+        } else {
+            let mut p = SiloParams::default();
+            p.set_all(pairs.iter().map(|(k, v)| (k.as_str(), v.as_str())))?;
+            p
+        };
+        bed.material.youngs_modulus = e;
+        Ok(bed)
+    };
+    let mut jobs = Vec::new();
+    let mut settings: Vec<(Real, Real, Real)> = Vec::new();
+    for &e in &a.youngs {
+        let (critical, _) = bed(e)?.critical_step()?;
+        for &f in &a.dt_fractions {
+            let dt = f * critical;
+            settings.push((e, f, dt));
+            for &seed in &a.seeds {
+                jobs.push(Job {
+                    name: format!("E={e:e}_f={f}_seed={seed}"),
+                    sets: vec![format!("youngs_modulus={e:e}"), format!("dt={dt:e}"), "max_dt_fraction=1".into(), format!("seed={seed}")],
+                });
+            }
+        }
+    }
+    let dir = a.out.join("runs");
+    super::io::create_dir(&dir)?;
+    let scene = super::args::SceneArgs { scene: scene_arg.to_string(), set: a.set.clone(), packing: Default::default() };
+    let batch = Batch {
+        entry,
+        file_pairs: &file_pairs,
+        scene: &scene,
+        dir: &dir,
+        jobs: a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        state_every: 300,
+        rerun_changed: false,
+        label: "tradeoff",
+    };
+    let started = Instant::now();
+    let failures = super::points::run(&batch, &jobs)?;
+    if !failures.is_empty() {
+        return Err(Error::Scene(format!("{} of {} runs failed:\n{}", failures.len(), jobs.len(), failures.join("\n"))));
+    }
+    let figures = reported(entry.name);
+    let mut runs_csv = String::from("youngs_modulus_Pa,dt_fraction,dt_s,seed,steps,wall_seconds_s");
+    for (name, path) in figures {
+        runs_csv.push_str(&format!(",{}", path.rsplit('/').next().unwrap_or(name)));
+    }
+    runs_csv.push('\n');
+    let mut table = Vec::new();
+    for &(e, f, dt) in &settings {
+        let mut values: Vec<Vec<Real>> = vec![Vec::new(); figures.len()];
+        let (mut seconds, mut steps) = (0.0, 0.0);
+        for &seed in &a.seeds {
+            let v = read_summary(&dir.join(format!("E={e:e}_f={f}_seed={seed}")))?;
+            let (secs, n) = (v["wall_seconds"].as_f64().unwrap_or(Real::NAN), v["steps"].as_f64().unwrap_or(Real::NAN));
+            seconds += secs / a.seeds.len() as Real;
+            steps += n / a.seeds.len() as Real;
+            runs_csv.push_str(&format!("{e:e},{f},{dt:e},{seed},{n},{secs}"));
+            for (k, (_, path)) in figures.iter().enumerate() {
+                let x = v.pointer(path).and_then(Value::as_f64).unwrap_or(Real::NAN);
+                values[k].push(x);
+                runs_csv.push_str(&format!(",{}", if x.is_finite() { x.to_string() } else { String::new() }));
+            }
+            runs_csv.push('\n');
+        }
+        let stats = values
+            .iter()
+            .map(|v| {
+                let v: Vec<Real> = v.iter().copied().filter(|x| x.is_finite()).collect();
+                let n = v.len();
+                let mean = v.iter().sum::<Real>() / n.max(1) as Real;
+                let sd = if n > 1 { (v.iter().map(|x| (x - mean).powi(2)).sum::<Real>() / (n - 1) as Real).sqrt() } else { Real::NAN };
+                (if n > 0 { mean } else { Real::NAN }, sd, n)
+            })
+            .collect();
+        table.push(Setting { youngs_modulus: e, fraction: f, dt, stats, seconds, steps });
+    }
+    super::io::write(&a.out.join("runs.csv"), runs_csv)?;
+    let e_max = a.youngs.iter().copied().fold(0.0, Real::max);
+    let f_min = a.dt_fractions.iter().copied().fold(1.0, Real::min);
+    let reference = table.iter().position(|s| s.youngs_modulus == e_max && s.fraction == f_min).expect("the reference is a setting");
+    let r = &table[reference];
+    // Per setting and figure: the shift over the reference's scatter, and its own uncertainty.
+    let shift = |s: &Setting, k: usize| -> (Real, Real) {
+        let (m, sd, n) = s.stats[k];
+        let (m0, sd0, n0) = r.stats[k];
+        let err = (sd * sd / n as Real + sd0 * sd0 / n0 as Real).sqrt();
+        ((m - m0) / sd0, err / sd0)
+    };
+    let mut settings_csv = String::from("youngs_modulus_Pa,dt_fraction,dt_s,steps,wall_seconds_s");
+    for (name, path) in figures {
+        let key = path.rsplit('/').next().unwrap_or(name);
+        settings_csv.push_str(&format!(",{key}_mean,{key}_sd,{key}_shift_over_scatter,{key}_shift_err_over_scatter"));
+    }
+    settings_csv.push_str(",largest_shift_over_scatter\n");
+    let mut rows = Vec::new();
+    for s in &table {
+        settings_csv.push_str(&format!("{:e},{},{:e},{},{}", s.youngs_modulus, s.fraction, s.dt, s.steps, s.seconds));
+        let mut worst: Real = 0.0;
+        let mut per = serde_json::Map::new();
+        for (k, (name, _)) in figures.iter().enumerate() {
+            let (z, ze) = shift(s, k);
+            // A figure the setting or the reference lacks (an undetermined fit) rules it out.
+            worst = if z.is_finite() { worst.max(z.abs()) } else { Real::INFINITY };
+            settings_csv.push_str(&format!(",{},{},{},{}", s.stats[k].0, s.stats[k].1, z, ze));
+            per.insert(name.to_string(), json!({ "mean": s.stats[k].0, "sd": s.stats[k].1, "beds": s.stats[k].2, "shift_over_scatter": z, "shift_err_over_scatter": ze }));
+        }
+        settings_csv.push_str(&format!(",{worst}\n"));
+        rows.push((s, worst, per));
+    }
+    super::io::write(&a.out.join("settings.csv"), settings_csv)?;
+    let within: Vec<&(&Setting, Real, serde_json::Map<String, Value>)> = rows.iter().filter(|r| r.1 < 1.0 / 3.0).collect();
+    let chosen = within.iter().min_by(|x, y| x.0.seconds.total_cmp(&y.0.seconds));
+    let show = |s: &Setting, worst: Real, per: &serde_json::Map<String, Value>| {
+        json!({ "youngs_modulus": s.youngs_modulus, "dt_fraction": s.fraction, "dt": s.dt, "steps": s.steps,
+                "wall_seconds": s.seconds, "largest_shift_over_scatter": worst, "figures": per })
+    };
+    let scatter: serde_json::Map<String, Value> = figures
+        .iter()
+        .enumerate()
+        .map(|(k, (name, _))| (name.to_string(), json!({ "mean": r.stats[k].0, "sd_between_beds": r.stats[k].1, "beds": r.stats[k].2 })))
+        .collect();
+    let summary = json!({
+        "scene": entry.name,
+        "set": a.set.set,
+        "seeds": a.seeds,
+        "reference": { "youngs_modulus": r.youngs_modulus, "dt_fraction": r.fraction, "dt": r.dt, "figures": scatter },
+        "chosen": chosen.map(|c| show(c.0, c.1, &c.2)),
+        "settings": rows.iter().map(|(s, w, per)| show(s, *w, per)).collect::<Vec<_>>(),
+        "wall_seconds_total": started.elapsed().as_secs_f64(),
+        "note": format!("shift: a setting's mean over its {} beds minus the reference's, over the reference's standard deviation between beds; its error, shift_err_over_scatter, is about sqrt(2/{}) = {:.2} of the scatter, so a shift below a third of the scatter is within the budget by its estimate, not shown to be. chosen: the cheapest setting (mean wall time of a run, measured with the runs sharing the machine) whose every shift is below a third of the scatter; the reference itself counts", a.seeds.len(), a.seeds.len(), (2.0 / a.seeds.len() as Real).sqrt()),
+    });
+    super::io::write(&a.out.join("tradeoff.json"), serde_json::to_string_pretty(&summary).unwrap())?;
+    let mut curves: Vec<(String, Vec<(Real, Real)>)> = Vec::new();
+    for &e in &a.youngs {
+        let line = rows.iter().filter(|r| r.0.youngs_modulus == e).map(|r| (r.0.seconds, r.1)).collect();
+        curves.push((format!("E = {e:.0e} Pa, dt/t_c {:?}", a.dt_fractions), line));
+    }
+    let title = format!(
+        "{}: the largest shift of {} from E = {e_max:.0e} Pa, dt = {f_min} t_c",
+        entry.name,
+        figures.iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
+    );
+    super::plot::experiment_tradeoff_png(&a.out.join("tradeoff.png"), &title, &curves)?;
+    println!("{}", serde_json::to_string(&json!({ "chosen": summary["chosen"], "reference": summary["reference"] })).unwrap());
     Ok(())
 }
