@@ -374,3 +374,18 @@ fn a_sweep_over_seeds_averages_each_point_over_its_beds() {
     assert_eq!((points[0].f_star, points[0].f_star_err), (row[4], row[5]));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A sweep fills the cores it is given: one point on two cores runs on two threads (results do
+/// not depend on the count), and the sweep says how busy the cores were.
+#[test]
+fn a_sweep_of_fewer_points_than_cores_runs_them_on_several_threads() {
+    let out = scratch("threads");
+    let mut args = with_small(["sweep", "drag", "--mu-w", "0.5", "--mu-g", "0.5", "--jobs", "2"].map(String::from).to_vec());
+    args.extend(["--out".to_string(), out.display().to_string()]);
+    let o = Command::new(env!("CARGO_BIN_EXE_grainlab")).args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(summary(&out.join("points/mu_w=0.5_mu_g=0.5"))["parameters"]["threads"], "2");
+    assert!(err.contains("1 points run in") && err.contains("on 2 cores"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}

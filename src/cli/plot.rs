@@ -493,6 +493,27 @@ pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>)
     Ok(())
 }
 
+/// The grid and labels of a chart with both axes logarithmic.
+fn log_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::combinators::LogCoord<f64>, plotters::coord::combinators::LogCoord<f64>>>,
+    x: &str,
+    y: &str,
+) -> Result<()> {
+    chart
+        .configure_mesh()
+        .x_desc(x)
+        .y_desc(y)
+        .x_label_formatter(&log_tick)
+        .y_label_formatter(&log_tick)
+        .x_labels(15)
+        .y_labels(15)
+        .light_line_style(RGBColor(238, 238, 238))
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
 /// The tradeoff's two panels, each a title and its points (knob `dt` or `E`, wall time (s),
 /// relative error): error against run time on log axes, one line per knob.
 pub fn tradeoff_png(path: &Path, panels: [(&str, Vec<(&'static str, Real, Real)>); 2]) -> Result<()> {
@@ -511,18 +532,7 @@ pub fn tradeoff_png(path: &Path, panels: [(&str, Vec<(&'static str, Real, Real)>
             .y_label_area_size(60)
             .build_cartesian_2d((tmin / 2.0..tmax * 2.0).log_scale(), (emin / 2.0..emax * 20.0).log_scale())
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("wall time (s)")
-            .y_desc("relative error")
-            .x_label_formatter(&log_tick)
-            .y_label_formatter(&log_tick)
-            .x_labels(15)
-            .y_labels(15)
-            .light_line_style(RGBColor(238, 238, 238))
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(err)?;
+        log_mesh(&mut chart, "wall time (s)", "relative error")?;
         for (knob, color) in [("dt", BLUE), ("E", RED)] {
             let mut line: Vec<(Real, Real)> = points.iter().zip(&pts).filter(|(p, _)| p.0 == knob).map(|(_, q)| *q).collect();
             line.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -555,20 +565,9 @@ pub fn experiment_tradeoff_png(path: &Path, title: &str, curves: &[(String, Vec<
         .margin(14)
         .x_label_area_size(42)
         .y_label_area_size(62)
-        .build_cartesian_2d((tmin / 1.5..tmax * 1.5).log_scale(), (0.01..emax * 3.0).log_scale())
+        .build_cartesian_2d((tmin / 1.5..tmax * 1.5).log_scale(), (0.03..emax * 3.0).log_scale())
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("wall time of a run (s)")
-        .y_desc("largest |shift| / scatter between beds")
-        .x_label_formatter(&log_tick)
-        .y_label_formatter(&log_tick)
-        .x_labels(15)
-        .y_labels(15)
-        .light_line_style(RGBColor(238, 238, 238))
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(err)?;
+    log_mesh(&mut chart, "wall time of a run (s)", "largest |shift| / scatter between beds")?;
     const INKS: [RGBColor; 5] =
         [RGBColor(200, 30, 30), RGBColor(0, 125, 60), RGBColor(30, 60, 200), RGBColor(160, 90, 0), RGBColor(0, 0, 0)];
     let budget = vec![(tmin / 1.5, 1.0 / 3.0), (tmax * 1.5, 1.0 / 3.0)];
@@ -588,7 +587,7 @@ pub fn experiment_tradeoff_png(path: &Path, title: &str, curves: &[(String, Vec<
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
         chart.draw_series(line.iter().map(|p| Circle::new(*p, 4, color.filled()))).map_err(err)?;
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
+    legend(&mut chart, SeriesLabelPosition::LowerLeft, 13)?;
     root.present().map_err(err)?;
     Ok(())
 }

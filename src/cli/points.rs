@@ -101,11 +101,23 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
     );
     bar.set_position((points.len() - todo.len()) as u64);
     bar.reset_eta();
-    let mut running: Vec<(std::process::Child, &Job, PathBuf)> = Vec::new();
+    // The batch fills the cores it is given: while fewer points are left to start than cores
+    // are free, each runs on several threads (the same numbers on any thread count), unless the
+    // scene's keys name a thread count.
+    let threads_given = file_pairs.iter().any(|(k, _)| k == "threads")
+        || scene.set.set.iter().chain(points.iter().flat_map(|p| &p.sets)).any(|s| s.trim_start().starts_with("threads"));
+    let started = std::time::Instant::now();
+    let mut run_seconds = 0.0;
+    let mut running: Vec<(std::process::Child, &Job, PathBuf, usize, std::time::Instant)> = Vec::new();
     let mut next = 0;
     let mut failures = Vec::new();
     while next < todo.len() || !running.is_empty() {
-        while running.len() < jobs && next < todo.len() {
+        loop {
+            let used: usize = running.iter().map(|r| r.3).sum();
+            if used >= jobs || next >= todo.len() {
+                break;
+            }
+            let threads = if threads_given { 1 } else { ((jobs - used) / (todo.len() - next)).max(1) };
             let (p, want) = &todo[next];
             next += 1;
             // A point runs into a folder of its own, keeping its state file there (every few
@@ -140,6 +152,9 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
                 args
             };
             args.extend(every);
+            if !threads_given {
+                args.extend(["--set".into(), format!("threads={threads}")]);
+            }
             let log = std::fs::OpenOptions::new().create(true).append(true).open(tmp.join("log.txt")).map_err(io)?;
             let child = std::process::Command::new(&exe)
                 .args(&args[1..])
@@ -147,13 +162,14 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
                 .stderr(log)
                 .spawn()
                 .map_err(|e| Error::Scene(format!("cannot start a point's run: {e}")))?;
-            running.push((child, *p, tmp));
+            running.push((child, *p, tmp, threads, std::time::Instant::now()));
         }
         std::thread::sleep(std::time::Duration::from_millis(200));
         let mut k = 0;
         while k < running.len() {
             if let Some(status) = running[k].0.try_wait().map_err(io)? {
-                let (_, p, tmp) = running.remove(k);
+                let (_, p, tmp, threads, since) = running.remove(k);
+                run_seconds += since.elapsed().as_secs_f64() * threads as f64;
                 if status.success() {
                     let done = dir.join(&p.name);
                     let _ = std::fs::remove_dir_all(&done);
@@ -171,6 +187,14 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
         }
     }
     bar.finish_and_clear();
+    if !todo.is_empty() {
+        let wall = started.elapsed().as_secs_f64();
+        eprintln!(
+            "{label}: {} points run in {wall:.0} s of wall time on {jobs} cores ({:.0} % of them busy: {run_seconds:.0} core-seconds of runs)",
+            todo.len(),
+            100.0 * run_seconds / (wall * jobs as f64).max(1e-9)
+        );
+    }
     Ok(failures)
 }
 

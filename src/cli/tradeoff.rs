@@ -247,7 +247,8 @@ struct Setting {
 /// `grainlab run` processes (resumable, as the sweep's points). The reference is the stiffest E at
 /// the finest fraction; a setting's shift in a figure is its mean over the beds minus the
 /// reference's, over the reference's scatter between beds (their standard deviation). The budget
-/// is a third of that scatter; the chosen setting is the cheapest whose every shift is within it.
+/// is a third of that scatter; the chosen setting is the cheapest (fewest steps) whose every shift
+/// is within it.
 /// With n beds a shift is itself uncertain by about the scatter × √(2/n), which the output gives
 /// beside each shift: with three beds a shift cannot be shown to be below a third of the scatter.
 fn experiment(a: &TradeoffArgs, scene_arg: &str) -> Result<()> {
@@ -388,7 +389,9 @@ fn experiment(a: &TradeoffArgs, scene_arg: &str) -> Result<()> {
     }
     super::io::write(&a.out.join("settings.csv"), settings_csv)?;
     let within: Vec<&(&Setting, Real, serde_json::Map<String, Value>)> = rows.iter().filter(|r| r.1 < 1.0 / 3.0).collect();
-    let chosen = within.iter().min_by(|x, y| x.0.seconds.total_cmp(&y.0.seconds));
+    // Cheapest by steps, which the machine's load does not change (a step's cost hardly depends
+    // on E or dt).
+    let chosen = within.iter().min_by(|x, y| x.0.steps.total_cmp(&y.0.steps));
     let show = |s: &Setting, worst: Real, per: &serde_json::Map<String, Value>| {
         json!({ "youngs_modulus": s.youngs_modulus, "dt_fraction": s.fraction, "dt": s.dt, "steps": s.steps,
                 "wall_seconds": s.seconds, "largest_shift_over_scatter": worst, "figures": per })
@@ -406,13 +409,15 @@ fn experiment(a: &TradeoffArgs, scene_arg: &str) -> Result<()> {
         "chosen": chosen.map(|c| show(c.0, c.1, &c.2)),
         "settings": rows.iter().map(|(s, w, per)| show(s, *w, per)).collect::<Vec<_>>(),
         "wall_seconds_total": started.elapsed().as_secs_f64(),
-        "note": format!("shift: a setting's mean over its {} beds minus the reference's, over the reference's standard deviation between beds; its error, shift_err_over_scatter, is about sqrt(2/{}) = {:.2} of the scatter, so a shift below a third of the scatter is within the budget by its estimate, not shown to be. chosen: the cheapest setting (mean wall time of a run, measured with the runs sharing the machine) whose every shift is below a third of the scatter; the reference itself counts", a.seeds.len(), a.seeds.len(), (2.0 / a.seeds.len() as Real).sqrt()),
+        "note": format!("shift: a setting's mean over its {} beds minus the reference's, over the reference's standard deviation between beds; its error, shift_err_over_scatter, is about sqrt(2/{}) = {:.2} of the scatter, so a shift below a third of the scatter is within the budget by its estimate, not shown to be. chosen: the cheapest setting (fewest steps; wall times are measured with the runs sharing the machine) whose every shift is below a third of the scatter; the reference itself counts", a.seeds.len(), a.seeds.len(), (2.0 / a.seeds.len() as Real).sqrt()),
     });
     super::io::write(&a.out.join("tradeoff.json"), serde_json::to_string_pretty(&summary).unwrap())?;
     let mut curves: Vec<(String, Vec<(Real, Real)>)> = Vec::new();
     for &e in &a.youngs {
-        let line = rows.iter().filter(|r| r.0.youngs_modulus == e).map(|r| (r.0.seconds, r.1)).collect();
-        curves.push((format!("E = {e:.0e} Pa, dt/t_c {:?}", a.dt_fractions), line));
+        // The reference's own shift is 0 by definition, and left off the logarithmic axis.
+        let line =
+            rows.iter().filter(|r| r.0.youngs_modulus == e && !std::ptr::eq(r.0, &table[reference])).map(|r| (r.0.seconds, r.1)).collect();
+        curves.push((format!("E = {e:.0e} Pa (dt/t_c falling to the right)"), line));
     }
     let title = format!(
         "{}: the largest shift of {} from E = {e_max:.0e} Pa, dt = {f_min} t_c",
