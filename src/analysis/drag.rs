@@ -61,7 +61,8 @@ pub struct DragBudget {
 pub struct DragMeasurement {
     /// Mean drag F (N): the force against the motion, −F_x sign(v).
     pub drag: Real,
-    /// Its standard error (N), from block averages.
+    /// Its standard error (N), from the blocking analysis ([`blocked_mean`]): the run's own
+    /// error, not the scatter between beds.
     pub drag_stderr: Real,
     /// Mean lift F_y (N), upwards positive.
     pub lift: Real,
@@ -69,10 +70,14 @@ pub struct DragMeasurement {
     pub lift_stderr: Real,
     /// Mean torque about the axis (N·m).
     pub torque: Real,
-    /// Samples in the window, and the blocks they were averaged in.
+    /// Samples in the window.
     pub samples: usize,
-    /// Blocks of the error estimate.
+    /// Blocks of the error estimate, at the level the blocking analysis chose.
     pub blocks: usize,
+    /// Samples a block at that level.
+    pub block: usize,
+    /// Whether the blocking analysis found its plateau (else `drag_stderr` is a lower bound).
+    pub plateau: bool,
     /// The mean drag over the first and the second half of the window (N), and the standard
     /// error of their difference (N): see [`DragMeasurement::steady`].
     pub halves: (Real, Real, Real),
@@ -82,23 +87,59 @@ pub struct DragMeasurement {
     pub budget: Option<DragBudget>,
 }
 
-/// Blocks of the error estimate: the signal is stick–slip and correlated, so the samples are
-/// averaged in this many consecutive blocks and the error is that of the block means.
-pub const BLOCKS: usize = 10;
+/// The mean of a correlated series and its standard error by blocking (Flyvbjerg & Petersen
+/// 1989, J. Chem. Phys. 91, 461): the series is averaged in pairs, level after level, and each
+/// level's naive error σ_k = √(c0/(n_k − 1)) (c0 the level's variance over n_k) grows with the
+/// block length until the blocks are longer than the correlation, where it plateaus. The block
+/// is chosen by the rule B³ > 2 N (σ_k/σ_0)⁴ (B = 2^k samples a block, N samples; Lee,
+/// Drummond & Needs 2011, Phys. Rev. E 83, 066706, as pyblock applies it): the first level whose
+/// blocks are long against the correlation time (σ_k/σ_0)² the level itself measures.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Blocked {
+    /// The mean.
+    pub mean: Real,
+    /// Its standard error at the chosen level (at the last level with `MIN_BLOCKS` blocks when
+    /// the rule is met at none).
+    pub stderr: Real,
+    /// Samples a block at that level (2^k).
+    pub block: usize,
+    /// Blocks at that level.
+    pub blocks: usize,
+    /// Whether the rule was met with at least `MIN_BLOCKS` blocks left: if not, the error is a
+    /// lower bound (the series is too short for its correlation).
+    pub plateau: bool,
+}
 
-/// The mean and its standard error of `values` from [`BLOCKS`] block means.
-pub fn block_mean(values: &[Real]) -> (Real, Real) {
+/// Fewest blocks a level may have to give an error.
+pub const MIN_BLOCKS: usize = 4;
+
+/// The blocking analysis of `values` (see [`Blocked`]).
+pub fn blocked_mean(values: &[Real]) -> Blocked {
     let n = values.len();
     let mean = values.iter().sum::<Real>() / n.max(1) as Real;
-    let b = BLOCKS.min(n);
-    if b < 2 {
-        return (mean, Real::NAN);
+    if n < MIN_BLOCKS {
+        return Blocked { mean, stderr: Real::NAN, block: 1, blocks: n, plateau: false };
     }
-    let size = n / b;
-    let means: Vec<Real> = (0..b).map(|k| values[k * size..(k + 1) * size].iter().sum::<Real>() / size as Real).collect();
-    let m = means.iter().sum::<Real>() / b as Real;
-    let var = means.iter().map(|x| (x - m) * (x - m)).sum::<Real>() / (b - 1) as Real;
-    (mean, (var / b as Real).sqrt())
+    let mut level: Vec<Real> = values.to_vec();
+    let (mut block, mut sigma0) = (1usize, Real::NAN);
+    let mut last = Blocked { mean, stderr: Real::NAN, block: 1, blocks: n, plateau: false };
+    while level.len() >= MIN_BLOCKS {
+        let m = level.len();
+        let mu = level.iter().sum::<Real>() / m as Real;
+        let c0 = level.iter().map(|x| (x - mu) * (x - mu)).sum::<Real>() / m as Real;
+        let sigma = (c0 / (m - 1) as Real).sqrt();
+        if block == 1 {
+            sigma0 = sigma;
+        }
+        last = Blocked { mean, stderr: sigma, block, blocks: m, plateau: false };
+        let ratio = if sigma0 > 0.0 { sigma / sigma0 } else { 1.0 };
+        if (block as Real).powi(3) > 2.0 * n as Real * ratio.powi(4) {
+            return Blocked { plateau: true, ..last };
+        }
+        level = level.chunks_exact(2).map(|p| 0.5 * (p[0] + p[1])).collect();
+        block *= 2;
+    }
+    last
 }
 
 /// The drag of `samples` over the steady window: from one `diameter` of travel from `start` to
@@ -106,20 +147,22 @@ pub fn block_mean(values: &[Real]) -> (Real, Real) {
 pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: Real) -> Result<DragMeasurement> {
     let dir = samples.last().map_or(1.0, |s| (s.x - start).signum());
     let window: Vec<&ForceSample> = samples.iter().filter(|s| (s.x - start).abs() >= diameter).collect();
-    if window.len() < 2 * BLOCKS {
+    if window.len() < 4 * MIN_BLOCKS {
         return Err(Error::Scene(format!(
             "{} force samples after the first diameter of travel: at least {} are needed (drag further, or sample more often)",
             window.len(),
-            2 * BLOCKS
+            4 * MIN_BLOCKS
         )));
     }
     let drag: Vec<Real> = window.iter().map(|s| -s.force.x * dir).collect();
     let lift: Vec<Real> = window.iter().map(|s| s.force.y).collect();
     let half = drag.len() / 2;
-    let ((first, e1), (second, e2)) = (block_mean(&drag[..half]), block_mean(&drag[half..]));
-    let halves = (first, second, e1.hypot(e2));
-    let (drag, drag_stderr) = block_mean(&drag);
-    let (lift, lift_stderr) = block_mean(&lift);
+    let (first, second) = (blocked_mean(&drag[..half]), blocked_mean(&drag[half..]));
+    let halves = (first.mean, second.mean, first.stderr.hypot(second.stderr));
+    let blocked = blocked_mean(&drag);
+    let (drag, drag_stderr) = (blocked.mean, blocked.stderr);
+    let lifted = blocked_mean(&lift);
+    let (lift, lift_stderr) = (lifted.mean, lifted.stderr);
     let torque = window.iter().map(|s| s.torque).sum::<Real>() / window.len() as Real;
     let budget = window.iter().all(|s| s.walls.is_some()).then(|| {
         let n = window.len() as Real;
@@ -139,7 +182,9 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
         lift_stderr,
         torque,
         samples: window.len(),
-        blocks: BLOCKS,
+        blocks: blocked.blocks,
+        block: blocked.block,
+        plateau: blocked.plateau,
         halves,
         window: (diameter, distance),
         budget,
@@ -148,7 +193,7 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
 
 impl DragMeasurement {
     /// Whether the window's force is steady: its two halves' means differ by less than three
-    /// standard errors of the difference (each half's error from its block means). A force still
+    /// standard errors of the difference (each half's error from its blocking analysis). A force still
     /// rising or falling has no steady mean, whatever its error says.
     pub fn steady(&self) -> bool {
         let (a, b, e) = self.halves;
@@ -480,10 +525,34 @@ mod tests {
         }
         let without = fit_law(&points, [1.0, 0.5, 0.0, 0.0, 0.0], false).unwrap();
         assert!(gaussian_f_statistic(&without, &with) > 10.0, "F = {}", gaussian_f_statistic(&without, &with));
-        // Block means of white noise: the error of the mean is σ/√n within 40 %.
-        let v: Vec<Real> = (0..4000).map(|_| rng.uniform()).collect();
-        let (m, e) = block_mean(&v);
-        let expect = (1.0 / 12.0f64).sqrt() / (v.len() as Real).sqrt();
-        assert!((m - 0.5).abs() < 4.0 * expect && (e / expect - 1.0).abs() < 0.4, "{m} ± {e} vs {expect}");
+    }
+
+    /// Blocking against two series whose error of the mean is known: white noise (σ/√n; the rule
+    /// still asks B³ > 2N) and an AR(1) series x_t = φ x_(t−1) + ε_t with φ = 0.9, whose error is
+    /// σ_x/√n · √((1 + φ)/(1 − φ)), √19 = 4.4 times the naive one, for n ≫ 1/(1 − φ); both within
+    /// 15 % (the plateau level's own uncertainty, 1/√(2 blocks), is 3–9 % here). A series too
+    /// short for its correlation is flagged.
+    #[test]
+    fn blocking_recovers_the_error_of_correlated_means() {
+        let mut rng = Rng::new(5);
+        let n = 1 << 16;
+        let white: Vec<Real> = (0..n).map(|_| rng.uniform()).collect();
+        let b = blocked_mean(&white);
+        let expect = (1.0 / 12.0f64).sqrt() / (n as Real).sqrt();
+        assert!(b.plateau && (b.stderr / expect - 1.0).abs() < 0.15, "{b:?} vs {expect:.3e}");
+        let phi = 0.9;
+        let mut x = 0.0;
+        let ar: Vec<Real> = (0..n)
+            .map(|_| {
+                x = phi * x + (rng.uniform() - 0.5);
+                x
+            })
+            .collect();
+        let b = blocked_mean(&ar);
+        let sigma_x = ((1.0 / 12.0) / (1.0 - phi * phi) as Real).sqrt();
+        let expect = sigma_x / (n as Real).sqrt() * ((1.0 + phi) / (1.0 - phi)).sqrt();
+        assert!(b.plateau && b.block >= 16 && (b.stderr / expect - 1.0).abs() < 0.15, "{b:?} vs {expect:.3e}");
+        let short = blocked_mean(&ar[..64]);
+        assert!(!short.plateau, "64 samples of a series correlated over ~20: {short:?}");
     }
 }

@@ -317,9 +317,10 @@ fn write_outputs(out: &Path, summaries: &[Value], failed: &[String]) -> Result<(
     for (k, v) in rows.iter().enumerate() {
         let mut cols = Vec::new();
         flatten(v, "", &mut cols);
-        // The wall-clock times differ from run to run, as does where a point resumed; the sweep
-        // keeps what the runs measured.
-        cols.retain(|(name, _)| !["wall_seconds", "phases", "resumed_at_step"].contains(&name.as_str()));
+        // The wall-clock times differ from run to run, as do where a point resumed and the
+        // threads it ran on (the sweep's choice, which changes no result); the sweep keeps what
+        // the runs measured.
+        cols.retain(|(name, _)| !["wall_seconds", "phases", "resumed_at_step", "parameters.threads"].contains(&name.as_str()));
         // The swept frictions first.
         cols.sort_by_key(|(name, _)| ["mu_w", "mu_g", "mu_i"].iter().position(|s| s == name).unwrap_or(3));
         if k == 0 {

@@ -128,7 +128,7 @@ pub const DRAG: &[OutputKey] = &[
     k("mu_g", "1", "the grains' friction coefficient"),
     k("mu_i", "1", "the intruder's friction coefficient with the grains"),
     k("drag_force", "N", "F, the mean force of the grains against the motion over the steady window"),
-    k("drag_force_stderr", "N", "its standard error, from block averages"),
+    k("drag_force_stderr", "N", "its standard error: the run's own, by blocking the force record (window.blocks), not the scatter between beds"),
     k(
         "steady",
         "bool",
@@ -158,7 +158,14 @@ pub const DRAG: &[OutputKey] = &[
     k("window.from_travel", "m", "where the steady window the means are taken over begins, as travel from intruder_start"),
     k("window.to_travel", "m", "where it ends"),
     k("window.samples", "1", "force samples in it"),
-    k("window.blocks", "1", "blocks of the error estimate"),
+    k(
+        "window.blocks",
+        "1",
+        "blocks of the error estimate: drag_force_stderr is the run's own error by blocking (Flyvbjerg & Petersen 1989), at the level the rule B³ > 2 N (σ_B/σ_1)⁴ chose (σ_1 the unblocked error; Lee, Drummond & Needs 2011)",
+    ),
+    k("window.block_samples", "1", "force samples a block at that level"),
+    k("window.block_travel", "m", "the intruder's travel over a block: longer than the force's correlation when error_plateau is true"),
+    k("window.error_plateau", "bool", "whether the blocking analysis found its plateau; false: drag_force_stderr is a lower bound (see notes)"),
     k(
         "F_star",
         "1",

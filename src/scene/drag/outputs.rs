@@ -34,11 +34,22 @@ impl Drag {
                  ± {e:.1e} N), so drag_force depends on where the window ends; drag further, or deeper in the bed"
             ));
         }
+        if !m.plateau {
+            notes.push(format!(
+                "the blocking analysis of the drag found no plateau ({} blocks of {} samples left): the window is short against the force's \
+                 correlation, and drag_force_stderr is a lower bound; drag further (sampling more often does not shorten the correlation)",
+                m.blocks, m.block
+            ));
+        }
+        let sample_travel = p.speed.abs() * p.bed.dt * p.force_sample_every as crate::math::Real;
         let window = Summary::new()
             .with("from_travel", m.window.0)
             .with("to_travel", m.window.1)
             .with("samples", m.samples)
-            .with("blocks", m.blocks);
+            .with("blocks", m.blocks)
+            .with("block_samples", m.block)
+            .with("block_travel", m.block as crate::math::Real * sample_travel)
+            .with("error_plateau", m.plateau);
         let summary = Summary::new()
             .with("scene", "drag")
             .with("intruder_shape", if p.shape == IntruderShape::Cylinder { "cylinder" } else { "sphere" })
