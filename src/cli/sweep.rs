@@ -436,7 +436,7 @@ fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::R
         "law": "F* = A mu_w/(B + mu_g) + C exp(-D (mu_w - E)^2)",
         "points": n,
         "beds_per_point": beds,
-        "errors": "each point's F* is the mean over its beds (seeds); its error the larger of the beds' scatter s/sqrt(n) and the runs' own errors combined (sqrt(sum e^2)/n); with one bed, the run's own error (block means, no scatter between beds)",
+        "errors": "each point's F* is the mean over its beds (seeds); its error the larger of the beds' scatter s/sqrt(n) and the runs' own errors combined (sqrt(sum e^2)/n); with one bed, the run's own error (by blocking its force record; no scatter between beds)",
         "with_gaussian": one(with, 5),
         "without_gaussian": one(without, 2),
         "gaussian_F_statistic": f,
