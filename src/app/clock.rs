@@ -30,7 +30,7 @@ pub const TARGET_FPS: f64 = 40.0;
 pub const MAX_BUDGET_MS: f64 = 14.0;
 
 /// Largest step budget when drawing alone is slower than `TARGET_FPS` (ms per frame).
-pub const SLOW_BUDGET_MS: f64 = 250.0;
+pub const SLOW_BUDGET_MS: f64 = 500.0;
 
 impl FrameClock {
     pub(crate) fn new() -> FrameClock {
