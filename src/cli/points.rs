@@ -131,7 +131,7 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
                 let out = tmp.display().to_string();
                 let state = state.display().to_string();
                 let mut log = std::fs::OpenOptions::new().append(true).open(tmp.join("log.txt")).map_err(io)?;
-                let _ = writeln!(log, "sweep: the point goes on from its state file {state}");
+                let _ = writeln!(log, "{label}: the point goes on from its state file {state}");
                 vec![
                     String::new(),
                     "run".into(),

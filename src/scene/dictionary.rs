@@ -128,7 +128,11 @@ pub const DRAG: &[OutputKey] = &[
     k("mu_g", "1", "the grains' friction coefficient"),
     k("mu_i", "1", "the intruder's friction coefficient with the grains"),
     k("drag_force", "N", "F, the mean force of the grains against the motion over the steady window"),
-    k("drag_force_stderr", "N", "its standard error: the run's own, by blocking the force record (window.blocks), not the scatter between beds"),
+    k(
+        "drag_force_stderr",
+        "N",
+        "its standard error: the run's own, by blocking the force record (window.blocks), not the scatter between beds",
+    ),
     k(
         "steady",
         "bool",
@@ -165,7 +169,11 @@ pub const DRAG: &[OutputKey] = &[
     ),
     k("window.block_samples", "1", "force samples a block at that level"),
     k("window.block_travel", "m", "the intruder's travel over a block: longer than the force's correlation when error_plateau is true"),
-    k("window.error_plateau", "bool", "whether the blocking analysis found its plateau; false: drag_force_stderr is a lower bound (see notes)"),
+    k(
+        "window.error_plateau",
+        "bool",
+        "whether the blocking analysis found its plateau; false: drag_force_stderr is a lower bound (see notes)",
+    ),
     k(
         "F_star",
         "1",
