@@ -154,6 +154,35 @@ fn the_rod_goes_in_keeping_every_other_contacts_spring() {
     assert!(checked[0] > 500 && checked[1] > 50, "{checked:?}");
 }
 
+/// The bed with the rod in and settled, as the drag starts, is in equilibrium: the floor's push,
+/// the walls' friction and the rod's support carry the grains' weight within 1 % (what is left
+/// is the grains' residual acceleration under the settling threshold). The rod holds up part of
+/// it, and the bed's profile with the rod is measured.
+#[test]
+fn the_bed_at_rest_with_the_rod_carries_its_weight() {
+    let b = stored_bed("drag-bed-700");
+    let mut p = DragParams::default();
+    p.bed = b.params.clone();
+    p.set_all([("intruder_diameter", "4e-3"), ("drag_distance", "0.012"), ("intruder_depth", "6e-3"), ("intruder_start", "9e-3")]).unwrap();
+    let mut d = Drag::from_bed(p, b).unwrap();
+    d.prepare().unwrap();
+    let a = d.at_rest.as_ref().expect("measured as the drag starts");
+    let sum = a.floor + a.wall_friction + a.intruder;
+    eprintln!(
+        "weight {:.4e} N: floor {:.4e}, walls' friction {:.4e}, rod {:.4e} (sum/weight − 1 = {:.1e}); floor's share {:.3}",
+        a.weight,
+        a.floor,
+        a.wall_friction,
+        a.intruder,
+        sum / a.weight - 1.0,
+        a.floor_share()
+    );
+    assert!((sum / a.weight - 1.0).abs() < 0.01, "{a:?}");
+    assert!(a.intruder > 0.01 * a.weight, "the rod holds grains up: {:.3e} of {:.3e} N", a.intruder, a.weight);
+    let (profile, _) = a.analysis().expect("a profile");
+    assert!(profile.slabs.len() > 3);
+}
+
 /// Forward from x = 9 mm and backward from the mirror image x = 21 mm through one bed: the drags
 /// agree within three combined standard errors; the force on the rod points against its motion.
 #[test]

@@ -332,8 +332,8 @@ fn an_interrupted_point_goes_on_from_its_state_file() {
 }
 
 /// `--seeds` runs each point once per seed, each on a bed poured anew: the beds differ, and
-/// means.csv gives the point's mean F* over them with the standard deviation between the beds and
-/// the larger of s/√n and the runs' own errors combined, recomputed here from the points'
+/// means.csv gives the point's mean F* (and F) over them with the standard deviation between the
+/// beds and the larger of s/√n and the runs' own errors combined, recomputed here from the points'
 /// summaries; a seed given twice is refused, naming it.
 #[test]
 fn a_sweep_over_seeds_averages_each_point_over_its_beds() {
@@ -361,13 +361,22 @@ fn a_sweep_over_seeds_averages_each_point_over_its_beds() {
     let err = (sd / 2f64.sqrt()).max((e[0] * e[0] + e[1] * e[1]).sqrt() / 2.0);
     let means = std::fs::read_to_string(out.join("means.csv")).unwrap();
     let mut lines = means.lines();
-    assert_eq!(lines.next(), Some("mu_w,mu_g,mu_i,beds,F_star,F_star_err,F_star_sd_between_beds"));
+    assert_eq!(
+        lines.next(),
+        Some(
+            "mu_w,mu_g,mu_i,beds,F_star,F_star_err,F_star_sd_between_beds,F_star_beds,drag_force_N,drag_force_err_N,drag_force_sd_between_beds_N,F_star_local,F_star_local_err,F_star_local_sd_between_beds"
+        )
+    );
     let row: Vec<f64> = lines.next().unwrap().split(',').map(|x| x.parse().unwrap()).collect();
     assert_eq!(lines.next(), None, "one point");
     assert_eq!(row[3], 2.0);
     for (got, want, what) in [(row[4], mean, "mean"), (row[5], err, "error"), (row[6], sd, "sd")] {
         assert!((got - want).abs() <= 1e-12 * want.abs(), "{what}: {got} vs {want}");
     }
+    assert_eq!(row[7], 2.0, "both beds have F*");
+    // F's mean over the beds likewise.
+    let drag: Vec<f64> = runs.iter().map(|s| s["drag_force"].as_f64().unwrap()).collect();
+    assert!((row[8] - 0.5 * (drag[0] + drag[1])).abs() <= 1e-12 * row[8], "F's mean {} vs {drag:?}", row[8]);
     // What the app reads of a shipped sweep's means.
     let points = grainlab::analysis::drag::read_sweep_points(&means);
     assert_eq!(points.len(), 1);
@@ -388,4 +397,68 @@ fn a_sweep_of_fewer_points_than_cores_runs_them_on_several_threads() {
     assert_eq!(summary(&out.join("points/mu_w=0.5_mu_g=0.5"))["parameters"]["threads"], "2");
     assert!(err.contains("1 points run in") && err.contains("on 2 cores"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--vary` adds grid dimensions of other keys (here the box's width with the grain count, so the
+/// bed keeps its depth): each point runs with its values (its summary's box and grain count say
+/// so), the folders and means.csv name them, a point's seeds are averaged apart from the other
+/// widths', and the law of F*(μ_w, μ_g) is not fitted across boxes. A bad `--vary` is refused
+/// before anything runs, naming what is wrong.
+#[test]
+fn a_sweep_varies_other_keys_as_grid_dimensions() {
+    let exe = env!("CARGO_BIN_EXE_grainlab");
+    let out = scratch("vary");
+    let mut args: Vec<String> =
+        ["sweep", "drag", "--mu-w", "0.5", "--mu-g", "0.5", "--vary", "width:count=0.01:400,0.015:600", "--seeds", "1,2"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    // The fitted small drag's keys (its bed deep enough for σ0) but its count, which --vary sets.
+    args.extend(common::set_args(common::FITTED_DRAG.iter().filter(|(k, _)| *k != "count")));
+    let o = Command::new(exe).args(&args).arg("--out").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names: Vec<String> = finished_points(&out).iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(
+        names,
+        [
+            "mu_w=0.5_mu_g=0.5_width=0.015_count=600_seed=1",
+            "mu_w=0.5_mu_g=0.5_width=0.015_count=600_seed=2",
+            "mu_w=0.5_mu_g=0.5_width=0.01_count=400_seed=1",
+            "mu_w=0.5_mu_g=0.5_width=0.01_count=400_seed=2"
+        ]
+    );
+    for p in finished_points(&out) {
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        let (w, n) = if name.contains("width=0.01_") { (0.01, 400) } else { (0.015, 600) };
+        assert_eq!(s["box"]["width"].as_f64(), Some(w), "{name}");
+        assert_eq!(s["grains"].as_u64().unwrap() + s["grains_removed"].as_u64().unwrap(), n, "{name}");
+    }
+    let means = std::fs::read_to_string(out.join("means.csv")).unwrap();
+    let lines: Vec<&str> = means.lines().collect();
+    assert_eq!(
+        lines[0],
+        "mu_w,mu_g,mu_i,parameters.width_m,parameters.count,beds,F_star,F_star_err,F_star_sd_between_beds,F_star_beds,drag_force_N,drag_force_err_N,drag_force_sd_between_beds_N,F_star_local,F_star_local_err,F_star_local_sd_between_beds",
+        "{means}"
+    );
+    assert_eq!(lines.len(), 3, "{means}");
+    assert!(lines[1].starts_with("0.5,0.5,0.5,0.01,400,2,") && lines[2].starts_with("0.5,0.5,0.5,0.015,600,2,"), "{means}");
+    let fit: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("fit.json")).unwrap()).unwrap();
+    assert!(fit["without_gaussian"]["why"].as_str().unwrap().contains("varies width, count"), "{fit}");
+    assert!(out.join("sweep.png").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+    for (vary, names) in [
+        ("wall_friction=0.1,0.2", "--mu-w"),
+        ("width=-1", "width"),
+        ("width:count=0.01", "2 values"),
+        ("nonsense=1", "a key of the drag scene"),
+    ] {
+        let o = Command::new(exe)
+            .args(["sweep", "drag", "--mu-w", "0.5", "--mu-g", "0.5", "--vary", vary, "--out"])
+            .arg(scratch("vary-bad"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(names), "--vary {vary}: {err}");
+    }
 }

@@ -3,8 +3,7 @@
 //!
 //! F*(μ_w, μ_g) = A μ_w/(B + μ_g) + C exp(−D (μ_w − E)²),
 //!
-//! fitted by nonlinear least squares (Levenberg–Marquardt), with the parameters' standard errors
-//! from the covariance s² (JᵀJ)⁻¹.
+//! whose fit to a sweep is [`super::fit`]'s.
 
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3, exp};
@@ -70,6 +69,12 @@ pub struct DragMeasurement {
     pub lift_stderr: Real,
     /// Mean torque about the axis (N·m).
     pub torque: Real,
+    /// Its standard error (N·m), by blocking.
+    pub torque_stderr: Real,
+    /// The peak drag at the start of motion (N) and the travel it is reached at (m): the largest
+    /// mean of the drag over [`PEAK_SMOOTHING`] of the diameter of travel within the first
+    /// diameter (the part the window leaves out); `None` with too few samples there.
+    pub peak: Option<(Real, Real)>,
     /// Samples in the window.
     pub samples: usize,
     /// Blocks of the error estimate, at the level the blocking analysis chose.
@@ -142,6 +147,35 @@ pub fn blocked_mean(values: &[Real]) -> Blocked {
     last
 }
 
+/// The travel the peak drag is averaged over, as a fraction of the intruder's diameter: long
+/// enough to leave out single contacts' spikes, short against the first diameter's rise.
+pub const PEAK_SMOOTHING: Real = 0.05;
+
+/// The largest mean of `drag` (samples along with their travel, in order) over a travel of
+/// `span`, and the travel at its middle; `None` with fewer than two spans of samples.
+fn peak_of(points: &[(Real, Real)], span: Real) -> Option<(Real, Real)> {
+    let (first, last) = (points.first()?.0, points.last()?.0);
+    if last - first < 2.0 * span {
+        return None;
+    }
+    let mut best: Option<(Real, Real)> = None;
+    let (mut lo, mut sum) = (0usize, 0.0);
+    for (hi, &(t, f)) in points.iter().enumerate() {
+        sum += f;
+        while t - points[lo].0 > span {
+            sum -= points[lo].1;
+            lo += 1;
+        }
+        if t - first >= span {
+            let mean = sum / (hi + 1 - lo) as Real;
+            if best.is_none_or(|b| mean > b.0) {
+                best = Some((mean, 0.5 * (t + points[lo].0)));
+            }
+        }
+    }
+    best
+}
+
 /// The drag of `samples` over the steady window: from one `diameter` of travel from `start` to
 /// the end of the `distance` travelled.
 pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: Real) -> Result<DragMeasurement> {
@@ -163,7 +197,12 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
     let (drag, drag_stderr) = (blocked.mean, blocked.stderr);
     let lifted = blocked_mean(&lift);
     let (lift, lift_stderr) = (lifted.mean, lifted.stderr);
-    let torque = window.iter().map(|s| s.torque).sum::<Real>() / window.len() as Real;
+    let torque: Vec<Real> = window.iter().map(|s| s.torque).collect();
+    let turned = blocked_mean(&torque);
+    let (torque, torque_stderr) = (turned.mean, turned.stderr);
+    let early: Vec<(Real, Real)> =
+        samples.iter().filter(|s| (s.x - start).abs() < diameter).map(|s| ((s.x - start).abs(), -s.force.x * dir)).collect();
+    let peak = peak_of(&early, PEAK_SMOOTHING * diameter);
     let budget = window.iter().all(|s| s.walls.is_some()).then(|| {
         let n = window.len() as Real;
         let mean = |f: fn(&WallForces) -> Real| window.iter().filter_map(|s| s.walls.as_ref()).map(f).sum::<Real>() / n;
@@ -181,6 +220,8 @@ pub fn measure(samples: &[ForceSample], start: Real, diameter: Real, distance: R
         lift,
         lift_stderr,
         torque,
+        torque_stderr,
+        peak,
         samples: window.len(),
         blocks: blocked.blocks,
         block: blocked.block,
@@ -218,170 +259,6 @@ pub struct SweepPoint {
 pub fn law(p: &[Real; 5], mu_w: Real, mu_g: Real, gaussian: bool) -> Real {
     let first = p[0] * mu_w / (p[1] + mu_g);
     if gaussian { first + p[2] * exp(-p[3] * (mu_w - p[4]) * (mu_w - p[4])) } else { first }
-}
-
-/// A fit of the law to a sweep.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LawFit {
-    /// A, B, C, D, E (C, D, E zero without the Gaussian term).
-    pub params: [Real; 5],
-    /// Their standard errors.
-    pub errors: [Real; 5],
-    /// Whether the Gaussian term was fitted.
-    pub gaussian: bool,
-    /// Weighted residual sum of squares χ².
-    pub chi2: Real,
-    /// Root-mean-square residual of F* (unweighted).
-    pub rms: Real,
-    /// Degrees of freedom (points − parameters).
-    pub dof: usize,
-}
-
-fn weights(points: &[SweepPoint]) -> Vec<Real> {
-    let ok = points.iter().all(|p| p.f_star_err.is_finite() && p.f_star_err > 0.0);
-    points.iter().map(|p| if ok { 1.0 / (p.f_star_err * p.f_star_err) } else { 1.0 }).collect()
-}
-
-/// Solves the symmetric positive system `a` x = `b` (n ≤ 5) by Gaussian elimination with partial
-/// pivoting; `None` if singular.
-fn solve(mut a: Vec<Vec<Real>>, mut b: Vec<Real>) -> Option<Vec<Real>> {
-    let n = b.len();
-    for c in 0..n {
-        let piv = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[piv][c].abs() < 1e-300 {
-            return None;
-        }
-        a.swap(c, piv);
-        b.swap(c, piv);
-        for r in c + 1..n {
-            let f = a[r][c] / a[c][c];
-            for k in c..n {
-                a[r][k] -= f * a[c][k];
-            }
-            b[r] -= f * b[c];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        let s: Real = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
-        x[r] = (b[r] - s) / a[r][r];
-    }
-    Some(x)
-}
-
-/// Fits the law to `points` from the start `p0` (with `gaussian`, all five parameters; without,
-/// A and B), by Levenberg–Marquardt on the weighted residuals.
-pub fn fit_law(points: &[SweepPoint], p0: [Real; 5], gaussian: bool) -> Result<LawFit> {
-    let m = if gaussian { 5 } else { 2 };
-    if points.len() <= m {
-        return Err(Error::Scene(format!("{} sweep points cannot fit {m} parameters: at least {} are needed", points.len(), m + 1)));
-    }
-    let w = weights(points);
-    let mut p = p0;
-    if !gaussian {
-        (p[2], p[3], p[4]) = (0.0, 0.0, 0.0);
-    }
-    let chi2 =
-        |p: &[Real; 5]| -> Real { points.iter().zip(&w).map(|(q, w)| w * (q.f_star - law(p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum() };
-    let jacobian = |p: &[Real; 5]| -> Vec<Vec<Real>> {
-        points
-            .iter()
-            .map(|q| {
-                (0..m)
-                    .map(|k| {
-                        let h = 1e-7 * p[k].abs().max(1e-4);
-                        let (mut a, mut b) = (*p, *p);
-                        a[k] += h;
-                        b[k] -= h;
-                        (law(&a, q.mu_w, q.mu_g, gaussian) - law(&b, q.mu_w, q.mu_g, gaussian)) / (2.0 * h)
-                    })
-                    .collect()
-            })
-            .collect()
-    };
-    let normal = |p: &[Real; 5]| {
-        let j = jacobian(p);
-        let mut jtj = vec![vec![0.0; m]; m];
-        let mut jtr = vec![0.0; m];
-        for (i, q) in points.iter().enumerate() {
-            let r = q.f_star - law(p, q.mu_w, q.mu_g, gaussian);
-            for a in 0..m {
-                jtr[a] += w[i] * j[i][a] * r;
-                for b in 0..m {
-                    jtj[a][b] += w[i] * j[i][a] * j[i][b];
-                }
-            }
-        }
-        (jtj, jtr)
-    };
-    let mut lambda = 1e-3;
-    let mut current = chi2(&p);
-    for _ in 0..500 {
-        let (jtj, jtr) = normal(&p);
-        let mut a = jtj.clone();
-        for k in 0..m {
-            a[k][k] *= 1.0 + lambda;
-        }
-        let Some(step) = solve(a, jtr) else { break };
-        let mut trial = p;
-        for k in 0..m {
-            trial[k] += step[k];
-        }
-        let next = chi2(&trial);
-        if next.is_finite() && next < current {
-            let gain = current - next;
-            p = trial;
-            current = next;
-            lambda = (lambda / 3.0).max(1e-12);
-            if gain < 1e-14 * current.max(1e-300) {
-                break;
-            }
-        } else {
-            lambda *= 4.0;
-            if lambda > 1e12 {
-                break;
-            }
-        }
-    }
-    // When F* does not fall with μ_g, the fit runs off along A/B fixed, B → ∞: once B is a
-    // thousand times the largest μ_g, 1/(B + μ_g) is flat to 0.1 % over the sweep and A and B
-    // are not determined apart, only A/B. Say so rather than give numbers that mean nothing.
-    let mu_g_max = points.iter().map(|q| q.mu_g.abs()).fold(0.0, Real::max);
-    if p[1].abs() > 1e3 * mu_g_max.max(1e-3) {
-        return Err(Error::Scene(format!(
-            "the sweep does not determine A and B apart (B = {:.3e}, |B| ≫ μ_g: F* does not fall with μ_g as A μ_w/(B + μ_g) needs; A/B = {:.4})",
-            p[1],
-            p[0] / p[1]
-        )));
-    }
-    let (jtj, _) = normal(&p);
-    let dof = points.len() - m;
-    // With measured errors as weights the covariance is (JᵀJ)⁻¹ scaled by the reduced χ² (so the
-    // errors also reflect a misfit beyond the measured noise); without them, s² (JᵀJ)⁻¹.
-    let s2 = current / dof as Real;
-    let mut errors = [0.0; 5];
-    for (k, e) in errors.iter_mut().enumerate().take(m) {
-        let mut unit = vec![0.0; m];
-        unit[k] = 1.0;
-        let col = solve(jtj.clone(), unit)
-            .ok_or_else(|| Error::Scene("the sweep does not determine the law's parameters (singular fit)".into()))?;
-        *e = (col[k] * s2).sqrt();
-        if !e.is_finite() {
-            return Err(Error::Scene(format!(
-                "the sweep does not determine {} (fitted {:.3e}, its error not finite)",
-                ["A", "B", "C", "D", "E"][k],
-                p[k]
-            )));
-        }
-    }
-    let rms = (points.iter().map(|q| (q.f_star - law(&p, q.mu_w, q.mu_g, gaussian)).powi(2)).sum::<Real>() / points.len() as Real).sqrt();
-    Ok(LawFit { params: p, errors, gaussian, chi2: current, rms, dof })
-}
-
-/// The F statistic of adding the Gaussian term: ((χ²₂ − χ²₅)/3) / (χ²₅/dof₅). Above about 3–9
-/// (the 95 % point of F(3, dof) for dof from 10 down to 4), the data support the term.
-pub fn gaussian_f_statistic(without: &LawFit, with: &LawFit) -> Real {
-    ((without.chi2 - with.chi2) / 3.0) / (with.chi2 / with.dof as Real)
 }
 
 /// The points of a sweep's `sweep.csv` (its `mu_w`, `mu_g`, `F_star` and `F_star_err` columns;
@@ -446,18 +323,6 @@ mod tests {
         assert!(b.drag_stderr < 0.1 * b.drag, "the climbing mean's own error is small: {} ± {}", b.drag, b.drag_stderr);
     }
 
-    /// F* = 2 μ_w, whatever μ_g: A μ_w/(B + μ_g) fits it only as B → ∞ with A/B = 2, so A and B
-    /// are not determined, and the fit says so instead of giving numbers.
-    #[test]
-    fn a_law_the_points_leave_free_is_reported_undetermined() {
-        let pts: Vec<SweepPoint> = [(0.2, 0.1), (0.2, 0.6), (0.6, 0.1), (0.6, 0.6), (0.4, 0.3)]
-            .iter()
-            .map(|&(mu_w, mu_g)| SweepPoint { mu_w, mu_g, f_star: 2.0 * mu_w, f_star_err: 0.01 })
-            .collect();
-        let e = fit_law(&pts, [1.0, 0.5, 0.0, 0.0, 0.0], false).unwrap_err().to_string();
-        assert!(e.contains("does not determine"), "{e}");
-    }
-
     use super::*;
     use crate::rng::Rng;
 
@@ -500,31 +365,33 @@ mod tests {
         assert_eq!(measure(&samples, 0.05, 0.01, 0.04).unwrap().budget, None);
     }
 
-    /// Synthetic F* from known A…E on a 5 × 5 grid, with 2 % Gaussian noise: the fit recovers
-    /// each parameter within three of its standard errors, and the Gaussian term is supported.
+    /// The peak at the start of motion: a drag that rises linearly to 2 N at a third of a diameter
+    /// of travel, falls back to 1 N at two thirds and stays there, with ±0.2 N alternating noise
+    /// (which the smoothing over D/20 averages out), peaks at 2 N within the noise's residue and
+    /// the smoothing's rounding of the apex, at a third of D within the smoothing span.
     #[test]
-    fn law_fit_recovers_known_parameters_from_noisy_data() {
-        let truth = [2.0, 0.3, 0.8, 12.0, 0.45];
-        let mut rng = Rng::new(11);
-        let mut points = Vec::new();
-        for &mu_w in &[0.1, 0.3, 0.5, 0.7, 0.9] {
-            for &mu_g in &[0.1, 0.3, 0.5, 0.7, 0.9] {
-                let f = law(&truth, mu_w, mu_g, true);
-                let err = 0.02 * f;
-                // Box–Muller from two uniforms.
-                let (u1, u2) = (rng.uniform().max(1e-12), rng.uniform());
-                let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
-                points.push(SweepPoint { mu_w, mu_g, f_star: f + err * z, f_star_err: err });
-            }
-        }
-        let with = fit_law(&points, [1.0, 0.5, 0.5, 8.0, 0.5], true).unwrap();
-        for k in 0..5 {
-            let (p, e) = (with.params[k], with.errors[k]);
-            assert!(e > 0.0 && e.is_finite(), "parameter {k}: error {e}");
-            assert!((p - truth[k]).abs() < 3.0 * e, "parameter {k}: {p:.4} ± {e:.4} vs {}", truth[k]);
-        }
-        let without = fit_law(&points, [1.0, 0.5, 0.0, 0.0, 0.0], false).unwrap();
-        assert!(gaussian_f_statistic(&without, &with) > 10.0, "F = {}", gaussian_f_statistic(&without, &with));
+    fn the_peak_drag_at_the_start_of_motion_is_found() {
+        let d = 0.006;
+        let samples: Vec<ForceSample> = (0..4000)
+            .map(|k| {
+                let travel = k as Real * 1e-5;
+                let u = travel / d;
+                let shape = if u < 1.0 / 3.0 {
+                    6.0 * u
+                } else if u < 2.0 / 3.0 {
+                    2.0 - 3.0 * (u - 1.0 / 3.0)
+                } else {
+                    1.0
+                };
+                let noise = if k % 2 == 0 { 0.2 } else { -0.2 };
+                ForceSample { x: 0.01 + travel, force: Vec3::new(-(shape + noise), 0.0, 0.0), ..Default::default() }
+            })
+            .collect();
+        let m = measure(&samples, 0.01, d, 0.04).unwrap();
+        let (peak, at) = m.peak.unwrap();
+        assert!((peak - 2.0).abs() < 0.1, "peak {peak}");
+        assert!((at - d / 3.0).abs() < PEAK_SMOOTHING * d, "at {at} vs {}", d / 3.0);
+        assert!((m.drag - 1.0).abs() < 1e-3, "steady {}", m.drag);
     }
 
     /// Blocking against two series whose error of the mean is known: white noise (σ/√n; the rule

@@ -4,6 +4,9 @@
 
 pub mod drag;
 pub mod field;
+/// The law's fit to a sweep (statistics by statrs: the command line's, not the core's).
+#[cfg(feature = "cli")]
+pub mod fit;
 pub mod janssen;
 pub mod profile;
 pub mod stress;

@@ -259,12 +259,12 @@ impl GrainApp {
                 Ok(f) => ui.label(format!("bed: σ0 = {:.0} Pa, y0 = {:.1} mm, K = {:.2}", f.sigma0, f.y0 * 1e3, a.k)),
                 Err(why) => ui.label(format!("bed: no Janssen fit ({why})")),
             };
-            // How deep the rod is, in its diameters and in y0, and where the drag was seen to
-            // saturate with depth, in the one box it was (docs/drag.md, "Depth").
+            // How deep the rod is, in its diameters and in y0, and what the depth study found, in
+            // the box it was measured in (docs/drag.md, "The depth").
             let p = &d.params;
             let y0 = a.fit.as_ref().map_or(String::new(), |f| format!(" = {:.1} y0", p.depth / f.y0));
             ui.label(format!(
-                "rod at h = {:.1} D{y0} (in a 30 × 10 mm box, one bed, a 4 mm rod's drag stopped growing with depth from h ≈ 10 D)",
+                "rod at h = {:.1} D{y0} (in an 18 × 60 mm box, 3 beds, the drag grew faster than σ_yy from h = 2 D to 6 D = 1.2 y0, without saturating)",
                 p.depth / p.diameter
             ));
         }
@@ -281,7 +281,9 @@ impl GrainApp {
             }
             if let Some(f) = d.f_star_of(&m) {
                 let p = &d.params;
-                let err = f * m.drag_stderr / m.drag;
+                // F's and σ0's relative errors in quadrature, as the summary's F_star_err.
+                let sigma0 = d.profile.as_ref().and_then(|(_, a)| a.fit.as_ref().ok()).map_or(0.0, |f| f.sigma0_err / f.sigma0);
+                let err = f * (m.drag_stderr / m.drag).hypot(sigma0);
                 let size = match p.shape {
                     IntruderShape::Cylinder => format!("F/(σ0 D W), D = {:.1} mm, W = {:.1} mm", p.diameter * 1e3, p.bed.width * 1e3),
                     IntruderShape::Sphere => format!("F/(σ0 π D²/4), D = {:.1} mm", p.diameter * 1e3),

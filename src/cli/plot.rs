@@ -2,8 +2,9 @@
 //! are needed): the scenes' figures ([`figure`]: the stress profile, the stress field, the force on
 //! a dragged intruder), the sweep's F* and the tradeoff's error against run time.
 
-use crate::analysis::drag::{LawFit, law};
+use crate::analysis::drag::law;
 use crate::analysis::field::StressField;
+use crate::analysis::fit::LawFit;
 use crate::analysis::janssen::{self, Fit, Janssen};
 use crate::analysis::profile::Profile;
 use crate::error::{Error, Result};
@@ -405,7 +406,7 @@ fn force_png(path: &Path, figure: &Figure) -> Result<()> {
 }
 
 /// F* against μ_w, one curve per μ_g, with error bars and the fitted law; and F against μ_w.
-pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>) -> Result<()> {
+pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>, x_axis: Option<(&str, &str)>) -> Result<()> {
     ensure_font();
     let num = |v: &serde_json::Value, key: &str| v[key].as_f64().unwrap_or(Real::NAN);
     let root = BitMapBackend::new(path, (1300, 560)).into_drawing_area();
@@ -416,9 +417,17 @@ pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>)
     mu_g.dedup();
     // Against μ_w; against μ_i when only the intruder's friction varies (an `--mu-i` sweep).
     let varies = |key: &str| rows.iter().any(|v| num(v, key) != num(rows[0], key));
-    let (x_key, x_name, x_desc) =
-        if !varies("mu_w") && varies("mu_i") { ("mu_i", "μ_i", "intruder friction μ_i") } else { ("mu_w", "μ_w", "wall friction μ_w") };
+    let (x_key, x_name, x_desc) = match x_axis {
+        Some((key, name)) => (key, name, name),
+        None if !varies("mu_w") && varies("mu_i") => ("mu_i", "μ_i", "intruder friction μ_i"),
+        None => ("mu_w", "μ_w", "wall friction μ_w"),
+    };
     let x_max = rows.iter().map(|v| num(v, x_key)).fold(0.0, Real::max).max(0.1) * 1.1;
+    // A varied key's axis spans its values (from 0 for the frictions).
+    let x_lo = rows.iter().map(|v| num(v, x_key)).fold(Real::INFINITY, Real::min);
+    let x_hi = rows.iter().map(|v| num(v, x_key)).fold(Real::NEG_INFINITY, Real::max);
+    let pad = 0.08 * (x_hi - x_lo).max(1e-12 * x_hi.abs()).max(1e-300);
+    let x_range = if x_axis.is_some() { (x_lo - pad)..(x_hi + pad) } else { 0.0..x_max };
     // Dark colours that read on white (Palette99 starts with a pale yellow at its third).
     const INKS: [RGBColor; 6] = [
         RGBColor(200, 30, 30),
@@ -439,7 +448,7 @@ pub fn sweep_png(path: &Path, rows: &[&serde_json::Value], fit: Option<&LawFit>)
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(65)
-            .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+            .build_cartesian_2d(x_range.clone(), 0.0..y_max)
             .map_err(err)?;
         chart
             .configure_mesh()

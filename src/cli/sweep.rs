@@ -4,7 +4,8 @@
 //! law of F* to the grid (to the mean over the seeds at each point, with the scatter between beds
 //! in its error).
 
-use crate::analysis::drag::{LawFit, SweepPoint, fit_law, gaussian_f_statistic, law};
+use crate::analysis::drag::SweepPoint;
+use crate::analysis::fit::{GaussianTest, LawFit, NAMES, PointBeds, bootstrap, fit_law, gaussian_test};
 use crate::analysis::tables::{csv_field, with_unit};
 use crate::error::{Error, Result};
 use crate::math::Real;
@@ -31,6 +32,12 @@ pub struct SweepArgs {
     /// anew (default: the scene's seed, one bed per point).
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     pub seeds: Vec<u64>,
+    /// Another key of the scene varied over the grid, `KEY=V1,V2,…` (repeatable: each one more
+    /// dimension). Keys varied together are joined by `:`, their values likewise, e.g.
+    /// `--vary width:count=0.01:1500,0.02:3000` (a wider box with as many grains per area). The
+    /// law of F*(μ_w, μ_g) is not fitted to a sweep whose varied keys take several values.
+    #[arg(long, value_name = "KEY=V1,V2,…")]
+    pub vary: Vec<String>,
     /// Points run at once (default: the machine's cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -62,8 +69,57 @@ struct Point {
     mu_w: Real,
     mu_g: Real,
     mu_i: Option<Real>,
+    /// The values of the `--vary` keys at this point.
+    vary: Vec<(String, String)>,
     /// The bed's seed, when the sweep names seeds.
     seed: Option<u64>,
+}
+
+/// One `--vary` dimension: its keys (one, or several varied together) and their values, one
+/// list per point along it.
+#[derive(Clone, Debug, PartialEq)]
+struct Dimension {
+    keys: Vec<String>,
+    values: Vec<Vec<String>>,
+}
+
+/// Parses `--vary` options, each value checked as the scene would check it, so that a bad one
+/// is refused before anything runs.
+fn dimensions(vary: &[String]) -> Result<Vec<Dimension>> {
+    use crate::scene::SceneParams;
+    let bad = |what: &str, valid: &str| Error::InvalidParameter { name: "vary".into(), value: what.into(), valid: valid.into() };
+    let mut dims: Vec<Dimension> = Vec::new();
+    for v in vary {
+        let (keys, values) =
+            v.split_once('=').ok_or_else(|| bad(v, "KEY=V1,V2,… (keys varied together joined by `:`, their values likewise)"))?;
+        let keys: Vec<String> = keys.split(':').map(|k| k.trim().to_string()).collect();
+        for k in &keys {
+            let spec = crate::scene::drag::DragParams::key(k).ok_or_else(|| bad(k, "a key of the drag scene (grainlab keys drag)"))?;
+            if SWEPT.contains(&spec.name) || spec.name == "threads" {
+                return Err(bad(k, "a key other than the frictions and the seed (--mu-w, --mu-g, --mu-i, --seeds) and threads"));
+            }
+            if dims.iter().flat_map(|d| &d.keys).any(|q| q == k) || keys.iter().filter(|q| *q == k).count() > 1 {
+                return Err(bad(k, "a key varied once"));
+            }
+        }
+        let mut list = Vec::new();
+        for point in values.split(',') {
+            let parts: Vec<String> = point.split(':').map(|x| x.trim().to_string()).collect();
+            if parts.len() != keys.len() {
+                return Err(bad(point, &format!("{} values joined by `:`, one for each of {}", keys.len(), keys.join(":"))));
+            }
+            let mut probe = crate::scene::drag::DragParams::default();
+            for (k, x) in keys.iter().zip(&parts) {
+                probe.set(k, x)?;
+            }
+            if list.contains(&parts) {
+                return Err(bad(point, "distinct values (this one comes twice)"));
+            }
+            list.push(parts);
+        }
+        dims.push(Dimension { keys, values: list });
+    }
+    Ok(dims)
 }
 
 impl Point {
@@ -71,6 +127,9 @@ impl Point {
         let mut s = format!("mu_w={}_mu_g={}", self.mu_w, self.mu_g);
         if let Some(i) = self.mu_i {
             s.push_str(&format!("_mu_i={i}"));
+        }
+        for (k, v) in &self.vary {
+            s.push_str(&format!("_{k}={v}"));
         }
         if let Some(seed) = self.seed {
             s.push_str(&format!("_seed={seed}"));
@@ -82,6 +141,7 @@ impl Point {
         if let Some(i) = self.mu_i {
             v.push(format!("intruder_friction={i}"));
         }
+        v.extend(self.vary.iter().map(|(k, x)| format!("{k}={x}")));
         if let Some(seed) = self.seed {
             v.push(format!("seed={seed}"));
         }
@@ -115,12 +175,25 @@ fn grid(a: &SweepArgs) -> Result<Vec<Point>> {
     }
     let mu_i: Vec<Option<Real>> = if a.mu_i.is_empty() { vec![None] } else { a.mu_i.iter().map(|x| Some(*x)).collect() };
     let seeds: Vec<Option<u64>> = if a.seeds.is_empty() { vec![None] } else { a.seeds.iter().map(|s| Some(*s)).collect() };
+    // The varied keys' combinations, the first dimension outermost.
+    let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for d in dimensions(&a.vary)? {
+        let mut next = Vec::new();
+        for c in &combos {
+            for vals in &d.values {
+                next.push(c.iter().cloned().chain(d.keys.iter().cloned().zip(vals.iter().cloned())).collect());
+            }
+        }
+        combos = next;
+    }
     let mut points = Vec::new();
     for &mu_w in &a.mu_w {
         for &mu_g in &a.mu_g {
             for &mu_i in &mu_i {
-                for &seed in &seeds {
-                    points.push(Point { mu_w, mu_g, mu_i, seed });
+                for vary in &combos {
+                    for &seed in &seeds {
+                        points.push(Point { mu_w, mu_g, mu_i, vary: vary.clone(), seed });
+                    }
                 }
             }
         }
@@ -139,10 +212,11 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         for dir in &a.collect {
             summaries.extend(read_summaries(dir)?);
         }
-        check_collected(&summaries)?;
+        let varied = varied_keys(&a.vary)?;
+        check_collected(&summaries, &varied)?;
         super::io::create_dir(&a.out)?;
         let summaries: Vec<Value> = summaries.into_iter().map(|(_, v)| v).collect();
-        return write_outputs(&a.out, &summaries, &[]);
+        return write_outputs(&a.out, &summaries, &[], &varied);
     }
     let points = grid(a)?;
     let dir = a.out.join("points");
@@ -170,7 +244,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     let finished: Vec<&Point> = points.iter().filter(|p| dir.join(p.name()).join("summary.json").is_file()).collect();
     let summaries = finished.iter().map(|p| super::points::read_summary(&dir.join(p.name()))).collect::<Result<Vec<_>>>()?;
     if !summaries.is_empty() {
-        write_outputs(&a.out, &summaries, &failures)?;
+        write_outputs(&a.out, &summaries, &failures, &varied_keys(&a.vary)?)?;
     }
     if !failures.is_empty() {
         return Err(Error::Scene(format!(
@@ -209,6 +283,26 @@ fn read_summaries(dir: &Path) -> Result<Vec<(PathBuf, Value)>> {
 /// The swept keys: what may differ between the points of one sweep.
 const SWEPT: [&str; 4] = ["wall_friction", "friction", "intruder_friction", "seed"];
 
+/// The keys `--vary` names (their canonical names, as the summaries' parameters give them).
+fn varied_keys(vary: &[String]) -> Result<Vec<String>> {
+    use crate::scene::SceneParams;
+    Ok(dimensions(vary)?
+        .into_iter()
+        .flat_map(|d| d.keys)
+        .map(|k| crate::scene::drag::DragParams::key(&k).map_or(k.clone(), |s| s.name.to_string()))
+        .collect())
+}
+
+/// A point's values of the varied keys, from its summary's parameters.
+fn vary_of(v: &Value, varied: &[String]) -> Vec<String> {
+    varied.iter().map(|k| v["parameters"][k].as_str().unwrap_or("").to_string()).collect()
+}
+
+/// A varied value as a number for ordering the rows (text that is no number sorts first).
+fn as_number(x: &str) -> Real {
+    x.parse::<Real>().unwrap_or(Real::NEG_INFINITY)
+}
+
 /// The seed of a point's bed, from its summary's parameters.
 fn seed_of(v: &Value) -> String {
     v["parameters"]["seed"].as_str().unwrap_or("").to_string()
@@ -216,8 +310,8 @@ fn seed_of(v: &Value) -> String {
 
 /// Refuses a collection whose points come twice or were run with different parameters apart from
 /// the swept frictions (and the thread count), naming them.
-fn check_collected(points: &[(PathBuf, Value)]) -> Result<()> {
-    let key = |v: &Value| (num(v, "mu_w").to_bits(), num(v, "mu_g").to_bits(), num(v, "mu_i").to_bits(), seed_of(v));
+fn check_collected(points: &[(PathBuf, Value)], varied: &[String]) -> Result<()> {
+    let key = |v: &Value| (num(v, "mu_w").to_bits(), num(v, "mu_g").to_bits(), num(v, "mu_i").to_bits(), vary_of(v, varied), seed_of(v));
     for (k, (a, va)) in points.iter().enumerate() {
         if let Some((b, _)) = points[..k].iter().find(|(_, vb)| key(vb) == key(va)) {
             return Err(Error::Scene(format!(
@@ -237,7 +331,7 @@ fn check_collected(points: &[(PathBuf, Value)]) -> Result<()> {
             .as_object()
             .map(|m| {
                 m.iter()
-                    .filter(|(k, _)| !SWEPT.contains(&k.as_str()) && k.as_str() != "threads")
+                    .filter(|(k, _)| !SWEPT.contains(&k.as_str()) && k.as_str() != "threads" && !varied.contains(k))
                     .map(|(k, x)| (k.clone(), x.as_str().unwrap_or("").to_string()))
                     .collect()
             })
@@ -258,7 +352,7 @@ fn check_collected(points: &[(PathBuf, Value)]) -> Result<()> {
             .collect();
         if &v["scene"] != scene0 || !differ.is_empty() {
             return Err(Error::Scene(format!(
-                "sweep --collect: {} and {} are points of different sweeps ({}): one sweep varies only μ_w, μ_g, μ_i and the seed",
+                "sweep --collect: {} and {} are points of different sweeps ({}): one sweep varies only μ_w, μ_g, μ_i, the seed and the keys --vary names",
                 first.display(),
                 dir.display(),
                 if differ.is_empty() { format!("scene {scene0} / {}", v["scene"]) } else { differ.join(", ") }
@@ -305,11 +399,15 @@ fn num(v: &Value, key: &str) -> Real {
 
 /// sweep.csv, means.csv, fit.json, fit.csv and sweep.png of the finished points' `summaries`;
 /// `failed` names the points that did not finish, with their errors (in fit.json).
-fn write_outputs(out: &Path, summaries: &[Value], failed: &[String]) -> Result<()> {
-    // Rows in grid order (μ_w, μ_g, μ_i, seed), whatever order the points finished in.
+fn write_outputs(out: &Path, summaries: &[Value], failed: &[String], varied: &[String]) -> Result<()> {
+    // Rows in grid order (μ_w, μ_g, μ_i, the varied keys, seed), whatever order the points
+    // finished in.
     let mut rows: Vec<&Value> = summaries.iter().collect();
     rows.sort_by(|a, b| {
-        let key = |v: &Value| (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"), seed_of(v).parse::<Real>().unwrap_or(Real::NAN));
+        let key = |v: &Value| {
+            let vary: Vec<Real> = vary_of(v, varied).iter().map(|x| as_number(x)).collect();
+            (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"), vary, seed_of(v).parse::<Real>().unwrap_or(Real::NAN))
+        };
         key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal)
     });
     let mut csv = String::new();
@@ -335,131 +433,267 @@ fn write_outputs(out: &Path, summaries: &[Value], failed: &[String]) -> Result<(
         csv.push('\n');
     }
     super::io::write(&out.join("sweep.csv"), csv)?;
-    let means = bed_means(&rows);
-    super::io::write(&out.join("means.csv"), means_csv(&means))?;
-    let points: Vec<SweepPoint> = means.iter().map(|m| m.point).collect();
+    let means = bed_means(&rows, varied);
+    super::io::write(&out.join("means.csv"), means_csv(&means, varied))?;
+    let points: Vec<PointBeds> = means.iter().filter_map(|m| Some(PointBeds { point: m.point()?, beds: m.values.clone() })).collect();
     let mu_i: Vec<Real> = rows.iter().map(|v| num(v, "mu_i") - num(v, "mu_w")).collect();
     let intruder_as_walls = mu_i.iter().all(|d| d.abs() < 1e-12);
-    let (with, without) = if intruder_as_walls { fit_both(&points) } else { (Err(MU_I_WHY.into()), Err(MU_I_WHY.into())) };
-    let beds = means.iter().map(|m| m.beds).min().unwrap_or(0);
-    let mut fit_json = fit_json(&with, &without, points.len(), beds);
+    let several: Vec<&String> =
+        (0..varied.len()).filter(|&k| means.iter().any(|m| m.vary[k] != means[0].vary[k])).map(|k| &varied[k]).collect();
+    let (with, without) = if !several.is_empty() {
+        let why = format!(
+            "this sweep varies {} besides the frictions: the law F*(μ_w, μ_g) is fitted to a sweep of one box, depth and speed",
+            several.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", ")
+        );
+        (Err(why.clone()), Err(why))
+    } else if intruder_as_walls {
+        fit_both(&points)
+    } else {
+        (Err(MU_I_WHY.into()), Err(MU_I_WHY.into()))
+    };
+    let beds = means.iter().filter_map(|m| m.f_star.map(|s| s.beds)).min().unwrap_or(0);
+    let sweep: Vec<SweepPoint> = points.iter().map(|p| p.point).collect();
+    let test = match (&with, &without) {
+        (Ok(w), Ok(wo)) => Some(gaussian_test(&sweep, wo, w)),
+        _ => None,
+    };
+    let mut fit_json = fit_json(&with, &without, test.as_ref(), points.len(), beds);
     fit_json["failed_points"] = json!(failed);
     super::io::write(&out.join("fit.json"), serde_json::to_string_pretty(&fit_json).unwrap())?;
     super::io::write(&out.join("fit.csv"), fit_csv(&with, &without))?;
     // The surface drawn: the full law if fitted, else the law without its Gaussian term.
     let fit = with.as_ref().ok().or(without.as_ref().ok());
-    super::plot::sweep_png(&out.join("sweep.png"), &rows, fit)?;
+    // Against the first varied key when it takes several values, else against the frictions.
+    match several.first() {
+        Some(k) => {
+            let with_x: Vec<Value> = rows
+                .iter()
+                .map(|v| {
+                    let mut v = (*v).clone();
+                    v["vary_x"] = json!(as_number(v["parameters"][k.as_str()].as_str().unwrap_or("")));
+                    v
+                })
+                .collect();
+            let refs: Vec<&Value> = with_x.iter().collect();
+            let label = column_name(&format!("parameters.{k}")).trim_start_matches("parameters.").to_string();
+            super::plot::sweep_png(&out.join("sweep.png"), &refs, None, Some(("vary_x", label.as_str())))?;
+        }
+        None => super::plot::sweep_png(&out.join("sweep.png"), &rows, fit, None)?,
+    }
     println!("{}", serde_json::to_string(&fit_json).unwrap());
     Ok(())
 }
 
-/// One point of the grid over its beds: the mean F* and its error (the fit's point), μ_i, how many
-/// beds (seeds) it was measured on, and the standard deviation of their F* (NaN for one bed).
-struct BedMean {
-    point: SweepPoint,
-    mu_i: Real,
-    beds: usize,
+/// A quantity's mean over a point's beds: its error the larger of the standard error of the
+/// beds' scatter (s/√n, which holds the runs' own noise as well as the beds') and the runs' own
+/// errors combined (√(Σ e²)/n): with two or three beds s is itself uncertain, and the larger keeps
+/// the fit's weights from trusting a chance agreement between beds; the standard deviation
+/// between the beds (NaN for one), and how many beds had the quantity.
+#[derive(Clone, Copy, Debug)]
+struct Stat {
+    mean: Real,
+    err: Real,
     sd: Real,
+    beds: usize,
 }
 
-/// The points' means over their beds, from rows in grid order (a point's seeds adjacent). A
-/// point's error is the larger of the standard error of its beds' scatter (s/√n, which holds the
-/// runs' own noise as well as the beds') and the runs' own errors combined (√(Σ e²)/n): with two or
-/// three beds s is itself uncertain, and the larger keeps the fit's weights from trusting a chance
-/// agreement between beds. Runs without F* (no determined σ0) are left out.
-fn bed_means(rows: &[&Value]) -> Vec<BedMean> {
+impl Stat {
+    /// Of (value, its run's error) pairs; `None` for none.
+    fn of(values: &[(Real, Real)]) -> Option<Stat> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len() as Real;
+        let mean = values.iter().map(|g| g.0).sum::<Real>() / n;
+        let own = values.iter().map(|g| g.1 * g.1).sum::<Real>().sqrt() / n;
+        let sd = if values.len() > 1 { (values.iter().map(|g| (g.0 - mean).powi(2)).sum::<Real>() / (n - 1.0)).sqrt() } else { Real::NAN };
+        let err = if sd.is_nan() { own } else { (sd / n.sqrt()).max(own) };
+        Some(Stat { mean, err, sd, beds: values.len() })
+    }
+
+    /// As CSV fields: mean, error, sd (empty where there is none).
+    fn fields(s: Option<Stat>) -> String {
+        let f = |x: Real| if x.is_finite() { x.to_string() } else { String::new() };
+        s.map_or(",,".into(), |s| format!("{},{},{}", f(s.mean), f(s.err), f(s.sd)))
+    }
+}
+
+/// One point of the grid over its beds: F* (the fit's point, over the beds whose σ0 is
+/// determined), F and F*_local (over every bed), μ_i, the varied keys' values, and how many
+/// beds (seeds) it was run on.
+struct BedMean {
+    mu_w: Real,
+    mu_g: Real,
+    mu_i: Real,
+    /// The varied keys' values (text, as the parameters give them).
+    vary: Vec<String>,
+    beds: usize,
+    f_star: Option<Stat>,
+    /// Each bed's F* (where determined).
+    values: Vec<Real>,
+    drag: Option<Stat>,
+    local: Option<Stat>,
+}
+
+impl BedMean {
+    /// The point the law is fitted to, when F* is determined on some bed.
+    fn point(&self) -> Option<SweepPoint> {
+        self.f_star.map(|s| SweepPoint { mu_w: self.mu_w, mu_g: self.mu_g, f_star: s.mean, f_star_err: s.err })
+    }
+}
+
+/// The points' means over their beds, from rows in grid order (a point's seeds adjacent).
+fn bed_means(rows: &[&Value], varied: &[String]) -> Vec<BedMean> {
     let mut out: Vec<BedMean> = Vec::new();
-    let mut group: Vec<(Real, Real)> = Vec::new();
-    let key = |v: &Value| (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"));
-    let rows: Vec<&&Value> = rows.iter().filter(|v| v["F_star"].is_number()).collect();
-    for (k, v) in rows.iter().enumerate() {
-        group.push((num(v, "F_star"), num(v, "F_star_err")));
-        if rows.get(k + 1).is_some_and(|next| key(next) == key(v)) {
+    let key = |v: &Value| (num(v, "mu_w"), num(v, "mu_g"), num(v, "mu_i"), vary_of(v, varied));
+    let mut start = 0;
+    for k in 0..rows.len() {
+        if rows.get(k + 1).is_some_and(|next| key(next) == key(rows[k])) {
             continue;
         }
-        let n = group.len() as Real;
-        let mean = group.iter().map(|g| g.0).sum::<Real>() / n;
-        let own = group.iter().map(|g| g.1 * g.1).sum::<Real>().sqrt() / n;
-        let sd = if group.len() > 1 { (group.iter().map(|g| (g.0 - mean).powi(2)).sum::<Real>() / (n - 1.0)).sqrt() } else { Real::NAN };
-        let err = if sd.is_nan() { own } else { (sd / n.sqrt()).max(own) };
-        let (mu_w, mu_g, mu_i) = key(v);
-        out.push(BedMean { point: SweepPoint { mu_w, mu_g, f_star: mean, f_star_err: err }, mu_i, beds: group.len(), sd });
-        group.clear();
+        let group = &rows[start..=k];
+        start = k + 1;
+        let pairs = |value: &dyn Fn(&Value) -> Real, err: &dyn Fn(&Value) -> Real| -> Vec<(Real, Real)> {
+            group.iter().map(|v| (value(v), err(v))).filter(|p| p.0.is_finite()).collect()
+        };
+        let f_star = pairs(&|v| num(v, "F_star"), &|v| num(v, "F_star_err"));
+        let drag = pairs(&|v| num(v, "drag_force"), &|v| num(v, "drag_force_stderr"));
+        // F*_local's run error: F's relative error (σ_yy at the depth is one snapshot's).
+        let local = pairs(&|v| num(v, "F_star_local"), &|v| num(v, "F_star_local") * num(v, "drag_force_stderr") / num(v, "drag_force"));
+        let (mu_w, mu_g, mu_i, vary) = key(rows[k]);
+        out.push(BedMean {
+            mu_w,
+            mu_g,
+            mu_i,
+            vary,
+            beds: group.len(),
+            f_star: Stat::of(&f_star),
+            values: f_star.iter().map(|p| p.0).collect(),
+            drag: Stat::of(&drag),
+            local: Stat::of(&local),
+        });
     }
     out
 }
 
-/// means.csv: one row per point of the grid, the mean over its beds (what the fit and the app use).
-fn means_csv(means: &[BedMean]) -> String {
-    let mut csv = String::from("mu_w,mu_g,mu_i,beds,F_star,F_star_err,F_star_sd_between_beds\n");
+/// means.csv: one row per point of the grid, the means over its beds (the fit and the app use
+/// F*'s).
+fn means_csv(means: &[BedMean], varied: &[String]) -> String {
+    let vary_cols: String = varied.iter().map(|k| format!("{},", csv_field(&column_name(&format!("parameters.{k}"))))).collect();
+    let mut csv = format!(
+        "mu_w,mu_g,mu_i,{vary_cols}beds,F_star,F_star_err,F_star_sd_between_beds,F_star_beds,drag_force_N,drag_force_err_N,drag_force_sd_between_beds_N,F_star_local,F_star_local_err,F_star_local_sd_between_beds\n"
+    );
     for m in means {
-        let sd = if m.sd.is_nan() { String::new() } else { m.sd.to_string() };
-        let p = &m.point;
-        csv.push_str(&format!("{},{},{},{},{},{},{sd}\n", p.mu_w, p.mu_g, m.mu_i, m.beds, p.f_star, p.f_star_err));
+        let vary: String = m.vary.iter().map(|x| format!("{},", csv_field(x))).collect();
+        csv.push_str(&format!(
+            "{},{},{},{vary}{},{},{},{},{}\n",
+            m.mu_w,
+            m.mu_g,
+            m.mu_i,
+            m.beds,
+            Stat::fields(m.f_star),
+            m.f_star.map_or(0, |s| s.beds),
+            Stat::fields(m.drag),
+            Stat::fields(m.local)
+        ));
     }
     csv
 }
 
 const MU_I_WHY: &str = "μ_i differs from μ_w at some points: the law F*(μ_w, μ_g) is fitted to sweeps with μ_i = μ_w";
 
+/// How many bootstrap resamples give the parameters' errors, and their seed (the same sweep, the
+/// same errors).
+const RESAMPLES: usize = 400;
+const BOOTSTRAP_SEED: u64 = 1;
+
 /// The law with its Gaussian term (all five parameters; needs six points or more) and without it
-/// (A and B), each or why it could not be fitted.
-fn fit_both(points: &[SweepPoint]) -> (std::result::Result<LawFit, String>, std::result::Result<LawFit, String>) {
-    let without = fit_law(points, [1.0, 0.5, 0.0, 0.0, 0.0], false).map_err(|e| e.to_string());
-    let (a, b) = without.as_ref().map_or((1.0, 0.5), |f| (f.params[0], f.params[1]));
-    // Start the Gaussian at the residuals' peak in μ_w.
-    let mut best = (Real::NEG_INFINITY, 0.5);
-    for p in points {
-        let r = p.f_star - law(&[a, b, 0.0, 0.0, 0.0], p.mu_w, p.mu_g, false);
-        if r > best.0 {
-            best = (r, p.mu_w);
+/// (A and B), each with its bootstrap errors, or why it could not be fitted.
+fn fit_both(points: &[PointBeds]) -> (std::result::Result<LawFit, String>, std::result::Result<LawFit, String>) {
+    let sweep: Vec<SweepPoint> = points.iter().map(|p| p.point).collect();
+    // A fit that ended off a minimum or held at a bound is no law the sweep determines: its
+    // numbers go in the reason, not in the parameters (nor into the app's drawing).
+    let fit = |gaussian: bool| {
+        let mut fit = fit_law(&sweep, gaussian).map_err(|e| e.to_string())?;
+        if !fit.converged || !fit.at_bound.is_empty() {
+            let k = if gaussian { 5 } else { 2 };
+            let values: Vec<String> = (0..k).map(|i| format!("{} = {:.4}", NAMES[i], fit.params[i])).collect();
+            let how = if fit.at_bound.is_empty() {
+                "did not converge".to_string()
+            } else {
+                format!("holds {} at {}", fit.at_bound.join(" and "), if fit.at_bound.len() > 1 { "their bounds" } else { "its bound" })
+            };
+            return Err(format!(
+                "the sweep does not determine the law{}: its best fit {how} ({}; chi2/dof = {:.3}, {} of {} starts there)",
+                if gaussian { " with its Gaussian term" } else { "" },
+                values.join(", "),
+                fit.chi2 / fit.dof as Real,
+                fit.starts_agreeing,
+                fit.starts
+            ));
         }
-    }
-    let with = fit_law(points, [a, b, best.0.max(0.1), 10.0, best.1], true).map_err(|e| e.to_string());
-    (with, without)
+        bootstrap(&mut fit, points, RESAMPLES, BOOTSTRAP_SEED);
+        Ok(fit)
+    };
+    (fit(true), fit(false))
 }
 
-fn fit_json(with: &std::result::Result<LawFit, String>, without: &std::result::Result<LawFit, String>, n: usize, beds: usize) -> Value {
-    let names = ["A", "B", "C", "D", "E"];
+fn fit_json(
+    with: &std::result::Result<LawFit, String>,
+    without: &std::result::Result<LawFit, String>,
+    test: Option<&GaussianTest>,
+    n: usize,
+    beds: usize,
+) -> Value {
+    let finite = |x: Real| if x.is_finite() { json!(x) } else { Value::Null };
     let one = |fit: &std::result::Result<LawFit, String>, k: usize| match fit {
         Ok(fit) => json!({
-            "params": (0..k).map(|i| (names[i].to_string(), json!({ "value": fit.params[i], "stderr": fit.errors[i] }))).collect::<serde_json::Map<_, _>>(),
-            "chi2": fit.chi2, "rms": fit.rms, "dof": fit.dof,
+            "params": (0..k).map(|i| (NAMES[i].to_string(), json!({
+                "value": fit.params[i], "stderr": fit.errors[i], "bootstrap_stderr": finite(fit.bootstrap[i]),
+            }))).collect::<serde_json::Map<_, _>>(),
+            "chi2": fit.chi2, "dof": fit.dof, "chi2_per_dof": fit.chi2 / fit.dof as Real,
+            "p_value": fit.p_value.map(finite),
+            "rms": fit.rms,
+            "converged": fit.converged, "at_bound": fit.at_bound, "starts": fit.starts, "starts_agreeing": fit.starts_agreeing,
         }),
         Err(why) => json!({ "fitted": false, "why": why }),
     };
-    let f = match (with, without) {
-        (Ok(w), Ok(wo)) => Some(gaussian_f_statistic(wo, w)),
-        _ => None,
-    };
+    let gaussian = test.map_or_else(
+        || json!({ "tested": false, "why": "both laws must be fitted to test the Gaussian term" }),
+        |t| match &t.identifiable {
+            Ok(()) => json!({ "tested": true, "F": t.f, "p_value": finite(t.p_value), "supported": t.p_value < 0.05 }),
+            Err(why) => json!({ "tested": false, "why": why, "F": finite(t.f), "p_value": finite(t.p_value) }),
+        },
+    );
     json!({
         "law": "F* = A mu_w/(B + mu_g) + C exp(-D (mu_w - E)^2)",
         "points": n,
         "beds_per_point": beds,
         "errors": "each point's F* is the mean over its beds (seeds); its error the larger of the beds' scatter s/sqrt(n) and the runs' own errors combined (sqrt(sum e^2)/n); with one bed, the run's own error (by blocking its force record; no scatter between beds)",
+        "fit": format!("weighted least squares (1/err^2), Levenberg-Marquardt within bounds (B in (0, 1000 max mu_g], D in [1e-3, the width of a third of the smallest mu_w step], E within the swept mu_w), from the {} best nodes of a grid over B, D, E with A and C solved exactly; stderr from the covariance scaled by chi2/dof; bootstrap_stderr the standard deviation over {RESAMPLES} refits to the beds resampled with replacement (a one-bed point drawn from its error); p_value = P(chi2(dof) >= chi2)", crate::analysis::fit::STARTS),
         "with_gaussian": one(with, 5),
         "without_gaussian": one(without, 2),
-        "gaussian_F_statistic": f,
-        "gaussian_supported": f.map(|f| f > 4.0),
-        "note": "gaussian_supported: the F statistic of the three added parameters exceeds 4 (about the 95 % point of F(3, dof) for dof of 10 or more; larger for fewer points)",
+        "gaussian_term": gaussian,
+        "gaussian_note": format!("the Gaussian term is tested (F = ((chi2_2 - chi2_5)/3)/(chi2_5/dof_5) against F(3, dof_5)) only where it is identifiable: at least {} values of mu_w, the fit with it converged and off its bounds, and C beyond twice its error; supported when p < 0.05", crate::analysis::fit::GAUSSIAN_MIN_MU_W),
     })
 }
 
-/// The fitted parameters as CSV (`model,parameter,value,stderr,undetermined`; `model` is
+/// The fitted parameters as CSV (`model,parameter,value,stderr,bootstrap_stderr,undetermined`; `model` is
 /// `with_gaussian` or `without_gaussian`; a model the sweep does not determine has one row, its
 /// parameter `undetermined` and the reason in the last column), for spreadsheets and for the
 /// app, which draws the shipped sweep's law ([`crate::analysis::drag::read_law_csv`]). The
 /// parameters are pure numbers (F* is).
 fn fit_csv(with: &std::result::Result<LawFit, String>, without: &std::result::Result<LawFit, String>) -> String {
-    let mut csv = String::from("model,parameter,value,stderr,undetermined\n");
+    let mut csv = String::from("model,parameter,value,stderr,bootstrap_stderr,undetermined\n");
     for (model, fit, k) in [("with_gaussian", with, 5), ("without_gaussian", without, 2)] {
         match fit {
             Ok(f) => {
-                for (i, name) in ["A", "B", "C", "D", "E"].iter().enumerate().take(k) {
-                    csv.push_str(&format!("{model},{name},{:e},{:e},\n", f.params[i], f.errors[i]));
+                for (i, name) in NAMES.iter().enumerate().take(k) {
+                    let boot = if f.bootstrap[i].is_finite() { format!("{:e}", f.bootstrap[i]) } else { String::new() };
+                    csv.push_str(&format!("{model},{name},{:e},{:e},{boot},\n", f.params[i], f.errors[i]));
                 }
             }
-            Err(why) => csv.push_str(&format!("{model},undetermined,,,{}\n", csv_field(why))),
+            Err(why) => csv.push_str(&format!("{model},undetermined,,,,{}\n", csv_field(why))),
         }
     }
     csv

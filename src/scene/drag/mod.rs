@@ -20,18 +20,49 @@ pub use params::{DragParams, IntruderShape};
 use super::silo::Silo;
 use crate::analysis::drag::{DragMeasurement, ForceSample, WallForces, measure};
 use crate::analysis::janssen::{self, Analysis, Janssen};
-use crate::analysis::profile::Profile;
+use crate::analysis::profile::{Profile, ProfileAccumulator};
 use crate::error::{Error, Result, check};
 use crate::math::{Real, Vec3};
 use crate::sim::World;
 use crate::sim::body::{Body, Motion};
+
+/// The bed with the intruder in, settled, before it moves: what σ0 and the budget at rest are
+/// when measured in the state the drag starts from rather than in the bed before insertion.
+#[derive(Clone, Debug, Default)]
+pub struct AtRest {
+    /// The profile of the settled bed with the intruder (one sample: the bed is at rest).
+    pub accumulator: ProfileAccumulator,
+    /// The vertical forces on the grains (N): the floor's push, the walls' friction, the
+    /// intruder's support (upward positive), and the grains' weight.
+    pub floor: Real,
+    pub wall_friction: Real,
+    pub intruder: Real,
+    pub weight: Real,
+}
+
+impl AtRest {
+    /// The floor's share of the vertical load the container carries: floor / (floor + the
+    /// walls' friction), as [`crate::scene::silo::ForceBalance::floor_share`].
+    pub fn floor_share(&self) -> Real {
+        self.floor / (self.floor + self.wall_friction)
+    }
+
+    /// The profile and its Janssen analysis.
+    pub fn analysis(&self) -> Option<(Profile, Analysis)> {
+        let profile = self.accumulator.profile()?;
+        let analysis = janssen::analyse(&profile);
+        Some((profile, analysis))
+    }
+}
 
 /// The phases of a drag run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DragPhase {
     /// Preparing the bed and measuring its profile (the silo's phases).
     Bed,
-    /// Settling the bed around the inserted intruder.
+    /// Settling the bed around the inserted intruder: at least [`Drag::settle_min_time`], so
+    /// that the grains over the hole its insertion left have fallen onto it, then until the bed
+    /// is calm (the bed's settling test) or its longest settling time.
     Settling,
     /// Dragging.
     Dragging,
@@ -65,6 +96,9 @@ pub struct Drag {
     pub samples: Vec<ForceSample>,
     /// Grains the intruder displaced at its insertion.
     pub removed: usize,
+    /// The bed with the intruder in place and settled, as the drag is about to start: its
+    /// profile (one snapshot) and the floor's share of the vertical load.
+    pub at_rest: Option<AtRest>,
     record_forces: bool,
     phase: DragPhase,
     phase_start: Real,
@@ -108,6 +142,7 @@ impl Drag {
             profile: None,
             samples: Vec::new(),
             removed: 0,
+            at_rest: None,
             record_forces: false,
             phase: DragPhase::Bed,
             phase_start: 0.0,
@@ -144,6 +179,15 @@ impl Drag {
         }
     }
 
+    /// The shortest settling around the intruder (s): twice the time a grain takes to fall its
+    /// own diameter from rest, 2 √(2 d/g). The grains removed leave a gap of up to a grain
+    /// around the intruder; the bed above it is still at rest when the intruder goes in, and so
+    /// passes the settling test (mean kinetic energy per grain) before it has fallen onto it.
+    pub fn settle_min_time(&self) -> Real {
+        let g = self.current_world().config().gravity.length().max(1e-12);
+        2.0 * (2.0 * 2.0 * self.params.bed.radius / g).sqrt()
+    }
+
     /// How far the intruder has travelled (m).
     pub fn travel(&self) -> Real {
         self.world.as_ref().map_or(0.0, |w| (w.bodies()[0].position.x - self.params.start).abs())
@@ -173,8 +217,9 @@ impl Drag {
                     if w.steps() % 50 == 0 {
                         let calm =
                             w.particles().kinetic_energy() / (w.particles().len().max(1) as Real) < self.params.bed.settle_threshold();
-                        let timeout = w.time() - self.phase_start > self.params.bed.max_settle_time;
-                        if calm || timeout {
+                        let settled = w.time() - self.phase_start;
+                        let timeout = settled > self.params.bed.max_settle_time;
+                        if (calm && settled >= self.settle_min_time()) || timeout {
                             self.start_drag()?;
                         }
                     }
@@ -332,7 +377,9 @@ impl Drag {
         for w in 0..world.walls().len() {
             world.set_wall_velocity(w, Vec3::ZERO)?;
         }
-        world.set_record_forces(self.record_forces);
+        // The contacts' forces are kept while the bed settles around the rod, for the profile
+        // at rest taken as the drag starts (they change no number of the run).
+        world.set_record_forces(true);
         let q = world.particles();
         let inside: Vec<bool> = (0..q.len()).map(|i| body.gap(q.x[i], q.radius[i]) < 0.0).collect();
         self.removed = world.remove_grains(|i| inside[i])?;
@@ -347,6 +394,16 @@ impl Drag {
     fn start_drag(&mut self) -> Result<()> {
         let p = &self.params;
         let w = self.world.as_mut().expect("the intruder is in");
+        let walls = self.bed.box_walls();
+        let mut accumulator = ProfileAccumulator::new(p.bed.slab);
+        accumulator.add(w, &walls);
+        let floor = w.walls()[walls.floor].push();
+        let wall_friction: Real = walls.sides().iter().map(|&k| -w.walls()[k].force.y).sum();
+        let intruder = -w.bodies()[0].force.y;
+        let q = w.particles();
+        let weight = (0..q.len()).map(|i| q.mass(i)).sum::<Real>() * -w.config().gravity.y;
+        self.at_rest = Some(AtRest { accumulator, floor, wall_friction, intruder, weight });
+        w.set_record_forces(self.record_forces);
         // A short ramp (the time to travel a tenth of a grain diameter) spares the bed a shock.
         let ramp = 0.2 * p.bed.radius / p.speed.abs();
         w.set_body_motion(0, Motion { velocity: Vec3::new(p.speed, 0.0, 0.0), ramp, start: w.time() })?;
@@ -362,6 +419,7 @@ impl Drag {
         let p = &self.params;
         let m = measure(&self.samples, p.start, p.diameter, p.drag_distance)?;
         let sigma0_fit = analysis.fit.as_ref().map(|f| f.sigma0).ok();
+        let sigma0_fit_err = analysis.fit.as_ref().map(|f| f.sigma0_err).ok();
         let rho = p.bed.material.density;
         let theory = Janssen::theory_box(profile.packing_fraction, rho, p.bed.wall_friction, analysis.k, p.bed.length, p.bed.width);
         let sigma_yy_at_depth = profile_sigma_yy_at(profile, p.depth);
@@ -376,6 +434,10 @@ impl Drag {
             k: analysis.k,
             sigma_yy_at_depth,
             f_star: sigma0_fit.map(|s| m.drag / (s * area)),
+            sigma0_fit_err,
+            // F* = F/(σ0 A): the relative errors of F and σ0 added in quadrature (independent:
+            // σ0 is the bed's before the rod moves, F the drag's).
+            f_star_err: sigma0_fit.zip(sigma0_fit_err).map(|(s, e)| m.drag / (s * area) * (m.drag_stderr / m.drag).hypot(e / s)),
             f_star_formula: m.drag / (theory.sigma0 * area),
             f_star_local: m.drag / (sigma_yy_at_depth * area),
             inertial_number,
@@ -422,6 +484,10 @@ pub struct DragResult {
     pub sigma_yy_at_depth: Real,
     /// F* = F/(σ0 A) with the fitted σ0 (A the frontal area: D W for the cylinder).
     pub f_star: Option<Real>,
+    /// σ0's standard error (Pa), from the fit.
+    pub sigma0_fit_err: Option<Real>,
+    /// F*'s standard error: F's and σ0's relative errors in quadrature.
+    pub f_star_err: Option<Real>,
     /// F* with Janssen's formula's σ0.
     pub f_star_formula: Real,
     /// F* with the measured σ_yy at the intruder's depth.

@@ -26,7 +26,32 @@ impl Drag {
                 .with("floor_load_share_at_rest", self.floor_load_share_at_rest())
                 .into()
         });
+        // Archimedes' force of the bed on the intruder's volume: the bed's bulk density φ ρ times g.
+        let volume = match p.shape {
+            IntruderShape::Cylinder => 0.25 * std::f64::consts::PI * p.diameter * p.diameter * p.bed.width,
+            IntruderShape::Sphere => std::f64::consts::PI * p.diameter.powi(3) / 6.0,
+        };
+        let g = self.current_world().config().gravity.length();
+        let buoyancy = profile.packing_fraction * p.bed.material.density * g * volume;
+        // The same bed with the intruder in and settled, as the drag starts.
+        let with_rod = self.at_rest.as_ref().and_then(|a| a.analysis().map(|x| (a, x))).map_or(Entry::Null, |(a, (prof, an))| {
+            let fit = an.fit.as_ref().ok();
+            Summary::new()
+                .with("sigma0_fit", fit.map(|f| f.sigma0))
+                .with("sigma0_fit_err", fit.map(|f| f.sigma0_err))
+                .with("y0_fit", fit.map(|f| f.y0))
+                .with("K", an.k)
+                .with("sigma_yy_at_depth", super::profile_sigma_yy_at(&prof, p.depth))
+                .with("floor_load_share", a.floor_share())
+                .with("intruder_load_share", a.intruder / a.weight)
+                .into()
+        });
         let mut notes = notes(r.inertial_number, analysis.fit.as_ref().err(), r.k, m.budget.map(|b| b.floor_share));
+        if let Some(Err(why)) = self.at_rest.as_ref().and_then(|a| a.analysis()).map(|(_, an)| an.fit) {
+            notes.push(format!(
+                "with_intruder_at_rest.sigma0_fit is null: the Janssen fit of the bed with the intruder in is undetermined ({why})"
+            ));
+        }
         if !m.steady() {
             let (a, b, e) = m.halves;
             notes.push(format!(
@@ -67,17 +92,26 @@ impl Drag {
             .with("lift_force", m.lift)
             .with("lift_force_stderr", m.lift_stderr)
             .with("torque", m.torque)
+            .with("torque_stderr", m.torque_stderr)
+            .with("peak_drag_force", m.peak.map(|p| p.0))
+            .with("peak_drag_travel", m.peak.map(|p| p.1))
+            .with("buoyancy", buoyancy)
+            .with("lift_over_buoyancy", m.lift / buoyancy)
             .with("drag_budget", budget)
             .with("window", window)
             .with("F_star", r.f_star)
-            .with("F_star_err", r.f_star.map(|f| f * m.drag_stderr / m.drag))
+            .with("F_star_err", r.f_star_err)
+            .with("F_star_err_from_drag", r.f_star.map(|f| f * m.drag_stderr / m.drag))
+            .with("F_star_err_from_sigma0", r.f_star.zip(r.sigma0_fit_err).zip(r.sigma0_fit).map(|((f, e), s)| f * e / s))
             .with("F_star_formula", r.f_star_formula)
             .with("F_star_local", r.f_star_local)
             .with("sigma0_fit", r.sigma0_fit)
+            .with("sigma0_fit_err", r.sigma0_fit_err)
             .with("sigma0_theory", r.sigma0_theory)
             .with("y0_fit", r.y0_fit)
             .with("K", r.k)
             .with("sigma_yy_at_depth", r.sigma_yy_at_depth)
+            .with("with_intruder_at_rest", with_rod)
             .with("frontal_area", r.frontal_area)
             .with("inertial_number", r.inertial_number)
             .with("inertial_regime", inertial_regime(r.inertial_number))

@@ -1,10 +1,11 @@
 //! A drag run's state file (`run drag --save-state`, `--load-state`; layout in
 //! [`crate::persist`]): the parameters, the bed's whole silo run ([`Silo`]'s part), the phase and
-//! its clock, the force samples so far, and the drag's world with the intruder once it is in.
+//! its clock, the force samples so far, the drag's world with the intruder once it is in, and
+//! the bed at rest with it once measured.
 //! The bed's profile and Janssen analysis are computed again from the bed's saved samples (the
 //! same bits). Loaded, the run goes on as if it had never stopped.
 
-use super::{Drag, DragParams, DragPhase, IntruderShape};
+use super::{AtRest, Drag, DragParams, DragPhase, IntruderShape};
 use crate::analysis::drag::{ForceSample, WallForces};
 use crate::error::{Error, Result};
 use crate::persist::{Writer, decode_file, encode_file, persist_enum, persist_fields};
@@ -16,6 +17,7 @@ pub const STATE_KIND: &str = "drag";
 persist_fields!(DragParams { bed, shape, diameter, depth, start, speed, intruder_friction, drag_distance, force_sample_every });
 persist_fields!(ForceSample { time, x, force, torque, walls });
 persist_fields!(WallForces { ends, sides, floor });
+persist_fields!(AtRest { accumulator, floor, wall_friction, intruder, weight });
 
 persist_enum!(IntruderShape, "intruder_shape", [Cylinder, Sphere]);
 persist_enum!(DragPhase, "phase", [Bed, Settling, Dragging, Done]);
@@ -35,6 +37,7 @@ impl Drag {
         if let Some(world) = &self.world {
             world.save_state(&mut w)?;
         }
+        w.put(&self.at_rest);
         Ok(encode_file(STATE_KIND, w))
     }
 
@@ -67,6 +70,7 @@ impl Drag {
                 let analysis = crate::analysis::janssen::analyse(&profile);
                 drag.profile = Some((profile, analysis));
             }
+            drag.at_rest = r.get("at_rest")?;
             if !r.finished() {
                 return Err(Error::Scene("state file damaged: bytes left after the world".into()));
             }
