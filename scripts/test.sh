@@ -67,7 +67,12 @@ step "the core and the CLI build for aarch64 (portable paths behind every x86-on
 cargo check --target aarch64-unknown-linux-gnu --no-default-features --features cli,parallel --lib --bins
 
 step "the core's browser suite: wasm-pack test in headless Chromium (Debian's chromedriver, no downloads)"
-wasm-pack test --headless --chrome --release --mode no-install --chromedriver "$(command -v chromedriver)" web-tests
+wasm-pack test --headless --chrome --release --mode no-install --chromedriver "$(command -v chromedriver)" web-tests -- --nocapture 2>&1 | grep -v '^Invoking test'
+# The browser bench's workload natively, on the lanes of wasm's width (baseline) and the widest here.
+for simd in baseline auto; do
+  ./target/release/grainlab bench --packing data/packings/silo-2000.txt --steps 2000 --simd $simd |
+    python3 -c "import json, sys; d = json.load(sys.stdin); print(f\"native bench: {d['particles']} grains, {d['steps']} steps in {d['seconds']:.3f} s, {d['particle_steps_per_s']:.3e} particle-steps/s (simd path {d['simd']})\")"
+done
 
 step "the desktop window under Xvfb: screenshot, grains drawn, plot has data, frame rate; LAMMPS dumps opened"
 ./scripts/native-window.sh 15 silo

@@ -85,6 +85,17 @@ fn golden_scene_hash_is_stable() {
     assert_eq!(h, grainlab::scene::silo::GOLDEN_3000, "golden hash changed: {h:#018x}");
 }
 
+/// The bench's workload on the 2,000-grain packing ends in the state the browser suite checks
+/// (web-tests): the browser's timing runs the native bench's steps.
+#[test]
+fn bench_workload_hash_is_stable() {
+    use grainlab::scene::silo::{BENCH_2000_HASH, BENCH_STEPS, bench_world};
+    let mut w = bench_world(include_str!("../data/packings/silo-2000.txt")).unwrap();
+    w.run(BENCH_STEPS).unwrap();
+    let h = w.state_hash();
+    assert_eq!(h, BENCH_2000_HASH, "bench workload hash changed: {h:#018x}");
+}
+
 /// Each skip of a stage a scene does not need leaves the results bit-identical when turned off.
 #[test]
 fn skipped_stages_change_no_bits() {

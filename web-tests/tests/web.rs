@@ -51,3 +51,24 @@ fn golden_hash_matches_the_native_run() {
     let h = grainlab::scene::silo::golden_hash(3000).unwrap();
     assert_eq!(h, grainlab::scene::silo::GOLDEN_3000, "browser hash {h:#018x} differs from the native run");
 }
+
+/// The native bench's workload (`grainlab bench --packing data/packings/silo-2000.txt --steps
+/// 2000`), timed in the browser: it must end in the native state bit for bit; its rate is printed
+/// (scripts/test.sh prints the native bench's beside it), never asserted.
+#[wasm_bindgen_test]
+fn bench_workload_matches_the_native_run() {
+    use grainlab::scene::silo::{BENCH_2000_HASH, BENCH_STEPS, bench_world};
+    let mut w = bench_world(include_str!("../../data/packings/silo-2000.txt")).unwrap();
+    let start = js_sys::Date::now();
+    w.run(BENCH_STEPS).unwrap();
+    let seconds = (js_sys::Date::now() - start) / 1e3;
+    let h = w.state_hash();
+    assert_eq!(h, BENCH_2000_HASH, "browser bench hash {h:#018x} differs from the native run");
+    let n = w.particles().len() as f64;
+    console_log!(
+        "browser bench: {} grains, {BENCH_STEPS} steps in {seconds:.3} s, {:.3e} particle-steps/s (simd path {})",
+        n,
+        n * BENCH_STEPS as f64 / seconds,
+        w.simd_path()
+    );
+}

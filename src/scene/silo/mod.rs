@@ -500,6 +500,24 @@ impl ForceBalance {
 /// purpose; the tests that check it then fail until it is updated here.
 pub const GOLDEN_3000: u64 = 0xdf93_6956_0cb3_4b8d;
 
+/// [`bench_world`] on `data/packings/silo-2000.txt` after [`BENCH_STEPS`] steps: the same natively,
+/// on every SIMD path and in the browser (tests/core.rs, web-tests), where the browser suite times
+/// the steps beside the native `grainlab bench` on the same packing.
+pub const BENCH_2000_HASH: u64 = 0xbe65_8af2_8983_a40e;
+
+/// The steps of the browser's timing of [`bench_world`] (2,000 grains: 4e6 particle-steps).
+pub const BENCH_STEPS: u64 = 2000;
+
+/// The bench's workload, as `grainlab bench --packing FILE` with no other option runs it: the
+/// silo's default grains and box around a settled packing (`x y z r` rows, y up), the grains in
+/// spatial order.
+pub fn bench_world(packing: &str) -> Result<World> {
+    let p = SiloParams::default();
+    let mut grains = crate::scene::packing::parse_packing(packing)?;
+    crate::scene::packing::spatial_order(&mut grains);
+    p.world_from_packing_with(&grains, p.config())
+}
+
 /// The golden scene of the determinism tests (native and in the browser): 120 grains rained into
 /// a 10 mm box with friction and damping, `steps` steps; returns the state hash.
 pub fn golden_hash(steps: u64) -> Result<u64> {
