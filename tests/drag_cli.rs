@@ -349,7 +349,12 @@ fn a_sweep_over_seeds_averages_each_point_over_its_beds() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("seeds") && err.contains('3') && err.contains("distinct"), "{err}");
     let o = Command::new(exe).args(args("1,2")).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // A line per finished point, with the sweep's expected wall time (stderr is not a terminal).
+    let progress: Vec<&str> = err.lines().filter(|l| l.contains("finished (") && l.contains("expected in all about")).collect();
+    assert_eq!(progress.len(), 2, "{err}");
+    assert!(progress[1].contains("2 of 2 run") && progress[1].ends_with(" 0 s more)"), "{err}");
     let runs: Vec<serde_json::Value> =
         ["1", "2"].iter().map(|s| summary(&out.join(format!("points/mu_w=0.5_mu_g=0.5_seed={s}")))).collect();
     let f: Vec<f64> = runs.iter().map(|s| s["F_star"].as_f64().unwrap()).collect();

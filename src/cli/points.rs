@@ -110,6 +110,7 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
     let mut run_seconds = 0.0;
     let mut running: Vec<(std::process::Child, &Job, PathBuf, usize, std::time::Instant)> = Vec::new();
     let mut next = 0;
+    let mut finished = 0;
     let mut failures = Vec::new();
     while next < todo.len() || !running.is_empty() {
         loop {
@@ -181,6 +182,20 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
                     failures.push(format!("{}: {}", p.name, log.lines().rev().find(|l| l.starts_with("error")).unwrap_or("failed")));
                 }
                 bar.inc(1);
+                finished += 1;
+                // The expected wall time: the core-seconds the finished points took on average,
+                // for every point not yet finished, spread over the cores.
+                let wall = started.elapsed().as_secs_f64();
+                let left = (todo.len() - finished) as f64 * run_seconds / finished as f64 / jobs as f64;
+                let line = format!(
+                    "{label}: {} {} ({finished} of {} run, {wall:.0} s of wall time; expected in all about {:.0} s, {:.0} s more)",
+                    p.name,
+                    if status.success() { "finished" } else { "failed" },
+                    todo.len(),
+                    wall + left,
+                    left
+                );
+                if bar.is_hidden() { eprintln!("{line}") } else { bar.println(line) }
             } else {
                 k += 1;
             }
