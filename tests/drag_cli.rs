@@ -467,3 +467,46 @@ fn a_sweep_varies_other_keys_as_grid_dimensions() {
         assert!(!o.status.success() && err.contains(names), "--vary {vary}: {err}");
     }
 }
+
+/// `--emit-slurm FILE` writes a job array with one task per point; each task, run as Slurm would
+/// (SLURM_ARRAY_TASK_ID set), runs its point into the sweep's folder, a finished point is not run
+/// again, and `--collect` then writes the sweep's outputs from the tasks' points.
+#[test]
+fn sweep_writes_a_slurm_job_array() {
+    let exe = env!("CARGO_BIN_EXE_grainlab");
+    let out = scratch("slurm");
+    let script = out.join("array.sh");
+    let mut args = with_small(["sweep", "drag", "--mu-w", "0.5", "--mu-g", "0.2,0.6"].map(String::from).to_vec());
+    args.extend(["--out".to_string(), out.display().to_string()]);
+    let mut emit = args.clone();
+    emit.extend(["--emit-slurm".to_string(), script.display().to_string()]);
+    let o = Command::new(exe).args(&emit).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&script).unwrap();
+    assert!(text.contains("#SBATCH --array=0-1\n") && !text.contains("--emit-slurm"), "{text}");
+    assert!(!out.join("points").exists(), "nothing ran");
+    let task = |k: &str| Command::new("bash").arg(&script).env("SLURM_ARRAY_TASK_ID", k).env("GRAINLAB", exe).output().unwrap();
+    for k in ["0", "1"] {
+        let o = task(k);
+        assert!(o.status.success(), "task {k}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let first = out.join("points/mu_w=0.5_mu_g=0.2/summary.json");
+    let written = std::fs::metadata(&first).unwrap().modified().unwrap();
+    assert!(task("0").status.success());
+    assert_eq!(std::fs::metadata(&first).unwrap().modified().unwrap(), written, "a finished point is not run again");
+    let o = task("2");
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("tasks 0 to 1"));
+    let mut collect = args.clone();
+    collect.extend(["--collect".to_string(), out.display().to_string()]);
+    let o = Command::new(exe).args(&collect).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let means = std::fs::read_to_string(out.join("means.csv")).unwrap();
+    assert_eq!(means.lines().count(), 3, "two points: {means}");
+    // The task ran the point as the sweep's own runner would: the same drag, bit for bit.
+    let direct = scratch("slurm-direct");
+    let mut run = with_small(["run", "drag", "--set", "wall_friction=0.5", "--set", "friction=0.6"].map(String::from).to_vec());
+    run.extend(["--out".to_string(), direct.display().to_string()]);
+    let o = Command::new(exe).args(&run).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(summary(&direct)["drag_force"], summary(&out.join("points/mu_w=0.5_mu_g=0.6"))["drag_force"]);
+}

@@ -44,6 +44,11 @@ pub struct SweepArgs {
     /// Print one `grainlab run drag` line per point (for GNU parallel or a job array) and stop.
     #[arg(long)]
     pub emit_commands: bool,
+    /// Write a Slurm job array to FILE (one task per point, each skipping a point already
+    /// finished) and stop; `sbatch FILE` runs it, then `sweep … --collect OUT --out OUT` writes
+    /// the outputs.
+    #[arg(long, value_name = "FILE")]
+    pub emit_slurm: Option<PathBuf>,
     /// Merge these output folders (points run elsewhere) instead of running: each point's folder
     /// must hold its summary, no point may come twice, and every point must have been run with
     /// the same parameters but the swept frictions.
@@ -227,6 +232,20 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         }
         return Ok(());
     }
+    if let Some(file) = &a.emit_slurm {
+        if let Some(parent) = file.parent().filter(|p| !p.as_os_str().is_empty()) {
+            super::io::create_dir(parent)?;
+        }
+        super::io::write(file, &slurm_array(a, &points, &dir))?;
+        eprintln!(
+            "sweep: {} tasks written to {} (sbatch it; then sweep … --collect {} --out {})",
+            points.len(),
+            file.display(),
+            a.out.display(),
+            a.out.display()
+        );
+        return Ok(());
+    }
     let jobs: Vec<super::points::Job> = points.iter().map(|p| super::points::Job { name: p.name(), sets: p.sets() }).collect();
     let batch = super::points::Batch {
         entry,
@@ -255,6 +274,59 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// A Slurm job array of the sweep's points: task k runs point k into its folder under `dir`
+/// unless that folder holds a summary already (so the array can be submitted again after a
+/// failure), on `$SLURM_CPUS_PER_TASK` threads (the same numbers on any thread count).
+fn slurm_array(a: &SweepArgs, points: &[Point], dir: &Path) -> String {
+    let q = super::points::shell_quote;
+    // The sweep's own command line, but the option that asked for this file.
+    let mut argv = Vec::new();
+    let mut args = std::env::args().skip(1);
+    while let Some(s) = args.next() {
+        if s == "--emit-slurm" {
+            args.next();
+        } else if !s.starts_with("--emit-slurm=") {
+            argv.push(s);
+        }
+    }
+    let mut s = format!(
+        "#!/usr/bin/env bash\n\
+         # The points of `grainlab {}`, one Slurm array task each: sbatch this file (GRAINLAB names the\n\
+         # executable, default grainlab on the PATH). A finished point is skipped, so the array can be\n\
+         # submitted again after a failure. Then write the sweep's outputs:\n\
+         #   grainlab sweep {} --collect {} --out {}\n\
+         #SBATCH --job-name=grainlab-sweep\n\
+         #SBATCH --array=0-{}\n\
+         #SBATCH --cpus-per-task=1\n\
+         #SBATCH --output={}/slurm-%A_%a.log\n\
+         set -euo pipefail\n\
+         grainlab=${{GRAINLAB:-grainlab}}\n\
+         threads=${{SLURM_CPUS_PER_TASK:-1}}\n\
+         mkdir -p {}\n\
+         case ${{SLURM_ARRAY_TASK_ID:?run this file with sbatch, or set SLURM_ARRAY_TASK_ID}} in\n",
+        argv.iter().map(|s| q(s)).collect::<Vec<_>>().join(" "),
+        q(&a.scene.scene),
+        q(&a.out.display().to_string()),
+        q(&a.out.display().to_string()),
+        points.len().saturating_sub(1),
+        q(&dir.display().to_string()),
+        q(&dir.display().to_string()),
+    );
+    for (k, p) in points.iter().enumerate() {
+        let out = dir.join(p.name());
+        let line = super::points::command_line("", &a.scene, &p.sets(), &out);
+        let run: Vec<String> = line[1..].iter().map(|s| q(s)).collect();
+        s.push_str(&format!(
+            "  {k}) [ -f {}/summary.json ] || \"$grainlab\" {} --set threads=\"$threads\" ;;\n",
+            q(&out.display().to_string()),
+            run.join(" ")
+        ));
+    }
+    s.push_str("  *) echo \"task $SLURM_ARRAY_TASK_ID: this array has tasks 0 to ");
+    s.push_str(&format!("{}\" >&2; exit 2 ;;\nesac\n", points.len().saturating_sub(1)));
+    s
 }
 
 /// The summaries under `dir`, each with its folder: its own, or its points' (a sweep's folder or
