@@ -315,8 +315,10 @@ fn every_summary_key_is_documented() {
     doc_matches_command(include_str!("../docs/outputs.md"), "docs/outputs.md", "outputs", &["silo", "drag", "impact"]);
     let packing = concat!(env!("CARGO_MANIFEST_DIR"), "/data/packings/silo-2000.txt");
     let silo = ["run", "silo", "--packing", packing, "--set", "mobilize=1e-4", "--set", "mobilize_speed=0.02", "--set", "samples=1"];
-    let drag: Vec<String> =
-        ["run".to_string(), "drag".into()].into_iter().chain(common::small_drag_args(&[("drag_distance", "0.006")])).collect();
+    let drag: Vec<String> = ["run".to_string(), "drag".into()]
+        .into_iter()
+        .chain(common::small_drag_args(&[("drag_distance", "0.006"), ("field_every", "20")]))
+        .collect();
     let drag: Vec<&str> = drag.iter().map(String::as_str).collect();
     for (scene, args) in [("silo", &silo[..]), ("drag", &drag[..]), ("impact", &["run", "impact"][..])] {
         let dir = scratch(&format!("outputs-{scene}"));

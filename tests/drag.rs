@@ -154,6 +154,50 @@ fn the_rod_goes_in_keeping_every_other_contacts_spring() {
     assert!(checked[0] > 500 && checked[1] > 50, "{checked:?}");
 }
 
+/// The stress field around the moving rod, sampled in its frame every 20 steps over the steady
+/// window: sampling it changes no number of the run (the force record is the same to the bit as
+/// without it), and it shows the passive zone the rod pushes ahead: at the rod's depth σ_xx
+/// within a diameter ahead of it is more than three times σ_xx behind, where the grains lose
+/// contact with its back, and more than twice the bed's σ_yy there at rest (a wall pushed into
+/// a cohesionless bed meets Rankine's passive pressure, (1 + sin φ)/(1 − sin φ) ≈ 3 times the
+/// vertical stress at φ ≈ 30°; the factor of two leaves room for the arching in this small box).
+#[test]
+fn the_rod_compresses_the_grains_ahead_of_it() {
+    let b = stored_bed("drag-bed-700");
+    let run = |every: &str| {
+        let mut p = DragParams::default();
+        p.bed = b.params.clone();
+        p.set_all([("intruder_diameter", "4e-3"), ("drag_distance", "0.012"), ("sample_every", "5"), ("field_every", every)]).unwrap();
+        (p.depth, p.start, p.speed) = (6e-3, 9e-3, 0.05);
+        let mut d = Drag::from_bed(p, b.clone()).unwrap();
+        d.run(5000, &mut |_| {}).unwrap();
+        d
+    };
+    let (plain, sampled) = (run("0"), run("20"));
+    assert_eq!(plain.samples, sampled.samples, "sampling the field changes no force");
+    assert_eq!(plain.field.samples(), 0);
+    let field = sampled.field.field().expect("sampled");
+    let stress = match sampled.outputs().unwrap().summary.get("stress_around_intruder") {
+        Some(grainlab::scene::outputs::Entry::Map(m)) => m.clone(),
+        other => panic!("{other:?}"),
+    };
+    let num = |k: &str| match stress.get(k) {
+        Some(grainlab::scene::outputs::Entry::Num(x)) => *x,
+        other => panic!("{k}: {other:?}"),
+    };
+    let (ahead, behind) = (num("sigma_xx_ahead"), num("sigma_xx_behind"));
+    let at_rest = sampled.result().unwrap().sigma_yy_at_depth;
+    eprintln!(
+        "{} samples on {} × {} cells: σ_xx {ahead:.1} Pa ahead, {behind:.1} Pa behind; σ_yy at rest {at_rest:.1} Pa",
+        sampled.field.samples(),
+        field.grid.nx,
+        field.grid.ny
+    );
+    assert!(sampled.field.samples() > 50);
+    assert!(ahead > 3.0 * behind, "σ_xx {ahead:.1} Pa ahead, {behind:.1} Pa behind");
+    assert!(ahead > 2.0 * at_rest, "σ_xx ahead {ahead:.1} Pa, σ_yy at rest {at_rest:.1} Pa");
+}
+
 /// The bed with the rod in and settled, as the drag starts, is in equilibrium: the floor's push,
 /// the walls' friction and the rod's support carry the grains' weight within 1 % (what is left
 /// is the grains' residual acceleration under the settling threshold). The rod holds up part of

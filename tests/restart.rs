@@ -137,18 +137,18 @@ fn damaged_state_files_are_refused_with_the_reason() {
 
 /// A small drag (a 400-grain bed, a 4 mm rod dragged 6 mm) saved while the bed is prepared,
 /// while it settles around the rod and while the rod moves, continues with the same force
-/// samples, grains and result as the unbroken run: each state is run to where the unbroken run
+/// samples, grains, stress field around the rod and result as the unbroken run: each state is run to where the unbroken run
 /// saved the next, where the state files must be the same bytes, and the last to the end (as
 /// `check_continuations` does for the silo).
 #[test]
 fn a_drag_saved_in_any_phase_continues_with_the_same_bits() {
     use grainlab::scene::drag::{Drag, DragParams, DragPhase};
     let mut p = DragParams::default();
-    let short = [("drag_distance", "0.006"), ("sample_every", "5"), ("mobilize", "5e-4"), ("samples", "3")];
+    let short = [("drag_distance", "0.006"), ("sample_every", "5"), ("mobilize", "5e-4"), ("samples", "3"), ("field_every", "10")];
     p.set_all(common::SMALL_DRAG.into_iter().chain(short)).unwrap();
     let outcome = |d: &Drag| {
         let w = d.current_world();
-        format!("{:x} {} {:?} {:?} {:?}", w.state_hash(), w.steps(), w.bodies(), d.samples, d.result().unwrap())
+        format!("{:x} {} {:?} {:?} {:?} {:?}", w.state_hash(), w.steps(), w.bodies(), d.samples, d.result().unwrap(), d.field.field())
     };
     let on =
         |d: &Drag, threads: usize| Drag::load_state(&d.save_state().unwrap(), "drag.state", Some(threads)).unwrap().save_state().unwrap();

@@ -178,6 +178,15 @@ impl FieldAccumulator {
         self.samples += 1;
     }
 
+    /// Adds one sample whose branches `visit` hands, one call each (force on the grain at the
+    /// end, start, end), to the closure it is given: no list of them is built.
+    pub fn add_sample_with(&mut self, visit: impl FnOnce(&mut dyn FnMut(Vec3, Vec3, Vec3))) {
+        let grid = self.grid.expect("FieldAccumulator::set_grid before add_sample_with");
+        let sum = &mut self.sum;
+        visit(&mut |f, a, b| add_branch(&grid, sum, f, a, b));
+        self.samples += 1;
+    }
+
     /// The mean field, or `None` before the first sample.
     pub fn field(&self) -> Option<StressField> {
         let grid = self.grid?;

@@ -85,8 +85,13 @@ pub fn profile_csv(profile: &Profile, theory: &Janssen, fit: Option<&Fit>, q0: R
 /// The stress field's cells as CSV: centre, depth below the free surface `surface`, the tensor's
 /// x–y block and σ_zz, and the in-plane principal stresses with the major direction's angle.
 pub fn field_csv(field: &StressField, surface: Real) -> String {
+    field_csv_with_x(field, surface, "x_m")
+}
+
+/// [`field_csv`] with the x column named `x_name` (`x_from_intruder_m` in the intruder's frame).
+pub fn field_csv_with_x(field: &StressField, surface: Real, x_name: &str) -> String {
     let mut csv =
-        String::from("x_m,y_m,depth_m,sigma_xx_Pa,sigma_yy_Pa,sigma_zz_Pa,sigma_xy_Pa,sigma_major_Pa,sigma_minor_Pa,major_angle_deg\n");
+        format!("{x_name},y_m,depth_m,sigma_xx_Pa,sigma_yy_Pa,sigma_zz_Pa,sigma_xy_Pa,sigma_major_Pa,sigma_minor_Pa,major_angle_deg\n");
     for c in field.cells() {
         let at = |i, j| at(&c.sigma, i, j);
         csv.push_str(&format!(

@@ -51,6 +51,9 @@ pub fn figure(path: &Path, figure: &Figure) -> Result<()> {
             profile_png(path, profile, theory, mobilized, fit.as_ref().map_err(|e| e.as_str()), *top_pressure)
         }
         Figure::StressField { field, surface, what } => stress_field_png(path, field, *surface, what),
+        Figure::IntruderField { field, surface, radius, centre_y, what } => {
+            intruder_field_png(path, field, *surface, *radius, *centre_y, what)
+        }
         Figure::Force { .. } => force_png(path, figure),
     }
 }
@@ -239,56 +242,7 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
     title_area.draw_text(&format!("{what}, cells of {:.0} mm through the width", g.cell_y * 1e3), &title_font, (15, 32)).map_err(err)?;
     let (left, right) = body.split_horizontally(field_w + 150);
     let (left, bar) = left.split_horizontally(field_w + 80);
-    let s_max = field.cells().take(rows * g.nx).map(|c| c.major.abs()).fold(0.0, Real::max).max(1e-300);
-    let mut chart = ChartBuilder::on(&left)
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .right_y_label_area_size(0)
-        .build_cartesian_2d(0.0..w_mm, h_mm..0.0)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x (mm)")
-        .y_desc("depth (mm)")
-        .x_labels(3)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(err)?;
-    let half = 0.45 * g.cell_x.min(g.cell_y) * 1e3;
-    for iy in 0..rows {
-        for ix in 0..g.nx {
-            let c = field.cell(ix, iy);
-            let (cx, cz) = ((c.x - g.x0) * 1e3, (surface - c.y) * 1e3);
-            let a = c.angle_deg.to_radians();
-            // Major along (sin a, cos a) in (x, y); depth runs down, so its y arm flips sign.
-            let (ux, uy) = (a.sin(), -a.cos());
-            let color = heat(c.major / s_max);
-            let arm = |len: Real, dx: Real, dy: Real| {
-                PathElement::new(vec![(cx - len * dx, cz - len * dy), (cx + len * dx, cz + len * dy)], color.stroke_width(3))
-            };
-            let lm = half * (c.major / s_max).clamp(0.0, 1.0);
-            let ln = half * (c.minor / s_max).clamp(0.0, 1.0);
-            chart.draw_series([arm(lm, ux, uy), arm(ln, -uy, ux)]).map_err(err)?;
-        }
-    }
-    // Colour bar.
-    let bar = bar.margin(40, 55, 8, 0);
-    let (bw, bh) = bar.dim_in_pixel();
-    let n = 100;
-    for k in 0..n {
-        let y0 = (bh as Real * (1.0 - (k + 1) as Real / n as Real)) as i32;
-        let y1 = (bh as Real * (1.0 - k as Real / n as Real)) as i32;
-        bar.draw(&Rectangle::new([(0, y0), (14.min(bw as i32), y1)], heat(k as Real / (n - 1) as Real).filled())).map_err(err)?;
-    }
-    let style = ("sans-serif", 13).into_font().color(&BLACK);
-    for (frac, v) in [(0.0, s_max), (0.5, 0.5 * s_max), (1.0, 0.0)] {
-        bar.draw_text(&tick(&v), &style, (17, (bh as Real * frac) as i32 - 6)).map_err(err)?;
-    }
-    bar.draw_text("σ_major (Pa)", &style, (-10, -24)).map_err(err)?;
+    draw_crosses(&left, &bar, field, surface, rows, (0.0, w_mm), g.x0, "x (mm)", None)?;
     // The angle against depth, column by column.
     let mut ang = ChartBuilder::on(&right)
         .caption("major direction's angle from the vertical", ("sans-serif", 17))
@@ -318,6 +272,146 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
     }
     legend(&mut ang, SeriesLabelPosition::LowerRight, 14)?;
     root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The time-averaged stress field around a dragged intruder, in its frame: the crosses of the
+/// principal stresses with the intruder drawn (x from its centre, positive ahead); beside them,
+/// σ_xx, σ_yy and σ_xy along x in the row of cells through its centre.
+pub fn intruder_field_png(path: &Path, field: &StressField, surface: Real, radius: Real, centre_y: Real, what: &str) -> Result<()> {
+    ensure_font();
+    let g = &field.grid;
+    let (x0, x1) = (g.x0 * 1e3, (g.x0 + g.nx as Real * g.cell_x) * 1e3);
+    let h_mm = (surface - g.y0).max(g.cell_y) * 1e3;
+    let rows = g.ny.min(((surface - g.y0) / g.cell_y).floor().max(1.0) as usize);
+    let (height, plot_h) = (900u32, 780.0);
+    let field_w = ((plot_h * (x1 - x0) / h_mm).round() as u32).clamp(200, 760);
+    let root = BitMapBackend::new(path, (field_w + 150 + 620, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (title_area, body) = root.split_vertically(60);
+    let title_font = ("sans-serif", 19).into_font().color(&BLACK);
+    title_area.draw_text("Stress around the moving intruder, in its frame (time-averaged)", &title_font, (15, 8)).map_err(err)?;
+    title_area.draw_text(&format!("{what}; cells of {:.0} mm through the width", g.cell_x * 1e3), &title_font, (15, 32)).map_err(err)?;
+    let (left, right) = body.split_horizontally(field_w + 150);
+    let (left, bar) = left.split_horizontally(field_w + 80);
+    draw_crosses(&left, &bar, field, surface, rows, (x0, x1), 0.0, "x from the intruder's centre (mm, + ahead)", Some((radius, centre_y)))?;
+    let row = (((centre_y - g.y0) / g.cell_y).floor().max(0.0) as usize).min(g.ny - 1);
+    let cells: Vec<_> = (0..g.nx).map(|ix| field.cell(ix, row)).collect();
+    let comp = |c: &crate::analysis::field::FieldCell, i: usize, j: usize| 0.5 * (c.sigma.col(j)[i] + c.sigma.col(i)[j]);
+    let all = cells.iter().flat_map(|c| [comp(c, 0, 0), comp(c, 1, 1), comp(c, 0, 1)]);
+    let (lo, hi) = all.fold((0.0 as Real, 0.0 as Real), |(a, b), v| (a.min(v), b.max(v)));
+    let pad = 0.05 * (hi - lo).max(1e-300);
+    let mut chart = ChartBuilder::on(&right)
+        .caption(format!("at the intruder's depth, {:.0} mm", (surface - centre_y) * 1e3), ("sans-serif", 17))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (lo - pad)..(hi + pad))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("x from the intruder's centre (mm)")
+        .y_desc("stress (Pa)")
+        .max_light_lines(1)
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    let r_mm = radius * 1e3;
+    chart.draw_series([Rectangle::new([(-r_mm, lo - pad), (r_mm, hi + pad)], RGBColor(225, 225, 225).filled())]).map_err(err)?;
+    for ((i, j, name), color) in [(0, 0, "σ_xx"), (1, 1, "σ_yy"), (0, 1, "σ_xy")].into_iter().zip([
+        RGBColor(190, 40, 30),
+        RGBColor(30, 80, 190),
+        RGBColor(40, 140, 60),
+    ]) {
+        let pts: Vec<(Real, Real)> = cells.iter().map(|c| (c.x * 1e3, comp(c, i, j))).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(err)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, color.filled()))).map_err(err)?;
+    }
+    legend(&mut chart, SeriesLabelPosition::UpperRight, 14)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The crosses of a stress field on `left` (x in mm from `x_origin`, over `x_mm`; depth below
+/// `surface` down), with the colour bar of the major stress on `bar`, and, if given, the
+/// intruder's circle (radius, centre height, m) at x = `x_origin`.
+#[allow(clippy::too_many_arguments)]
+fn draw_crosses(
+    left: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    bar: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    field: &StressField,
+    surface: Real,
+    rows: usize,
+    x_mm: (Real, Real),
+    x_origin: Real,
+    x_desc: &str,
+    intruder: Option<(Real, Real)>,
+) -> Result<()> {
+    let g = &field.grid;
+    let h_mm = (surface - g.y0).max(g.cell_y) * 1e3;
+    let s_max = field.cells().take(rows * g.nx).map(|c| c.major.abs()).fold(0.0, Real::max).max(1e-300);
+    let mut chart = ChartBuilder::on(left)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .right_y_label_area_size(0)
+        .build_cartesian_2d(x_mm.0..x_mm.1, h_mm..0.0)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_desc)
+        .y_desc("depth (mm)")
+        .x_labels(3)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    let half = 0.45 * g.cell_x.min(g.cell_y) * 1e3;
+    for iy in 0..rows {
+        for ix in 0..g.nx {
+            let c = field.cell(ix, iy);
+            let (cx, cz) = ((c.x - x_origin) * 1e3, (surface - c.y) * 1e3);
+            let a = c.angle_deg.to_radians();
+            // Major along (sin a, cos a) in (x, y); depth runs down, so its y arm flips sign.
+            let (ux, uy) = (a.sin(), -a.cos());
+            let color = heat(c.major / s_max);
+            let arm = |len: Real, dx: Real, dy: Real| {
+                PathElement::new(vec![(cx - len * dx, cz - len * dy), (cx + len * dx, cz + len * dy)], color.stroke_width(3))
+            };
+            let lm = half * (c.major / s_max).clamp(0.0, 1.0);
+            let ln = half * (c.minor / s_max).clamp(0.0, 1.0);
+            chart.draw_series([arm(lm, ux, uy), arm(ln, -uy, ux)]).map_err(err)?;
+        }
+    }
+    // Colour bar.
+    let bar = bar.margin(40, 55, 8, 0);
+    let (bw, bh) = bar.dim_in_pixel();
+    let n = 100;
+    for k in 0..n {
+        let y0 = (bh as Real * (1.0 - (k + 1) as Real / n as Real)) as i32;
+        let y1 = (bh as Real * (1.0 - k as Real / n as Real)) as i32;
+        bar.draw(&Rectangle::new([(0, y0), (14.min(bw as i32), y1)], heat(k as Real / (n - 1) as Real).filled())).map_err(err)?;
+    }
+    let style = ("sans-serif", 13).into_font().color(&BLACK);
+    for (frac, v) in [(0.0, s_max), (0.5, 0.5 * s_max), (1.0, 0.0)] {
+        bar.draw_text(&tick(&v), &style, (17, (bh as Real * frac) as i32 - 6)).map_err(err)?;
+    }
+    bar.draw_text("σ_major (Pa)", &style, (-10, -24)).map_err(err)?;
+    if let Some((radius, centre_y)) = intruder {
+        let (r, cz) = (radius * 1e3, (surface - centre_y) * 1e3);
+        let circle: Vec<(Real, Real)> =
+            (0..=72).map(|k| (k as Real * std::f64::consts::TAU / 72.0).sin_cos()).map(|(s, c)| (r * c, cz + r * s)).collect();
+        chart.draw_series([PathElement::new(circle, BLACK.stroke_width(2))]).map_err(err)?;
+    }
     Ok(())
 }
 

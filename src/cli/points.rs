@@ -61,12 +61,13 @@ pub(super) fn run(b: &Batch<'_>, points: &[Job]) -> Result<Vec<String>> {
     }
     // A finished point is reused only if it was run with every parameter asked for now.
     let mut changed = Vec::new();
+    let defaults = (entry.parameters)(&[])?;
     for (p, want) in points.iter().zip(&asked) {
         let done = dir.join(&p.name);
         if !done.join("summary.json").is_file() {
             continue;
         }
-        let differs = differences(&read_summary(&done)?, want);
+        let differs = differences(&read_summary(&done)?, want, &defaults);
         if !differs.is_empty() {
             if rerun_changed {
                 std::fs::remove_dir_all(&done).map_err(|e| super::io::error("remove", &done, e))?;
@@ -250,14 +251,17 @@ pub(super) fn read_summary(dir: &Path) -> Result<Value> {
 
 /// What differs between the parameters a point was run with (its summary's `parameters` and
 /// `grainlab_version`) and those asked for, as `key: ran X, asked Y` (the thread count, which
-/// changes no result, left out).
-fn differences(summary: &Value, want: &[(&'static str, String)]) -> Vec<String> {
+/// changes no result, left out). A key the run's summary does not record (a key newer than the
+/// grainlab that ran it) asked at its default (`defaults`) is no difference: a new key's default
+/// is the behaviour from before it.
+fn differences(summary: &Value, want: &[(&'static str, String)], defaults: &[(&'static str, String)]) -> Vec<String> {
     let Some(ran) = summary["parameters"].as_object() else {
         return vec!["its summary records no parameters (run by an older grainlab)".into()];
     };
     let mut out: Vec<String> = want
         .iter()
         .filter(|(k, _)| *k != "threads")
+        .filter(|(k, v)| ran.contains_key(*k) || !defaults.iter().any(|(d, dv)| d == k && dv == v))
         .filter_map(|(k, v)| {
             let r = ran.get(*k).and_then(|x| x.as_str()).unwrap_or("missing");
             (r != v).then(|| format!("{k}: ran {r}, asked {v}"))

@@ -218,7 +218,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
             summaries.extend(read_summaries(dir)?);
         }
         let varied = varied_keys(&a.vary)?;
-        check_collected(&summaries, &varied)?;
+        check_collected(&summaries, &varied, &(entry.parameters)(&[])?)?;
         super::io::create_dir(&a.out)?;
         let summaries: Vec<Value> = summaries.into_iter().map(|(_, v)| v).collect();
         return write_outputs(&a.out, &summaries, &[], &varied);
@@ -381,8 +381,9 @@ fn seed_of(v: &Value) -> String {
 }
 
 /// Refuses a collection whose points come twice or were run with different parameters apart from
-/// the swept frictions (and the thread count), naming them.
-fn check_collected(points: &[(PathBuf, Value)], varied: &[String]) -> Result<()> {
+/// the swept frictions (and the thread count), naming them. A key a point's summary does not
+/// record (one newer than the grainlab that ran it) counts as its default (`defaults`).
+fn check_collected(points: &[(PathBuf, Value)], varied: &[String], defaults: &[(&'static str, String)]) -> Result<()> {
     let key = |v: &Value| (num(v, "mu_w").to_bits(), num(v, "mu_g").to_bits(), num(v, "mu_i").to_bits(), vary_of(v, varied), seed_of(v));
     for (k, (a, va)) in points.iter().enumerate() {
         if let Some((b, _)) = points[..k].iter().find(|(_, vb)| key(vb) == key(va)) {
@@ -399,18 +400,21 @@ fn check_collected(points: &[(PathBuf, Value)], varied: &[String]) -> Result<()>
     }
     let Some((first, v0)) = points.first() else { return Ok(()) };
     let fixed = |v: &Value| -> Vec<(String, String)> {
-        v["parameters"]
-            .as_object()
-            .map(|m| {
-                m.iter()
-                    .filter(|(k, _)| !SWEPT.contains(&k.as_str()) && k.as_str() != "threads" && !varied.contains(k))
-                    .map(|(k, x)| (k.clone(), x.as_str().unwrap_or("").to_string()))
-                    .collect()
-            })
-            .unwrap_or_default()
+        let Some(m) = v["parameters"].as_object() else { return Vec::new() };
+        let mut p: Vec<(String, String)> = m
+            .iter()
+            .filter(|(k, _)| !SWEPT.contains(&k.as_str()) && k.as_str() != "threads" && !varied.contains(k))
+            .map(|(k, x)| (k.clone(), x.as_str().unwrap_or("").to_string()))
+            .collect();
+        for (k, d) in defaults {
+            if !m.contains_key(*k) && !SWEPT.contains(k) && *k != "threads" && !varied.iter().any(|q| q == k) {
+                p.push((k.to_string(), d.clone()));
+            }
+        }
+        p
     };
     let (scene0, p0) = (&v0["scene"], fixed(v0));
-    if p0.is_empty() {
+    if v0["parameters"].as_object().is_none_or(|m| m.is_empty()) {
         return Err(Error::Scene(format!("sweep --collect: {} records no parameters (run by an older grainlab)", first.display())));
     }
     for (dir, v) in &points[1..] {

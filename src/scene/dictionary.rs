@@ -227,6 +227,21 @@ pub const DRAG: &[OutputKey] = &[
         "the floor's share of the vertical load the container carries, floor / (floor + the walls' friction), as drag_budget.floor_load_share_at_rest but with the intruder in (which carries part of the weight itself)",
     ),
     k("with_intruder_at_rest.intruder_load_share", "1", "the share of the grains' weight the intruder holds up"),
+    k(
+        "stress_around_intruder",
+        "object",
+        "the stress field around the intruder in its frame, averaged over the steady window every field_every steps (rod-field.csv, rod-field.png), at its centre's depth; null when field_every = 0",
+    ),
+    k("stress_around_intruder.samples", "1", "the field's samples"),
+    k("stress_around_intruder.cell", "m", "the cells' side (a grain diameter), through the box's width"),
+    k(
+        "stress_around_intruder.sigma_xx_ahead",
+        "Pa",
+        "σ_xx over the cells within one diameter ahead of the intruder's surface, in the row of its centre (null if the grid ends before)",
+    ),
+    k("stress_around_intruder.sigma_xx_behind", "Pa", "σ_xx over the cells within one diameter behind it"),
+    k("stress_around_intruder.sigma_yy_ahead", "Pa", "σ_yy over the cells ahead"),
+    k("stress_around_intruder.sigma_yy_behind", "Pa", "σ_yy over the cells behind"),
     k("frontal_area", "m^2", "the area F is divided by: D W for a cylinder, π D²/4 for a sphere"),
     k("inertial_number", "1", "I = (V/D) d / √(σ_yy/ρ) with d the grains' diameter and σ_yy at the intruder's depth"),
     k(

@@ -132,6 +132,19 @@ pub enum Figure {
         /// What it is of (the title's end).
         what: String,
     },
+    /// The time-averaged stress field around a dragged intruder, in its frame.
+    IntruderField {
+        /// The field (x from the intruder's centre, positive ahead).
+        field: StressField,
+        /// The height of the free surface (m).
+        surface: Real,
+        /// The intruder's radius (m).
+        radius: Real,
+        /// The height of its centre (m).
+        centre_y: Real,
+        /// What it is of (the title's end).
+        what: String,
+    },
     /// The force on a dragged intruder against its travel, with where the drag goes.
     Force {
         /// The samples, each with its travel from the start (m).

@@ -19,6 +19,7 @@ pub use params::{DragParams, IntruderShape};
 
 use super::silo::Silo;
 use crate::analysis::drag::{DragMeasurement, ForceSample, WallForces, measure};
+use crate::analysis::field::{FieldAccumulator, FieldGrid};
 use crate::analysis::janssen::{self, Analysis, Janssen};
 use crate::analysis::profile::{Profile, ProfileAccumulator};
 use crate::error::{Error, Result, check};
@@ -99,6 +100,9 @@ pub struct Drag {
     /// The bed with the intruder in place and settled, as the drag is about to start: its
     /// profile (one snapshot) and the floor's share of the vertical load.
     pub at_rest: Option<AtRest>,
+    /// The stress field around the intruder in its frame ([`Drag::rod_frame`]), summed over the
+    /// steady window every `field_every` steps (no grid and no samples when that is 0).
+    pub field: FieldAccumulator,
     record_forces: bool,
     phase: DragPhase,
     phase_start: Real,
@@ -136,6 +140,7 @@ impl Drag {
 
     fn with_bed(params: DragParams, bed: Silo) -> Drag {
         Drag {
+            field: FieldAccumulator::new(2.0 * params.bed.radius),
             params,
             bed,
             world: None,
@@ -225,11 +230,18 @@ impl Drag {
                     }
                 }
                 DragPhase::Dragging => {
-                    let every = self.params.force_sample_every;
+                    let (every, field_every) = (self.params.force_sample_every, self.params.field_every);
                     let w = self.world.as_mut().expect("the intruder is in");
-                    let n = (every - w.steps() % every).min(max_steps - done);
+                    let mut n = (every - w.steps() % every).min(max_steps - done);
+                    if field_every > 0 {
+                        n = n.min(field_every - w.steps() % field_every);
+                    }
                     w.run(n)?;
                     done += n;
+                    if field_every > 0 && w.steps() % field_every == 0 && self.travel() >= self.params.diameter {
+                        self.sample_field();
+                    }
+                    let w = self.world.as_ref().expect("the intruder is in");
                     if w.steps() % every == 0 {
                         let b = &w.bodies()[0];
                         let (walls, bw) = (w.walls(), self.bed.box_walls());
@@ -403,13 +415,58 @@ impl Drag {
         let q = w.particles();
         let weight = (0..q.len()).map(|i| q.mass(i)).sum::<Real>() * -w.config().gravity.y;
         self.at_rest = Some(AtRest { accumulator, floor, wall_friction, intruder, weight });
-        w.set_record_forces(self.record_forces);
+        w.set_record_forces(self.record_forces || p.field_every > 0);
+        if p.field_every > 0 {
+            let grid = self.rod_frame_grid();
+            self.field.set_grid(grid);
+        }
+        let (p, w) = (&self.params, self.world.as_mut().expect("the intruder is in"));
         // A short ramp (the time to travel a tenth of a grain diameter) spares the bed a shock.
         let ramp = 0.2 * p.bed.radius / p.speed.abs();
         w.set_body_motion(0, Motion { velocity: Vec3::new(p.speed, 0.0, 0.0), ramp, start: w.time() })?;
         self.phase = DragPhase::Dragging;
         self.phase_start = w.time();
         Ok(())
+    }
+
+    /// The intruder's frame: x' = s (x − x_c) along the drag's direction s = ±1 from the
+    /// intruder's centre x_c (so that x' > 0 is ahead of it), y and z as in the box. A tensor
+    /// turns with it: σ_xy changes sign when s = −1.
+    pub fn rod_frame(&self) -> (Real, Real) {
+        let x_c = self.world.as_ref().map_or(self.params.start, |w| w.bodies()[0].position.x);
+        (self.params.speed.signum(), x_c)
+    }
+
+    /// The grid of the field in the intruder's frame: cells a grain diameter c on a side through
+    /// the width, one centred on the intruder's centre; from the floor to the free surface, and
+    /// along x' as far as the walls allow over the whole steady window (at most 4 D either way),
+    /// so that every cell lies in the box at every sample.
+    pub fn rod_frame_grid(&self) -> FieldGrid {
+        let p = &self.params;
+        let c = 2.0 * p.bed.radius;
+        let (s, l) = (p.speed.signum(), p.bed.length);
+        let first = p.start + s * p.diameter;
+        let (behind, ahead) = if s > 0.0 { (first, l - p.end()) } else { (l - first, p.end()) };
+        let cells = |room: Real| ((room.min(4.0 * p.diameter) - 0.5 * c) / c).floor().max(0.0) as usize;
+        let (nb, na) = (cells(behind), cells(ahead));
+        let surface = self.profile.as_ref().map_or(p.bed.length, |(prof, _)| prof.surface);
+        let y_c = surface - p.depth;
+        let below = ((y_c - 0.5 * c) / c).floor().max(0.0) as usize;
+        let y0 = y_c - (below as Real + 0.5) * c;
+        let ny = ((surface - y0) / c).floor().max(1.0) as usize;
+        FieldGrid { x0: -(nb as Real + 0.5) * c, y0, cell_x: c, cell_y: c, nx: nb + na + 1, ny, z0: 0.0, z1: p.bed.width }
+    }
+
+    /// Adds the world's contacts, in the intruder's frame, to the field.
+    fn sample_field(&mut self) {
+        let (s, x_c) = self.rod_frame();
+        let w = self.world.as_ref().expect("the intruder is in");
+        let to_frame = |v: Vec3| Vec3::new(s * (v.x - x_c), v.y, v.z);
+        self.field.add_sample_with(|add| {
+            crate::analysis::stress::for_each_contact(w, |b| {
+                add(Vec3::new(s * b.force.x, b.force.y, b.force.z), to_frame(b.start), to_frame(b.end))
+            })
+        });
     }
 
     /// What the run measured: the drag over the steady window with its error, and F* three

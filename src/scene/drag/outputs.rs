@@ -112,6 +112,7 @@ impl Drag {
             .with("K", r.k)
             .with("sigma_yy_at_depth", r.sigma_yy_at_depth)
             .with("with_intruder_at_rest", with_rod)
+            .with("stress_around_intruder", self.stress_around_intruder())
             .with("frontal_area", r.frontal_area)
             .with("inertial_number", r.inertial_number)
             .with("inertial_regime", inertial_regime(r.inertial_number))
@@ -133,14 +134,65 @@ impl Drag {
             drag: (m.drag, m.drag_stderr),
             f_star: r.f_star,
         };
-        Ok(Outputs {
-            summary,
-            tables: vec![
-                ("force.csv", tables::force_csv(&self.samples, p.start)),
-                ("profile.csv", tables::profile_csv(profile, &theory, fit, profile.top_pressure)),
-            ],
-            figures: vec![("force.png", force)],
-        })
+        let mut tables = vec![
+            ("force.csv", tables::force_csv(&self.samples, p.start)),
+            ("profile.csv", tables::profile_csv(profile, &theory, fit, profile.top_pressure)),
+        ];
+        let mut figures = vec![("force.png", force)];
+        if let Some(field) = self.field.field() {
+            tables.push(("rod-field.csv", tables::field_csv_with_x(&field, profile.surface, "x_from_intruder_m")));
+            let what = format!(
+                "{:.0} mm rod {:.0} mm deep at {} m/s, mu_w = {}, mu_g = {}, {} samples",
+                p.diameter * 1e3,
+                p.depth * 1e3,
+                p.speed.abs(),
+                p.bed.wall_friction,
+                p.bed.material.friction,
+                self.field.samples()
+            );
+            figures.push((
+                "rod-field.png",
+                Figure::IntruderField {
+                    field,
+                    surface: profile.surface,
+                    radius: 0.5 * p.diameter,
+                    centre_y: profile.surface - p.depth,
+                    what,
+                },
+            ));
+        }
+        Ok(Outputs { summary, tables, figures })
+    }
+
+    /// The time-averaged stress around the intruder in its frame, at its centre's depth (the row
+    /// of cells centred on it): σ_xx and σ_yy over the cells whose centres lie within one
+    /// diameter ahead of its surface (R < x' ≤ R + D) and behind it; null when no field was
+    /// sampled (`field_every` = 0) or the grid does not reach that far.
+    fn stress_around_intruder(&self) -> Entry {
+        let Some(field) = self.field.field() else { return Entry::Null };
+        let p = &self.params;
+        let (r, d) = (0.5 * p.diameter, p.diameter);
+        let g = field.grid;
+        let y_c = self.profile.as_ref().map_or(0.0, |(prof, _)| prof.surface) - p.depth;
+        let row = ((y_c - g.y0) / g.cell_y).floor();
+        if row < 0.0 || row >= g.ny as crate::math::Real {
+            return Entry::Null;
+        }
+        let mean = |inside: &dyn Fn(crate::math::Real) -> bool, i: usize| -> Option<crate::math::Real> {
+            let cells: Vec<_> = (0..g.nx).map(|ix| field.cell(ix, row as usize)).filter(|c| inside(c.x)).collect();
+            (!cells.is_empty())
+                .then(|| cells.iter().map(|c| c.sigma.col(i)[i]).sum::<crate::math::Real>() / cells.len() as crate::math::Real)
+        };
+        let ahead = |x: crate::math::Real| x > r && x <= r + d;
+        let behind = |x: crate::math::Real| x < -r && x >= -r - d;
+        Summary::new()
+            .with("samples", self.field.samples())
+            .with("cell", g.cell_x)
+            .with("sigma_xx_ahead", mean(&ahead, 0))
+            .with("sigma_xx_behind", mean(&behind, 0))
+            .with("sigma_yy_ahead", mean(&ahead, 1))
+            .with("sigma_yy_behind", mean(&behind, 1))
+            .into()
     }
 }
 

@@ -39,6 +39,10 @@ pub struct DragParams {
     pub drag_distance: Real,
     /// Steps between force samples. Default: `10`.
     pub force_sample_every: u64,
+    /// Steps between samples of the stress field around the intruder, in its frame, over the
+    /// steady window (`rod-field.csv`, `rod-field.png`); 0 (default) samples none, and the run
+    /// records no contact forces for it.
+    pub field_every: u64,
 }
 
 impl Default for DragParams {
@@ -53,6 +57,7 @@ impl Default for DragParams {
             intruder_friction: None,
             drag_distance: 0.03,
             force_sample_every: 10,
+            field_every: 0,
         }
     }
 }
@@ -88,6 +93,12 @@ fn keys() -> Vec<KeySpec<DragParams>> {
         },
         real_key!("drag_distance", "m", Kind::positive(), "how far it is dragged", drag_distance),
         count_key!("force_sample_every", Kind::count(1, 1_000_000), "steps between force samples", force_sample_every),
+        count_key!(
+            "field_every",
+            Kind::count(0, 1_000_000),
+            "steps between samples of the stress field around the intruder, in its frame, over the steady window (0: none)",
+            field_every
+        ),
     ];
     keys.extend(crate::silo_keys!(DragParams, bed));
     keys

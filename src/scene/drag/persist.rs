@@ -1,7 +1,7 @@
 //! A drag run's state file (`run drag --save-state`, `--load-state`; layout in
 //! [`crate::persist`]): the parameters, the bed's whole silo run ([`Silo`]'s part), the phase and
 //! its clock, the force samples so far, the drag's world with the intruder once it is in, and
-//! the bed at rest with it once measured.
+//! the bed at rest with it once measured, and the stress field sampled around it.
 //! The bed's profile and Janssen analysis are computed again from the bed's saved samples (the
 //! same bits). Loaded, the run goes on as if it had never stopped.
 
@@ -14,7 +14,18 @@ use crate::scene::silo::Silo;
 /// The kind of state in a drag's state file.
 pub const STATE_KIND: &str = "drag";
 
-persist_fields!(DragParams { bed, shape, diameter, depth, start, speed, intruder_friction, drag_distance, force_sample_every });
+persist_fields!(DragParams {
+    bed,
+    shape,
+    diameter,
+    depth,
+    start,
+    speed,
+    intruder_friction,
+    drag_distance,
+    force_sample_every,
+    field_every
+});
 persist_fields!(ForceSample { time, x, force, torque, walls });
 persist_fields!(WallForces { ends, sides, floor });
 persist_fields!(AtRest { accumulator, floor, wall_friction, intruder, weight });
@@ -38,6 +49,7 @@ impl Drag {
             world.save_state(&mut w)?;
         }
         w.put(&self.at_rest);
+        w.put(&self.field);
         Ok(encode_file(STATE_KIND, w))
     }
 
@@ -71,6 +83,7 @@ impl Drag {
                 drag.profile = Some((profile, analysis));
             }
             drag.at_rest = r.get("at_rest")?;
+            drag.field = r.get("field")?;
             if !r.finished() {
                 return Err(Error::Scene("state file damaged: bytes left after the world".into()));
             }
