@@ -151,6 +151,24 @@ fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
     // The rod's depth in its diameters and in y0 (the demo's 12 mm rod of 6 mm: 2.0 D).
     h.get_by_label_contains("rod at h = 2.0 D = ");
     h.get_by_label_contains("of the load (");
+    // The stress around the rod, averaged in its frame, is read out, and the crosses draw that
+    // field where the rod is now.
+    for _ in 0..200 {
+        if h.state().drag().unwrap().field.samples() > 0 {
+            break;
+        }
+        h.state_mut().tick(1.0 / 60.0, 20.0);
+    }
+    h.step();
+    h.get_by_label_contains("around the rod, averaged in its frame");
+    h.get_by_label("stress crosses").click();
+    h.step();
+    h.state_mut().tick(1.0 / 60.0, 20.0);
+    let app = h.state();
+    let (f, d) = (app.stress_field().expect("the rod's field while the crosses are on"), app.drag().unwrap());
+    let (x, g) = (d.current_world().bodies()[0].position.x, &f.grid);
+    assert!(g.x0 < x && x < g.x0 + g.nx as f64 * g.cell_x, "the field's {} cells from x = {} m hold the rod at {x} m", g.nx, g.x0);
+    assert_eq!(f.sigma, d.field.field().unwrap().sigma, "the time-averaged field, moved to the rod (it drags along +x)");
 }
 
 /// A link opens the app with its values: the panel's sliders show them and the world runs with

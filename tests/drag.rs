@@ -196,6 +196,31 @@ fn the_rod_compresses_the_grains_ahead_of_it() {
     assert!(sampled.field.samples() > 50);
     assert!(ahead > 3.0 * behind, "σ_xx {ahead:.1} Pa ahead, {behind:.1} Pa behind");
     assert!(ahead > 2.0 * at_rest, "σ_xx ahead {ahead:.1} Pa, σ_yy at rest {at_rest:.1} Pa");
+    // Placed in the box where the rod ended, the field keeps its tensors; dragged the other way
+    // (from the mirror image of the start), its frame is mirrored, and in the box the compressed
+    // side is again the one the rod moves towards (x below the rod's).
+    let placed = sampled.field_in_box().unwrap();
+    let x_end = sampled.current_world().bodies()[0].position.x;
+    assert_eq!((placed.sigma.clone(), placed.grid.x0), (field.sigma.clone(), field.grid.x0 + x_end));
+    let mut p = sampled.params.clone();
+    (p.start, p.speed) = (21e-3, -0.05);
+    let mut back = Drag::from_bed(p, b.clone()).unwrap();
+    back.run(5000, &mut |_| {}).unwrap();
+    let placed = back.field_in_box().unwrap();
+    let g = placed.grid;
+    let x_rod = back.current_world().bodies()[0].position.x;
+    let row = ((back.profile.as_ref().unwrap().0.surface - 6e-3 - g.y0) / g.cell_y).floor() as usize;
+    let side = |towards: bool| {
+        let cells: Vec<f64> = (0..g.nx)
+            .map(|ix| placed.cell(ix, row))
+            .filter(|c| if towards { c.x < x_rod - 2e-3 && c.x >= x_rod - 6e-3 } else { c.x > x_rod + 2e-3 && c.x <= x_rod + 6e-3 })
+            .map(|c| c.sigma.col(0).x)
+            .collect();
+        cells.iter().sum::<f64>() / cells.len() as f64
+    };
+    let (towards, away) = (side(true), side(false));
+    eprintln!("dragged back: σ_xx {towards:.1} Pa on the side it moves to, {away:.1} Pa behind");
+    assert!(towards > 3.0 * away, "{towards:.1} against {away:.1} Pa");
 }
 
 /// The bed with the rod in and settled, as the drag starts, is in equilibrium: the floor's push,

@@ -314,6 +314,15 @@ impl GrainApp {
         } else if d.phase() == DragPhase::Dragging {
             ui.label("drag F: after the first diameter of travel");
         }
+        if let Some(a) = d.stress_around() {
+            if let (Some(ahead), Some(behind)) = (a.sigma_xx_ahead, a.sigma_xx_behind) {
+                ui.label(format!(
+                    "around the rod, averaged in its frame ({} samples): σ_xx {ahead:.0} Pa a diameter ahead, {behind:.0} Pa behind{}",
+                    d.field.samples(),
+                    if self.crosses { " (the crosses)" } else { "; stress crosses draw the field" }
+                ));
+            }
+        }
     }
 
     fn selected_panel(&mut self, ui: &mut egui::Ui) {

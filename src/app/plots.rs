@@ -317,7 +317,7 @@ const SWEEP_INKS: [egui::Color32; 3] =
 /// drag that the shipped sweep was made with (`None` when it is that drag).
 fn differs_from_sweep(p: &crate::scene::drag::DragParams) -> Option<String> {
     use crate::scene::SceneParams;
-    let swept = ["friction", "wall_friction", "seed", "threads"];
+    let swept = ["friction", "wall_friction", "seed", "threads", "field_every"];
     let demo = crate::scene::drag::DragParams::demo().key_values();
     let keys: Vec<&str> = p.key_values().iter().zip(&demo).filter(|(a, b)| a != b && !swept.contains(&a.0)).map(|(a, _)| a.0).collect();
     (!keys.is_empty()).then(|| keys.join(", "))

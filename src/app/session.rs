@@ -44,6 +44,10 @@ impl Live {
     }
 }
 
+/// Steps between the app's drag's samples of the stress field around the rod (the drag's
+/// `field_every`; the links and the shipped sweep's comparison leave it out).
+pub const FIELD_EVERY: u64 = 50;
+
 /// How fast the side walls move when the panel resizes the box (m/s of simulated time).
 pub const BOX_SPEED: Real = 0.02;
 
@@ -69,6 +73,8 @@ impl GrainApp {
             if let Ok(q) = p.bed.clone().with_dt_within(0.2) {
                 p.bed = q;
             }
+            // The stress crosses show the field around the moving rod, averaged in its frame.
+            p.field_every = FIELD_EVERY;
             match Drag::new(p) {
                 Ok(mut d) => {
                     d.set_record_forces(true);
@@ -251,6 +257,8 @@ impl GrainApp {
         // The drag's bed: its measured profile once the intruder is in (the bed is then fixed).
         if let Some(p) = self.drag().and_then(|d| d.profile.as_ref()) {
             self.profile = Some(p.0.clone());
+            // Its crosses: the field around the rod, averaged in its frame, drawn where it is.
+            self.field = if self.crosses { self.drag().and_then(|d| d.field_in_box()) } else { None };
             return;
         }
         let Some(s) = self.bed() else { return };

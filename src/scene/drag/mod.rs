@@ -56,6 +56,23 @@ impl AtRest {
     }
 }
 
+/// The time-averaged stress around the intruder at its centre's depth ([`Drag::stress_around`]):
+/// each a mean over the cells of the row centred on it whose centres lie within one diameter
+/// ahead of its surface (R < x' ≤ R + D) or behind it; `None` where the grid ends before.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StressAround {
+    /// The cells' side (m).
+    pub cell: Real,
+    /// σ_xx ahead (Pa).
+    pub sigma_xx_ahead: Option<Real>,
+    /// σ_xx behind (Pa).
+    pub sigma_xx_behind: Option<Real>,
+    /// σ_yy ahead (Pa).
+    pub sigma_yy_ahead: Option<Real>,
+    /// σ_yy behind (Pa).
+    pub sigma_yy_behind: Option<Real>,
+}
+
 /// The phases of a drag run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DragPhase {
@@ -455,6 +472,60 @@ impl Drag {
         let y0 = y_c - (below as Real + 0.5) * c;
         let ny = ((surface - y0) / c).floor().max(1.0) as usize;
         FieldGrid { x0: -(nb as Real + 0.5) * c, y0, cell_x: c, cell_y: c, nx: nb + na + 1, ny, z0: 0.0, z1: p.bed.width }
+    }
+
+    /// The time-averaged stress around the intruder at its depth (see [`StressAround`]), once
+    /// the field has samples (`field_every` > 0, past the first diameter of travel).
+    pub fn stress_around(&self) -> Option<StressAround> {
+        let field = self.field.field()?;
+        let p = &self.params;
+        let (r, d) = (0.5 * p.diameter, p.diameter);
+        let g = field.grid;
+        let y_c = self.profile.as_ref()?.0.surface - p.depth;
+        let row = ((y_c - g.y0) / g.cell_y).floor();
+        if row < 0.0 || row >= g.ny as Real {
+            return None;
+        }
+        let mean = |inside: &dyn Fn(Real) -> bool, i: usize| -> Option<Real> {
+            let (sum, n) = (0..g.nx)
+                .map(|ix| field.cell(ix, row as usize))
+                .filter(|c| inside(c.x))
+                .fold((0.0, 0usize), |(s, n), c| (s + c.sigma.col(i)[i], n + 1));
+            (n > 0).then(|| sum / n as Real)
+        };
+        let ahead = |x: Real| x > r && x <= r + d;
+        let behind = |x: Real| x < -r && x >= -r - d;
+        Some(StressAround {
+            cell: g.cell_x,
+            sigma_xx_ahead: mean(&ahead, 0),
+            sigma_xx_behind: mean(&behind, 0),
+            sigma_yy_ahead: mean(&ahead, 1),
+            sigma_yy_behind: mean(&behind, 1),
+        })
+    }
+
+    /// The time-averaged field around the intruder placed where the intruder is now, in the
+    /// box's coordinates (for drawing it over the bed): x = x_c + s x', σ_xy turned with it.
+    pub fn field_in_box(&self) -> Option<crate::analysis::field::StressField> {
+        let mut f = self.field.field()?;
+        let (s, x_c) = self.rod_frame();
+        let g = &mut f.grid;
+        if s > 0.0 {
+            g.x0 += x_c;
+        } else {
+            // Mirrored: the columns in reverse order, σ_xy (and σ_xz) of the opposite sign.
+            g.x0 = x_c - (g.x0 + g.nx as Real * g.cell_x);
+            let (nx, ny) = (g.nx, g.ny);
+            let old = f.sigma.clone();
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let t = old[iy * nx + (nx - 1 - ix)];
+                    let flip = glam::DMat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0));
+                    f.sigma[iy * nx + ix] = flip * t * flip;
+                }
+            }
+        }
+        Some(f)
     }
 
     /// Adds the world's contacts, in the intruder's frame, to the field.

@@ -164,34 +164,16 @@ impl Drag {
         Ok(Outputs { summary, tables, figures })
     }
 
-    /// The time-averaged stress around the intruder in its frame, at its centre's depth (the row
-    /// of cells centred on it): σ_xx and σ_yy over the cells whose centres lie within one
-    /// diameter ahead of its surface (R < x' ≤ R + D) and behind it; null when no field was
-    /// sampled (`field_every` = 0) or the grid does not reach that far.
+    /// [`Drag::stress_around`] for the summary (null when not sampled).
     fn stress_around_intruder(&self) -> Entry {
-        let Some(field) = self.field.field() else { return Entry::Null };
-        let p = &self.params;
-        let (r, d) = (0.5 * p.diameter, p.diameter);
-        let g = field.grid;
-        let y_c = self.profile.as_ref().map_or(0.0, |(prof, _)| prof.surface) - p.depth;
-        let row = ((y_c - g.y0) / g.cell_y).floor();
-        if row < 0.0 || row >= g.ny as crate::math::Real {
-            return Entry::Null;
-        }
-        let mean = |inside: &dyn Fn(crate::math::Real) -> bool, i: usize| -> Option<crate::math::Real> {
-            let cells: Vec<_> = (0..g.nx).map(|ix| field.cell(ix, row as usize)).filter(|c| inside(c.x)).collect();
-            (!cells.is_empty())
-                .then(|| cells.iter().map(|c| c.sigma.col(i)[i]).sum::<crate::math::Real>() / cells.len() as crate::math::Real)
-        };
-        let ahead = |x: crate::math::Real| x > r && x <= r + d;
-        let behind = |x: crate::math::Real| x < -r && x >= -r - d;
+        let Some(a) = self.stress_around() else { return Entry::Null };
         Summary::new()
             .with("samples", self.field.samples())
-            .with("cell", g.cell_x)
-            .with("sigma_xx_ahead", mean(&ahead, 0))
-            .with("sigma_xx_behind", mean(&behind, 0))
-            .with("sigma_yy_ahead", mean(&ahead, 1))
-            .with("sigma_yy_behind", mean(&behind, 1))
+            .with("cell", a.cell)
+            .with("sigma_xx_ahead", a.sigma_xx_ahead)
+            .with("sigma_xx_behind", a.sigma_xx_behind)
+            .with("sigma_yy_ahead", a.sigma_yy_ahead)
+            .with("sigma_yy_behind", a.sigma_yy_behind)
             .into()
     }
 }
