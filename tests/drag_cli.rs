@@ -155,6 +155,22 @@ fn sweep_interrupted_and_resumed_equals_an_unbroken_sweep() {
         assert_eq!(p[0], without["params"]["A"]["value"].as_f64().unwrap());
         assert_eq!(p[1], without["params"]["B"]["value"].as_f64().unwrap());
     }
+    // The other laws on the same points: F* = a μ_w, the simplest, is fitted, and residuals.csv
+    // gives (F* − a μ_w)/err at each point, recomputed here from its own columns.
+    let laws = fit["alternatives"]["laws"].as_array().unwrap();
+    assert_eq!(laws.len(), grainlab::analysis::fit::ALTERNATIVES.len());
+    let a1 = laws[0]["params"]["a"]["value"].as_f64().unwrap_or_else(|| panic!("{}", laws[0]));
+    let res = std::fs::read_to_string(whole.join("residuals.csv")).unwrap();
+    let split = grainlab::analysis::tables::split_csv_line;
+    let h = split(res.lines().next().unwrap());
+    assert_eq!(h[..5], ["mu_w", "mu_g", "F_star", "F_star_err", "course_law_without_gaussian"]);
+    assert_eq!(h[5], "F* = a mu_w");
+    assert_eq!(res.lines().count(), 5, "a header and four points: {res}");
+    for l in res.lines().skip(1) {
+        let c: Vec<f64> = split(l).iter().map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+        let expect = (c[2] - a1 * c[0]) / c[3];
+        assert!((c[5] - expect).abs() < 1e-3 * expect.abs().max(1.0), "{l}: {expect}");
+    }
     if without["fitted"] == false {
         assert!(without["why"].as_str().unwrap().contains("does not determine"), "{without}");
         return;

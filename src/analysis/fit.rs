@@ -419,6 +419,145 @@ pub fn gaussian_test(points: &[SweepPoint], without: &LawFit, with: &LawFit) -> 
     GaussianTest { f, p_value, identifiable }
 }
 
+/// A law other than the course's, for the comparison a referee asks for: its formula, its
+/// parameters' names, the function F*(p, μ_w, μ_g) and where its descents start.
+#[derive(Clone, Copy, Debug)]
+pub struct Model {
+    /// The formula, as written in fit.json.
+    pub law: &'static str,
+    /// The parameters' names.
+    pub names: &'static [&'static str],
+    /// F*(p, μ_w, μ_g).
+    pub f: fn(&[Real], Real, Real) -> Real,
+    /// Starting points of the descents (each as long as `names`).
+    pub starts: &'static [&'static [Real]],
+}
+
+/// The laws a sweep's F* is also compared with, from the fewest parameters up: F* ∝ μ_w alone;
+/// linear in μ_w; the course's first term with μ_g's part turned over (rising and saturating
+/// in μ_g, as the study's map does); and linear in μ_w times a saturation in μ_g.
+pub const ALTERNATIVES: [Model; 4] = [
+    Model { law: "F* = a mu_w", names: &["a"], f: |p, w, _| p[0] * w, starts: &[&[1.0]] },
+    Model { law: "F* = a + b mu_w", names: &["a", "b"], f: |p, w, _| p[0] + p[1] * w, starts: &[&[0.0, 1.0]] },
+    Model {
+        law: "F* = a mu_w mu_g/(b + mu_g)",
+        names: &["a", "b"],
+        f: |p, w, g| p[0] * w * g / (p[1] + g),
+        starts: &[&[4.0, 0.1], &[4.0, 0.5], &[8.0, 2.0]],
+    },
+    Model {
+        law: "F* = (a + b mu_w)(1 - exp(-mu_g/c))",
+        names: &["a", "b", "c"],
+        f: |p, w, g| (p[0] + p[1] * w) * (1.0 - exp(-g / p[2])),
+        starts: &[&[0.5, 2.0, 0.1], &[0.0, 4.0, 0.3], &[1.0, 1.0, 0.05]],
+    },
+];
+
+/// A model fitted to a sweep, with each point's normalised residual.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelFit {
+    /// The formula.
+    pub law: &'static str,
+    /// The parameters' names, values and standard errors (covariance scaled by χ²/dof).
+    pub names: &'static [&'static str],
+    pub params: Vec<Real>,
+    pub errors: Vec<Real>,
+    /// Weighted residual sum of squares, degrees of freedom and P(χ²(dof) ≥ χ²).
+    pub chi2: Real,
+    pub dof: usize,
+    pub p_value: Option<Real>,
+    /// The descent ended where χ²'s gradient vanishes (as [`LawFit::converged`]).
+    pub converged: bool,
+    /// (F* − law)/err at each point, in the points' order.
+    pub residuals: Vec<Real>,
+}
+
+/// Fits `model` to `points` by weighted least squares (Levenberg–Marquardt, unbounded, the
+/// Jacobian by central differences) from each of its starts, keeping the best minimum.
+pub fn fit_model(points: &[SweepPoint], model: &Model) -> Result<ModelFit> {
+    let m = model.names.len();
+    if points.len() <= m {
+        return Err(Error::Scene(format!("{} sweep points cannot fit {m} parameters of {}", points.len(), model.law)));
+    }
+    let weighted = weights(points);
+    let w = weighted.clone().unwrap_or_else(|| vec![1.0; points.len()]);
+    let f = model.f;
+    let chi2 = |p: &[Real]| -> Real { points.iter().zip(&w).map(|(q, w)| w * (q.f_star - f(p, q.mu_w, q.mu_g)).powi(2)).sum() };
+    let normal = |p: &[Real]| -> (Vec<Vec<Real>>, Vec<Real>) {
+        let (mut jtj, mut jtr) = (vec![vec![0.0; m]; m], vec![0.0; m]);
+        for (q, w) in points.iter().zip(&w) {
+            let row: Vec<Real> = (0..m)
+                .map(|k| {
+                    let h = 1e-7 * p[k].abs().max(1e-4);
+                    let (mut a, mut b) = (p.to_vec(), p.to_vec());
+                    a[k] += h;
+                    b[k] -= h;
+                    (f(&a, q.mu_w, q.mu_g) - f(&b, q.mu_w, q.mu_g)) / (2.0 * h)
+                })
+                .collect();
+            let r = q.f_star - f(p, q.mu_w, q.mu_g);
+            for a in 0..m {
+                jtr[a] += w * row[a] * r;
+                for b in 0..m {
+                    jtj[a][b] += w * row[a] * row[b];
+                }
+            }
+        }
+        (jtj, jtr)
+    };
+    let descend = |p0: &[Real]| -> (Vec<Real>, Real) {
+        let (mut p, mut lambda) = (p0.to_vec(), 1e-3);
+        let mut current = chi2(&p);
+        for _ in 0..2000 {
+            let (jtj, jtr) = normal(&p);
+            let mut a = jtj.clone();
+            for k in 0..m {
+                a[k][k] = jtj[k][k] * (1.0 + lambda) + 1e-300;
+            }
+            let Some(step) = solve(a, jtr) else { break };
+            let trial: Vec<Real> = p.iter().zip(&step).map(|(x, d)| x + d).collect();
+            let next = chi2(&trial);
+            if next.is_finite() && next < current {
+                let gain = current - next;
+                (p, current) = (trial, next);
+                lambda = (lambda / 3.0).max(1e-12);
+                if gain <= 1e-15 * current.max(1e-300) {
+                    break;
+                }
+            } else {
+                lambda *= 4.0;
+                if lambda > 1e14 {
+                    break;
+                }
+            }
+        }
+        (p, current)
+    };
+    let (p, best) = model
+        .starts
+        .iter()
+        .map(|s| descend(s))
+        .filter(|(_, c)| c.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or_else(|| Error::Scene(format!("no start of {} could be evaluated", model.law)))?;
+    let (jtj, jtr) = normal(&p);
+    let converged = (0..m).all(|k| jtr[k].abs() / (jtj[k][k] * best).sqrt().max(1e-300) < 1e-4 || best < 1e-24);
+    let dof = points.len() - m;
+    let s2 = best / dof as Real;
+    let mut errors = Vec::with_capacity(m);
+    for k in 0..m {
+        let mut unit = vec![0.0; m];
+        unit[k] = 1.0;
+        let col =
+            solve(jtj.clone(), unit).ok_or_else(|| Error::Scene(format!("the sweep does not determine {} (singular fit)", model.law)))?;
+        errors.push((col[k] * s2).sqrt());
+    }
+    let residuals =
+        points.iter().map(|q| (q.f_star - f(&p, q.mu_w, q.mu_g)) / if weighted.is_some() { q.f_star_err } else { 1.0 }).collect();
+    let p_value = weighted.map(|_| ChiSquared::new(dof as Real).map_or(Real::NAN, |c| c.sf(best)));
+    Ok(ModelFit { law: model.law, names: model.names, params: p, errors, chi2: best, dof, p_value, converged, residuals })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -444,6 +583,46 @@ mod tests {
             }
         }
         out
+    }
+
+    /// Another law fitted by `fit_model`: synthetic F* = (a + b μ_w)(1 − exp(−μ_g/c)) with 4 %
+    /// noise on 3 beds a point; each parameter is recovered within three of its errors, the
+    /// normalised residuals have a standard deviation near 1, and the course's law without its
+    /// Gaussian, whose F* falls with μ_g, is refused on these data (B runs to its bound).
+    #[test]
+    fn another_law_is_fitted_with_its_residuals() {
+        let model = Model {
+            law: "(a + b mu_w)(1 - exp(-mu_g/c))",
+            names: &["a", "b", "c"],
+            f: |p, w, g| (p[0] + p[1] * w) * (1.0 - exp(-g / p[2])),
+            starts: &[&[1.0, 1.0, 0.1], &[0.5, 3.0, 0.5]],
+        };
+        let truth = [0.6, 2.5, 0.2];
+        let mut rng = Rng::new(5);
+        let mut sweep = Vec::new();
+        for &mu_w in &[0.25, 0.5, 0.75, 1.0] {
+            for &mu_g in &[0.1, 0.25, 0.5, 0.75, 1.0] {
+                let f = (model.f)(&truth, mu_w, mu_g);
+                let sd = 0.04 * f;
+                let mean = (0..3).map(|_| f + sd * normal(&mut rng)).sum::<Real>() / 3.0;
+                sweep.push(SweepPoint { mu_w, mu_g, f_star: mean, f_star_err: sd / 3f64.sqrt() });
+            }
+        }
+        let fit = fit_model(&sweep, &model).unwrap();
+        assert!(fit.converged && fit.dof == 17, "{fit:?}");
+        for k in 0..3 {
+            assert!(
+                (fit.params[k] - truth[k]).abs() < 3.0 * fit.errors[k],
+                "{}: {:.4} ± {:.4}, truth {}",
+                fit.names[k],
+                fit.params[k],
+                fit.errors[k],
+                truth[k]
+            );
+        }
+        let sd = (fit.residuals.iter().map(|r| r * r).sum::<Real>() / fit.residuals.len() as Real).sqrt();
+        assert!((0.6..1.5).contains(&sd), "residuals' rms {sd:.3}");
+        assert!(fit_law(&sweep, false).is_err(), "F* rises with μ_g: the course's A μ_w/(B + μ_g) is not determined");
     }
 
     /// The p-values are the distributions' own: the 95 % points of χ²(10) (18.307) and F(3, 10)

@@ -5,7 +5,7 @@
 //! in its error).
 
 use crate::analysis::drag::SweepPoint;
-use crate::analysis::fit::{GaussianTest, LawFit, NAMES, PointBeds, bootstrap, fit_law, gaussian_test};
+use crate::analysis::fit::{ALTERNATIVES, GaussianTest, LawFit, ModelFit, NAMES, PointBeds, bootstrap, fit_law, fit_model, gaussian_test};
 use crate::analysis::tables::{csv_field, with_unit};
 use crate::error::{Error, Result};
 use crate::math::Real;
@@ -535,6 +535,16 @@ fn write_outputs(out: &Path, summaries: &[Value], failed: &[String], varied: &[S
     };
     let mut fit_json = fit_json(&with, &without, test.as_ref(), points.len(), beds);
     fit_json["failed_points"] = json!(failed);
+    // The other laws, on the same points, where the course's is fitted at all.
+    let alternatives: Vec<std::result::Result<ModelFit, String>> = if several.is_empty() && intruder_as_walls {
+        ALTERNATIVES.iter().map(|m| fit_model(&sweep, m).map_err(|e| e.to_string())).collect()
+    } else {
+        Vec::new()
+    };
+    fit_json["alternatives"] = alternatives_json(&alternatives);
+    if !alternatives.is_empty() {
+        super::io::write(&out.join("residuals.csv"), residuals_csv(&sweep, &without, &alternatives))?;
+    }
     super::io::write(&out.join("fit.json"), serde_json::to_string_pretty(&fit_json).unwrap())?;
     super::io::write(&out.join("fit.csv"), fit_csv(&with, &without))?;
     // The surface drawn: the full law if fitted, else the law without its Gaussian term.
@@ -712,6 +722,65 @@ fn fit_both(points: &[PointBeds]) -> (std::result::Result<LawFit, String>, std::
         Ok(fit)
     };
     (fit(true), fit(false))
+}
+
+/// The other laws' fits for fit.json: each with its parameters, χ²/dof and p-value, and which is
+/// the simplest (fewest parameters) that the points' errors do not reject (p ≥ 0.05).
+fn alternatives_json(fits: &[std::result::Result<ModelFit, String>]) -> Value {
+    let finite = |x: Real| if x.is_finite() { json!(x) } else { Value::Null };
+    let laws: Vec<Value> = fits
+        .iter()
+        .zip(&ALTERNATIVES)
+        .map(|(f, m)| match f {
+            Ok(f) => json!({
+                "law": f.law,
+                "params": f.names.iter().zip(f.params.iter().zip(&f.errors)).map(|(n, (v, e))| (n.to_string(), json!({"value": v, "stderr": finite(*e)}))).collect::<serde_json::Map<_, _>>(),
+                "chi2": f.chi2, "dof": f.dof, "chi2_per_dof": f.chi2 / f.dof as Real,
+                "p_value": f.p_value.map(finite), "converged": f.converged,
+            }),
+            Err(why) => json!({"law": m.law, "fitted": false, "why": why}),
+        })
+        .collect();
+    let simplest = fits
+        .iter()
+        .filter_map(|f| f.as_ref().ok())
+        .filter(|f| f.converged && f.p_value.is_some_and(|p| p >= 0.05))
+        .min_by_key(|f| f.names.len())
+        .map(|f| f.law);
+    json!({
+        "laws": laws,
+        "simplest_supported": simplest,
+        "note": "each law fitted to the same points (weighted least squares, Levenberg-Marquardt from its starts); simplest_supported: the one with the fewest parameters whose p_value >= 0.05 (null: every law is rejected by the points' errors); residuals.csv gives each point's (F* - law)/err",
+    })
+}
+
+/// Each point's F* with its normalised residual (F* − law)/err under the course's law without
+/// its Gaussian (empty where not fitted) and each other law (empty where not fitted).
+fn residuals_csv(
+    points: &[SweepPoint],
+    course: &std::result::Result<LawFit, String>,
+    others: &[std::result::Result<ModelFit, String>],
+) -> String {
+    let mut csv = String::from("mu_w,mu_g,F_star,F_star_err,course_law_without_gaussian");
+    for m in &ALTERNATIVES {
+        csv.push(',');
+        csv.push_str(&csv_field(m.law));
+    }
+    csv.push('\n');
+    for (k, q) in points.iter().enumerate() {
+        let course = course.as_ref().map_or(String::new(), |f| {
+            format!("{:.4}", (q.f_star - crate::analysis::drag::law(&f.params, q.mu_w, q.mu_g, false)) / q.f_star_err)
+        });
+        csv.push_str(&format!("{},{},{:e},{:e},{course}", q.mu_w, q.mu_g, q.f_star, q.f_star_err));
+        for f in others {
+            csv.push(',');
+            if let Ok(f) = f {
+                csv.push_str(&format!("{:.4}", f.residuals[k]));
+            }
+        }
+        csv.push('\n');
+    }
+    csv
 }
 
 fn fit_json(
