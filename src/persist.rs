@@ -375,7 +375,7 @@ mod tests {
         let mut other = good.clone();
         other[16..20].copy_from_slice(&7u32.to_le_bytes());
         let m = msg(&other, "silo");
-        assert!(m.contains("format version 7") && m.contains("reads version 1"), "{m}");
+        assert!(m.contains("format version 7") && m.contains(&format!("reads version {FORMAT_VERSION} only")), "{m}");
         assert!(m.starts_with("run.state: "), "{m}");
     }
 
