@@ -129,9 +129,10 @@ fn damaged_state_files_are_refused_with_the_reason() {
     let e = err(b"0.001 0.002 0.003 0.001\n");
     assert!(e.contains("not a grainlab state file"), "{e}");
     let mut future = good.clone();
-    future[16..20].copy_from_slice(&2u32.to_le_bytes());
+    let next = grainlab::persist::FORMAT_VERSION + 1;
+    future[16..20].copy_from_slice(&next.to_le_bytes());
     let e = err(&future);
-    assert!(e.contains("format version 2"), "{e}");
+    assert!(e.contains(&format!("format version {next}")), "{e}");
     assert!(Silo::load_state(&good, "run.state", None).is_ok());
 }
 
