@@ -176,7 +176,7 @@ fn drag_scene_sliders_reach_the_intruder_and_the_walls() {
 #[test]
 fn link_opens_with_its_values_and_the_app_writes_it_back() {
     let mut h = harness();
-    let messages = h.state_mut().apply_link("?scene=silo&mu_g=0.3&mu_w=0.8&count=2000&K=0.6&theme=projector");
+    let messages = h.state_mut().apply_link("?scene=silo&mu_g=0.3&mu_w=0.8&count=2000&K=0.6&theme=projector&worker=off");
     assert!(messages.is_empty(), "{messages:?}");
     h.step();
     h.step();
@@ -187,12 +187,13 @@ fn link_opens_with_its_values_and_the_app_writes_it_back() {
     assert_eq!(value(&h, "K (theory curve)"), 0.6);
     let app = h.state();
     assert_eq!(app.theme, grainlab::app::Theme::Projector);
+    assert!(!app.worker, "worker=off: the page's thread steps the simulation");
     assert_eq!(h.ctx.theme(), egui::Theme::Light, "projector mode is egui's light theme");
     let w = &app.silo().unwrap().world;
     assert!(w.walls().iter().all(|wall| wall.friction == 0.8) && w.pair_params(0, 0).friction == 0.3);
     assert_eq!(app.params().count, 2000);
     let link = app.link();
-    for part in ["scene=silo", "mu_g=0.3", "mu_w=0.8", "count=2000", "K=0.6", "theme=projector"] {
+    for part in ["scene=silo", "mu_g=0.3", "mu_w=0.8", "count=2000", "K=0.6", "theme=projector", "worker=off"] {
         assert!(link.split('&').any(|p| p == part), "{part} missing from {link}");
     }
     // The written link opens the same state in a fresh app.
@@ -208,14 +209,16 @@ fn link_opens_with_its_values_and_the_app_writes_it_back() {
 fn a_bad_link_value_keeps_that_keys_default_only() {
     let mut app = GrainApp::headless();
     let start = app.params().clone();
-    let m = app.apply_link("scene=silo&mu_g=abc&mu_w=0.7&count=99999&colour=red&K=9&friction=-1&theme=neon");
+    let m = app.apply_link("scene=silo&mu_g=abc&mu_w=0.7&count=99999&colour=red&K=9&friction=-1&theme=neon&worker=maybe");
     let has = |key: &str, range: &str| m.iter().any(|s| s.contains(key) && s.contains(range));
     assert!(has("friction", "≥ 0"), "{m:?}");
     assert!(has("count", "5000"), "{m:?}");
     assert!(has("colour", "grainlab keys silo"), "{m:?}");
     assert!(has("K", "0.2 to 1.5"), "{m:?}");
     assert!(has("theme", "standard, projector"), "{m:?}");
-    assert_eq!(m.len(), 6, "one message per bad value: {m:?}");
+    assert!(has("worker", "on, off"), "{m:?}");
+    assert!(app.worker, "the worker keeps its default, on");
+    assert_eq!(m.len(), 7, "one message per bad value: {m:?}");
     assert_eq!(app.params().material.friction, start.material.friction, "μ_g keeps its default");
     assert_eq!(app.params().count, start.count);
     assert_eq!(app.params().wall_friction, 0.7, "the good value applies");
@@ -439,4 +442,39 @@ fn a_preset_keeps_the_theme_and_the_crosses() {
     assert_eq!(app.theme, grainlab::app::Theme::Projector, "the theme stays");
     assert!(app.crosses, "the crosses stay");
     assert!(app.silo().unwrap().world.walls().iter().all(|w| w.friction == 0.0), "the preset applied");
+}
+
+/// The browser's Web Worker steps the scene from the state file the page sends it and hands its
+/// state back (src/app/stepper.rs): the silo it steps is the silo the page would have stepped, to
+/// the bit, over a pour that crosses the worker's slices; a state of another scene is refused by
+/// name, and the worker keeps nothing to step.
+#[test]
+fn the_workers_stepper_continues_the_pages_silo_to_the_same_bits() {
+    use grainlab::app::stepper::Stepper;
+    use grainlab::scene::Scene;
+    use grainlab::scene::silo::{Silo, SiloParams};
+    let mut page = Silo::new(SiloParams::demo()).unwrap();
+    page.world.set_record_forces(true);
+    page.advance(3_000).unwrap();
+    let box_now = page.box_size();
+    let mut worker = Stepper::new();
+    worker.load(SceneKind::Silo, &Scene::save_state(&page).unwrap(), box_now).unwrap();
+    // Several slices of 5 ms, as the worker's loop runs them; then the page steps as many.
+    let mut steps = 0;
+    while steps < 4_000 {
+        steps += worker.run(5.0).unwrap();
+    }
+    let target = page.world.steps() + steps;
+    while page.world.steps() < target {
+        page.advance(target - page.world.steps()).unwrap();
+    }
+    let stepped = worker.state().unwrap();
+    assert!(stepped == Scene::save_state(&page).unwrap(), "the worker's state after {steps} steps differs from the page's");
+    // Back on the page: the same silo, drawn from the worker's state.
+    let back = grainlab::app::Live::from_state(SceneKind::Silo, &stepped).unwrap();
+    assert_eq!(back.scene().world().particles().x, page.world.particles().x);
+    // A silo's state is not a drag's.
+    let e = worker.load(SceneKind::Drag, &stepped, box_now).unwrap_err().to_string();
+    assert!(e.contains("worker") && e.contains("silo"), "{e}");
+    assert!(worker.run(5.0).is_err() && worker.done(), "nothing left to step after a refused state");
 }

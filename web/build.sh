@@ -33,5 +33,5 @@ if [ "${WASM_OPT:-1}" != 0 ]; then
     echo "wasm-opt -O2: $raw -> $(stat -c %s "$wasm") bytes"
   fi
 fi
-cp web/index.html web/dist/
+cp web/index.html web/worker.js web/dist/
 echo "web/dist: $(stat -c %s "$wasm") bytes of wasm ($(gzip -9 -c "$wasm" | wc -c) gzipped), $(stat -c %s web/dist/grainlab.js) bytes of JS"

@@ -4,7 +4,10 @@
 // then open a link with parameters (the app's state comes back in its status), in projector mode,
 // press space and h, and download the plot's CSV with e; then drop LAMMPS's dumps of the exported
 // 2,000-grain silo on a page (made with `grainlab export lammps` and Debian's `lmp` if missing) and
-// check that the app shows them as a snapshot. Prints the wasm size and the time to first frame.
+// check that the app shows them as a snapshot; then the app's heaviest silo stepped in the Web
+// Worker and on the page's thread (worker=off), with the frame rate, the simulated time per
+// second and the time the page takes to answer a key in each. Prints the wasm size and the time
+// to first frame.
 //   node web/e2e.mjs [seconds]      (after web/build.sh; prints the screenshot's path; given 60 s or more, the
 //                                   default silo must fill and settle within them, and the default
 //                                   drag, opened afterwards, be dragging within 1.5 times as many)
@@ -127,6 +130,53 @@ dropped = await dropPage.title();
 const dropShot = join(ud, 'grainlab-browser-snapshot.png');
 await dropPage.screenshot({ path: dropShot });
 await dropPage.close();
+// The heaviest silo the app runs (5,000 grains), stepped in the Web Worker and then, for
+// comparison, on the page's thread (worker=off), each for 10 s of its pour: the page's frame
+// rate, the simulated seconds per second of wall time, and how long the page takes to answer a
+// key (h shows the help; the title says so from the next frame).
+// The 2,000-grain silo, from the page's request until its pour has filled and settled.
+const sp = await ctx.newPage();
+sp.on('pageerror', e => errors.push(String(e)));
+const tSilo = Date.now();
+await sp.goto(`${url}?scene=silo&count=2000`);
+let silo2000 = null;
+try {
+  await sp.waitForFunction(() => /phase (mobilizing|relaxing|measuring|done)/.test(document.title), null, { timeout: 120000, polling: 100 });
+  silo2000 = (Date.now() - tSilo) / 1000;
+} catch { /* reported below */ }
+const silo2000Title = await sp.title();
+await sp.close();
+const heavy = {};
+// Frames the page draws per second over `ms` (its requestAnimationFrame callbacks: a page whose
+// thread is busy draws fewer).
+const frameRate = (p, ms) => p.evaluate(ms => new Promise(done => {
+  let n = 0;
+  const t0 = performance.now();
+  const f = () => { n++; if (performance.now() - t0 < ms) requestAnimationFrame(f); else done(n / ((performance.now() - t0) / 1000)); };
+  requestAnimationFrame(f);
+}), ms);
+for (const mode of ['on', 'off']) {
+  const hp = await ctx.newPage();
+  hp.on('pageerror', e => errors.push(String(e)));
+  await hp.goto(`${url}?scene=silo&count=5000${mode === 'off' ? '&worker=off' : ''}`);
+  await hp.waitForFunction(() => /phase pouring/.test(document.title), null, { timeout: 120000, polling: 100 });
+  await hp.waitForTimeout(3000);
+  const simulated = t => Number((t.match(/([\d.]+) s simulated/) || [])[1]);
+  const [a, ta] = [await hp.title(), Date.now()];
+  const fps = await frameRate(hp, 8000);
+  const [b, tb] = [await hp.title(), Date.now()];
+  await hp.mouse.click(640, 400);
+  const tKey = Date.now();
+  await hp.keyboard.press('h');
+  await hp.waitForFunction(() => /help shown/.test(document.title), null, { timeout: 30000, polling: 10 });
+  const answer = Date.now() - tKey;
+  // Paused (space), the page only draws: its frame rate with nothing stepped anywhere.
+  await hp.keyboard.press('Space');
+  await hp.waitForFunction(() => / paused/.test(document.title), null, { timeout: 30000, polling: 10 });
+  const drawing = await frameRate(hp, 5000);
+  heavy[mode] = { fps, drawing, rate: (simulated(b) - simulated(a)) / ((tb - ta) / 1000), answer, title: b };
+  await hp.close();
+}
 // The default drag, alone on the machine as in a lecture: given 60 s or more, its rod should be
 // dragging (the force curve drawn) within them, and must be within 1.5 times as long (this
 // shared machine's speed varies by ±30 % from minute to minute: 36 to 52 s were measured); the
@@ -187,6 +237,15 @@ if (seconds >= 60) {
   console.log(`the default drag: dragging after ${dragStarted === null ? 'more than ' + waited : dragStarted.toFixed(0)} s (${dragStarted !== null && dragStarted <= seconds ? 'within' : 'NOT within'} the ${seconds} s asked), done after ${dragDone === null ? 'more than ' + waited : dragDone.toFixed(0)} s of wall time (${dragTitle})`);
   if (dragStarted === null) fail.push(`the default drag was not dragging after ${waited} s: "${dragTitle}"`);
 }
+console.log(`the 2,000-grain silo filled and settled ${silo2000 === null ? 'NOT within 120' : silo2000.toFixed(1)} s after the page was asked for (${silo2000Title.replace(/, link .*/, '')})`);
+if (silo2000 === null) fail.push(`the 2,000-grain silo had not filled and settled after 120 s: "${silo2000Title}"`);
+for (const [mode, h] of Object.entries(heavy)) {
+  console.log(`5,000-grain silo, worker ${mode}: the page drew ${h.fps.toFixed(2)} frames/s running (${h.drawing.toFixed(2)} paused), ${h.rate.toFixed(4)} s simulated per s, h answered after ${h.answer} ms (${h.title.replace(/, link .*/, '')})`);
+}
+console.log(`the worker against the page's thread: ${(heavy.on.rate / heavy.off.rate).toFixed(2)} x the simulated time, ${(heavy.on.fps / heavy.off.fps).toFixed(2)} x the frame rate`);
+if (!/stepped in the worker/.test(title)) fail.push(`the default silo is not stepped in the worker: "${title}"`);
+if (!/stepped in the worker/.test(heavy.on.title) || !(heavy.on.rate > 0)) fail.push(`the 5,000-grain silo is not stepped in the worker: "${heavy.on.title}"`);
+if (!/stepped in the page/.test(heavy.off.title) || !(heavy.off.rate > 0)) fail.push(`worker=off does not step on the page: "${heavy.off.title}"`);
 if (dragUrl !== `?${dragOwn}`) fail.push(`the drag page's address bar does not follow its state: "${dragUrl}"`);
 if (!/ 800 grains/.test(linked) && !/ [1-7]\d\d grains/.test(linked)) fail.push(`count=800 not applied: "${linked}"`);
 if (!(panelMean > 0.75)) fail.push(`projector mode is not light (panel mean ${panelMean})`);
@@ -199,4 +258,4 @@ console.log(`dropped dumps: ${dropped} (screenshot ${dropShot})`);
 const d = dropped.match(/(\d+) grains, (\d+) profile slabs.*phase snapshot/);
 if (!d || Number(d[1]) !== 2000 || Number(d[2]) < 3) fail.push(`the dropped dumps are not shown as a snapshot of 2000 grains with a profile: "${dropped}"`);
 if (fail.length) { console.error(fail.join('\n')); process.exit(1); }
-console.log('browser end-to-end: 4 passed, 0 failed');
+console.log('browser end-to-end: 5 passed, 0 failed');

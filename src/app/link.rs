@@ -1,7 +1,8 @@
 //! The app's state as a link: `?scene=silo&mu_g=0.3&mu_w=0.8&count=2000&K=0.6&theme=projector`.
 //! A link sets the scene, any key of that scene's table (the names of `grainlab keys SCENE`, with
 //! `mu_g`, `mu_w` and `mu_i` for the frictions), the theory curve's `K`, the stress crosses
-//! (`crosses=on`) and the theme. Each value
+//! (`crosses=on`), the theme, and in the browser `worker=off` (the page's thread steps the
+//! simulation instead of a Web Worker; the desktop window always steps it in its own). Each value
 //! is checked on its own: an unknown key, or a value outside its key's range or outside the range
 //! of the app's control for it, gives a message naming it, and that key keeps its default while
 //! the others apply. The presets are links too.
@@ -185,6 +186,7 @@ impl GrainApp {
         let mut k_theory = GrainApp::DEFAULT_K;
         let mut theme = Theme::Standard;
         let mut crosses = false;
+        let mut worker = true;
         for (key, value) in pairs.iter().filter(|(k, _)| k != "scene") {
             let r = match key.as_str() {
                 "K" => match value.parse::<Real>() {
@@ -198,6 +200,11 @@ impl GrainApp {
                     "on" => Ok(crosses = true),
                     "off" => Ok(crosses = false),
                     _ => Err(format!("`crosses` = {value}: valid on, off")),
+                },
+                "worker" => match value.as_str() {
+                    "on" => Ok(worker = true),
+                    "off" => Ok(worker = false),
+                    _ => Err(format!("`worker` = {value}: valid on, off")),
                 },
                 "theme" => match value.as_str() {
                     "standard" => Ok(theme = Theme::Standard),
@@ -221,6 +228,7 @@ impl GrainApp {
         self.k_theory = k_theory;
         self.theme = theme;
         self.crosses = crosses;
+        self.worker = worker;
         self.kind = kind;
         self.reset();
         self.link_messages = messages.clone();
@@ -228,7 +236,7 @@ impl GrainApp {
     }
 
     /// The current state as a link query (without '?'): the scene, the keys that differ from its
-    /// start, K when moved, and the theme when not the standard one.
+    /// start, K when moved, the theme when not the standard one, and `worker=off` when off.
     pub fn link(&self) -> String {
         let mut parts = vec![format!("scene={}", scene_name(self.kind))];
         let (silo0, drag0, impact0) = GrainApp::fresh_params(self.kind);
@@ -260,6 +268,9 @@ impl GrainApp {
         }
         if self.theme != Theme::Standard {
             parts.push(format!("theme={}", self.theme.name()));
+        }
+        if !self.worker {
+            parts.push("worker=off".into());
         }
         parts.join("&")
     }

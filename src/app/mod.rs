@@ -23,6 +23,7 @@ mod plots;
 pub mod render;
 mod session;
 mod snapshot;
+pub mod stepper;
 pub mod view3d;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
@@ -115,6 +116,17 @@ pub struct GrainApp {
     drops: snapshot::Drops,
     #[cfg(not(target_arch = "wasm32"))]
     capture: Option<native::capture::Capture>,
+    /// Changes the user made to what runs (see `edited`).
+    edits: u64,
+    /// In the browser, whether a Web Worker steps the simulation (link key `worker`, default on);
+    /// off, the page's thread steps it within the frame budget, as the desktop window does.
+    pub worker: bool,
+    /// The browser's worker, once started.
+    #[cfg(target_arch = "wasm32")]
+    remote: Option<web::Remote>,
+    /// Why the worker could not start, if it could not (the page then steps the simulation).
+    #[cfg(target_arch = "wasm32")]
+    remote_failed: Option<String>,
 }
 
 impl GrainApp {
@@ -172,6 +184,12 @@ impl GrainApp {
             fullscreen_asked: None,
             #[cfg(not(target_arch = "wasm32"))]
             capture: None,
+            edits: 0,
+            worker: true,
+            #[cfg(target_arch = "wasm32")]
+            remote: None,
+            #[cfg(target_arch = "wasm32")]
+            remote_failed: None,
         };
         app.reset();
         app
@@ -283,7 +301,11 @@ impl GrainApp {
         self.take_dropped(ui.ctx());
         let frame_dt = ui.input(|i| i.stable_dt as Real);
         let sim_start = Instant::now();
-        if self.running {
+        #[cfg(target_arch = "wasm32")]
+        let offloaded = self.sync_remote();
+        #[cfg(not(target_arch = "wasm32"))]
+        let offloaded = false;
+        if self.running && !offloaded {
             self.step_for(frame_dt, self.frames.budget_ms);
         }
         let sim_ms = sim_start.elapsed().as_secs_f64() * 1e3;

@@ -76,7 +76,11 @@ impl GrainApp {
             } else {
                 ui.label(format!("steps/s: {:.0}   particle-steps/s: {:.2e}", self.steps_per_second, self.steps_per_second * n as f64));
             }
-            ui.label(format!("frame rate: {:.0} fps   step budget: {:.1} ms", self.frames.fps, self.frames.budget_ms));
+            if self.stepped_in() == "worker" {
+                ui.label(format!("frame rate: {:.0} fps   stepped in a Web Worker", self.frames.fps));
+            } else {
+                ui.label(format!("frame rate: {:.0} fps   step budget: {:.1} ms", self.frames.fps, self.frames.budget_ms));
+            }
         }
         if let Some(e) = &self.error {
             ui.colored_label(egui::Color32::RED, e);
@@ -89,6 +93,7 @@ impl GrainApp {
         if self.opened.is_some() {
             return;
         }
+        self.edited();
         let r = self.live.as_mut().map_or(Ok(()), |l| l.scene_mut().advance(1));
         if let Err(e) = r {
             self.error = Some(e.to_string());

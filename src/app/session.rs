@@ -34,6 +34,55 @@ impl Live {
             Live::Drag(d) => d,
         }
     }
+    /// The run's state file (the silo's or the drag's; the impact keeps none).
+    pub fn state(&self) -> crate::error::Result<Vec<u8>> {
+        self.scene().save_state()
+    }
+
+    /// The silo (`kind` Silo or LoadedSilo) or the drag continued from its state file, with the
+    /// same bits as the run that wrote it (one thread: the browser's core runs on one).
+    pub fn from_state(kind: SceneKind, bytes: &[u8]) -> crate::error::Result<Live> {
+        match kind {
+            SceneKind::Silo | SceneKind::LoadedSilo => Ok(Live::Silo(Silo::load_state(bytes, "the worker's state", Some(1))?.1)),
+            SceneKind::Drag => Ok(Live::Drag(Drag::load_state(bytes, "the worker's state", Some(1))?)),
+            SceneKind::Impact => Err(crate::error::Error::Scene("the impact keeps no state file".into())),
+        }
+    }
+
+    /// Steps the silo or the drag until `budget_ms` have passed since `start` (or the run ends),
+    /// moving the silo's side walls towards `target` = (L, W) (m) as it goes; returns the steps
+    /// taken. The app's frame and the browser's worker both step through this. (The impact plays
+    /// in slow motion instead: [`ImpactDemo::play`].)
+    pub fn step_within(&mut self, start: &Instant, budget_ms: f64, target: (Real, Real)) -> crate::error::Result<u64> {
+        let mut steps = 0;
+        let within = || start.elapsed().as_secs_f64() * 1e3 < budget_ms;
+        match self {
+            Live::Impact(_) => {}
+            Live::Drag(d) => {
+                while within() && !Scene::done(d) {
+                    let before = Scene::steps(d);
+                    Scene::advance(d, 20)?;
+                    steps += Scene::steps(d) - before;
+                }
+            }
+            Live::Silo(s) => {
+                let chunk = 20;
+                while within() {
+                    let span = chunk as Real * s.world.config().dt;
+                    s.drive_box_towards(target.0, target.1, span, BOX_SPEED)?;
+                    let before = s.world.steps();
+                    s.advance(chunk)?;
+                    steps += s.world.steps() - before;
+                    if s.phase() == crate::scene::silo::Phase::Done {
+                        // Finished: nothing to step until a slider measures again.
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(steps)
+    }
+
     /// The run as a scene, to step.
     pub fn scene_mut(&mut self) -> &mut dyn Scene {
         match self {
@@ -63,6 +112,7 @@ impl GrainApp {
 
     /// Restarts the scene with the current parameters (a re-pour for the silos).
     pub fn reset(&mut self) {
+        self.edited();
         self.opened = None;
         self.profile = None;
         self.selected = None;
@@ -128,6 +178,7 @@ impl GrainApp {
 
     /// Sets the wall friction μ_w live (next step).
     pub fn set_wall_friction(&mut self, mu: Real) {
+        self.edited();
         let r = match &mut self.live {
             Some(Live::Drag(d)) => {
                 self.drag_params.bed.wall_friction = mu;
@@ -150,6 +201,7 @@ impl GrainApp {
 
     /// Sets the grain friction μ_g live (next step).
     pub fn set_grain_friction(&mut self, mu: Real) {
+        self.edited();
         let r = match &mut self.live {
             Some(Live::Drag(d)) => {
                 self.drag_params.bed.material.friction = mu;
@@ -172,6 +224,7 @@ impl GrainApp {
 
     /// Sets the intruder's friction μ_i live (next step).
     pub fn set_intruder_friction(&mut self, mu: Real) {
+        self.edited();
         self.drag_params.intruder_friction = Some(mu);
         if let Some(Live::Drag(d)) = &mut self.live
             && let Err(e) = d.set_intruder_friction(mu)
@@ -182,6 +235,7 @@ impl GrainApp {
 
     /// Sets the intruder's speed live (m/s).
     pub fn set_intruder_speed(&mut self, speed: Real) {
+        self.edited();
         self.drag_params.speed = speed;
         if let Some(Live::Drag(d)) = &mut self.live
             && let Err(e) = d.set_speed(speed)
@@ -192,8 +246,17 @@ impl GrainApp {
 
     /// Asks the side walls to move to a new length L and width W (m); they move smoothly.
     pub fn resize(&mut self, length: Real, width: Real) {
+        if (length, width) != (self.target_length, self.target_width) {
+            self.edited();
+        }
         self.target_length = length;
         self.target_width = width;
+    }
+
+    /// Counts a change the user made to what runs (a live parameter, the box, a reset, a step):
+    /// the browser's worker then steps from the changed state.
+    pub(super) fn edited(&mut self) {
+        self.edits += 1;
     }
 
     /// Runs the simulation for up to `budget_ms` of this frame (the impact: `frame_dt` seconds of
@@ -210,36 +273,10 @@ impl GrainApp {
                 Ok(n) => steps = n,
                 Err(e) => failed = Some(e),
             },
-            Some(Live::Drag(d)) => {
-                while start.elapsed().as_secs_f64() * 1e3 < budget_ms && !Scene::done(d) {
-                    let before = Scene::steps(d);
-                    if let Err(e) = Scene::advance(d, 20) {
-                        failed = Some(e);
-                        break;
-                    }
-                    steps += Scene::steps(d) - before;
-                }
-            }
-            Some(Live::Silo(s)) => {
-                let chunk = 20;
-                while start.elapsed().as_secs_f64() * 1e3 < budget_ms {
-                    let span = chunk as Real * s.world.config().dt;
-                    if let Err(e) = s.drive_box_towards(self.target_length, self.target_width, span, BOX_SPEED) {
-                        failed = Some(e);
-                        break;
-                    }
-                    let before = s.world.steps();
-                    if let Err(e) = s.advance(chunk) {
-                        failed = Some(e);
-                        break;
-                    }
-                    steps += s.world.steps() - before;
-                    if s.phase() == crate::scene::silo::Phase::Done {
-                        // Finished: nothing to step until a slider measures again.
-                        break;
-                    }
-                }
-            }
+            Some(live) => match live.step_within(&start, budget_ms, (self.target_length, self.target_width)) {
+                Ok(n) => steps = n,
+                Err(e) => failed = Some(e),
+            },
         }
         if let Some(e) = failed {
             // The core keeps its last good state; the panel shows why it stopped.
@@ -251,6 +288,84 @@ impl GrainApp {
             self.steps_per_second = 0.8 * self.steps_per_second + 0.2 * steps as f64 / secs;
         }
         steps
+    }
+
+    /// Hands the silo's and the drag's stepping to the browser's worker (see [`super::stepper`]):
+    /// sends the scene's state after each change the user makes (or play after pause), and takes
+    /// the newest state the worker has stepped to as the scene drawn. Returns whether the worker
+    /// steps (the page then does not); until the worker has started, or where it cannot, the page
+    /// steps, as with `worker=off`.
+    #[cfg(target_arch = "wasm32")]
+    pub(super) fn sync_remote(&mut self) -> bool {
+        let offload = self.worker && self.opened.is_none() && matches!(self.live, Some(Live::Silo(_) | Live::Drag(_)));
+        if !offload {
+            if let Some(r) = &mut self.remote
+                && r.synced.is_some()
+            {
+                r.stop();
+                r.synced = None;
+            }
+            return false;
+        }
+        if self.remote.is_none() && self.remote_failed.is_none() {
+            self.remote = super::web::Remote::start();
+            if self.remote.is_none() {
+                self.remote_failed = Some("the browser refused a worker".into());
+            }
+        }
+        let Some(r) = &mut self.remote else { return false };
+        if let Some(f) = r.take_failure() {
+            web_sys::console::warn_1(&format!("grainlab: {f}; the page steps the simulation").into());
+            self.remote_failed = Some(f);
+            self.remote = None;
+            return false;
+        }
+        if !r.ready() {
+            return false;
+        }
+        let now = (self.edits, self.running);
+        if r.synced != Some(now) {
+            if self.running {
+                let Some(live) = &self.live else { return false };
+                match live.state() {
+                    Ok(bytes) => r.send(super::link::scene_name(self.kind), &bytes, (self.target_length, self.target_width)),
+                    Err(e) => {
+                        self.error = Some(e.to_string());
+                        return false;
+                    }
+                }
+            } else {
+                r.stop();
+            }
+            r.synced = Some(now);
+        }
+        if let Some(reply) = r.take() {
+            match Live::from_state(self.kind, &reply.state) {
+                Ok(live) => {
+                    self.live = Some(live);
+                    self.steps_per_second = 0.8 * self.steps_per_second + 0.2 * reply.steps_per_second;
+                }
+                Err(e) => self.error = Some(format!("the worker's state: {e}")),
+            }
+            if let Some(e) = reply.error {
+                // The worker's state is the run's last good one; the panel shows why it stopped.
+                self.error = Some(e);
+                self.running = false;
+            }
+        }
+        self.running
+    }
+
+    /// Where the simulation is stepped: "worker" (the browser's Web Worker), "page" (the browser
+    /// page's thread) or "window" (the desktop window's).
+    pub fn stepped_in(&self) -> &'static str {
+        #[cfg(target_arch = "wasm32")]
+        {
+            let offload = self.worker && self.opened.is_none() && matches!(self.live, Some(Live::Silo(_) | Live::Drag(_)));
+            if offload && self.remote.as_ref().is_some_and(|r| r.ready()) { "worker" } else { "page" }
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        "window"
     }
 
     pub(super) fn update_profile(&mut self) {
@@ -304,7 +419,8 @@ impl GrainApp {
     }
 
     /// A one-line status for pages and end-to-end tests: grains, slabs with data, particle-steps/s,
-    /// frame rate, phase, simulated time, running or paused, the help overlay, and the link.
+    /// frame rate, phase, simulated time, running or paused, the help overlay, where the simulation
+    /// is stepped, and the link.
     pub fn status(&self) -> String {
         let n = self.world().map_or(0, |w| w.particles().len());
         let slabs = self.profile.as_ref().map_or(0, |p| p.slabs.iter().filter(|s| s.y_hi <= p.surface && s.sigma_yy() > 0.0).count());
@@ -314,12 +430,13 @@ impl GrainApp {
             None => "none",
         };
         format!(
-            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps, phase {phase}, {:.3} s simulated, {}{}, link {}",
+            "grainlab: {n} grains, {slabs} profile slabs, {:.3e} particle-steps/s, {:.0} fps, phase {phase}, {:.3} s simulated, {}{}, stepped in the {}, link {}",
             self.steps_per_second * n as f64,
             self.frames.fps,
             self.world().map_or(0.0, |w| w.time()),
             if self.running { "running" } else { "paused" },
             if self.show_help { ", help shown" } else { "" },
+            self.stepped_in(),
             self.link(),
         )
     }
