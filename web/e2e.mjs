@@ -170,11 +170,18 @@ for (const mode of ['on', 'off']) {
   await hp.keyboard.press('h');
   await hp.waitForFunction(() => /help shown/.test(document.title), null, { timeout: 30000, polling: 10 });
   const answer = Date.now() - tKey;
+  // A reset (r) is a change the worker must take: the pour starts again from nothing, and goes on.
+  await hp.keyboard.press('r');
+  await hp.waitForFunction(t => Number((document.title.match(/([\d.]+) s simulated/) || [])[1]) < t, simulated(b) / 2, { timeout: 30000, polling: 10 });
+  const afterReset = simulated(await hp.title());
+  await hp.waitForTimeout(3000);
+  const resetTitle = await hp.title();
+  const reset = { from: simulated(b), to: afterReset, on: simulated(resetTitle), title: resetTitle };
   // Paused (space), the page only draws: its frame rate with nothing stepped anywhere.
   await hp.keyboard.press('Space');
   await hp.waitForFunction(() => / paused/.test(document.title), null, { timeout: 30000, polling: 10 });
   const drawing = await frameRate(hp, 5000);
-  heavy[mode] = { fps, drawing, rate: (simulated(b) - simulated(a)) / ((tb - ta) / 1000), answer, title: b };
+  heavy[mode] = { fps, drawing, rate: (simulated(b) - simulated(a)) / ((tb - ta) / 1000), answer, title: b, reset };
   await hp.close();
 }
 // The default drag, alone on the machine as in a lecture: given 60 s or more, its rod should be
@@ -245,6 +252,12 @@ for (const [mode, h] of Object.entries(heavy)) {
 console.log(`the worker against the page's thread: ${(heavy.on.rate / heavy.off.rate).toFixed(2)} x the simulated time, ${(heavy.on.fps / heavy.off.fps).toFixed(2)} x the frame rate`);
 if (!/stepped in the worker/.test(title)) fail.push(`the default silo is not stepped in the worker: "${title}"`);
 if (!/stepped in the worker/.test(heavy.on.title) || !(heavy.on.rate > 0)) fail.push(`the 5,000-grain silo is not stepped in the worker: "${heavy.on.title}"`);
+for (const [mode, h] of Object.entries(heavy)) {
+  const r = h.reset;
+  console.log(`worker ${mode}: r reset the pour from ${r.from.toFixed(3)} s to ${r.to.toFixed(3)} s simulated, ${r.on.toFixed(3)} s 3 s later`);
+  if (!(r.to < r.from && r.on > r.to)) fail.push(`worker ${mode}: the reset was not taken or the run did not go on: ${JSON.stringify(r)}`);
+}
+if (!/stepped in the worker/.test(heavy.on.reset.title)) fail.push(`after the reset the worker no longer steps: "${heavy.on.reset.title}"`);
 if (!/stepped in the page/.test(heavy.off.title) || !(heavy.off.rate > 0)) fail.push(`worker=off does not step on the page: "${heavy.off.title}"`);
 if (dragUrl !== `?${dragOwn}`) fail.push(`the drag page's address bar does not follow its state: "${dragUrl}"`);
 if (!/ 800 grains/.test(linked) && !/ [1-7]\d\d grains/.test(linked)) fail.push(`count=800 not applied: "${linked}"`);
