@@ -408,3 +408,55 @@ fn an_experiments_tradeoff_measures_shifts_against_the_scatter_between_beds() {
     assert!(out.join("tradeoff.png").is_file() && out.join("tradeoff.json").is_file());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `field-over-beds` averages the stress fields of runs on beds of other seeds: each cell's σ is
+/// the mean of the runs' own (read from their CSVs here), and its direction's error for two beds
+/// is half the angle between their directions; runs that differ in another key, or a seed given
+/// twice, are refused by name.
+#[test]
+fn the_field_over_beds_averages_the_runs_fields_with_the_directions_error() {
+    let root = scratch("beds");
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let run = |name: &str, sets: &[&str]| {
+        let dir = root.join(name);
+        let mut args = vec!["run", "silo", "--set", "count=300"];
+        for set in sets {
+            args.extend(["--set", set]);
+        }
+        let d = s(&dir);
+        args.extend(["--out", &d]);
+        let (code, _, err) = grainlab(&args);
+        assert_eq!(code, 0, "{err}");
+        dir
+    };
+    let (a, b, c) = (run("a", &["seed=1"]), run("b", &["seed=2"]), run("c", &["seed=3", "wall_friction=0.3"]));
+    let out = root.join("mean");
+    let (code, stdout, err) = grainlab(&["field-over-beds", &s(&a), &s(&b), "--out", &s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.starts_with("2 beds: "), "{stdout}");
+    let (fa, fb, fm) =
+        (csv_columns(&a.join("stress-field.csv")), csv_columns(&b.join("stress-field.csv")), csv_columns(&out.join("stress-field.csv")));
+    let n = fm["sigma_yy_Pa"].len();
+    assert!(n >= 3 && n <= fa["sigma_yy_Pa"].len().min(fb["sigma_yy_Pa"].len()), "{n} cells");
+    let wrap = |d: f64| {
+        let d = d.rem_euclid(180.0);
+        if d > 90.0 { d - 180.0 } else { d }
+    };
+    for k in 0..n {
+        for col in ["sigma_xx_Pa", "sigma_yy_Pa", "sigma_xy_Pa"] {
+            let mean = 0.5 * (fa[col][k] + fb[col][k]);
+            assert!((fm[col][k] - mean).abs() <= 1e-5 * mean.abs().max(1.0), "cell {k} {col}: {} against {mean}", fm[col][k]);
+        }
+        let half = 0.5 * wrap(fa["major_angle_deg"][k] - fb["major_angle_deg"][k]).abs();
+        assert!((fm["major_angle_error_deg"][k] - half).abs() < 2e-3, "cell {k}: error {} against {half}", fm["major_angle_error_deg"][k]);
+        assert_eq!(fm["beds"][k], 2.0);
+    }
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["beds"], 2);
+    assert!(out.join("stress-field.png").is_file());
+    let (code, _, err) = grainlab(&["field-over-beds", &s(&a), &s(&c), "--out", &s(&out)]);
+    assert!(code != 0, "{err}");
+    assert!(err.contains("`wall_friction`") && err.contains("seed and threads"), "{err}");
+    let (code, _, err) = grainlab(&["field-over-beds", &s(&a), &s(&a), "--out", &s(&out)]);
+    assert!(code != 0 && err.contains("seed 1 comes twice"), "{err}");
+}

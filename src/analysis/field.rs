@@ -308,3 +308,165 @@ mod tests {
         assert_eq!(f.sigma[3], DMat3::ZERO);
     }
 }
+
+/// A stress field averaged over beds (replicate runs of one set-up, other seeds): each cell's
+/// mean tensor, and the error of its major direction from the scatter of the beds' own.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldOverBeds {
+    /// The mean field (the tensor of each cell averaged over the beds).
+    pub field: StressField,
+    /// Standard error of each cell's major direction (degrees): the beds' directions about the
+    /// mean's, wrapped to (−90°, 90°] (a direction, not a vector), s/√n. Large where the mean
+    /// stress is nearly isotropic in the plane, so that the direction is ill-defined.
+    pub angle_error_deg: Vec<Real>,
+    /// Beds averaged.
+    pub beds: usize,
+}
+
+/// Wraps an angle between two directions (degrees) to (−90°, 90°].
+pub fn wrap_direction(d: Real) -> Real {
+    let d = d.rem_euclid(180.0);
+    if d > 90.0 { d - 180.0 } else { d }
+}
+
+/// Averages the fields of several beds of one set-up cell by cell. Their grids must agree in x
+/// and in the cells' size and bottom row; each bed fills to its own height, so the rows kept are
+/// those every bed has. Needs two beds or more (for the error); else says why.
+pub fn over_beds(fields: &[StressField]) -> std::result::Result<FieldOverBeds, String> {
+    let n = fields.len();
+    if n < 2 {
+        return Err(format!("{n} bed: the scatter between beds needs two or more"));
+    }
+    let g0 = fields[0].grid;
+    let close = |a: Real, b: Real| (a - b).abs() <= 1e-9 * g0.cell_x.max(g0.cell_y);
+    for (k, f) in fields.iter().enumerate() {
+        let g = f.grid;
+        if g.nx != g0.nx || !close(g.x0, g0.x0) || !close(g.y0, g0.y0) || !close(g.cell_x, g0.cell_x) || !close(g.cell_y, g0.cell_y) {
+            return Err(format!(
+                "bed {k}'s grid ({} columns of {:.3e} m from x = {:.3e} m, rows of {:.3e} m from y = {:.3e} m) differs from bed 0's ({} of {:.3e} from {:.3e}, {:.3e} from {:.3e}): the beds are not of one set-up",
+                g.nx, g.cell_x, g.x0, g.cell_y, g.y0, g0.nx, g0.cell_x, g0.x0, g0.cell_y, g0.y0
+            ));
+        }
+    }
+    let ny = fields.iter().map(|f| f.grid.ny).min().unwrap_or(0);
+    let cells = g0.nx * ny;
+    let sigma: Vec<DMat3> = (0..cells).map(|c| fields.iter().map(|f| f.sigma[c]).fold(DMat3::ZERO, |a, s| a + s) / n as Real).collect();
+    let field = StressField { grid: FieldGrid { ny, ..g0 }, sigma };
+    let angle_error_deg = (0..cells)
+        .map(|c| {
+            let mean = in_plane_principal(&field.sigma[c]).2;
+            let d: Vec<Real> = fields.iter().map(|f| wrap_direction(in_plane_principal(&f.sigma[c]).2 - mean)).collect();
+            let m = d.iter().sum::<Real>() / n as Real;
+            let var = d.iter().map(|x| (x - m).powi(2)).sum::<Real>() / (n - 1) as Real;
+            (var / n as Real).sqrt()
+        })
+        .collect();
+    Ok(FieldOverBeds { field, angle_error_deg, beds: n })
+}
+
+/// A field read back from its CSV (`stress-field.csv` of `grainlab run silo`): the grid from the
+/// cells' centres, the tensor's x–y block and σ_zz (the other components are not written), and
+/// the free surface's height (y + depth of any cell). Errors name the line and what is wrong.
+pub fn field_from_csv(text: &str) -> std::result::Result<(StressField, Real), String> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("empty file")?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or(format!("no column `{name}`"));
+    let (cx, cy, cd) = (col("x_m")?, col("y_m")?, col("depth_m")?);
+    let (sxx, syy, szz, sxy) = (col("sigma_xx_Pa")?, col("sigma_yy_Pa")?, col("sigma_zz_Pa")?, col("sigma_xy_Pa")?);
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let v: Vec<&str> = line.split(',').collect();
+        let get = |i: usize| -> std::result::Result<Real, String> {
+            v.get(i).and_then(|s| s.trim().parse::<Real>().ok()).filter(|x| x.is_finite()).ok_or(format!(
+                "line {}: column {} is not a number",
+                k + 2,
+                header[i]
+            ))
+        };
+        rows.push([get(cx)?, get(cy)?, get(cd)?, get(sxx)?, get(syy)?, get(szz)?, get(sxy)?]);
+    }
+    let distinct = |i: usize| {
+        let mut v: Vec<Real> = rows.iter().map(|r| r[i]).collect();
+        v.sort_by(Real::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() <= 1e-12_f64.max(1e-9 * b.abs()));
+        v
+    };
+    let (xs, ys) = (distinct(0), distinct(1));
+    if xs.is_empty() || rows.len() != xs.len() * ys.len() {
+        return Err(format!("{} cells do not make a grid of {} columns × {} rows", rows.len(), xs.len(), ys.len()));
+    }
+    let step = |v: &[Real]| if v.len() > 1 { (v[v.len() - 1] - v[0]) / (v.len() - 1) as Real } else { Real::NAN };
+    let (cell_x, cell_y) = (step(&xs), step(&ys));
+    // One row or column alone: its cell square.
+    let (cell_x, cell_y) = (if cell_x.is_nan() { cell_y } else { cell_x }, if cell_y.is_nan() { cell_x } else { cell_y });
+    if !(cell_x > 0.0 && cell_y > 0.0) {
+        return Err("a single cell: its size cannot be read from its centre".into());
+    }
+    let grid =
+        FieldGrid { x0: xs[0] - 0.5 * cell_x, y0: ys[0] - 0.5 * cell_y, cell_x, cell_y, nx: xs.len(), ny: ys.len(), z0: 0.0, z1: 0.0 };
+    let mut sigma = vec![DMat3::ZERO; rows.len()];
+    for r in &rows {
+        let ix = ((r[0] - grid.x0) / cell_x).floor() as usize;
+        let iy = ((r[1] - grid.y0) / cell_y).floor() as usize;
+        sigma[iy.min(grid.ny - 1) * grid.nx + ix.min(grid.nx - 1)] =
+            DMat3::from_cols(Vec3::new(r[3], r[6], 0.0), Vec3::new(r[6], r[4], 0.0), Vec3::new(0.0, 0.0, r[5]));
+    }
+    Ok((StressField { grid, sigma }, rows[0][1] + rows[0][2]))
+}
+
+#[cfg(test)]
+mod over_beds_tests {
+    use super::*;
+
+    fn field(angles_deg: &[Real]) -> StressField {
+        let grid = FieldGrid { x0: 0.0, y0: 0.0, cell_x: 1e-3, cell_y: 1e-3, nx: angles_deg.len(), ny: 1, z0: 0.0, z1: 1e-3 };
+        // σ1 = 3, σ3 = 1 with the major direction at the given angle from the vertical.
+        let sigma = angles_deg
+            .iter()
+            .map(|a| {
+                let t = a.to_radians();
+                let (ux, uy) = (t.sin(), t.cos());
+                let s = |i: Real, j: Real| 1.0 + 2.0 * i * j;
+                DMat3::from_cols(
+                    Vec3::new(s(ux, ux), 2.0 * ux * uy, 0.0),
+                    Vec3::new(2.0 * ux * uy, s(uy, uy), 0.0),
+                    Vec3::new(0.0, 0.0, 1.0),
+                )
+            })
+            .collect();
+        StressField { grid, sigma }
+    }
+
+    /// Beds whose directions straddle ±90° (83° and 93° = −87°, 5° either side of 88°) average
+    /// as directions: to 88°, not to the −2° of their angles' mean, with the standard error of
+    /// the four deviations ±5°; a cell the beds agree on has none.
+    #[test]
+    fn directions_average_as_directions_with_their_standard_error() {
+        let beds: Vec<StressField> = [83.0, 93.0, 88.0 - 5.0, 88.0 + 5.0].iter().map(|a| field(&[*a, 10.0])).collect();
+        let o = over_beds(&beds).unwrap();
+        let c = o.field.cell(0, 0);
+        // 93° is −87°: the mean tensor's direction is 88° (equal weights, equal anisotropy).
+        assert!((wrap_direction(c.angle_deg - 88.0)).abs() < 1e-9, "{}", c.angle_deg);
+        let d = [-5.0_f64, 5.0, -5.0, 5.0];
+        let s = (d.iter().map(|x| x * x).sum::<Real>() / 3.0).sqrt() / 2.0;
+        assert!((o.angle_error_deg[0] - s).abs() < 1e-9, "{} against {s}", o.angle_error_deg[0]);
+        assert!(o.angle_error_deg[1] < 1e-9 && (o.field.cell(1, 0).angle_deg - 10.0).abs() < 1e-9);
+        assert!(over_beds(&beds[..1]).unwrap_err().contains("two or more"));
+    }
+
+    /// The CSV the run writes reads back to the same grid and in-plane tensor.
+    #[test]
+    fn a_field_reads_back_from_its_csv() {
+        let mut f = field(&[30.0, -40.0, 5.0]);
+        f.grid.ny = 1;
+        let two = StressField { grid: FieldGrid { ny: 2, ..f.grid }, sigma: [f.sigma.clone(), f.sigma.clone()].concat() };
+        let csv = crate::analysis::tables::field_csv(&two, 0.01);
+        let (back, surface) = field_from_csv(&csv).unwrap();
+        assert_eq!((back.grid.nx, back.grid.ny), (3, 2));
+        assert!((surface - 0.01).abs() < 1e-9 && (back.grid.cell_x - 1e-3).abs() < 1e-12 && back.grid.x0.abs() < 1e-12);
+        for (a, b) in back.cells().zip(two.cells()) {
+            assert!((a.angle_deg - b.angle_deg).abs() < 1e-3 && (a.major - b.major).abs() < 1e-5, "{a:?} {b:?}");
+        }
+        assert!(field_from_csv("x_m,y_m\n1,2\n").unwrap_err().contains("depth_m"));
+    }
+}

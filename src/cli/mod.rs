@@ -5,6 +5,7 @@
 #[cfg(feature = "app")]
 mod app;
 pub mod args;
+pub mod beds;
 pub mod bench;
 pub mod io;
 mod keys;
@@ -48,6 +49,9 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Sweep a scene over frictions, one run per point, and fit the course's law of F*.
     Sweep(sweep::SweepArgs),
+    /// Average the stress field of runs on beds poured with other seeds, with each cell's major
+    /// direction and its error from the scatter between the beds.
+    FieldOverBeds(beds::FieldOverBedsArgs),
     /// Run time against error: sweep dt (fraction of the critical step) and E; CSV, PNG, Pareto front.
     Tradeoff(tradeoff::TradeoffArgs),
     /// Open the interactive app (the same as no arguments); optionally screenshot it and close.
@@ -87,6 +91,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Command::Tradeoff(a) => tradeoff::tradeoff(&a),
         Command::Bench(a) => bench::bench(&a),
         Command::Sweep(a) => sweep::sweep(&a),
+        Command::FieldOverBeds(a) => beds::field_over_beds(&a),
         Command::Validate { json, only } => return validate::validate(json, &only),
         Command::Keys { scene } => keys::keys(&scene),
         Command::Outputs { scene } => keys::outputs(&scene),

@@ -227,6 +227,12 @@ fn heat(t: Real) -> RGBColor {
 /// against depth, one line per column of cells (the columns at the walls turn away from the
 /// vertical: arching).
 pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &str) -> Result<()> {
+    stress_field_png_with_errors(path, field, surface, what, None)
+}
+
+/// [`stress_field_png`] with each cell's error of the major direction (degrees, row by row from
+/// the bottom) drawn as a bar about its angle.
+pub fn stress_field_png_with_errors(path: &Path, field: &StressField, surface: Real, what: &str, errors: Option<&[Real]>) -> Result<()> {
     ensure_font();
     let g = &field.grid;
     let (w_mm, h_mm) = (g.nx as Real * g.cell_x * 1e3, (surface - g.y0).max(g.cell_y) * 1e3);
@@ -265,6 +271,14 @@ pub fn stress_field_png(path: &Path, field: &StressField, surface: Real, what: &
         let pts: Vec<(Real, Real)> = (0..rows).map(|iy| field.cell(ix, iy)).map(|c| (c.angle_deg, (surface - c.y) * 1e3)).collect();
         // Points only: where σ_major ≈ σ_minor the direction is ill-defined and jumps by 180°.
         let size = if ix == 0 || ix + 1 == g.nx { 5 } else { 3 };
+        if let Some(e) = errors {
+            let bars = (0..rows).map(|iy| (field.cell(ix, iy), e[iy * g.nx + ix])).filter(|(_, e)| *e < 90.0);
+            ang.draw_series(bars.map(|(c, e)| {
+                let d = (surface - c.y) * 1e3;
+                PathElement::new(vec![((c.angle_deg - e).max(-90.0), d), ((c.angle_deg + e).min(90.0), d)], color.stroke_width(1))
+            }))
+            .map_err(err)?;
+        }
         ang.draw_series(pts.iter().map(|p| Circle::new(*p, size, color.filled())))
             .map_err(err)?
             .label(format!("column x = {:.0} mm", (field.cell(ix, 0).x - g.x0) * 1e3))
