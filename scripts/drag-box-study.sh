@@ -3,13 +3,13 @@
 # the app's drag (scenes/app-drag.toml: grains of r = 1 mm, E = 1e7 Pa, dt = 8e-6 s, a 6 mm rod)
 # at mu_w = mu_g = 0.5, each point on three beds (seeds 1, 2, 3), the grain count scaled with the
 # box so that the bed keeps its depth. Each sweep is resumable: run the script again to finish.
-#   scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed]...   (default: all)
+#   scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed|behind]...   (default: all)
 # About 75 minutes on 2 cores for all.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=${1:?usage: scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed]...}
+out=${1:?usage: scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed|behind]...}
 shift
-studies=${*:-width length boxes boxes2 depth speed}
+studies=${*:-width length boxes boxes2 depth speed behind}
 grainlab=${GRAINLAB:-target/release/grainlab}
 [ -x "$grainlab" ] || cargo build --release
 sweep() { "$grainlab" sweep scenes/app-drag.toml --mu-w 0.5 --mu-g 0.5 --seeds 1,2,3 "$@"; }
@@ -29,6 +29,9 @@ for s in $studies; do
     # The speed from 0.04 down to 0.01 m/s (inertial number about 0.055 down to 0.014) in the box
     # W = 18, L = 60 mm at h = 2 D.
     speed) sweep --set width=0.018 --set length=0.06 --set count=4050 --vary intruder_speed=0.01,0.02,0.04 --out "$out/speed" ;;
-    *) echo "unknown study $s (width, length, boxes, boxes2, depth, speed)" >&2; exit 2 ;;
+    # The clearance behind: the rod starting 1.2, 2.2 and 3.2 D from the end wall behind it
+    # (x = 10, 16, 22 mm) at W = 18 mm, the box longer by as much so that 4.5 D stay ahead at the end.
+    behind) sweep --set width=0.018 --vary intruder_start:length:count=0.01:0.06:4050,0.016:0.066:4455,0.022:0.072:4860 --out "$out/behind" ;;
+    *) echo "unknown study $s (width, length, boxes, boxes2, depth, speed, behind)" >&2; exit 2 ;;
   esac
 done
