@@ -3,13 +3,13 @@
 # the app's drag (scenes/app-drag.toml: grains of r = 1 mm, E = 1e7 Pa, dt = 8e-6 s, a 6 mm rod)
 # at mu_w = mu_g = 0.5, each point on three beds (seeds 1, 2, 3), the grain count scaled with the
 # box so that the bed keeps its depth. Each sweep is resumable: run the script again to finish.
-#   scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed|behind]...   (default: all)
+#   scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed|behind|size]...   (default: all)
 # About 75 minutes on 2 cores for all.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=${1:?usage: scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed|behind]...}
+out=${1:?usage: scripts/drag-box-study.sh OUT [width|length|boxes|boxes2|depth|speed|behind|size]...}
 shift
-studies=${*:-width length boxes boxes2 depth speed behind}
+studies=${*:-width length boxes boxes2 depth speed behind size}
 grainlab=${GRAINLAB:-target/release/grainlab}
 [ -x "$grainlab" ] || cargo build --release
 sweep() { "$grainlab" sweep scenes/app-drag.toml --mu-w 0.5 --mu-g 0.5 --seeds 1,2,3 "$@"; }
@@ -32,6 +32,10 @@ for s in $studies; do
     # The clearance behind: the rod starting 1.2, 2.2 and 3.2 D from the end wall behind it
     # (x = 10, 16, 22 mm) at W = 18 mm, the box longer by as much so that 4.5 D stay ahead at the end.
     behind) sweep --set width=0.018 --vary intruder_start:length:count=0.01:0.06:4050,0.016:0.066:4455,0.022:0.072:4860 --out "$out/behind" ;;
-    *) echo "unknown study $s (width, length, boxes, boxes2, depth, speed, behind)" >&2; exit 2 ;;
+    # D/d = 3, 4.5, 6: the rod 6, 9, 12 mm across with the box, its depth, start and travel
+    # scaled with it (W = 3 D, L = 10 D, h = 2 D, from 1.2 D off the wall behind, 3.3 D of travel)
+    # and the bed about 4.7 D deep (4,050, 13,669, 32,400 grains of the same size).
+    size) sweep --vary intruder_diameter:width:length:intruder_start:intruder_depth:drag_distance:count=0.006:0.018:0.06:0.01:0.012:0.02:4050,0.009:0.027:0.09:0.015:0.018:0.03:13669,0.012:0.036:0.12:0.02:0.024:0.04:32400 --out "$out/size" ;;
+    *) echo "unknown study $s (width, length, boxes, boxes2, depth, speed, behind, size)" >&2; exit 2 ;;
   esac
 done
