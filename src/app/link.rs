@@ -129,7 +129,7 @@ fn decode(s: &str) -> String {
 fn set_checked<P: SceneParams + Clone>(p: &mut P, key: &str, value: &str, kind: SceneKind) -> Result<(), String> {
     let spec: &KeySpec<P> = P::key(key).ok_or_else(|| {
         format!(
-            "unknown key `{key}` for scene {0}: the keys are those of `grainlab keys {0}` (mu_g, mu_w, mu_i for the frictions), K, crosses and theme",
+            "unknown key `{key}` for scene {0}: the keys are those of `grainlab keys {0}` (mu_g, mu_w, mu_i for the frictions), K, crosses, theme and worker",
             P::SCENE
         )
     })?;
