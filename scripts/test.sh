@@ -87,7 +87,7 @@ cargo run --release --quiet -- export lammps silo --packing data/packings/silo-2
 
 step "browser end-to-end: build web/dist (wasm-opt), load it in headless Chromium, screenshot, check grains and plot; a link with parameters, projector mode, keys, the CSV download; LAMMPS dumps dropped on a page"
 ./web/build.sh
-node web/e2e.mjs 60
+GRAINLAB_E2E_FULL=$full node web/e2e.mjs 60
 
 step "bench and tradeoff (they must run; timings are reported, never asserted)"
 cargo run --release --quiet -- bench --packing tests/data/packing-500.txt --steps 200 --threads 2

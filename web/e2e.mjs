@@ -4,7 +4,7 @@
 // then open a link with parameters (the app's state comes back in its status), in projector mode,
 // press space and h, and download the plot's CSV with e; then drop LAMMPS's dumps of the exported
 // 2,000-grain silo on a page (made with `grainlab export lammps` and Debian's `lmp` if missing) and
-// check that the app shows them as a snapshot; then the app's heaviest silo stepped in the Web
+// check that the app shows them as a snapshot; then (GRAINLAB_E2E_FULL=1, the full tier) the app's heaviest silo stepped in the Web
 // Worker and on the page's thread (worker=off), with the frame rate, the simulated time per
 // second and the time the page takes to answer a key in each. Prints the wasm size and the time
 // to first frame.
@@ -147,6 +147,8 @@ try {
 const silo2000Title = await sp.title();
 await sp.close();
 const heavy = {};
+// The full tier only (GRAINLAB_E2E_FULL=1, as scripts/test.sh --full sets it): about a minute.
+const full = process.env.GRAINLAB_E2E_FULL === '1';
 // Frames the page draws per second over `ms` (its requestAnimationFrame callbacks: a page whose
 // thread is busy draws fewer).
 const frameRate = (p, ms) => p.evaluate(ms => new Promise(done => {
@@ -155,7 +157,7 @@ const frameRate = (p, ms) => p.evaluate(ms => new Promise(done => {
   const f = () => { n++; if (performance.now() - t0 < ms) requestAnimationFrame(f); else done(n / ((performance.now() - t0) / 1000)); };
   requestAnimationFrame(f);
 }), ms);
-for (const mode of ['on', 'off']) {
+for (const mode of full ? ['on', 'off'] : []) {
   const hp = await ctx.newPage();
   hp.on('pageerror', e => errors.push(String(e)));
   await hp.goto(`${url}?scene=silo&count=5000${mode === 'off' ? '&worker=off' : ''}`);
@@ -246,19 +248,21 @@ if (seconds >= 60) {
 }
 console.log(`the 2,000-grain silo filled and settled ${silo2000 === null ? 'NOT within 120' : silo2000.toFixed(1)} s after the page was asked for (${silo2000Title.replace(/, link .*/, '')})`);
 if (silo2000 === null) fail.push(`the 2,000-grain silo had not filled and settled after 120 s: "${silo2000Title}"`);
-for (const [mode, h] of Object.entries(heavy)) {
-  console.log(`5,000-grain silo, worker ${mode}: the page drew ${h.fps.toFixed(2)} frames/s running (${h.drawing.toFixed(2)} paused), ${h.rate.toFixed(4)} s simulated per s, h answered after ${h.answer} ms (${h.title.replace(/, link .*/, '')})`);
-}
-console.log(`the worker against the page's thread: ${(heavy.on.rate / heavy.off.rate).toFixed(2)} x the simulated time, ${(heavy.on.fps / heavy.off.fps).toFixed(2)} x the frame rate`);
 if (!/stepped in the worker/.test(title)) fail.push(`the default silo is not stepped in the worker: "${title}"`);
-if (!/stepped in the worker/.test(heavy.on.title) || !(heavy.on.rate > 0)) fail.push(`the 5,000-grain silo is not stepped in the worker: "${heavy.on.title}"`);
-for (const [mode, h] of Object.entries(heavy)) {
-  const r = h.reset;
-  console.log(`worker ${mode}: r reset the pour from ${r.from.toFixed(3)} s to ${r.to.toFixed(3)} s simulated, ${r.on.toFixed(3)} s 3 s later`);
-  if (!(r.to < r.from && r.on > r.to)) fail.push(`worker ${mode}: the reset was not taken or the run did not go on: ${JSON.stringify(r)}`);
+if (full) {
+  for (const [mode, h] of Object.entries(heavy)) {
+    console.log(`5,000-grain silo, worker ${mode}: the page drew ${h.fps.toFixed(2)} frames/s running (${h.drawing.toFixed(2)} paused), ${h.rate.toFixed(4)} s simulated per s, h answered after ${h.answer} ms (${h.title.replace(/, link .*/, '')})`);
+  }
+  console.log(`the worker against the page's thread: ${(heavy.on.rate / heavy.off.rate).toFixed(2)} x the simulated time, ${(heavy.on.fps / heavy.off.fps).toFixed(2)} x the frame rate`);
+  if (!/stepped in the worker/.test(heavy.on.title) || !(heavy.on.rate > 0)) fail.push(`the 5,000-grain silo is not stepped in the worker: "${heavy.on.title}"`);
+  for (const [mode, h] of Object.entries(heavy)) {
+    const r = h.reset;
+    console.log(`worker ${mode}: r reset the pour from ${r.from.toFixed(3)} s to ${r.to.toFixed(3)} s simulated, ${r.on.toFixed(3)} s 3 s later`);
+    if (!(r.to < r.from && r.on > r.to)) fail.push(`worker ${mode}: the reset was not taken or the run did not go on: ${JSON.stringify(r)}`);
+  }
+  if (!/stepped in the worker/.test(heavy.on.reset.title)) fail.push(`after the reset the worker no longer steps: "${heavy.on.reset.title}"`);
+  if (!/stepped in the page/.test(heavy.off.title) || !(heavy.off.rate > 0)) fail.push(`worker=off does not step on the page: "${heavy.off.title}"`);
 }
-if (!/stepped in the worker/.test(heavy.on.reset.title)) fail.push(`after the reset the worker no longer steps: "${heavy.on.reset.title}"`);
-if (!/stepped in the page/.test(heavy.off.title) || !(heavy.off.rate > 0)) fail.push(`worker=off does not step on the page: "${heavy.off.title}"`);
 if (dragUrl !== `?${dragOwn}`) fail.push(`the drag page's address bar does not follow its state: "${dragUrl}"`);
 if (!/ 800 grains/.test(linked) && !/ [1-7]\d\d grains/.test(linked)) fail.push(`count=800 not applied: "${linked}"`);
 if (!(panelMean > 0.75)) fail.push(`projector mode is not light (panel mean ${panelMean})`);

@@ -297,8 +297,7 @@ impl GrainApp {
     /// steps, as with `worker=off`.
     #[cfg(target_arch = "wasm32")]
     pub(super) fn sync_remote(&mut self) -> bool {
-        let offload = self.worker && self.opened.is_none() && matches!(self.live, Some(Live::Silo(_) | Live::Drag(_)));
-        if !offload {
+        if !self.offloadable() {
             if let Some(r) = &mut self.remote
                 && r.synced.is_some()
             {
@@ -356,13 +355,19 @@ impl GrainApp {
         self.running
     }
 
+    /// Whether the worker is to step what runs: the silo or the drag (not a snapshot), unless
+    /// `worker=off`.
+    #[cfg(target_arch = "wasm32")]
+    fn offloadable(&self) -> bool {
+        self.worker && self.opened.is_none() && matches!(self.live, Some(Live::Silo(_) | Live::Drag(_)))
+    }
+
     /// Where the simulation is stepped: "worker" (the browser's Web Worker), "page" (the browser
     /// page's thread) or "window" (the desktop window's).
     pub fn stepped_in(&self) -> &'static str {
         #[cfg(target_arch = "wasm32")]
         {
-            let offload = self.worker && self.opened.is_none() && matches!(self.live, Some(Live::Silo(_) | Live::Drag(_)));
-            if offload && self.remote.as_ref().is_some_and(|r| r.ready()) { "worker" } else { "page" }
+            if self.offloadable() && self.remote.as_ref().is_some_and(|r| r.ready()) { "worker" } else { "page" }
         }
         #[cfg(not(target_arch = "wasm32"))]
         "window"
