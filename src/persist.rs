@@ -24,7 +24,7 @@ use crate::math::{Real, Vec3, Vec3A};
 /// The file's first bytes.
 pub const MAGIC: &[u8; 16] = b"grainlab-state\n\0";
 /// The version of the payload's layout; bumped whenever any [`Persist`] impl changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// A value that writes itself to a state file and reads itself back bit for bit.
 pub trait Persist: Sized {

@@ -6,7 +6,7 @@
 use crate::error::{Error, Result};
 use crate::math::{Real, Vec3, atan2, cos, rel_err, sin, tan};
 use crate::scene::impact::{Contact, ImpactParams, ImpactRecorder, ImpactResult, Struck, Target};
-use crate::sim::{Damping, Material, Particles, TangentialHistory, Wall, World, WorldConfig};
+use crate::sim::{ContactModel, Damping, Material, Particles, RollingModel, TangentialHistory, Wall, World, WorldConfig};
 
 /// One comparison.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,6 +119,7 @@ pub fn groups() -> Vec<Group> {
         Group { name: "t8", title: "Chung & Ooi test 8: spinning sphere against a larger sphere", run: t8 },
         Group { name: "damping", title: "constant damping and the clamped normal force", run: damping_models },
         Group { name: "incline", title: "sphere on an incline: rolling and sliding", run: incline },
+        Group { name: "rolling", title: "rolling resistance: a rolling sphere slows and stops, a sphere on a slope holds", run: rolling },
     ]
 }
 
@@ -216,7 +217,15 @@ fn interp(trace: &[(Real, Real)], x: Real) -> Real {
 // ----- materials of the tests (Chung & Ooi 2011, table 1; literature notes §1.2) -----
 
 fn mat(e: Real, nu: Real, rho: Real, rest: Real, mu: Real) -> Material {
-    Material { youngs_modulus: e, poisson_ratio: nu, density: rho, restitution: rest, friction: mu, shear_strength: None }
+    Material {
+        youngs_modulus: e,
+        poisson_ratio: nu,
+        density: rho,
+        restitution: rest,
+        friction: mu,
+        shear_strength: None,
+        rolling_friction: 0.0,
+    }
 }
 fn glass() -> Material {
     mat(4.8e10, 0.20, 2800.0, 1.0, 0.0)
@@ -633,4 +642,129 @@ pub fn incline_acceleration(theta: Real, mu: Real) -> Result<Real> {
         atb += row * s;
     }
     Ok(2.0 * (ata.inverse() * atb).z)
+}
+
+/// A 1 mm glass-like sphere (E = 1e8 Pa, μ = 0.5) resting on a rigid plane tilted by `theta`
+/// about z (the slope falls along +x), with rolling friction `mu_r` under `model`, the centre at
+/// its Hertz equilibrium overlap and moving down the slope at `v0`, rolling without slip. Returns
+/// the world, the unit vector down the slope, and the contact arm d = R − δ.
+fn sphere_on_slope(theta: Real, mu_r: Real, model: RollingModel, v0: Real) -> Result<(World, Vec3, Real)> {
+    let m = mat(1e8, 0.3, 2500.0, 0.5, 0.5);
+    let r = 1e-3;
+    let n = Vec3::new(sin(theta), cos(theta), 0.0);
+    let down = Vec3::new(cos(theta), -sin(theta), 0.0);
+    let mass = crate::math::sphere_mass(m.density, r);
+    let e_star = crate::sim::PairParams::mix(&m, None, 0.5, &ContactModel::default()).e_star;
+    let kn = 4.0 / 3.0 * e_star * r.sqrt();
+    let g = crate::sim::world::STANDARD_GRAVITY;
+    let d_eq = crate::math::pow(mass * g * cos(theta) / kn, 2.0 / 3.0);
+    let mut wall = Wall::new("incline", Vec3::ZERO, n, 0.5);
+    wall.rolling_friction = mu_r;
+    let arm = r - d_eq;
+    let mut particles = Particles::default();
+    // Rolling without slip: the contact point at rest, v + ω × (−d n) = 0.
+    let omega = n.cross(down) * (v0 / arm);
+    particles.push(arm * n, v0 * down, omega, r, m.density, 0);
+    let model = ContactModel { rolling: model, ..ContactModel::default() };
+    let config = WorldConfig { dt: 2e-6, skin: Some(1e-4), checkpoint_interval: 0, model, ..Default::default() };
+    Ok((World::new(config, vec![m], particles, vec![wall])?, down, arm))
+}
+
+/// The rolling resistance (EPSD and CDT) against rigid-body mechanics.
+///
+/// - A sphere rolling on a level plane under the full rolling torque M = μ_r R f_n: about the
+///   contact point (I + m d²) α = M, so a = M d/(I + m d²) = (5/7) μ_r g (R d/(0.4 R² + d²) · 7/5, 1
+///   to within δ/R here), and it stops after v0²/(2a).
+/// - On a slope θ the static friction F = m g sinθ turns the sphere with torque F d, which the
+///   rolling spring holds as long as F d ≤ μ_r R f_n, i.e. tanθ ≤ μ_r R/d: then the sphere turns
+///   by the static angle F d/(k_r R²) and stays; beyond, it rolls down at
+///   a = (m g sinθ d − μ_r R m g cosθ) d/(I + m d²).
+fn rolling() -> Result<Vec<Check>> {
+    let mut out = Vec::new();
+    let g = crate::sim::world::STANDARD_GRAVITY;
+    let (mu_r, v0, r) = (0.1, 0.1, 1e-3);
+    for (model, name) in [(RollingModel::Epsd, "EPSD"), (RollingModel::Cdt, "CDT")] {
+        let (mut world, down, d) = sphere_on_slope(0.0, mu_r, model, v0)?;
+        let a_ref = mu_r * g * r * d / (0.4 * r * r + d * d);
+        let x0 = world.particles().x[0];
+        let (mut samples, mut stop) = (Vec::new(), None);
+        let t_stop = v0 / a_ref;
+        while world.time() < 1.2 * t_stop {
+            world.step()?;
+            let (s, v) = ((world.particles().x[0] - x0).dot(down), world.particles().v[0].dot(down));
+            if stop.is_none() && v <= 0.0 {
+                stop = Some(s);
+            }
+            if world.time() > 0.1 * t_stop && world.time() < 0.9 * t_stop {
+                samples.push((world.time(), s));
+            }
+        }
+        let case = format!("rolling on a plane, {name}, μ_r = {mu_r}, v0 = {v0} m/s");
+        out.push(Check::relative(
+            &case,
+            "deceleration (m/s²), (5/7) μ_r g with the arm R − δ",
+            -parabola_acceleration(&samples),
+            a_ref,
+            0.01,
+        ));
+        out.push(Check::relative(&case, "distance to stop (m), v0²/(2a)", stop.unwrap_or(Real::NAN), v0 * v0 / (2.0 * a_ref), 0.01));
+    }
+    // The slope's threshold and the static angle (EPSD; CDT has no static state). Released at
+    // rest, the sphere overshoots its static angle about twofold before its dashpots settle it:
+    // at 0.4 of the threshold the spring stays elastic throughout and the turn is the static
+    // angle; at 0.99 the spring is capped on the way, and the sphere still holds.
+    let theta_c = |d: Real| (mu_r * r / d).atan();
+    let (_, _, d0) = sphere_on_slope(0.0, mu_r, RollingModel::Epsd, 0.0)?;
+    for factor in [0.4, 0.99, 1.01] {
+        // tanθ = factor · μ_r R/d (d depends on θ only through cos θ, to 1e-6 here).
+        let theta = (factor * theta_c(d0).tan()).atan();
+        let (mut world, down, d) = sphere_on_slope(theta, mu_r, RollingModel::Epsd, 0.0)?;
+        let x0 = world.particles().x[0];
+        let (mut turned, mut samples) = (0.0, Vec::new());
+        let axis = world.walls()[0].normal.cross(down);
+        let steps = 25_000;
+        for k in 0..steps {
+            world.step()?;
+            turned += world.particles().omega[0].dot(axis) * world.config().dt;
+            if k >= steps / 2 {
+                samples.push((world.time(), (world.particles().x[0] - x0).dot(down)));
+            }
+        }
+        let case = format!("sphere on a slope, EPSD, tanθ = {factor} μ_r R/d");
+        let mass = 1.0 / world.particles().inv_mass[0];
+        let (f_n, f_t) = (mass * g * theta.cos(), mass * g * theta.sin());
+        // The rolling spring k_r = k_t = 8 G* a at the static overlap, holding the torque F d.
+        let pp = crate::sim::PairParams::mix(&world.materials()[0], None, 0.5, &ContactModel::default());
+        let k_t = 8.0 * pp.g_star * (r * (r - d)).sqrt();
+        let held = world.wall_pairs().roll[0].length() * k_t * r;
+        if factor < 1.0 {
+            if factor < 0.5 {
+                out.push(Check::relative(&case, "turn (rad) against the static angle F d/(k_t R²)", turned, f_t * d / (k_t * r * r), 0.01));
+            }
+            out.push(Check::relative(&case, "torque the rolling spring holds (N·m), F d", held, f_t * d, 0.01));
+            let speed = world.particles().v[0].length();
+            out.push(Check::condition(&case, "holds: speed after 50 ms below 1e-6 m/s", speed, speed < 1e-6));
+        } else {
+            let inertia = 0.4 * mass * r * r;
+            let a_ref = (f_t * d - mu_r * r * f_n) * d / (inertia + mass * d * d);
+            out.push(Check::relative(&case, "rolls: acceleration down the slope (m/s²)", parabola_acceleration(&samples), a_ref, 0.05));
+        }
+    }
+    Ok(out)
+}
+
+/// Twice the quadratic coefficient of a least-squares parabola through `samples` (t, s): the
+/// acceleration, with t centred on the window (the normal equations in raw t are ill-conditioned).
+fn parabola_acceleration(samples: &[(Real, Real)]) -> Real {
+    if samples.len() < 3 {
+        return Real::NAN;
+    }
+    let t_mid = 0.5 * (samples[0].0 + samples[samples.len() - 1].0);
+    let (mut ata, mut atb) = (glam::DMat3::ZERO, glam::DVec3::ZERO);
+    for &(t, s) in samples {
+        let row = glam::DVec3::new(1.0, t - t_mid, (t - t_mid) * (t - t_mid));
+        ata += glam::DMat3::from_cols(row * row.x, row * row.y, row * row.z);
+        atb += row * s;
+    }
+    2.0 * (ata.inverse() * atb).z
 }

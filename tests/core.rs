@@ -180,7 +180,15 @@ fn memory_per_grain_stays_within_400_bytes() {
 fn grain_stress_of_a_resting_stack_matches_statics() {
     use grainlab::sim::{Material, Particles, Wall, World, WorldConfig};
     let (r, rho) = (1e-3, 2500.0);
-    let m = Material { youngs_modulus: 1e7, poisson_ratio: 0.3, density: rho, restitution: 0.3, friction: 0.5, shear_strength: None };
+    let m = Material {
+        youngs_modulus: 1e7,
+        poisson_ratio: 0.3,
+        density: rho,
+        restitution: 0.3,
+        friction: 0.5,
+        shear_strength: None,
+        rolling_friction: 0.0,
+    };
     let mut p = Particles::default();
     p.push(Vec3::new(0.0, r, 0.0), Vec3::ZERO, Vec3::ZERO, r, rho, 0);
     p.push(Vec3::new(0.0, 3.0 * r, 0.0), Vec3::ZERO, Vec3::ZERO, r, rho, 0);

@@ -55,7 +55,15 @@ fn frictionless_silo_books_close_without_spring_terms() {
 }
 
 fn bounce(friction: f64, constant_kt: Option<f64>) -> World {
-    let m = Material { youngs_modulus: 1e7, poisson_ratio: 0.3, density: 2500.0, restitution: 0.5, friction, shear_strength: None };
+    let m = Material {
+        youngs_modulus: 1e7,
+        poisson_ratio: 0.3,
+        density: 2500.0,
+        restitution: 0.5,
+        friction,
+        shear_strength: None,
+        rolling_friction: 0.0,
+    };
     let mut p = Particles::default();
     // Oblique, spinning, 1 µm above the floor.
     p.push(Vec3::new(0.0, 1.001e-3, 0.0), Vec3::new(0.5, -1.0, 0.0), Vec3::new(0.0, 0.0, 300.0), 1e-3, 2500.0, 0);

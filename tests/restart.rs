@@ -12,12 +12,14 @@ use grainlab::scene::silo::{Phase, Silo, SiloParams};
 fn outcome(s: &Silo) -> String {
     let w = &s.world;
     format!(
-        "{:x} {} {:?} {:?} {:?} {:?} {:?} {:?}",
+        "{:x} {} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
         w.state_hash(),
         w.steps(),
         w.time(),
         w.pairs().hist,
         w.wall_pairs().hist,
+        w.pairs().roll,
+        w.wall_pairs().roll,
         w.walls(),
         s.profile().expect("measured"),
         (s.force_balance(), &s.settled, s.mobilization_before, s.stress_field().expect("measured")),
@@ -111,6 +113,22 @@ fn a_silo_saved_in_any_phase_continues_with_the_same_bits() {
 fn a_loaded_silo_saved_while_its_lid_comes_down_continues_with_the_same_bits() {
     let params = short(SiloParams::loaded());
     check_continuations(params, "silo-loaded", &[Phase::Loading, Phase::Measuring]);
+}
+
+/// With rolling resistance (EPSD between grains and against the walls) the rolling histories are
+/// saved and restored with the rest: the same bits whatever the phase the run was saved in.
+#[test]
+fn a_silo_with_rolling_resistance_continues_with_the_same_bits() {
+    let mut params = short(SiloParams::default());
+    params.set_all([("rolling_friction", "0.2"), ("wall_rolling_friction", "0.1")]).unwrap();
+    // The rolling stage runs and its springs are loaded by the settling (the check is not empty).
+    let mut s = Silo::new(params.clone()).unwrap();
+    while s.phase() != Phase::Mobilizing {
+        s.advance(500).unwrap();
+    }
+    let loaded = s.world.pairs().roll.iter().filter(|r| r.length() > 0.0).count();
+    assert!(s.world.rolling_active() && loaded > 100, "{loaded} rolling springs loaded");
+    check_continuations(params, "silo", &[Phase::Settling, Phase::Mobilizing, Phase::Measuring]);
 }
 
 #[test]

@@ -83,6 +83,7 @@ fn violent_impacts_stop_at_the_guard_or_stay_finite() {
                 restitution: 0.5,
                 friction: 0.5,
                 shear_strength: None,
+                rolling_friction: 0.0,
             },
             speed: v,
             angle_deg: 30.0,
@@ -184,6 +185,7 @@ fn material() -> impl Strategy<Value = Material> {
         restitution: e,
         friction: mu,
         shear_strength: None,
+        rolling_friction: 0.0,
     })
 }
 

@@ -48,3 +48,7 @@ fn damping_models_restitution_against_speed() {
 fn incline_rolls_and_slides() {
     assert_group("incline");
 }
+#[test]
+fn rolling_resistance_slows_stops_and_holds() {
+    assert_group("rolling");
+}

@@ -47,7 +47,15 @@ pub struct Point {
 }
 
 fn grain(e: Real, restitution: Real) -> Material {
-    Material { youngs_modulus: e, poisson_ratio: 0.3, density: 2500.0, restitution, friction: 0.5, shear_strength: None }
+    Material {
+        youngs_modulus: e,
+        poisson_ratio: 0.3,
+        density: 2500.0,
+        restitution,
+        friction: 0.5,
+        shear_strength: None,
+        rolling_friction: 0.0,
+    }
 }
 
 fn impact_point(e: Real, f: Real) -> Result<(Real, Real, Real)> {

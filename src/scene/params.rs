@@ -309,7 +309,7 @@ pub trait HasMaterial {
 }
 
 /// The grain material's keys: density, Young's modulus, Poisson's ratio, restitution, grain
-/// friction μ_g and the Coulomb–Orowan shear strength.
+/// friction μ_g, rolling friction μ_r and the Coulomb–Orowan shear strength.
 /// `youngs_slider`: the app's range for E in the scene.
 pub fn material_keys<P: HasMaterial>(youngs_slider: Slider) -> Vec<KeySpec<P>> {
     vec![
@@ -357,6 +357,15 @@ pub fn material_keys<P: HasMaterial>(youngs_slider: Slider) -> Vec<KeySpec<P>> {
             slider: Some(Slider { min: 0.0, max: 1.0, log: false }),
             get: |p| Some(Value::Real(p.material().friction)),
             set: |p, v| p.material_mut().friction = v.real(),
+        },
+        KeySpec {
+            name: "rolling_friction",
+            unit: "",
+            doc: "grain rolling friction μ_r: the rolling torque is capped at μ_r R* f_n (0: none)",
+            kind: Kind::non_negative(),
+            slider: Some(Slider { min: 0.0, max: 0.5, log: false }),
+            get: |p| Some(Value::Real(p.material().rolling_friction)),
+            set: |p, v| p.material_mut().rolling_friction = v.real(),
         },
         KeySpec {
             name: "shear_strength",
@@ -460,6 +469,8 @@ pub const ALIASES: &[(&str, &str)] = &[
     ("mu_g", "friction"),
     ("mu_w", "wall_friction"),
     ("mu_i", "intruder_friction"),
+    ("mu_r", "rolling_friction"),
+    ("mu_r_w", "wall_rolling_friction"),
     ("sample_interval", "stress_sample_every"),
     ("sample_every", "force_sample_every"),
 ];

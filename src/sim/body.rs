@@ -80,6 +80,9 @@ pub struct Body {
     pub velocity: Vec3,
     /// Friction μ_i of grain–body contacts (≥ 0).
     pub friction: Real,
+    /// Rolling friction μ_r of grain–body contacts (≥ 0; see [`crate::sim::RollingModel`]).
+    /// Default: `0`.
+    pub rolling_friction: Real,
     /// Index of its material; `None` is rigid (contributes nothing to E*, as a rigid wall).
     pub material: Option<u32>,
     /// The force the grains exerted on it in the last step (N): minus the sum of its contact
@@ -116,6 +119,7 @@ impl Body {
             motion,
             velocity: Vec3::ZERO,
             friction,
+            rolling_friction: 0.0,
             material: None,
             force: Vec3::ZERO,
             torque: Vec3::ZERO,
@@ -128,6 +132,7 @@ impl Body {
     pub fn validate(&self, b: usize, materials: usize) -> Result<()> {
         check_positive(&format!("body[{b}].radius"), self.shape.radius(), "m")?;
         check(&format!("body[{b}].friction"), self.friction, self.friction >= 0.0, "μ_i ≥ 0")?;
+        check(&format!("body[{b}].rolling_friction"), self.rolling_friction, self.rolling_friction >= 0.0, "μ_r ≥ 0")?;
         let p = self.position;
         check(&format!("body[{b}].position"), p.length(), p.is_finite(), "finite (m)")?;
         let m = &self.motion;
@@ -201,6 +206,7 @@ crate::persist::persist_fields!(Body {
     motion,
     velocity,
     friction,
+    rolling_friction,
     material,
     force,
     torque,

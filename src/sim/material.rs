@@ -28,11 +28,23 @@ pub struct Material {
     pub friction: Real,
     /// Coulomb–Orowan shear strength τ_y (Pa): caps |f_t| ≤ τ_y π a². `None` (default) turns it off.
     pub shear_strength: Option<Real>,
+    /// Rolling friction coefficient μ_r of grain–grain contacts (dimensionless, μ_r ≥ 0): the
+    /// rolling torque is capped at μ_r R* f_n (see [`RollingModel`]). Default: `0` (no rolling
+    /// resistance; the rolling stage does not run).
+    pub rolling_friction: Real,
 }
 
 impl Default for Material {
     fn default() -> Self {
-        Material { youngs_modulus: 1e7, poisson_ratio: 0.3, density: 2500.0, restitution: 0.5, friction: 0.5, shear_strength: None }
+        Material {
+            youngs_modulus: 1e7,
+            poisson_ratio: 0.3,
+            density: 2500.0,
+            restitution: 0.5,
+            friction: 0.5,
+            shear_strength: None,
+            rolling_friction: 0.0,
+        }
     }
 }
 
@@ -49,6 +61,7 @@ impl Material {
         check_positive(&format!("{prefix}density"), self.density, "kg/m³")?;
         check(&format!("{prefix}restitution"), self.restitution, self.restitution > 0.0 && self.restitution <= 1.0, "0 < e ≤ 1")?;
         check(&format!("{prefix}friction"), self.friction, self.friction >= 0.0, "μ ≥ 0")?;
+        check(&format!("{prefix}rolling_friction"), self.rolling_friction, self.rolling_friction >= 0.0, "μ_r ≥ 0")?;
         if let Some(t) = self.shear_strength {
             check_positive(&format!("{prefix}shear_strength"), t, "Pa")?;
         }
@@ -126,6 +139,36 @@ pub enum TangentialHistory {
     Force,
 }
 
+/// The rolling resistance: a torque on each grain of a contact that opposes their relative rolling,
+/// R* n × f_r, with the rolling "force" f_r capped at |f_r| ≤ μ_r f_n (so the torque at
+/// μ_r R* f_n). The rolling velocity is v_r = R* (ω_i − ω_j) × n (Wang et al., Particuology 23:49,
+/// 2015, eq. 31; LAMMPS `pair granular … rolling sds`). It runs only where μ_r > 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RollingModel {
+    /// Elastic–plastic spring–dashpot (EPSD; Ai, Chen, Rotter & Ooi, Powder Technology 206:269,
+    /// 2011, model C; the family of LAMMPS `rolling sds` and LIGGGHTS `epsd2`): a rolling
+    /// displacement ψ (m) kept over the contact's life and turned onto the new tangent plane as
+    /// the tangential history is, ψ += v_r Δt, f_r = −k_r ψ − γ_r v_r, capped at μ_r f_n with the
+    /// spring reset to hold what the cap allows (as the tangential spring's). The default.
+    Epsd,
+    /// Constant directional torque (CDT; Zhou, Wright, Yang, Xu & Yu, Physica A 269:536, 1999,
+    /// LIGGGHTS `cdt`): f_r = −μ_r f_n v_r/|v_r| whenever the grains roll; no history. It has no
+    /// static state: a grain at rest under a small torque chatters about it.
+    Cdt,
+}
+
+/// The rolling spring k_r of [`RollingModel::Epsd`], as a "force" stiffness (N/m): the torque per
+/// radian of relative rolling is k_r R*².
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RollingStiffness {
+    /// k_r = k_t, the contact's tangential stiffness (Mindlin's 8 G* a, or the constant of
+    /// [`TangentialStiffness::Constant`]): the LIGGGHTS `epsd2` choice, a rolling stiffness
+    /// k_t R*² per radian (after Iwashita & Oda, J. Eng. Mech. 124:285, 1998). The default.
+    Tangential,
+    /// A constant k_r (N/m), LAMMPS `rolling sds`'s `k_roll`.
+    Constant(Real),
+}
+
 /// The contact law's sub-models, chosen once per world and evaluated in a fixed order:
 /// normal (Hertz) → damping → tangential spring → Coulomb (→ Coulomb–Orowan) cap.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -145,6 +188,11 @@ pub struct ContactModel {
     pub allow_attraction: bool,
     /// Whether the tangential dashpot γ_t acts. Default: `true`.
     pub tangential_damping: bool,
+    /// The rolling resistance (where μ_r > 0). Default: [`RollingModel::Epsd`].
+    pub rolling: RollingModel,
+    /// The rolling spring of [`RollingModel::Epsd`]; its dashpot γ_r is the tangential γ_t.
+    /// Default: [`RollingStiffness::Tangential`].
+    pub rolling_stiffness: RollingStiffness,
 }
 
 impl ContactModel {
@@ -156,7 +204,15 @@ impl ContactModel {
         tangential_history: TangentialHistory::Displacement,
         allow_attraction: true,
         tangential_damping: true,
+        rolling: RollingModel::Epsd,
+        rolling_stiffness: RollingStiffness::Tangential,
     };
+
+    /// This model with the default rolling sub-model: what the force passes read (the rolling
+    /// stage has a pass of its own).
+    pub fn without_rolling(&self) -> ContactModel {
+        ContactModel { rolling: RollingModel::Epsd, rolling_stiffness: RollingStiffness::Tangential, ..*self }
+    }
 }
 
 impl Default for ContactModel {
@@ -196,6 +252,8 @@ pub struct PairParams {
     pub orowan: Real,
     /// The pair's restitution e (for reports).
     pub restitution: Real,
+    /// Rolling friction μ_r of this pair type (0: no rolling resistance).
+    pub rolling: Real,
 }
 
 impl PairParams {
@@ -232,8 +290,23 @@ impl PairParams {
             friction,
             orowan: tau * std::f64::consts::PI,
             restitution: e,
+            rolling: 0.0,
         }
+    }
+
+    /// These parameters with rolling friction μ_r = `mu_r`.
+    pub fn with_rolling(self, mu_r: Real) -> PairParams {
+        PairParams { rolling: mu_r, ..self }
     }
 }
 
-crate::persist::persist_fields!(Material { youngs_modulus, poisson_ratio, density, restitution, friction, shear_strength });
+crate::persist::persist_fields!(Material {
+    youngs_modulus,
+    poisson_ratio,
+    density,
+    restitution,
+    friction,
+    shear_strength,
+    rolling_friction
+});
+crate::persist::persist_enum!(RollingModel, "rolling_model", [Epsd, Cdt]);

@@ -125,13 +125,18 @@ pub struct PairList {
     pub force: Vec<Vec3>,
     /// Signed normal force of the last step (N); recorded like `force`.
     pub normal: Vec<Real>,
+    /// Rolling displacement history ψ (m) of [`crate::sim::RollingModel::Epsd`], one per pair
+    /// while the world's rolling stage runs (some μ_r > 0), else empty; zero while not touching.
+    pub roll: Vec<Vec3>,
     // Rebuild scratch, kept to avoid allocation: the keys (a, b) of the pairs with a history (the
     // touching ones, about two thirds of the candidates in a packing), whose histories wait at
     // the front of `hist` during a rebuild (see [`PairList::finish`]).
     carry: Vec<(u32, u32)>,
+    // Whether the rebuild under way carries rolling histories (at the front of `roll`).
+    carry_roll: bool,
 }
 
-super::clone_by_field!(vecs PairList { first, second, hist, force, normal; carry });
+super::clone_by_field!(vecs PairList { first, second, hist, force, normal, roll; carry, carry_roll });
 
 impl PairList {
     /// Number of candidate pairs.
@@ -148,16 +153,24 @@ impl PairList {
     /// candidates, pushed with [`PairList::push_candidate`] in sorted order.
     fn begin(&mut self) {
         self.carry.clear();
+        self.carry_roll = !self.roll.is_empty();
         let mut m = 0;
         for k in 0..self.first.len() {
-            if self.hist[k] != Vec3::ZERO {
+            let rolled = self.carry_roll && self.roll[k] != Vec3::ZERO;
+            if self.hist[k] != Vec3::ZERO || rolled {
                 super::push_slack(&mut self.carry, (self.first[k], self.second[k]));
                 // m ≤ k: the front is compacted in place.
                 self.hist[m] = self.hist[k];
+                if self.carry_roll {
+                    self.roll[m] = self.roll[k];
+                }
                 m += 1;
             }
         }
         self.hist.truncate(m);
+        if self.carry_roll {
+            self.roll.truncate(m);
+        }
         self.first.clear();
         self.second.clear();
     }
@@ -189,6 +202,9 @@ impl PairList {
             if idx < n && key(self, idx) == self.carry[c] {
                 self.carry[w] = self.carry[c];
                 self.hist[w] = self.hist[c];
+                if self.carry_roll {
+                    self.roll[w] = self.roll[c];
+                }
                 w += 1;
             }
         }
@@ -198,14 +214,24 @@ impl PairList {
             self.hist.reserve_exact(n + n / 8 - self.hist.len());
         }
         self.hist.resize(n, Vec3::ZERO);
+        let rolls = self.carry_roll;
+        if rolls {
+            self.roll.truncate(w);
+            if self.roll.capacity() < n {
+                self.roll.reserve_exact(n + n / 8 - self.roll.len());
+            }
+            self.roll.resize(n, Vec3::ZERO);
+        }
         let mut c = w;
         for idx in (0..n).rev() {
-            self.hist[idx] = if c > 0 && self.carry[c - 1] == key(self, idx) {
+            let carried = c > 0 && self.carry[c - 1] == key(self, idx);
+            if carried {
                 c -= 1;
-                self.hist[c]
-            } else {
-                Vec3::ZERO
-            };
+            }
+            self.hist[idx] = if carried { self.hist[c] } else { Vec3::ZERO };
+            if rolls {
+                self.roll[idx] = if carried { self.roll[c] } else { Vec3::ZERO };
+            }
         }
         debug_assert_eq!(c, 0, "every carried pair is in the new list");
         if record {
@@ -233,6 +259,9 @@ impl PairList {
                 continue;
             }
             (self.first[w], self.second[w], self.hist[w]) = (a, b, self.hist[k]);
+            if !self.roll.is_empty() {
+                self.roll[w] = self.roll[k];
+            }
             if recorded {
                 (self.force[w], self.normal[w]) = (self.force[k], self.normal[k]);
             }
@@ -241,9 +270,21 @@ impl PairList {
         self.first.truncate(w);
         self.second.truncate(w);
         self.hist.truncate(w);
+        if !self.roll.is_empty() {
+            self.roll.truncate(w);
+        }
         if recorded {
             self.force.truncate(w);
             self.normal.truncate(w);
+        }
+    }
+
+    /// Keeps a rolling history for every pair (`on`: zero for pairs that had none) or none.
+    pub(crate) fn set_rolling(&mut self, on: bool) {
+        if on {
+            self.roll.resize(self.first.len(), Vec3::ZERO);
+        } else {
+            self.roll = Vec::new();
         }
     }
 
@@ -258,7 +299,7 @@ impl PairList {
     pub fn heap_bytes(&self) -> usize {
         let v3 = std::mem::size_of::<Vec3>();
         (self.first.capacity() + self.second.capacity()) * 4
-            + (self.hist.capacity() + self.force.capacity()) * v3
+            + (self.hist.capacity() + self.force.capacity() + self.roll.capacity()) * v3
             + self.normal.capacity() * 8
             + self.carry.capacity() * std::mem::size_of::<(u32, u32)>()
     }
@@ -408,7 +449,7 @@ pub fn build_body_pairs(x: &[Vec3], radius: &[Real], bodies: &[Body], skin: Real
     pairs.finish(record);
 }
 
-crate::persist::persist_fields!(PairList { first, second, hist, force, normal; carry });
+crate::persist::persist_fields!(PairList { first, second, hist, force, normal, roll; carry, carry_roll });
 crate::persist::persist_fields!(SkinReference { x, x_err, walls, bodies, stale });
 
 #[cfg(test)]

@@ -39,6 +39,9 @@ pub struct Wall {
     pub velocity: Vec3,
     /// Wall friction μ_w of grain–wall contacts (μ_w ≥ 0). Default: `0.5`.
     pub friction: Real,
+    /// Rolling friction μ_r of grain–wall contacts (μ_r ≥ 0; see [`crate::sim::RollingModel`]).
+    /// Default: `0`.
+    pub rolling_friction: Real,
     /// Index of the wall's material; `None` (default) is a rigid wall.
     pub material: Option<u32>,
     /// Force control (a piston); `None` (default) keeps the prescribed `velocity`.
@@ -61,6 +64,7 @@ impl Wall {
             normal: normal.normalize(),
             velocity: Vec3::ZERO,
             friction,
+            rolling_friction: 0.0,
             material: None,
             servo: None,
             name,
@@ -74,6 +78,7 @@ impl Wall {
     pub fn validate(&self, w: usize, materials: usize) -> crate::error::Result<()> {
         use crate::error::{check, check_positive};
         check(&format!("wall[{w}].friction"), self.friction, self.friction >= 0.0, "μ_w ≥ 0")?;
+        check(&format!("wall[{w}].rolling_friction"), self.rolling_friction, self.rolling_friction >= 0.0, "μ_r ≥ 0")?;
         check(&format!("wall[{w}].normal"), self.normal.length(), (self.normal.length() - 1.0).abs() < 1e-9, "a unit vector")?;
         if let Some(m) = self.material {
             check(&format!("wall[{w}].material"), m as f64, (m as usize) < materials, &format!("0 ≤ index < {materials}"))?;
@@ -161,6 +166,7 @@ impl crate::persist::Persist for Wall {
         w.put(&self.normal);
         w.put(&self.velocity);
         w.put(&self.friction);
+        w.put(&self.rolling_friction);
         w.put(&self.material);
         w.put(&self.servo);
         w.put(&self.force);
@@ -179,6 +185,7 @@ impl crate::persist::Persist for Wall {
             normal: r.get("wall.normal")?,
             velocity: r.get("wall.velocity")?,
             friction: r.get("wall.friction")?,
+            rolling_friction: r.get("wall.rolling_friction")?,
             material: r.get("wall.material")?,
             servo: r.get("wall.servo")?,
             force: r.get("wall.force")?,

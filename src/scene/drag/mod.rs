@@ -402,6 +402,8 @@ impl Drag {
         let centre = Vec3::new(p.start, profile.surface - p.depth, 0.5 * p.bed.width);
         let mut body = Body::new(p.body_shape(), centre, Motion { velocity: Vec3::ZERO, ramp: 0.0, start: 0.0 }, p.mu_i());
         body.material = Some(0);
+        // The rod's surface rolls as the walls' do.
+        body.rolling_friction = p.bed.wall_rolling_friction;
         let mut world = self.bed.world.clone();
         for w in 0..world.walls().len() {
             world.set_wall_velocity(w, Vec3::ZERO)?;

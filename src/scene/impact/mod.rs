@@ -72,6 +72,7 @@ impl Default for ImpactParams {
                 restitution: 0.98,
                 friction: 0.092,
                 shear_strength: None,
+                rolling_friction: 0.0,
             },
             speed: 3.9,
             angle_deg: 0.0,
@@ -146,6 +147,10 @@ fn keys() -> Vec<KeySpec<ImpactParams>> {
         choice_key!("tangential_history", "what the tangential history stores: the displacement δ_t, or the spring force", model.tangential_history, [
             "displacement" => TangentialHistory::Displacement,
             "force" => TangentialHistory::Force,
+        ]),
+        choice_key!("rolling_model", "the rolling resistance where μ_r > 0 (the wall's μ_r is the grain's): elastic–plastic spring–dashpot, or constant directional torque", model.rolling, [
+            "epsd" => crate::sim::RollingModel::Epsd,
+            "cdt" => crate::sim::RollingModel::Cdt,
         ]),
         bool_key!(
             "attraction",
@@ -284,7 +289,11 @@ impl ImpactParams {
         particles.push(Vec3::new(0.0, self.radius, 0.0), v, w, self.radius, self.material.density, 0);
         let mut walls = Vec::new();
         match self.target {
-            Target::Wall => walls.push(Wall::new("wall", Vec3::ZERO, Vec3::Y, self.material.friction)),
+            Target::Wall => {
+                let mut wall = Wall::new("wall", Vec3::ZERO, Vec3::Y, self.material.friction);
+                wall.rolling_friction = self.material.rolling_friction;
+                walls.push(wall);
+            }
             Target::Sphere => particles.push(Vec3::new(0.0, -self.radius, 0.0), -v, -w, self.radius, self.material.density, 0),
         }
         World::new(config, vec![self.material.clone()], particles, walls)

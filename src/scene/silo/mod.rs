@@ -116,6 +116,8 @@ impl Silo {
         params.check()?;
         world.set_grain_friction(params.material.friction)?;
         world.set_wall_friction(params.wall_friction)?;
+        world.set_rolling_friction(params.material.rolling_friction)?;
+        world.set_wall_rolling_friction(params.wall_rolling_friction)?;
         for w in 0..world.walls().len() {
             world.set_wall_velocity(w, Vec3::ZERO)?;
         }

@@ -4,7 +4,7 @@
 use super::super::params::{HasMaterial, KeySpec, SceneParams};
 use crate::error::{Result, check};
 use crate::math::{Real, Vec3};
-use crate::sim::{Material, STANDARD_GRAVITY, World, WorldConfig, open_box};
+use crate::sim::{ContactModel, Material, RollingModel, STANDARD_GRAVITY, Wall, World, WorldConfig, open_box};
 
 /// Parameters of the silo scene (defaults: the course's silo, the anchors' scene).
 #[derive(Clone, Debug, PartialEq)]
@@ -17,6 +17,10 @@ pub struct SiloParams {
     pub material: Material,
     /// Side-wall and floor friction μ_w. Default: `0.5`.
     pub wall_friction: Real,
+    /// Side-wall and floor rolling friction μ_r (the grains' own is the material's). Default: `0`.
+    pub wall_rolling_friction: Real,
+    /// The rolling resistance's model where some μ_r > 0. Default: [`RollingModel::Epsd`].
+    pub rolling_model: RollingModel,
     /// Box length L along x (m). Default: `0.02`.
     pub length: Real,
     /// Box width W along z (m). Default: `0.02`.
@@ -65,6 +69,8 @@ impl Default for SiloParams {
             radius: 1e-3,
             material: Material::default(),
             wall_friction: 0.5,
+            wall_rolling_friction: 0.0,
+            rolling_model: RollingModel::Epsd,
             length: 0.02,
             width: 0.02,
             top_pressure: 0.0,
@@ -105,6 +111,10 @@ macro_rules! silo_keys {
         let rest: Vec<$crate::scene::params::KeySpec<$P>> = vec![
             real_key!("wall_friction", "", Kind::non_negative(), "wall friction μ_w", $($pre.)? wall_friction,
                 slider: Slider { min: 0.0, max: 1.0, log: false }),
+            real_key!("wall_rolling_friction", "", Kind::non_negative(), "rolling friction μ_r of the walls and floor (and of the drag's rod)",
+                $($pre.)? wall_rolling_friction, slider: Slider { min: 0.0, max: 0.5, log: false }),
+            choice_key!("rolling_model", "the rolling resistance where μ_r > 0: elastic–plastic spring–dashpot, or constant directional torque",
+                $($pre.)? rolling_model, ["epsd" => $crate::sim::RollingModel::Epsd, "cdt" => $crate::sim::RollingModel::Cdt]),
             real_key!("length", "m", Kind::positive(), "box length L along x (more than 2 grain diameters)", $($pre.)? length,
                 slider: Slider { min: 6e-3, max: 0.06, log: false }),
             real_key!("width", "m", Kind::positive(), "box width W along z (more than 2 grain diameters)", $($pre.)? width,
@@ -250,8 +260,19 @@ impl SiloParams {
             expected_max_speed: (self.pour_speed * self.pour_speed + 2.0 * STANDARD_GRAVITY * self.drop_height).sqrt().max(1.0),
             threads: self.threads,
             guard: crate::sim::Guard { max_dt_fraction: self.max_dt_fraction, ..Default::default() },
+            model: ContactModel { rolling: self.rolling_model, ..ContactModel::default() },
             ..Default::default()
         }
+    }
+
+    /// The box's walls: floor and four sides, of the grains' material, with μ_w and μ_r.
+    fn walls(&self) -> Vec<Wall> {
+        let mut walls = open_box(self.length, self.width, self.wall_friction);
+        for w in &mut walls {
+            w.material = Some(0);
+            w.rolling_friction = self.wall_rolling_friction;
+        }
+        walls
     }
 
     /// An empty box: floor and four side walls, all of the grains' material with friction μ_w
@@ -260,11 +281,7 @@ impl SiloParams {
     /// impact speed), so that a run that cannot work stops before its first step.
     pub fn empty_world(&self) -> Result<World> {
         self.check()?;
-        let mut walls = open_box(self.length, self.width, self.wall_friction);
-        for w in &mut walls {
-            w.material = Some(0);
-        }
-        let world = World::new(self.config(), vec![self.material.clone()], Default::default(), walls)?;
+        let world = World::new(self.config(), vec![self.material.clone()], Default::default(), self.walls())?;
         world.check_grain_time_step(self.radius, 0, self.pour_speed)?;
         Ok(world)
     }
@@ -287,10 +304,7 @@ impl SiloParams {
     /// [`SiloParams::world_from_packing`] with other settings of the world.
     pub fn world_from_packing_with(&self, grains: &[(Vec3, Real)], config: WorldConfig) -> Result<World> {
         self.check()?;
-        let mut walls = open_box(self.length, self.width, self.wall_friction);
-        for w in &mut walls {
-            w.material = Some(0);
-        }
+        let walls = self.walls();
         let mut particles = crate::sim::Particles::default();
         for (x, r) in grains {
             particles.push(*x, Vec3::ZERO, Vec3::ZERO, *r, self.material.density, 0);

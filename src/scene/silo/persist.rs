@@ -16,6 +16,8 @@ persist_fields!(SiloParams {
     radius,
     material,
     wall_friction,
+    wall_rolling_friction,
+    rolling_model,
     length,
     width,
     top_pressure,

@@ -23,8 +23,11 @@
 //!    spring holds exactly the force the cap allows (Luding 2008, Granular Matter 10:235, eq. 21).
 //!
 //! Steps 1–2 are [`normal`], steps 3–5 [`tangential`]; [`contact_law`] runs them in this order.
+//! The rolling resistance ([`rolling`]) is a stage of its own, run after the force passes where
+//! some μ_r > 0.
 
 pub mod normal;
+pub mod rolling;
 pub mod tangential;
 
 pub use normal::{HertzImpact, hertz_energy};

@@ -6,6 +6,7 @@
 pub(crate) mod body_pass;
 pub(crate) mod pair_law;
 pub(crate) mod pair_pass;
+pub(crate) mod rolling_pass;
 #[cfg(test)]
 mod tests;
 pub(crate) mod wall_pass;

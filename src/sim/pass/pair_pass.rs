@@ -84,7 +84,7 @@ pub(crate) fn block_pass_as(
     ahead: &[CrossCut],
     all_inside: bool,
 ) -> PassStats {
-    let default_model = *law.model == ContactModel::DEFAULT;
+    let default_model = law.model.without_rolling() == ContactModel::DEFAULT;
     macro_rules! pass {
         ($f:ident::<$($g:ty),*>) => {
             match (all_inside, law.uniform.is_some(), default_model) {
@@ -229,7 +229,7 @@ pub(crate) fn block_pass_lanes<L: Wide, G: Gather<L>, const ALL_INSIDE: bool, co
     // branches, and the values kept across them, go. The same operations: the same bits.
     let with_default;
     let law = if DEFAULT_MODEL {
-        debug_assert!(*law.model == ContactModel::DEFAULT);
+        debug_assert!(law.model.without_rolling() == ContactModel::DEFAULT);
         with_default = PassConstants { model: &ContactModel::DEFAULT, ..*law };
         &with_default
     } else {

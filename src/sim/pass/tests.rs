@@ -86,6 +86,8 @@ fn lane_passes_equal_one_contact_at_a_time() {
         tangential_history: TangentialHistory::Force,
         allow_attraction: false,
         tangential_damping: false,
+        // The force passes do not read the rolling stage's choices.
+        ..ContactModel::DEFAULT
     };
     assert_eq!(w.config.model, ContactModel::DEFAULT);
     for model in [&ContactModel::DEFAULT, &other] {

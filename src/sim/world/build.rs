@@ -140,6 +140,7 @@ impl World {
         particles.material.shrink_to_fit();
         let mut world = World {
             tangential: false,
+            rolling: false,
             uniform: None,
             pair_params: Vec::new(),
             wall_params: Vec::new(),

@@ -41,9 +41,10 @@ impl World {
 
     /// Whether a step may run the next one's first half-kick and drift inside its force pass:
     /// with checkpoints on (a failed guard then rolls back and replays), and without the energy
-    /// ledger (its audit reads the state between the pass and the kick).
+    /// ledger (its audit reads the state between the pass and the kick), bodies or the rolling
+    /// stage (they add to the grains' forces after the pass).
     pub(in crate::sim) fn fusable(&self) -> bool {
-        self.config.checkpoint_interval > 0 && self.state.ledger.is_none() && self.state.bodies.is_empty()
+        self.config.checkpoint_interval > 0 && self.state.ledger.is_none() && self.state.bodies.is_empty() && !self.rolling
     }
 
     /// Whether a checkpoint is taken at the start of step `step` + 1.

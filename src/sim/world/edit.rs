@@ -49,6 +49,45 @@ impl World {
         Ok(())
     }
 
+    /// Sets the rolling friction μ_r of every material (refused as [`World::set_material`]); 0
+    /// everywhere stops the rolling stage.
+    pub fn set_rolling_friction(&mut self, mu_r: Real) -> Result<()> {
+        check("rolling_friction", mu_r, mu_r >= 0.0, "μ_r ≥ 0")?;
+        let old: Vec<Real> = self.materials.iter().map(|m| m.rolling_friction).collect();
+        for m in &mut self.materials {
+            m.rolling_friction = mu_r;
+        }
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            for (m, f) in self.materials.iter_mut().zip(old) {
+                m.rolling_friction = f;
+            }
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.take_checkpoint();
+        Ok(())
+    }
+
+    /// Sets the rolling friction μ_r of every wall (refused as [`World::set_material`]).
+    pub fn set_wall_rolling_friction(&mut self, mu_r: Real) -> Result<()> {
+        check("wall_rolling_friction", mu_r, mu_r >= 0.0, "μ_r ≥ 0")?;
+        let old: Vec<Real> = self.state.walls.iter().map(|w| w.rolling_friction).collect();
+        for w in &mut self.state.walls {
+            w.rolling_friction = mu_r;
+        }
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            for (w, f) in self.state.walls.iter_mut().zip(old) {
+                w.rolling_friction = f;
+            }
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.take_checkpoint();
+        Ok(())
+    }
+
     /// Sets the friction μ_w of every wall (refused as [`World::set_material`]).
     pub fn set_wall_friction(&mut self, mu: Real) -> Result<()> {
         check("wall_friction", mu, mu >= 0.0, "μ_w ≥ 0")?;
@@ -389,21 +428,24 @@ impl World {
         for a in 0..n_materials {
             for b in 0..n_materials {
                 let (ma, mb) = (&self.materials[a], &self.materials[b]);
-                self.pair_params.push(PairParams::mix(ma, Some(mb), ma.friction.min(mb.friction), &model));
+                self.pair_params.push(
+                    PairParams::mix(ma, Some(mb), ma.friction.min(mb.friction), &model)
+                        .with_rolling(ma.rolling_friction.min(mb.rolling_friction)),
+                );
             }
         }
         self.wall_params.clear();
         for wall in &self.state.walls {
             for a in 0..n_materials {
                 let wm = wall.material.map(|k| &self.materials[k as usize]);
-                self.wall_params.push(PairParams::mix(&self.materials[a], wm, wall.friction, &model));
+                self.wall_params.push(PairParams::mix(&self.materials[a], wm, wall.friction, &model).with_rolling(wall.rolling_friction));
             }
         }
         self.body_params.clear();
         for body in &self.state.bodies {
             for a in 0..n_materials {
                 let bm = body.material.map(|k| &self.materials[k as usize]);
-                self.body_params.push(PairParams::mix(&self.materials[a], bm, body.friction, &model));
+                self.body_params.push(PairParams::mix(&self.materials[a], bm, body.friction, &model).with_rolling(body.rolling_friction));
             }
         }
         let used: Vec<bool> = (0..n_materials).map(|m| self.state.particles.material.contains(&(m as u32))).collect();
@@ -411,6 +453,14 @@ impl World {
             || self.state.walls.iter().any(|w| w.friction > 0.0)
             || self.state.bodies.iter().any(|b| b.friction > 0.0)
             || !self.config.skips.frictionless_tangential;
+        self.rolling = (0..n_materials).any(|m| used[m] && self.materials[m].rolling_friction > 0.0)
+            || self.state.walls.iter().any(|w| w.rolling_friction > 0.0)
+            || self.state.bodies.iter().any(|b| b.rolling_friction > 0.0);
+        let on = self.rolling;
+        let s = &mut self.state;
+        for list in [&mut s.pairs, &mut s.wall_pairs, &mut s.body_pairs] {
+            list.set_rolling(on);
+        }
     }
 }
 

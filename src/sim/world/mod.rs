@@ -32,6 +32,7 @@ mod critical_step;
 mod edit;
 mod energy;
 mod persist;
+mod rolling;
 mod step;
 
 pub use build::WorldBuilder;
@@ -70,6 +71,8 @@ pub struct World {
     pub(in crate::sim) skin: Real,
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
     pub(in crate::sim) tangential: bool,
+    /// Whether the rolling stage runs: some μ_r is non-zero (see [`crate::sim::RollingModel`]).
+    pub(in crate::sim) rolling: bool,
     /// The radius (m) and 1/mass (1/kg) of every grain, when all have the same (and the skip is
     /// on); found at each neighbour rebuild, which follows every change of the grains.
     pub(in crate::sim) uniform: Option<(Real, Real)>,
@@ -187,6 +190,11 @@ impl World {
     /// Whether the tangential stage (history, torques, rotation) runs: some friction is non-zero.
     pub fn tangential_active(&self) -> bool {
         self.tangential
+    }
+
+    /// Whether the rolling stage runs: some rolling friction μ_r is non-zero.
+    pub fn rolling_active(&self) -> bool {
+        self.rolling
     }
 
     /// The radius (m) and 1/mass (1/kg) every grain shares, which the pair pass then takes as

@@ -300,6 +300,13 @@ impl World {
             body_pass(&kin, &law, &mut s.bodies, &self.body_params, &mut s.body_pairs, &mut p.force, &mut p.torque, record)
         };
         self.timers.bodies += sw.lap();
+        let fused = fuse.is_some();
+        // The rolling resistance, after every force pass (never fused: see `fusable`).
+        if self.rolling {
+            self.rolling_pass(dt);
+            self.timers.contacts += sw.lap();
+        }
+        let s = &mut self.state;
         let (pair_stats, wall_stats) = (result.pairs, result.walls);
         let mut worst = if wall_stats.worst.ratio > pair_stats.worst.ratio { wall_stats.worst } else { pair_stats.worst };
         if body_stats.worst.ratio > worst.ratio {
@@ -321,7 +328,7 @@ impl World {
             };
             return Err(format!("{} (guard limit {}){why}", worst.describe(), self.config.guard.max_overlap_ratio));
         }
-        Ok(fuse.is_some().then_some(result.drift))
+        Ok(fused.then_some(result.drift))
     }
 
     /// Computes the forces of the current state without advancing histories (used at set-up and
@@ -340,9 +347,11 @@ impl World {
     pub(in crate::sim) fn forces_keeping_histories(&mut self) -> std::result::Result<(), String> {
         let s = &self.state;
         let saved = (s.pairs.hist.clone(), s.wall_pairs.hist.clone(), s.body_pairs.hist.clone());
+        let rolled = (s.pairs.roll.clone(), s.wall_pairs.roll.clone(), s.body_pairs.roll.clone());
         let r = self.forces_pass(0.0, false, false).map(|_| ());
         let s = &mut self.state;
         (s.pairs.hist, s.wall_pairs.hist, s.body_pairs.hist) = saved;
+        (s.pairs.roll, s.wall_pairs.roll, s.body_pairs.roll) = rolled;
         r
     }
 
@@ -354,6 +363,11 @@ impl World {
         let p = &s.particles;
         let lists = Lists { pairs: &mut s.pairs, walls: &mut s.wall_pairs, bodies: &mut s.body_pairs };
         rebuild_lists(&mut self.grid, p, &s.walls, &s.bodies, self.skin, lists, &mut s.skin, record);
+        if self.rolling {
+            for list in [&mut s.pairs, &mut s.wall_pairs, &mut s.body_pairs] {
+                list.set_rolling(true);
+            }
+        }
         s.stats.rebuilds += 1;
         self.find_uniform();
         let s = &self.state;
