@@ -1,6 +1,7 @@
 //! Energy bookkeeping: the work done on the grains by gravity and the moving walls equals
 //! the change of their kinetic and elastic energy plus what the contact law dissipated (normal and
-//! tangential dashpots, Coulomb slip, history rotation), each booked by the world's energy ledger.
+//! tangential dashpots, Coulomb slip, history rotation, rolling resistance), each booked by the
+//! world's energy ledger.
 //!
 //! The ledger books every contact force against the velocities of the two half-kicks that apply
 //! it, so what it cannot explain is the integrator's own error on the conservative Hertz spring.
@@ -13,10 +14,15 @@ use grainlab::scene::silo::{Silo, SiloParams};
 use grainlab::sim::{HistoryRotation, Material, Particles, TangentialStiffness, Wall, World, WorldConfig};
 
 fn silo_books(count: &str, friction: &str) -> (grainlab::sim::EnergyBalance, grainlab::sim::EnergyLedger) {
+    silo_books_with(count, friction, &[])
+}
+
+fn silo_books_with(count: &str, friction: &str, extra: &[(&str, &str)]) -> (grainlab::sim::EnergyBalance, grainlab::sim::EnergyLedger) {
     let mut p = SiloParams::default();
     // The walls slide 4 × faster than the default: the books must close at any speed.
     p.set_all([("count", count), ("samples", "4"), ("friction", friction), ("wall_friction", friction), ("mobilize_speed", "0.02")])
         .unwrap();
+    p.set_all(extra.iter().copied()).unwrap();
     let mut s = Silo::new(p).unwrap();
     s.world.set_energy_ledger(true);
     let mut worst: f64 = 0.0;
@@ -29,8 +35,9 @@ fn silo_books(count: &str, friction: &str) -> (grainlab::sim::EnergyBalance, gra
     let l = s.world.energy_ledger().unwrap().clone();
     eprintln!("{count} grains, μ = {friction}: {b:?}\n  worst relative residual during the run {worst:.2e}");
     eprintln!(
-        "  normal dashpot {:.3e} J, tangential dashpot {:.3e} J, slip {:.3e} J, rotation {:.3e} J, stiffness work {:.3e} J",
-        l.normal_damping, l.tangential_damping, l.slip, l.rotation, l.stiffness_work
+        "  normal dashpot {:.3e} J, tangential dashpot {:.3e} J, slip {:.3e} J, rotation {:.3e} J, stiffness work {:.3e} J, \
+         rolling dashpot {:.3e} J, rolling at the cap {:.3e} J",
+        l.normal_damping, l.tangential_damping, l.slip, l.rotation, l.stiffness_work, l.rolling_damping, l.rolling_slip
     );
     assert!(worst < 1e-3, "worst relative residual {worst:.2e} during the run");
     (b, l)
@@ -52,6 +59,21 @@ fn frictionless_silo_books_close_without_spring_terms() {
     let (b, l) = silo_books("300", "0");
     assert!(b.relative_residual() < 1e-3);
     assert_eq!((l.tangential_damping, l.slip, l.rotation, l.stiffness_work, l.tangential_elastic), (0.0, 0.0, 0.0, 0.0, 0.0));
+}
+
+/// With rolling resistance between the grains and against the walls the books still close: the
+/// rolling dashpot and the rolling cap only take energy out (EPSD), and CDT's torque, always at the
+/// cap, stores none.
+#[test]
+fn silo_books_close_with_rolling_resistance() {
+    let rolling = [("rolling_friction", "0.2"), ("wall_rolling_friction", "0.1")];
+    let (b, l) = silo_books_with("500", "0.5", &rolling);
+    assert!(b.relative_residual() < 1e-3, "EPSD: residual {:.2e}", b.relative_residual());
+    assert!(l.rolling_damping > 0.0 && l.rolling_slip > 0.0, "EPSD: {l:?}");
+    let cdt = [rolling[0], rolling[1], ("rolling_model", "cdt")];
+    let (b, l) = silo_books_with("500", "0.5", &cdt);
+    assert!(b.relative_residual() < 1e-3, "CDT: residual {:.2e}", b.relative_residual());
+    assert!(l.rolling_slip > 0.0 && l.rolling_damping == 0.0 && l.rolling_elastic == 0.0, "CDT: {l:?}");
 }
 
 fn bounce(friction: f64, constant_kt: Option<f64>) -> World {

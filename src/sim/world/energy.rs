@@ -3,11 +3,13 @@
 
 use super::World;
 use crate::math::{Real, Vec3};
+use crate::sim::contact::rolling::{RollingContact, rolling_law};
 use crate::sim::contact::{ContactTrace, Observer, contact_arms, hertz_energy};
-use crate::sim::material::TangentialHistory;
+use crate::sim::material::{ContactModel, TangentialHistory};
 use crate::sim::particles::Particles;
 use crate::sim::pass::body_pass::eval_body;
 use crate::sim::pass::pair_law::{eval_pair_observed, pair_contact_velocity};
+use crate::sim::pass::rolling_pass::{body_rolling, pair_rolling, wall_rolling};
 use crate::sim::pass::wall_pass::eval_wall;
 use crate::sim::pass::{PREFETCH_MIN_GRAINS, PassConstants, PassGrains};
 
@@ -22,7 +24,7 @@ pub struct EnergyLedger {
     pub kinetic_in: Real,
     /// Gravitational potential energy at switch-on plus that of grains added since (J).
     pub potential_in: Real,
-    /// Elastic energy (normal and tangential springs) at switch-on (J).
+    /// Elastic energy (normal, tangential and rolling springs) at switch-on (J).
     pub elastic_in: Real,
     /// Work done on the grains by moving walls, Σ f·v_wall Δt (J).
     pub wall_work: Real,
@@ -35,8 +37,8 @@ pub struct EnergyLedger {
     /// Dissipated in sliding contacts (Coulomb or Orowan cap active), booked the same way: the
     /// friction work μ f_n |u_slip| Δt with the dashpot's share (J).
     pub slip: Real,
-    /// Spring energy removed when the history is turned onto the new tangent plane,
-    /// Σ ½ k_t (|δ_old|² − |δ_projected|²) (J; zero with `history = rescale`).
+    /// Spring energy removed when the histories (tangential and rolling) are turned onto the new
+    /// tangent plane, Σ ½ k (|δ_old|² − |δ_projected|²) (J; zero with `history = rescale`).
     pub rotation: Real,
     /// Energy stored in the tangential springs now, Σ ½ k_t |δ_t|² (J).
     pub tangential_elastic: Real,
@@ -47,9 +49,21 @@ pub struct EnergyLedger {
     pub stiffness_work: Real,
     /// Work done on the grains by moving bodies (intruders), Σ f·v_body Δt (J).
     pub body_work: Real,
+    /// Dissipated in rolling contacts below the cap (J): the work −f_r·v_r Δt the grains put into
+    /// the rolling stage, less the change of its spring energy ½ k_r |ψ|² (the rolling dashpot,
+    /// plus the explicit update's O(Δt²)); booked as `tangential_damping` is.
+    pub rolling_damping: Real,
+    /// Dissipated in rolling contacts at the cap μ_r f_n (J; all of CDT's work).
+    pub rolling_slip: Real,
+    /// Energy stored in the rolling springs now, Σ ½ k_r |ψ|² (J). Their turn onto the new tangent
+    /// plane is booked in `rotation`, their stiffness's change with the overlap in `stiffness_work`.
+    pub rolling_elastic: Real,
     pub(crate) pair_hist: Vec<Vec3>,
     pub(crate) wall_hist: Vec<Vec3>,
     pub(crate) body_hist: Vec<Vec3>,
+    pub(crate) pair_roll: Vec<Vec3>,
+    pub(crate) wall_roll: Vec<Vec3>,
+    pub(crate) body_roll: Vec<Vec3>,
     pub(crate) pending: Vec<PendingWork>,
 }
 
@@ -70,7 +84,7 @@ pub struct EnergyBalance {
     pub kinetic_change: Real,
     /// Elastic energy now minus elastic_in (J).
     pub elastic_change: Real,
-    /// All dissipation: normal + tangential dashpots + slip + history rotation (J).
+    /// All dissipation: normal + tangential dashpots + slip + history rotation + rolling (J).
     pub dissipated: Real,
     /// gravity_work + wall_work + body_work + stiffness_work − kinetic_change − elastic_change −
     /// dissipated (J).
@@ -109,6 +123,12 @@ pub(crate) struct PendingWork {
     pub(crate) force: Vec3,
     /// Relative contact velocity at the start of the next half-kick (m/s).
     pub(crate) u: Vec3,
+    /// The rolling "force" f_r (N; zero without rolling friction), the contact's R* (m), whether
+    /// it is at the cap, and the rolling velocity at the start of the next half-kick (m/s).
+    pub(crate) f_r: Vec3,
+    pub(crate) r_star: Real,
+    pub(crate) rolling_full: bool,
+    pub(crate) v_r: Vec3,
 }
 
 impl PendingWork {
@@ -123,8 +143,30 @@ impl PendingWork {
         }
     }
 
-    /// Books the half-kick that took the contact velocity from `self.u` to `u`.
-    pub(in crate::sim) fn book(&mut self, l: &mut EnergyLedger, u: Vec3, half_dt: Real) {
+    /// The rolling velocity v_r = R* (ω_i − ω_j) × n with the stored geometry (a wall or body
+    /// does not spin).
+    pub(in crate::sim) fn rolling_velocity(&self, p: &Particles) -> Vec3 {
+        let wi = p.omega[self.i as usize];
+        let wj = if self.wall { Vec3::ZERO } else { p.omega[self.j as usize] };
+        self.r_star * (wi - wj).cross(self.n)
+    }
+
+    /// The contact and rolling velocities now.
+    pub(in crate::sim) fn velocities(&self, p: &Particles) -> (Vec3, Vec3) {
+        (self.velocity(p), self.rolling_velocity(p))
+    }
+
+    /// Books the half-kick that took the contact velocity from `self.u` to `u` and the rolling
+    /// velocity from `self.v_r` to `v_r`. The rolling torques R* n × f_r on i and its negative on
+    /// j do work f_r·v_r on the grains.
+    pub(in crate::sim) fn book(&mut self, l: &mut EnergyLedger, (u, v_r): (Vec3, Vec3), half_dt: Real) {
+        let into_rolling = -self.f_r.dot(0.5 * (self.v_r + v_r)) * half_dt;
+        if self.rolling_full {
+            l.rolling_slip += into_rolling;
+        } else {
+            l.rolling_damping += into_rolling;
+        }
+        self.v_r = v_r;
         let avg = 0.5 * (self.u + u);
         let u_n = avg.dot(self.n);
         l.normal_damping -= self.f_d * u_n * half_dt;
@@ -181,6 +223,31 @@ impl Observer for Audit<'_> {
     }
 }
 
+impl Audit<'_> {
+    /// The rolling stage of a contact that touches (`c`), on a copy of its history: books the
+    /// rolling spring's energy as [`Observer::observe`] books the tangential one, and keeps f_r for
+    /// the work of the half-kicks in `w`.
+    fn roll(&mut self, model: &ContactModel, mu_r: Real, c: Option<RollingContact<Real>>, dt: Real, hist: &mut Vec3, w: &mut PendingWork) {
+        let Some(c) = c else {
+            *hist = Vec3::ZERO;
+            return;
+        };
+        let r = rolling_law(model, mu_r, &c, dt, hist);
+        let e = |h: Vec3| 0.5 * r.k_r * h.length_squared();
+        let l = &mut *self.ledger;
+        let kept = e(r.end) - e(r.rotated);
+        if r.full {
+            l.rolling_slip -= kept;
+        } else {
+            l.rolling_damping -= kept;
+        }
+        l.rotation += e(r.old) - e(r.rotated);
+        l.rolling_elastic += e(r.end);
+        self.spring_change += e(r.end) - e(r.old);
+        (w.f_r, w.r_star, w.rolling_full) = (r.force, c.r_star, r.full);
+    }
+}
+
 impl World {
     /// Switches the energy ledger on (from the current state) or off. Off by default: it re-runs
     /// the contact law once more per contact and step.
@@ -193,16 +260,21 @@ impl World {
         l.pair_hist.clone_from(&self.state.pairs.hist);
         l.wall_hist.clone_from(&self.state.wall_pairs.hist);
         l.body_hist.clone_from(&self.state.body_pairs.hist);
+        l.pair_roll.clone_from(&self.state.pairs.roll);
+        l.wall_roll.clone_from(&self.state.wall_pairs.roll);
+        l.body_roll.clone_from(&self.state.body_pairs.roll);
         self.state.ledger = Some(Box::new(l));
-        // The tangential spring energy now: the law evaluated with Δt = 0 on copies of the histories.
+        // The tangential and rolling spring energy now: the law evaluated with Δt = 0 on copies of
+        // the histories.
         self.audit(0.0);
-        let tangential = self.state.ledger.as_ref().map_or(0.0, |l| l.tangential_elastic);
+        let (tangential, rolling) = self.state.ledger.as_ref().map_or((0.0, 0.0), |l| (l.tangential_elastic, l.rolling_elastic));
         let (kinetic_in, potential_in, hertz) = (self.state.particles.kinetic_energy(), self.potential_energy(), self.elastic_energy());
         self.state.ledger = Some(Box::new(EnergyLedger {
             kinetic_in,
             potential_in,
-            elastic_in: hertz + tangential,
+            elastic_in: hertz + tangential + rolling,
             tangential_elastic: tangential,
+            rolling_elastic: rolling,
             ..Default::default()
         }));
     }
@@ -217,8 +289,8 @@ impl World {
         let l = self.state.ledger.as_deref()?;
         let gravity_work = l.potential_in - self.potential_energy();
         let kinetic_change = self.state.particles.kinetic_energy() - l.kinetic_in;
-        let elastic_change = self.elastic_energy() + l.tangential_elastic - l.elastic_in;
-        let dissipated = l.normal_damping + l.tangential_damping + l.slip + l.rotation;
+        let elastic_change = self.elastic_energy() + l.tangential_elastic + l.rolling_elastic - l.elastic_in;
+        let dissipated = l.normal_damping + l.tangential_damping + l.slip + l.rotation + l.rolling_damping + l.rolling_slip;
         Some(EnergyBalance {
             gravity_work,
             wall_work: l.wall_work,
@@ -254,15 +326,20 @@ impl World {
         // The forces of the previous step got their second half-kick in this step's kick-drift.
         let mut pending = std::mem::take(&mut ledger.pending);
         for w in &mut pending {
-            let u = w.velocity(p);
-            w.book(&mut ledger, u, 0.5 * dt);
+            let uv = w.velocities(p);
+            w.book(&mut ledger, uv, 0.5 * dt);
         }
         pending.clear();
-        let tangential_before = ledger.tangential_elastic;
+        let springs_before = ledger.tangential_elastic + ledger.rolling_elastic;
         ledger.tangential_elastic = 0.0;
+        ledger.rolling_elastic = 0.0;
         let mut pair_hist = std::mem::take(&mut ledger.pair_hist);
         let mut wall_hist = std::mem::take(&mut ledger.wall_hist);
         let mut body_hist = std::mem::take(&mut ledger.body_hist);
+        let mut pair_roll = std::mem::take(&mut ledger.pair_roll);
+        let mut wall_roll = std::mem::take(&mut ledger.wall_roll);
+        let mut body_roll = std::mem::take(&mut ledger.body_roll);
+        let rolls = self.rolling;
         let incremental = model.tangential_history == TangentialHistory::Force;
         {
             let mut audit = Audit { ledger: &mut ledger, incremental, last: None, spring_change: 0.0 };
@@ -289,8 +366,17 @@ impl World {
                         force: o.force,
                         ..Default::default()
                     };
-                    w.u = w.velocity(p);
+                    let pp = self.pair_params(p.material[i as usize], p.material[j as usize]);
+                    if rolls && pp.rolling > 0.0 {
+                        let c = pair_rolling(&kin, &law, pp, i as usize, j as usize);
+                        audit.roll(&model, pp.rolling, c, dt, &mut pair_roll[k], &mut w);
+                    } else if rolls {
+                        pair_roll[k] = Vec3::ZERO;
+                    }
+                    (w.u, w.v_r) = w.velocities(p);
                     pending.push(w);
+                } else if rolls {
+                    pair_roll[k] = Vec3::ZERO;
                 }
             }
             let wp = &self.state.wall_pairs;
@@ -313,8 +399,15 @@ impl World {
                         force: c.force,
                         ..Default::default()
                     };
-                    w.u = w.velocity(p);
+                    if rolls && pp.rolling > 0.0 {
+                        audit.roll(&model, pp.rolling, wall_rolling(&kin, &law, pp, wall, i), dt, &mut wall_roll[k], &mut w);
+                    } else if rolls {
+                        wall_roll[k] = Vec3::ZERO;
+                    }
+                    (w.u, w.v_r) = w.velocities(p);
                     pending.push(w);
+                } else if rolls {
+                    wall_roll[k] = Vec3::ZERO;
                 }
             }
             let bp = &self.state.body_pairs;
@@ -338,15 +431,23 @@ impl World {
                         force: c.force,
                         ..Default::default()
                     };
-                    w.u = w.velocity(p);
+                    if rolls && pp.rolling > 0.0 {
+                        audit.roll(&model, pp.rolling, body_rolling(&kin, &law, pp, body, i), dt, &mut body_roll[k], &mut w);
+                    } else if rolls {
+                        body_roll[k] = Vec3::ZERO;
+                    }
+                    (w.u, w.v_r) = w.velocities(p);
                     pending.push(w);
+                } else if rolls {
+                    body_roll[k] = Vec3::ZERO;
                 }
             }
             // Spring energy that appeared without work: the springs' energy now against last
             // step's, less what this step's slip, dashpot and rotation changed at today's k_t.
             let spring_change = audit.spring_change;
             if dt > 0.0 {
-                audit.ledger.stiffness_work += audit.ledger.tangential_elastic - tangential_before - spring_change;
+                let l = &mut *audit.ledger;
+                l.stiffness_work += l.tangential_elastic + l.rolling_elastic - springs_before - spring_change;
             }
         }
         ledger.pending = pending;
@@ -354,12 +455,18 @@ impl World {
             dt == 0.0
                 || (pair_hist == self.state.pairs.hist
                     && wall_hist == self.state.wall_pairs.hist
-                    && body_hist == self.state.body_pairs.hist),
+                    && body_hist == self.state.body_pairs.hist
+                    && pair_roll == self.state.pairs.roll
+                    && wall_roll == self.state.wall_pairs.roll
+                    && body_roll == self.state.body_pairs.roll),
             "the audit re-ran the same law"
         );
         ledger.pair_hist = pair_hist;
         ledger.wall_hist = wall_hist;
         ledger.body_hist = body_hist;
+        ledger.pair_roll = pair_roll;
+        ledger.wall_roll = wall_roll;
+        ledger.body_roll = body_roll;
         self.state.ledger = Some(ledger);
     }
 
@@ -368,8 +475,8 @@ impl World {
         let Some(ledger) = self.state.ledger.as_deref_mut() else { return };
         let mut pending = std::mem::take(&mut ledger.pending);
         for w in &mut pending {
-            let u = w.velocity(&self.state.particles);
-            w.book(ledger, u, 0.5 * dt);
+            let uv = w.velocities(&self.state.particles);
+            w.book(ledger, uv, 0.5 * dt);
         }
         ledger.pending = pending;
     }

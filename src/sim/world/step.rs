@@ -82,6 +82,9 @@ impl World {
             l.pair_hist.clone_from(&self.state.pairs.hist);
             l.wall_hist.clone_from(&self.state.wall_pairs.hist);
             l.body_hist.clone_from(&self.state.body_pairs.hist);
+            l.pair_roll.clone_from(&self.state.pairs.roll);
+            l.wall_roll.clone_from(&self.state.wall_pairs.roll);
+            l.body_roll.clone_from(&self.state.body_pairs.roll);
         }
         let drifted = self.forces_pass(self.config.dt, fuse_next, fused.is_some())?;
         if self.state.ledger.is_some() {
