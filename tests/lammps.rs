@@ -42,6 +42,86 @@ fn grainlab_world() -> grainlab::sim::World {
     p.world_from_packing(&grains).unwrap()
 }
 
+/// The torque on each grain (by id − 1) in LAMMPS's dump of step `step` in `dir`.
+fn lammps_torques(dir: &std::path::Path, step: u64) -> Vec<Vec3> {
+    let name = format!("grains.{step}.txt");
+    let dump = read_dump(&std::fs::read_to_string(dir.join("dump").join(&name)).unwrap(), &name).unwrap();
+    let d = &dump[0];
+    let (id, t) = (d.column("id").unwrap(), [d.column("tqx").unwrap(), d.column("tqy").unwrap(), d.column("tqz").unwrap()]);
+    let mut out = vec![Vec3::ZERO; d.rows.len()];
+    for row in &d.rows {
+        out[row[id] as usize - 1] = Vec3::new(row[t[0]], row[t[1]], row[t[2]]);
+    }
+    out
+}
+
+/// The rolling resistance exported as LAMMPS's `rolling sds` (constant k_roll and gamma_roll,
+/// grainlab's `rolling_stiffness` and `rolling_damping`): the settled packing, frictionless (so
+/// that the rolling stage makes every torque) and set spinning (up to 0.1 rad/s about each axis,
+/// per grain at random), stepped by both codes: the torques of the first two steps agree to 1e-6,
+/// and so the rolling velocity, spring, dashpot, cap and their torque R* n × f_r.
+///
+/// Two differences of the models show outside those steps, and are left out of the comparison:
+/// at the set-up (zero histories) LAMMPS drops a capped f_r whose history is zero where grainlab
+/// caps it (3e-4 of the largest torque, two grains here); and once a contact opens under its
+/// dashpot (f_n < 0, from the third step here, as the frictionless packing falls), LAMMPS caps
+/// f_r at μ_r |f_n| where grainlab, as for its Coulomb cap, allows none. With friction, the
+/// tangential torques of the codes differ by O(δ/R) (the arms: see src/lammps/deck.rs), which would
+/// mask the rolling stage's agreement.
+#[test]
+fn lammps_gives_grainlabs_rolling_torques() {
+    use grainlab::lammps::{ExportRun, SiloRun, export_silo};
+    let sets = [
+        "friction=0",
+        "wall_friction=0",
+        "rolling_friction=0.2",
+        "wall_rolling_friction=0.2",
+        "rolling_stiffness=200",
+        "rolling_damping=1e-3",
+    ];
+    let grains = parse_packing(&std::fs::read_to_string(PACKING).unwrap()).unwrap();
+    let mut p = SiloParams { count: grains.len() as u64, ..SiloParams::default() };
+    p.set_all(sets.iter().map(|kv| kv.split_once('=').unwrap())).unwrap();
+    let mut world = p.world_from_packing(&grains).unwrap();
+    let mut rng = grainlab::rng::Rng::new(7);
+    let n = world.particles().len();
+    let spins: Vec<Vec3> = (0..n).map(|_| 0.2 * Vec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5)).collect();
+    world.set_grain_motion(&vec![Vec3::ZERO; n], &spins).unwrap();
+    assert!(world.rolling_active() && !world.tangential_active());
+    // The default rolling spring and dashpot (the contact's tangential ones) have no counterpart
+    // in rolling sds: refused, naming the key.
+    let mut q = p.clone();
+    q.set("rolling_stiffness", "tangential").unwrap();
+    let refused = export_silo(&q, &q.world_from_packing(&grains).unwrap(), &SiloRun::Steps(ExportRun { steps: 2, dump_every: 1 }));
+    let e = refused.err().expect("refused").to_string();
+    assert!(e.contains("rolling_stiffness") && e.contains("tangential") && e.contains("k_roll"), "{e}");
+    let dir = scratch("rolling");
+    std::fs::create_dir_all(dir.join("dump")).unwrap();
+    let deck = export_silo(&p, &world, &SiloRun::Steps(ExportRun { steps: 2, dump_every: 1 })).unwrap();
+    assert!(deck.deck.contains("rolling sds"), "the deck exports the rolling resistance");
+    std::fs::write(dir.join("in.grainlab"), &deck.deck).unwrap();
+    std::fs::write(dir.join("grains.data"), &deck.data).unwrap();
+    let lmp = Command::new("lmp").args(["-in", "in.grainlab", "-log", "log.lammps", "-screen", "none"]).current_dir(&dir).output();
+    let lmp = lmp.expect("LAMMPS runs (`lmp`, Debian's lammps package: the test command installs it)");
+    assert!(lmp.status.success(), "LAMMPS failed: {}", std::fs::read_to_string(dir.join("log.lammps")).unwrap_or_default());
+    for step in 1..=2 {
+        world.step().unwrap();
+        let l = lammps_torques(&dir, step);
+        let g: Vec<Vec3> = world.particles().torque.iter().map(|t| t.get()).collect();
+        let typical = g.iter().map(|t| t.length()).fold(0.0, f64::max);
+        let (mut worst, mut turned) = (0.0f64, 0);
+        for i in 0..n {
+            worst = worst.max((g[i] - l[i]).length() / g[i].length().max(1e-3 * typical));
+            turned += (g[i].length() > 1e-3 * typical) as usize;
+        }
+        println!(
+            "rolling torques of step {step}, LAMMPS against grainlab: {worst:.2e} relative, {turned} grains (largest {typical:.3e} N m)"
+        );
+        assert!(turned > 1900, "step {step}: the rolling stage turns nearly every grain: {turned}");
+        assert!(worst < 1e-6, "step {step}: rolling torques differ by {worst:.3e} relative");
+    }
+}
+
 #[test]
 fn lammps_gives_grainlabs_forces_after_the_first_step() {
     let dir = export_and_run("first-step", 1, 1);

@@ -14,6 +14,12 @@
 //!   x_γt = √(4G*/E*), the Coulomb cap μ|f_n| with the spring reset to the capped force (grainlab's
 //!   law; LAMMPS rescales the history when it turns it onto the new tangent plane, grainlab only
 //!   projects it, which differs once the contact plane turns);
+//! - rolling (where μ_r > 0): `rolling sds k_roll gamma_roll μ_r`, grainlab's EPSD with a constant
+//!   `rolling_stiffness` and `rolling_damping` (the default, the contact's tangential k_t and γ_t,
+//!   and CDT are refused: rolling sds has neither); the same v_r, spring, dashpot, cap and torque
+//!   R* n × f_r, except where f_n < 0 (LAMMPS caps at μ_r|f_n|, grainlab at 0) and a capped f_r
+//!   of zero history (LAMMPS drops it; only at the set-up), and LAMMPS rescales the history as it
+//!   turns it, as for the tangential one;
 //! - walls: `fix wall/gran granular` with the same sub-models; this LAMMPS mixes a wall's modulus
 //!   as E/(2(1−ν)), so E/(1+ν) is passed to give grainlab's E* = E/(2(1−ν²)) of a wall of the
 //!   grains' material; and k_t is given as a number (`mindlin NULL` gives a wall the wrong k_t);
@@ -217,6 +223,33 @@ fn protocol(params: &SiloParams, world: &World) -> Result<Protocol> {
     })
 }
 
+/// LAMMPS's `rolling sds k_roll gamma_roll mu_roll` for a pair type of rolling friction `mu_r`
+/// (none when it is 0), with the world's constant k_r and γ_r; a rolling model LAMMPS cannot take
+/// is refused, naming the key.
+fn rolling_sds(world: &World, mu_r: Real) -> Result<String> {
+    use crate::sim::{RollingDamping, RollingModel, RollingStiffness};
+    if mu_r == 0.0 {
+        return Ok(String::new());
+    }
+    let m = world.config().model;
+    let refuse =
+        |name: &str, value: &str, valid: &str| Error::InvalidParameter { name: name.into(), value: value.into(), valid: valid.into() };
+    if m.rolling != RollingModel::Epsd {
+        return Err(refuse("rolling_model", "cdt", "epsd for export lammps (pair granular has no constant directional torque)"));
+    }
+    let RollingStiffness::Constant(k) = m.rolling_stiffness else {
+        return Err(refuse("rolling_stiffness", "tangential", "a constant (N/m) for export lammps: rolling sds takes a constant k_roll"));
+    };
+    let RollingDamping::Constant(g) = m.rolling_damping else {
+        return Err(refuse(
+            "rolling_damping",
+            "tangential",
+            "a constant (N·s/m) for export lammps: rolling sds takes a constant gamma_roll",
+        ));
+    };
+    Ok(format!(" rolling sds {k:.17e} {g:.17e} {mu_r:.17e}"))
+}
+
 fn write_deck(params: &SiloParams, world: &World, tail: &Tail, rod: Option<&Rod>) -> Result<Deck> {
     let m = &world.materials()[0];
     let pp = world.pair_params(0, 0);
@@ -224,8 +257,16 @@ fn write_deck(params: &SiloParams, world: &World, tail: &Tail, rod: Option<&Rod>
     let e_tsuji = tsuji_restitution(m.restitution)?;
     let (e, nu) = (m.youngs_modulus, m.poisson_ratio);
     let r = |x: Real| format!("{x:.17e}");
+    let (pair_rolling, wall_rolling) = (rolling_sds(world, pp.rolling)?, rolling_sds(world, wp.rolling)?);
+    if rod.is_some() && world.bodies().iter().any(|b| b.rolling_friction > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "wall_rolling_friction".into(),
+            value: format!("{}", params.wall_rolling_friction),
+            valid: "0 for export lammps of a drag (the rod's rolling resistance against LAMMPS's region walls is not checked)".into(),
+        });
+    }
     let law = format!(
-        "granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw} damping tsuji",
+        "granular hertz/material {ewall} {e_tsuji_s} {nu_s} tangential mindlin {kt_w} {xgt_w} {muw}{wall_rolling} damping tsuji",
         ewall = r(e / (1.0 + nu)),
         e_tsuji_s = r(e_tsuji),
         nu_s = r(nu),
@@ -284,7 +325,7 @@ fix fl all wall/gran {law} yplane 0.0 NULL contacts
     };
     let dumps = |every: &str| {
         format!(
-            "dump grains all custom {every} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz &
+            "dump grains all custom {every} dump/grains.*.txt id radius mass x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz &
   f_fl[1] f_fl[2] f_fl[3] f_fl[4] f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_xw[5] f_zw[1] f_zw[2] f_zw[3] f_zw[4] f_zw[7]{rod_columns}
 dump pairs all local {every} dump/pairs.*.txt c_pid[1] c_pid[2] c_pf[1] c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6]
 ",
@@ -337,7 +378,7 @@ neighbor     {skin} bin
 neigh_modify delay 0
 
 pair_style   granular
-pair_coeff   * * hertz/material {e_s} {e_tsuji_s} {nu_s} tangential mindlin {kt} {xgt} {mug} damping tsuji
+pair_coeff   * * hertz/material {e_s} {e_tsuji_s} {nu_s} tangential mindlin {kt} {xgt} {mug}{pair_rolling} damping tsuji
 timestep     {dt}
 
 fix grav all gravity {g} vector 0.0 -1.0 0.0

@@ -52,7 +52,7 @@ pub(crate) struct KickStep {
     pub(crate) dt: Real,
     /// Gravity (m/s²).
     pub(crate) g: Vec3,
-    /// Whether spins are integrated (any friction).
+    /// Whether spins are integrated (any friction or rolling resistance).
     pub(crate) tangential: bool,
     /// The grains' common radius and 1/mass, if they have one (see [`Skips::uniform_grains`] and
     /// [`World::uniform_grains`]): the loops then take them

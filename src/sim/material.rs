@@ -169,6 +169,16 @@ pub enum RollingStiffness {
     Constant(Real),
 }
 
+/// The rolling dashpot γ_r of [`RollingModel::Epsd`] (N·s/m): f_r has the part −γ_r v_r.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RollingDamping {
+    /// γ_r = γ_t, the contact's tangential dashpot (zero when the tangential dashpot is off). The
+    /// default.
+    Tangential,
+    /// A constant γ_r (N·s/m), LAMMPS `rolling sds`'s `gamma_roll`.
+    Constant(Real),
+}
+
 /// The contact law's sub-models, chosen once per world and evaluated in a fixed order:
 /// normal (Hertz) → damping → tangential spring → Coulomb (→ Coulomb–Orowan) cap.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,9 +200,10 @@ pub struct ContactModel {
     pub tangential_damping: bool,
     /// The rolling resistance (where μ_r > 0). Default: [`RollingModel::Epsd`].
     pub rolling: RollingModel,
-    /// The rolling spring of [`RollingModel::Epsd`]; its dashpot γ_r is the tangential γ_t.
-    /// Default: [`RollingStiffness::Tangential`].
+    /// The rolling spring of [`RollingModel::Epsd`]. Default: [`RollingStiffness::Tangential`].
     pub rolling_stiffness: RollingStiffness,
+    /// The rolling dashpot of [`RollingModel::Epsd`]. Default: [`RollingDamping::Tangential`].
+    pub rolling_damping: RollingDamping,
 }
 
 impl ContactModel {
@@ -206,12 +217,14 @@ impl ContactModel {
         tangential_damping: true,
         rolling: RollingModel::Epsd,
         rolling_stiffness: RollingStiffness::Tangential,
+        rolling_damping: RollingDamping::Tangential,
     };
 
     /// This model with the default rolling sub-model: what the force passes read (the rolling
     /// stage has a pass of its own).
     pub fn without_rolling(&self) -> ContactModel {
-        ContactModel { rolling: RollingModel::Epsd, rolling_stiffness: RollingStiffness::Tangential, ..*self }
+        let d = ContactModel::DEFAULT;
+        ContactModel { rolling: d.rolling, rolling_stiffness: d.rolling_stiffness, rolling_damping: d.rolling_damping, ..*self }
     }
 }
 
@@ -310,3 +323,25 @@ crate::persist::persist_fields!(Material {
     rolling_friction
 });
 crate::persist::persist_enum!(RollingModel, "rolling_model", [Epsd, Cdt]);
+
+/// A stiffness or dashpot that is either the tangential one's or a constant, stored as the
+/// constant or none.
+macro_rules! persist_tangential_or_constant {
+    ($t:ident, $field:literal) => {
+        impl crate::persist::Persist for $t {
+            fn put(&self, w: &mut crate::persist::Writer) {
+                let v: Option<Real> = match *self {
+                    $t::Tangential => None,
+                    $t::Constant(k) => Some(k),
+                };
+                w.put(&v);
+            }
+            fn get(r: &mut crate::persist::Reader) -> crate::error::Result<Self> {
+                let v: Option<Real> = r.get($field)?;
+                Ok(v.map_or($t::Tangential, $t::Constant))
+            }
+        }
+    };
+}
+persist_tangential_or_constant!(RollingStiffness, "rolling_stiffness");
+persist_tangential_or_constant!(RollingDamping, "rolling_damping");

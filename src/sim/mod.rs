@@ -17,7 +17,8 @@ pub mod world;
 pub use body::{Body, Motion, Shape};
 pub use contact::{Contact, ContactForce, HertzImpact, contact_force};
 pub use material::{
-    ContactModel, Damping, HistoryRotation, Material, PairParams, RollingModel, RollingStiffness, TangentialHistory, TangentialStiffness,
+    ContactModel, Damping, HistoryRotation, Material, PairParams, RollingDamping, RollingModel, RollingStiffness, TangentialHistory,
+    TangentialStiffness,
 };
 pub use parallel::MAX_THREADS;
 pub use particles::Particles;

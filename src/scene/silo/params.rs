@@ -4,7 +4,9 @@
 use super::super::params::{HasMaterial, KeySpec, SceneParams};
 use crate::error::{Result, check};
 use crate::math::{Real, Vec3};
-use crate::sim::{ContactModel, Material, RollingModel, STANDARD_GRAVITY, Wall, World, WorldConfig, open_box};
+use crate::sim::{
+    ContactModel, Material, RollingDamping, RollingModel, RollingStiffness, STANDARD_GRAVITY, Wall, World, WorldConfig, open_box,
+};
 
 /// Parameters of the silo scene (defaults: the course's silo, the anchors' scene).
 #[derive(Clone, Debug, PartialEq)]
@@ -21,6 +23,10 @@ pub struct SiloParams {
     pub wall_rolling_friction: Real,
     /// The rolling resistance's model where some μ_r > 0. Default: [`RollingModel::Epsd`].
     pub rolling_model: RollingModel,
+    /// The EPSD rolling spring k_r (N/m). Default: the contact's tangential k_t.
+    pub rolling_stiffness: RollingStiffness,
+    /// The EPSD rolling dashpot γ_r (N·s/m). Default: the contact's tangential γ_t.
+    pub rolling_damping: RollingDamping,
     /// Box length L along x (m). Default: `0.02`.
     pub length: Real,
     /// Box width W along z (m). Default: `0.02`.
@@ -71,6 +77,8 @@ impl Default for SiloParams {
             wall_friction: 0.5,
             wall_rolling_friction: 0.0,
             rolling_model: RollingModel::Epsd,
+            rolling_stiffness: RollingStiffness::Tangential,
+            rolling_damping: RollingDamping::Tangential,
             length: 0.02,
             width: 0.02,
             top_pressure: 0.0,
@@ -115,6 +123,36 @@ macro_rules! silo_keys {
                 $($pre.)? wall_rolling_friction, slider: Slider { min: 0.0, max: 0.5, log: false }),
             choice_key!("rolling_model", "the rolling resistance where μ_r > 0: elastic–plastic spring–dashpot, or constant directional torque",
                 $($pre.)? rolling_model, ["epsd" => $crate::sim::RollingModel::Epsd, "cdt" => $crate::sim::RollingModel::Cdt]),
+            $crate::scene::params::KeySpec {
+                name: "rolling_stiffness",
+                unit: "N/m",
+                doc: "EPSD rolling spring k_r (torque k_r R*² per radian): the contact's tangential k_t, or a constant",
+                kind: Kind::RealOrWord { word: "tangential", min: 0.0 },
+                slider: None,
+                get: |p| Some(match p.$($pre.)? rolling_stiffness {
+                    $crate::sim::RollingStiffness::Tangential => $crate::scene::params::Value::Word,
+                    $crate::sim::RollingStiffness::Constant(k) => $crate::scene::params::Value::Real(k),
+                }),
+                set: |p, v| p.$($pre.)? rolling_stiffness = match v {
+                    $crate::scene::params::Value::Real(k) => $crate::sim::RollingStiffness::Constant(k),
+                    _ => $crate::sim::RollingStiffness::Tangential,
+                },
+            },
+            $crate::scene::params::KeySpec {
+                name: "rolling_damping",
+                unit: "N·s/m",
+                doc: "EPSD rolling dashpot γ_r: the contact's tangential γ_t, or a constant",
+                kind: Kind::RealOrWord { word: "tangential", min: 0.0 },
+                slider: None,
+                get: |p| Some(match p.$($pre.)? rolling_damping {
+                    $crate::sim::RollingDamping::Tangential => $crate::scene::params::Value::Word,
+                    $crate::sim::RollingDamping::Constant(g) => $crate::scene::params::Value::Real(g),
+                }),
+                set: |p, v| p.$($pre.)? rolling_damping = match v {
+                    $crate::scene::params::Value::Real(g) => $crate::sim::RollingDamping::Constant(g),
+                    _ => $crate::sim::RollingDamping::Tangential,
+                },
+            },
             real_key!("length", "m", Kind::positive(), "box length L along x (more than 2 grain diameters)", $($pre.)? length,
                 slider: Slider { min: 6e-3, max: 0.06, log: false }),
             real_key!("width", "m", Kind::positive(), "box width W along z (more than 2 grain diameters)", $($pre.)? width,
@@ -260,7 +298,12 @@ impl SiloParams {
             expected_max_speed: (self.pour_speed * self.pour_speed + 2.0 * STANDARD_GRAVITY * self.drop_height).sqrt().max(1.0),
             threads: self.threads,
             guard: crate::sim::Guard { max_dt_fraction: self.max_dt_fraction, ..Default::default() },
-            model: ContactModel { rolling: self.rolling_model, ..ContactModel::default() },
+            model: ContactModel {
+                rolling: self.rolling_model,
+                rolling_stiffness: self.rolling_stiffness,
+                rolling_damping: self.rolling_damping,
+                ..ContactModel::default()
+            },
             ..Default::default()
         }
     }

@@ -18,6 +18,8 @@ persist_fields!(SiloParams {
     wall_friction,
     wall_rolling_friction,
     rolling_model,
+    rolling_stiffness,
+    rolling_damping,
     length,
     width,
     top_pressure,

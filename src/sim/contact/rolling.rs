@@ -14,15 +14,15 @@
 //! - CDT (Zhou et al., Physica A 269:536, 1999): f_r = −μ_r f_n v_r/|v_r|, zero when v_r = 0.
 //!
 //! Choices the papers leave open, made here: k_r is the contact's tangential stiffness k_t by
-//! default (LIGGGHTS `epsd2`), or a constant; the dashpot γ_r is the contact's tangential γ_t (Ai
-//! et al. give a critical-damping fraction of the rolling inertia instead; LAMMPS takes a
-//! constant `gamma_roll`); the cap binds the spring and the dashpot together, as the Coulomb cap
+//! default (LIGGGHTS `epsd2`), or a constant; the dashpot γ_r is the contact's tangential γ_t by
+//! default, or a constant (Ai et al. give a critical-damping fraction of the rolling inertia;
+//! LAMMPS takes constant `k_roll` and `gamma_roll`); the cap binds the spring and the dashpot together, as the Coulomb cap
 //! does (Ai et al. switch the dashpot off at full mobilisation); f_n is the normal force after
 //! its dashpot, counted only while compressive.
 
 use super::tangential::rotate_history;
 use crate::sim::lanes::{Lane, LaneVec};
-use crate::sim::material::{ContactModel, RollingModel, RollingStiffness};
+use crate::sim::material::{ContactModel, RollingDamping, RollingModel, RollingStiffness};
 
 /// What the rolling stage reads of one contact (over lanes).
 #[derive(Clone, Copy, Default)]
@@ -83,15 +83,19 @@ pub fn rolling_law<S: Lane>(model: &ContactModel, mu_r: S, c: &RollingContact<S>
                 RollingStiffness::Tangential => c.k_t,
                 RollingStiffness::Constant(k) => S::splat(k),
             };
+            let gamma_r = match model.rolling_damping {
+                RollingDamping::Tangential => c.gamma_t,
+                RollingDamping::Constant(g) => S::splat(g),
+            };
             let rotated = rotate_history::<S>(model, old, c.n);
             let trial = rotated + v_r.scale(dt);
-            let f = -(trial.scale(k_r)) - v_r.scale(c.gamma_t);
+            let f = -(trial.scale(k_r)) - v_r.scale(gamma_r);
             let f2 = f.dot(f);
             let full = f2.gt(cap * cap);
             let (mut f, mut h) = (f, trial);
             if S::any(full) {
                 f = S::V::select(full & f2.gt(zero), f.scale(cap / f2.sqrt()), f);
-                h = S::V::select(full & k_r.gt(zero), (-(f + v_r.scale(c.gamma_t))).div_by(k_r), h);
+                h = S::V::select(full & k_r.gt(zero), (-(f + v_r.scale(gamma_r))).div_by(k_r), h);
             }
             *hist = h;
             (f, k_r, rotated, full)

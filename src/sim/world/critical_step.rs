@@ -5,7 +5,7 @@ use super::World;
 use crate::error::{Error, Result, check};
 use crate::math::{Real, sphere_mass};
 use crate::sim::contact::HertzImpact;
-use crate::sim::material::{Damping, PairParams, TangentialStiffness};
+use crate::sim::material::{Damping, PairParams, RollingDamping, RollingModel, RollingStiffness, TangentialStiffness};
 
 /// The critical time step and which criterion binds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,6 +18,11 @@ pub struct CriticalStep {
     /// The same for the tangential mode (when friction acts): ω_t² = 3.5 k_t(δ_max)/m*, since a
     /// sphere's contact point answers a tangential force with 1/m + R²/I = 3.5/m (s).
     pub tangential: Real,
+    /// The same for a constant EPSD rolling spring k_r (where μ_r > 0): its torque k_r R*² per
+    /// radian on the relative rotation, whose inertia is at least 0.4 m* R*², gives
+    /// ω_r² = 2.5 k_r/m* (s; infinite otherwise: the default k_r = k_t is bounded by the
+    /// tangential mode's 3.5 k_t/m*).
+    pub rolling: Real,
     /// Hertz contact duration t_c = 2.868 (m*²/(R* E*² v))^{1/5} of that contact (s).
     pub contact_time: Real,
 }
@@ -31,6 +36,9 @@ impl CriticalStep {
         }
         if self.tangential < best.0 {
             best = (self.tangential, "Hertz–Mindlin tangential-contact");
+        }
+        if self.rolling < best.0 {
+            best = (self.rolling, "rolling-spring");
         }
         best
     }
@@ -65,6 +73,7 @@ impl World {
         let mut hertz = f64::INFINITY;
         let mut contact_time = f64::INFINITY;
         let mut tangential = f64::INFINITY;
+        let mut rolling = f64::INFINITY;
         let model = self.config.model;
         let friction = self.tangential;
         let mut consider = |pp: &PairParams, r_star: Real, m_star: Real| {
@@ -98,6 +107,13 @@ impl World {
                 };
                 tangential = tangential.min(limit(k_t, m_star / 3.5, g_t));
             }
+            if let (true, RollingModel::Epsd, RollingStiffness::Constant(k)) = (pp.rolling > 0.0, model.rolling, model.rolling_stiffness) {
+                let g_r = match model.rolling_damping {
+                    RollingDamping::Tangential => g_t,
+                    RollingDamping::Constant(g) => g,
+                };
+                rolling = rolling.min(limit(k, m_star / 2.5, g_r));
+            }
         };
         for a in 0..n_materials {
             if !r_min[a].is_finite() {
@@ -121,7 +137,7 @@ impl World {
                 consider(&self.body_params[b * n_materials + a], body.effective_radius(r_min[a]), mass_a);
             }
         }
-        CriticalStep { rayleigh, hertz, tangential, contact_time }
+        CriticalStep { rayleigh, hertz, tangential, rolling, contact_time }
     }
 
     /// The critical step of this world with one more grain of radius `radius` (m) and material

@@ -111,10 +111,16 @@ impl World {
         Ok(())
     }
 
+    /// Whether the grains' spins are integrated: some contact makes torques (friction or rolling
+    /// resistance).
+    fn spins(&self) -> bool {
+        self.tangential || self.rolling
+    }
+
     /// The kicks' constants of this step.
     fn kick_step(&self) -> KickStep {
         let dt = self.config.dt;
-        KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential: self.tangential, uniform: self.uniform }
+        KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential: self.spins(), uniform: self.uniform }
     }
 
     /// Stage 1: the first half-kick and the drift; returns how far the grains went.
@@ -196,6 +202,7 @@ impl World {
         let model = self.config.model;
         let record = self.config.record_forces;
         let tangential = self.tangential;
+        let spins = self.spins();
         let n_materials = self.materials.len();
         let s = &mut self.state;
         let p = &mut s.particles;
@@ -214,7 +221,7 @@ impl World {
         let pairs = &mut s.pairs;
         let n = p.x.len();
         let fuse = fuse.then_some(FusedIntegration {
-            step: KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential, uniform: self.uniform },
+            step: KickStep { half: 0.5 * dt, dt, g: self.config.gravity, tangential: spins, uniform: self.uniform },
             kernel: self.kernel,
             inv_mass: &p.inv_mass,
             inv_inertia: &p.inv_inertia,
