@@ -41,6 +41,29 @@ fn wall_friction_slider_changes_the_worlds_wall_friction() {
     assert!(h.state().error().is_none(), "{:?}", h.state().error());
 }
 
+/// The μ_r slider turns the rolling resistance on, live, for the grains and the walls; at 0 the
+/// rolling stage stops again.
+#[test]
+fn rolling_friction_slider_turns_the_rolling_resistance_on_and_off() {
+    let mut h = harness();
+    assert!(!h.state().silo().unwrap().world.rolling_active());
+    slider(&h, "μ_r rolling (grains, walls)").set_value_accesskit(0.2);
+    h.step();
+    let w = &h.state().silo().unwrap().world;
+    assert!(w.rolling_active());
+    assert_eq!((w.pair_params(0, 0).rolling, w.wall_params(1, 0).rolling), (0.2, 0.2));
+    // Stepped with it: the rolling springs of the touching contacts load.
+    for _ in 0..10 {
+        h.state_mut().tick(1.0 / 60.0, 20.0);
+    }
+    let loaded = h.state().silo().unwrap().world.pairs().roll.iter().filter(|r| r.length() > 0.0).count();
+    assert!(loaded > 100, "{loaded} rolling springs loaded");
+    slider(&h, "μ_r rolling (grains, walls)").set_value_accesskit(0.0);
+    h.step();
+    assert!(!h.state().silo().unwrap().world.rolling_active());
+    assert!(h.state().error().is_none(), "{:?}", h.state().error());
+}
+
 #[test]
 fn k_slider_changes_the_theory_curve() {
     let mut h = harness();

@@ -183,6 +183,9 @@ impl GrainApp {
         if key_slider(ui, &mut p, "wall_friction", "μ_w walls").changed() {
             self.set_wall_friction(p.wall_friction);
         }
+        if key_slider(ui, &mut p, "rolling_friction", "μ_r rolling (grains, walls)").changed() {
+            self.set_rolling_friction(p.material.rolling_friction);
+        }
         ui.add(egui::Slider::new(&mut self.k_theory, 0.2..=1.5).text("K (theory curve)"));
         ui.separator();
         ui.label("Container (walls move)");
@@ -228,6 +231,9 @@ impl GrainApp {
         }
         if key_slider(ui, &mut p.bed, "wall_friction", "μ_w walls").changed() {
             self.set_wall_friction(p.bed.wall_friction);
+        }
+        if key_slider(ui, &mut p.bed, "rolling_friction", "μ_r rolling (grains, walls, rod)").changed() {
+            self.set_rolling_friction(p.bed.material.rolling_friction);
         }
         let mut mu_i = p.mu_i();
         if ui.add(egui::Slider::new(&mut mu_i, 0.0..=1.0).text("μ_i intruder")).changed() {

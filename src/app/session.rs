@@ -222,6 +222,33 @@ impl GrainApp {
         }
     }
 
+    /// Sets the rolling friction μ_r of the grains and the walls (and the drag's rod) live (next
+    /// step).
+    pub fn set_rolling_friction(&mut self, mu_r: Real) {
+        self.edited();
+        let r = match &mut self.live {
+            Some(Live::Drag(d)) => {
+                let b = &mut self.drag_params.bed;
+                (b.material.rolling_friction, b.wall_rolling_friction) = (mu_r, mu_r);
+                d.set_rolling_friction(mu_r)
+            }
+            Some(Live::Silo(s)) => {
+                for p in [&mut self.params, &mut s.params] {
+                    (p.material.rolling_friction, p.wall_rolling_friction) = (mu_r, mu_r);
+                }
+                let w = &mut s.world;
+                w.set_rolling_friction(mu_r).and_then(|()| w.set_wall_rolling_friction(mu_r)).and_then(|()| remeasure_if_done(s))
+            }
+            _ => {
+                (self.params.material.rolling_friction, self.params.wall_rolling_friction) = (mu_r, mu_r);
+                Ok(())
+            }
+        };
+        if let Err(e) = r {
+            self.error = Some(e.to_string());
+        }
+    }
+
     /// Sets the intruder's friction μ_i live (next step).
     pub fn set_intruder_friction(&mut self, mu: Real) {
         self.edited();

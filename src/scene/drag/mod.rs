@@ -341,6 +341,20 @@ impl Drag {
         Ok(())
     }
 
+    /// Sets the rolling friction μ_r of the grains, the walls and the rod live (next step).
+    pub fn set_rolling_friction(&mut self, mu_r: Real) -> Result<()> {
+        let w = self.world_mut();
+        w.set_rolling_friction(mu_r)?;
+        w.set_wall_rolling_friction(mu_r)?;
+        if !w.bodies().is_empty() {
+            w.set_body_rolling_friction(0, mu_r)?;
+        }
+        for p in [&mut self.params.bed, &mut self.bed.params] {
+            (p.material.rolling_friction, p.wall_rolling_friction) = (mu_r, mu_r);
+        }
+        Ok(())
+    }
+
     /// Sets the grain friction μ_g live (next step).
     pub fn set_grain_friction(&mut self, mu: Real) -> Result<()> {
         self.world_mut().set_grain_friction(mu)?;

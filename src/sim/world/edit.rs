@@ -268,6 +268,21 @@ impl World {
         Ok(())
     }
 
+    /// Sets the rolling friction μ_r of body `b` (refused as [`World::set_material`]).
+    pub fn set_body_rolling_friction(&mut self, b: usize, mu_r: Real) -> Result<()> {
+        check("body", b as f64, b < self.state.bodies.len(), &format!("0 ≤ index < {}", self.state.bodies.len()))?;
+        check("wall_rolling_friction", mu_r, mu_r >= 0.0, "μ_r ≥ 0")?;
+        let old = std::mem::replace(&mut self.state.bodies[b].rolling_friction, mu_r);
+        self.mix_pair_tables();
+        if let Err(e) = self.check_time_step(self.config.dt, None) {
+            self.state.bodies[b].rolling_friction = old;
+            self.mix_pair_tables();
+            return Err(e);
+        }
+        self.take_checkpoint();
+        Ok(())
+    }
+
     /// Sets the friction μ_i of body `b` (refused as [`World::set_material`]).
     pub fn set_body_friction(&mut self, b: usize, mu: Real) -> Result<()> {
         check("body", b as f64, b < self.state.bodies.len(), &format!("0 ≤ index < {}", self.state.bodies.len()))?;
