@@ -13,11 +13,12 @@ cargo build --release --quiet
 dir=data/states
 mkdir -p "$dir"
 golden=$(sed -n 's/^pub const GOLDEN_3000: u64 = \(0x[0-9a-f_]*\);/\1/p' src/scene/silo/mod.rs)
-# name, then the silo's keys: the drag scene's bed (a 10 mm wide box) with these counts and lengths.
+# name, then the silo's keys: the drag scene's bed (a 10 mm wide box, its dt of 4e-6 s) with these
+# counts and lengths.
 beds=(
-  "drag-bed-700 count=700 length=0.03 width=0.01"
-  "drag-bed-1800 count=1800 length=0.03 width=0.01"
-  "drag-bed-3600-frictionless-walls count=3600 length=0.06 width=0.01 wall_friction=0"
+  "drag-bed-700 count=700 length=0.03 width=0.01 dt=4e-6"
+  "drag-bed-1800 count=1800 length=0.03 width=0.01 dt=4e-6"
+  "drag-bed-3600-frictionless-walls count=3600 length=0.06 width=0.01 wall_friction=0 dt=4e-6"
 )
 {
   echo "# Prepared beds"

@@ -24,7 +24,20 @@ fn export_and_run(name: &str, steps: u64, dump_every: u64) -> std::path::PathBuf
     let dir = scratch(name);
     let (steps, dump_every) = (steps.to_string(), dump_every.to_string());
     let out = Command::new(env!("CARGO_BIN_EXE_grainlab"))
-        .args(["export", "lammps", "silo", "--packing", PACKING, "--steps", &steps, "--dump-every", &dump_every, "--out"])
+        .args([
+            "export",
+            "lammps",
+            "silo",
+            "--packing",
+            PACKING,
+            "--set",
+            "dt=4e-6",
+            "--steps",
+            &steps,
+            "--dump-every",
+            &dump_every,
+            "--out",
+        ])
         .arg(&dir)
         .output()
         .unwrap();
@@ -35,10 +48,11 @@ fn export_and_run(name: &str, steps: u64, dump_every: u64) -> std::path::PathBuf
     dir
 }
 
-/// grainlab's world of the same packing, as `run silo --packing` sets it up.
+/// grainlab's world of the same packing, as `run silo --packing --set dt=4e-6` sets it up (the
+/// step of the anchors' decks and of docs/lammps.md's figures).
 fn grainlab_world() -> grainlab::sim::World {
     let grains = parse_packing(&std::fs::read_to_string(PACKING).unwrap()).unwrap();
-    let p = SiloParams { count: grains.len() as u64, ..SiloParams::default() };
+    let p = SiloParams { count: grains.len() as u64, dt: Some(4e-6), ..SiloParams::default() };
     p.world_from_packing(&grains).unwrap()
 }
 
@@ -542,7 +556,7 @@ mod full {
     /// The keys of the protocol's cross-validation: the repository's 2,000-grain packing, its side
     /// walls slid up 0.4 mm at 0.01 m/s (10,000 steps: the default 2 mm at 5 mm/s is 100,000),
     /// four samples 250 steps apart.
-    const SETS: [&str; 3] = ["mobilize=4e-4", "mobilize_speed=0.01", "samples=4"];
+    const SETS: [&str; 4] = ["mobilize=4e-4", "mobilize_speed=0.01", "samples=4", "dt=4e-6"];
 
     /// `export lammps silo` without `--steps` writes grainlab's protocol of `run silo`; LAMMPS runs
     /// it and `import lammps` measures its dumps. Against grainlab's own run of the same packing

@@ -127,6 +127,10 @@ pub fn run(a: &RunArgs) -> Result<()> {
         extra.set("resumed_at_step", step);
     }
     extra.set("phases", phases);
+    // The step the run took (a scene's default may be a fraction of its critical step).
+    let w = scene.world();
+    extra.set("dt", w.config().dt);
+    extra.set("dt_fraction", w.config().dt / w.critical_step().limit().0);
     extra.set("parameters", parameters(scene.as_ref()));
     extra.set("grainlab_version", env!("CARGO_PKG_VERSION"));
     // The results are written even when the last state file could not be; then its error.

@@ -97,7 +97,7 @@ fn silo_point_seed(e: Real, f: Real, count: u64, seed: u64) -> Result<(Real, Rea
     p.material.youngs_modulus = e;
     p.max_dt_fraction = 1.0;
     let (critical, _) = p.critical_step()?;
-    p.dt = f * critical;
+    p.dt = Some(f * critical);
     let start = Instant::now();
     let mut silo = Silo::new(p)?;
     silo.run(2000, &mut |_| {})?;

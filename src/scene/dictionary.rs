@@ -34,6 +34,12 @@ pub const RUN: &[OutputKey] = &[
     k("phases[].steps", "1", "steps run in the phase"),
     k("phases[].wall_seconds", "s", "wall-clock time spent in the phase"),
     k("phases[].particle_steps_per_s", "1/s", "grains × steps per wall-clock second in the phase"),
+    k("dt", "s", "the time step the run took (`dt`, or the scene's default from its critical step)"),
+    k(
+        "dt_fraction",
+        "1",
+        "dt over the critical step of the world at the end of the run (its grains, walls and their speeds then; docs/model.md)",
+    ),
     k("parameters.*", "text", "every key of the scene's table (docs/keys.md) with the value the run used, as text"),
     k("grainlab_version", "text", "the version of grainlab that ran"),
 ];

@@ -66,7 +66,7 @@ impl Drag {
                 m.blocks, m.block
             ));
         }
-        let sample_travel = p.speed.abs() * p.bed.dt * p.force_sample_every as crate::math::Real;
+        let sample_travel = p.speed.abs() * p.bed.time_step() * p.force_sample_every as crate::math::Real;
         let window = Summary::new()
             .with("from_travel", m.window.0)
             .with("to_travel", m.window.1)

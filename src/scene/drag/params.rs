@@ -21,7 +21,9 @@ pub enum IntruderShape {
 #[derive(Clone, Debug, PartialEq)]
 pub struct DragParams {
     /// The bed: the silo's parameters (grains, box, pour, mobilisation, profile). Default: the
-    /// silo's, with `count` = 3000, `length` = 0.06 m, `width` = 0.01 m.
+    /// silo's, with `count` = 3000, `length` = 0.06 m, `width` = 0.01 m and `dt` = 4e-6 s (≈ 0.1
+    /// × the critical step: the drag's own time-step study, on its default bed, is not done, so it
+    /// keeps the step its figures were measured at).
     pub bed: SiloParams,
     /// The intruder's shape. Default: cylinder.
     pub shape: IntruderShape,
@@ -48,7 +50,7 @@ pub struct DragParams {
 impl Default for DragParams {
     fn default() -> Self {
         DragParams {
-            bed: SiloParams { count: 3000, length: 0.06, width: 0.01, ..SiloParams::default() },
+            bed: SiloParams { count: 3000, length: 0.06, width: 0.01, dt: Some(4e-6), ..SiloParams::default() },
             shape: IntruderShape::Cylinder,
             diameter: 6e-3,
             depth: 0.015,
@@ -133,7 +135,7 @@ impl DragParams {
     pub fn demo() -> DragParams {
         let mut bed = SiloParams::demo();
         bed.material.youngs_modulus = 1e7;
-        (bed.count, bed.length, bed.width, bed.samples, bed.dt) = (1200, 0.04, 0.008, 4, 8e-6);
+        (bed.count, bed.length, bed.width, bed.samples, bed.dt) = (1200, 0.04, 0.008, 4, Some(8e-6));
         DragParams { bed, depth: 0.012, start: 0.01, speed: 0.04, drag_distance: 0.02, ..DragParams::default() }
     }
 

@@ -514,7 +514,8 @@ pub const BENCH_STEPS: u64 = 2000;
 /// silo's default grains and box around a settled packing (`x y z r` rows, y up), the grains in
 /// spatial order.
 pub fn bench_world(packing: &str) -> Result<World> {
-    let p = SiloParams::default();
+    // The step of the anchors' decks (LIGGGHTS, LAMMPS), whatever the silo's default.
+    let p = SiloParams { dt: Some(4e-6), ..SiloParams::default() };
     let mut grains = crate::scene::packing::parse_packing(packing)?;
     crate::scene::packing::spatial_order(&mut grains);
     p.world_from_packing_with(&grains, p.config())
@@ -524,7 +525,7 @@ pub fn bench_world(packing: &str) -> Result<World> {
 /// a 10 mm box with friction and damping, `steps` steps; returns the state hash.
 pub fn golden_hash(steps: u64) -> Result<u64> {
     let mut p = SiloParams::default();
-    p.set_all([("count", "120"), ("length", "0.01"), ("width", "0.01"), ("seed", "42")])?;
+    p.set_all([("count", "120"), ("length", "0.01"), ("width", "0.01"), ("seed", "42"), ("dt", "4e-6")])?;
     let mut s = Silo::new(p)?;
     s.advance(steps)?;
     Ok(s.world.state_hash())

@@ -35,8 +35,9 @@ pub struct SiloParams {
     pub top_pressure: Real,
     /// Seed of the pour. Default: `1`.
     pub seed: u64,
-    /// Time step (s). Default: `4e-6` (≈ t_c/56 at 1 m/s).
-    pub dt: Real,
+    /// Time step (s). Default: `None`, [`SiloParams::DEFAULT_DT_FRACTION`] × the critical step of
+    /// the scene's grains in its box at the pour's speed (1.04e-5 s for the default grains).
+    pub dt: Option<Real>,
     /// Verlet skin (m). Default: 0.1 d = `2e-4`.
     pub skin: Real,
     /// Motion (side walls up, or floor down) that mobilises the wall friction (m). Default: 1 d = `2e-3`.
@@ -83,7 +84,7 @@ impl Default for SiloParams {
             width: 0.02,
             top_pressure: 0.0,
             seed: 1,
-            dt: 4e-6,
+            dt: None,
             skin: 2e-4,
             mobilize: 2e-3,
             mobilize_speed: 0.005,
@@ -160,7 +161,8 @@ macro_rules! silo_keys {
             real_key!("top_pressure", "Pa", Kind::non_negative(), "top load Q0 by a frictionless piston lid (0: no lid)",
                 $($pre.)? top_pressure, slider: Slider { min: 0.0, max: 600.0, log: false }),
             count_key!("seed", Kind::count(0, u64::MAX), "seed of the pour", $($pre.)? seed),
-            real_key!("dt", "s", Kind::positive(), "time step Δt", $($pre.)? dt),
+            opt_real_key!("dt", "s", Kind::positive(),
+                "time step Δt (unset: 0.25 × the critical step of the grains, 1.04e-5 s for the default ones)", $($pre.)? dt),
             real_key!("max_dt_fraction", "", Kind::left_open(0.0, 1.0), "largest dt as a fraction of the critical step",
                 $($pre.)? max_dt_fraction),
             real_key!("skin", "m", Kind::positive(), "Verlet skin", $($pre.)? skin),
@@ -252,7 +254,7 @@ impl SiloParams {
         SiloParams {
             count: 1500,
             material: Material { youngs_modulus: 1e6, ..Material::default() },
-            dt: 2e-5,
+            dt: Some(2e-5),
             length: 0.012,
             width: 0.012,
             batch_fraction: 0.5,
@@ -265,8 +267,26 @@ impl SiloParams {
     /// shorter step (the app's sliders change E; 0.2 is the demo's fraction).
     pub fn with_dt_within(mut self, fraction: Real) -> Result<SiloParams> {
         let (critical, _) = self.critical_step()?;
-        self.dt = self.dt.min(fraction * critical);
+        self.dt = Some(self.time_step().min(fraction * critical));
         Ok(self)
+    }
+
+    /// The default time step's fraction of the critical step (at the pour's speed). `grainlab
+    /// tradeoff --experiment silo` found σ0, y0 and K shifted by less than a third of the scatter
+    /// between beds at 0.3 (80 beds a setting: docs/validation.md), the guards' largest
+    /// ([`crate::sim::Guard::DEFAULT_DT_FRACTION`]); but the guard takes the critical step at
+    /// twice the fastest grain's speed, and the pour's grains speed up as they fall, so 0.3 of the
+    /// pour speed's step is refused once they do. 0.25 keeps below the guard up to relative
+    /// speeds 2.5 times the pour's (v = 2.5 m/s here).
+    pub const DEFAULT_DT_FRACTION: Real = 0.25;
+
+    /// The time step (s): `dt`, or [`SiloParams::DEFAULT_DT_FRACTION`] × the critical step of the
+    /// grains (NaN when the parameters are invalid, which [`SiloParams::check`] reports first).
+    pub fn time_step(&self) -> Real {
+        match self.dt {
+            Some(dt) => dt,
+            None => self.critical_step().map_or(Real::NAN, |(c, _)| Self::DEFAULT_DT_FRACTION * c),
+        }
     }
 
     /// Checks every parameter against its range, and the ranges that depend on another key.
@@ -293,7 +313,7 @@ impl SiloParams {
     /// Settings of the silo's world.
     pub fn config(&self) -> WorldConfig {
         WorldConfig {
-            dt: self.dt,
+            dt: self.time_step(),
             skin: Some(self.skin),
             expected_max_speed: (self.pour_speed * self.pour_speed + 2.0 * STANDARD_GRAVITY * self.drop_height).sqrt().max(1.0),
             threads: self.threads,
@@ -334,7 +354,7 @@ impl SiloParams {
     pub fn critical_step(&self) -> Result<(Real, &'static str)> {
         let mut p = self.clone();
         p.max_dt_fraction = 1.0;
-        p.dt = Real::MIN_POSITIVE;
+        p.dt = Some(Real::MIN_POSITIVE);
         let world = p.empty_world()?;
         Ok(world.critical_step_for_grain(self.radius, 0, self.pour_speed).limit())
     }
