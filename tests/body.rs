@@ -16,7 +16,8 @@ fn bed_with_rod(mu: Real, mu_i: Real, speed: Real, threads: usize) -> World {
 
 fn bed_with_rod_skips(mu: Real, mu_i: Real, speed: Real, threads: usize, skips: Skips) -> World {
     let grains = parse_packing(include_str!("data/packing-500.txt")).unwrap();
-    let mut params = SiloParams::default();
+    // The step these tests' step counts were chosen at.
+    let mut params = SiloParams { dt: Some(4e-6), ..SiloParams::default() };
     params.material.friction = mu;
     params.wall_friction = mu;
     params.threads = threads;

@@ -19,10 +19,12 @@ fn grainlab(args: &[&str]) -> (i32, String, String) {
 /// (the limit can only be shorter).
 #[test]
 fn silo_with_a_step_beyond_the_critical_one_is_refused_before_stepping() {
+    // The default step is a fraction of the grains' critical step, so stiff grains are refused
+    // with a step given.
     for (set, dt) in [("youngs_modulus=1e12", "4.0000e-6"), ("dt=1e-3", "1.0000e-3")] {
         let out = scratch(&set[..2]);
         let o = out.to_str().unwrap();
-        let (code, _, err) = grainlab(&["run", "silo", "--set", set, "--set", "count=200", "--out", o]);
+        let (code, _, err) = grainlab(&["run", "silo", "--set", "dt=4e-6", "--set", set, "--set", "count=200", "--out", o]);
         assert_eq!(code, 2, "{err}");
         assert!(err.starts_with("error: invalid parameter `dt` = "), "{err}");
         assert!(err.contains(dt) && err.contains("0.3 × the critical step") && err.contains("limit"), "{err}");
@@ -217,9 +219,9 @@ fn a_silo_run_split_by_a_state_file_writes_the_unbroken_runs_files() {
     let (code, _, err) = grainlab(&["run", "silo", "--set", "count=300", "--out", &s(&whole)]);
     assert_eq!(code, 0, "{err}");
     let (code, out, err) =
-        grainlab(&["run", "silo", "--set", "count=300", "--out", &s(&split), "--save-state", &s(&state), "--stop-after", "90001"]);
+        grainlab(&["run", "silo", "--set", "count=300", "--out", &s(&split), "--save-state", &s(&state), "--stop-after", "30001"]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("\"stopped_at_step\":90001") && !split.join("summary.json").exists(), "{out}");
+    assert!(out.contains("\"stopped_at_step\":30001") && !split.join("summary.json").exists(), "{out}");
     let (code, _, err) = grainlab(&["run", "silo", "--set", "count=300", "--load-state", &s(&state), "--out", &s(&split)]);
     assert!(code == 2 && err.contains("--set count") && err.contains("only `threads`"), "{err}");
     // A scene file's keys are named as the file's, not as a --set that was not given.
@@ -344,8 +346,7 @@ fn every_summary_key_is_documented() {
         assert!(stale.is_empty(), "{scene}: dictionary keys that the run's summary does not have: {stale:?}");
         // The phases' steps are counted exactly: they add up to the run's, and the silo's
         // settling phase ends on one of its checks (every 50 steps), its mobilising motion after
-        // 0.1 mm at 4e-6 s × 0.02 m/s a step (1,250 steps, one more if the sum of the steps
-        // rounds below).
+        // 0.1 mm at dt × 0.02 m/s a step (one more if the sum of the steps rounds below).
         let phases = v["phases"].as_array().unwrap();
         let steps = |name: &str| phases.iter().find(|p| p["phase"] == name).and_then(|p| p["steps"].as_u64());
         assert_eq!(phases.iter().map(|p| p["steps"].as_u64().unwrap()).sum::<u64>(), v["steps"].as_u64().unwrap(), "{scene}: {phases:?}");
@@ -362,7 +363,8 @@ fn every_summary_key_is_documented() {
             let mobilized = v["wall_mobilization"]["after"].as_f64().unwrap();
             assert_eq!(mobilized < 0.5, notes.iter().any(|n| n.starts_with("the side walls hold")), "{mobilized}: {notes:?}");
             assert!(steps("settling").is_some_and(|s| s % 50 == 0), "{phases:?}");
-            assert!(matches!(steps("mobilizing"), Some(1250 | 1251)), "{phases:?}");
+            let n = (1e-4 / (v["dt"].as_f64().unwrap() * 0.02)).ceil() as u64;
+            assert!(steps("mobilizing").is_some_and(|s| s == n || s == n + 1), "{n} steps expected: {phases:?}");
         }
         let _ = std::fs::remove_dir_all(&dir);
     }

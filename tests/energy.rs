@@ -20,9 +20,12 @@ fn silo_books(count: &str, friction: &str) -> (grainlab::sim::EnergyBalance, gra
 fn silo_books_with(count: &str, friction: &str, extra: &[(&str, &str)]) -> (grainlab::sim::EnergyBalance, grainlab::sim::EnergyLedger) {
     let mut p = SiloParams::default();
     // The walls slide 4 × faster than the default: the books must close at any speed.
+    // At the step the tolerance was set for: the books' residual is the integrator's error on the
+    // Hertz spring, which grows as dt² (at the silo's default step, 0.25 of the critical one, its
+    // worst moment in the frictionless run is 2.3e-2 of the work in).
     p.set_all([("count", count), ("samples", "4"), ("friction", friction), ("wall_friction", friction), ("mobilize_speed", "0.02")])
         .unwrap();
-    p.set_all(extra.iter().copied()).unwrap();
+    p.set_all([("dt", "4e-6")].into_iter().chain(extra.iter().copied())).unwrap();
     let mut s = Silo::new(p).unwrap();
     s.world.set_energy_ledger(true);
     let mut worst: f64 = 0.0;

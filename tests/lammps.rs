@@ -72,7 +72,7 @@ fn lammps_torques(dir: &std::path::Path, step: u64) -> Vec<Vec3> {
 /// The rolling resistance exported as LAMMPS's `rolling sds` (constant k_roll and gamma_roll,
 /// grainlab's `rolling_stiffness` and `rolling_damping`): the settled packing, frictionless (so
 /// that the rolling stage makes every torque) and set spinning (up to 0.1 rad/s about each axis,
-/// per grain at random), stepped by both codes: the torques of the first two steps agree to 1e-6,
+/// per grain at random), stepped by both codes at dt = 4e-6 s: the torques of the first two steps agree to 1e-6,
 /// and so the rolling velocity, spring, dashpot, cap and their torque R* n × f_r.
 ///
 /// Two differences of the models show outside those steps, and are left out of the comparison:
@@ -86,6 +86,7 @@ fn lammps_torques(dir: &std::path::Path, step: u64) -> Vec<Vec3> {
 fn lammps_gives_grainlabs_rolling_torques() {
     use grainlab::lammps::{ExportRun, SiloRun, export_silo};
     let sets = [
+        "dt=4e-6",
         "friction=0",
         "wall_friction=0",
         "rolling_friction=0.2",
