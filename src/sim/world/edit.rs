@@ -11,101 +11,71 @@ use crate::sim::material::{Material, PairParams};
 use crate::sim::walls::Wall;
 
 impl World {
-    /// Replaces material `k` (all its grains change at the next step). Refused, and nothing
-    /// changed, when the time step exceeds the allowed fraction of the new critical step.
-    pub fn set_material(&mut self, k: usize, m: Material) -> Result<()> {
-        check("material", k as f64, k < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
-        m.validate("")?;
-        let old = std::mem::replace(&mut self.materials[k], m);
+    /// Applies `change`, which returns what `undo` needs to take it back, and mixes the pair tables
+    /// again. Refused, with the change undone and nothing else changed, when the time step then
+    /// exceeds the allowed fraction of the new critical step; else the springs of contacts made
+    /// frictionless are dropped and a checkpoint taken.
+    fn mixed_change<T>(&mut self, change: impl FnOnce(&mut World) -> T, undo: impl FnOnce(&mut World, T)) -> Result<()> {
+        let old = change(self);
         self.mix_pair_tables();
         if let Err(e) = self.check_time_step(self.config.dt, None) {
-            self.materials[k] = old;
+            undo(self, old);
             self.mix_pair_tables();
             return Err(e);
         }
-        // The grains keep their masses: a new density takes effect for grains added later.
         self.frictionless_springs_relaxed();
         self.take_checkpoint();
         Ok(())
     }
 
+    /// Sets `field` of every material to `value` (see [`World::mixed_change`]).
+    fn set_every_material(&mut self, field: fn(&mut Material) -> &mut Real, value: Real) -> Result<()> {
+        self.mixed_change(
+            |w| w.materials.iter_mut().map(|m| std::mem::replace(field(m), value)).collect::<Vec<Real>>(),
+            |w, old| w.materials.iter_mut().zip(old).for_each(|(m, f)| *field(m) = f),
+        )
+    }
+
+    /// Sets `field` of every wall to `value` (see [`World::mixed_change`]).
+    fn set_every_wall(&mut self, field: fn(&mut Wall) -> &mut Real, value: Real) -> Result<()> {
+        self.mixed_change(
+            |w| w.state.walls.iter_mut().map(|wall| std::mem::replace(field(wall), value)).collect::<Vec<Real>>(),
+            |w, old| w.state.walls.iter_mut().zip(old).for_each(|(wall, f)| *field(wall) = f),
+        )
+    }
+
+    /// Replaces material `k` (all its grains change at the next step). Refused, and nothing
+    /// changed, when the time step exceeds the allowed fraction of the new critical step.
+    pub fn set_material(&mut self, k: usize, m: Material) -> Result<()> {
+        check("material", k as f64, k < self.materials.len(), &format!("0 ≤ index < {}", self.materials.len()))?;
+        m.validate("")?;
+        // The grains keep their masses: a new density takes effect for grains added later.
+        self.mixed_change(|w| std::mem::replace(&mut w.materials[k], m), |w, old| w.materials[k] = old)
+    }
+
     /// Sets the grain–grain friction μ_g of every material (refused as [`World::set_material`]).
     pub fn set_grain_friction(&mut self, mu: Real) -> Result<()> {
         check("friction", mu, mu >= 0.0, "μ ≥ 0")?;
-        let old: Vec<Real> = self.materials.iter().map(|m| m.friction).collect();
-        for m in &mut self.materials {
-            m.friction = mu;
-        }
-        self.mix_pair_tables();
-        if let Err(e) = self.check_time_step(self.config.dt, None) {
-            for (m, f) in self.materials.iter_mut().zip(old) {
-                m.friction = f;
-            }
-            self.mix_pair_tables();
-            return Err(e);
-        }
-        self.frictionless_springs_relaxed();
-        self.take_checkpoint();
-        Ok(())
+        self.set_every_material(|m| &mut m.friction, mu)
     }
 
     /// Sets the rolling friction μ_r of every material (refused as [`World::set_material`]); 0
     /// everywhere stops the rolling stage.
     pub fn set_rolling_friction(&mut self, mu_r: Real) -> Result<()> {
         check("rolling_friction", mu_r, mu_r >= 0.0, "μ_r ≥ 0")?;
-        let old: Vec<Real> = self.materials.iter().map(|m| m.rolling_friction).collect();
-        for m in &mut self.materials {
-            m.rolling_friction = mu_r;
-        }
-        self.mix_pair_tables();
-        if let Err(e) = self.check_time_step(self.config.dt, None) {
-            for (m, f) in self.materials.iter_mut().zip(old) {
-                m.rolling_friction = f;
-            }
-            self.mix_pair_tables();
-            return Err(e);
-        }
-        self.take_checkpoint();
-        Ok(())
+        self.set_every_material(|m| &mut m.rolling_friction, mu_r)
     }
 
     /// Sets the rolling friction μ_r of every wall (refused as [`World::set_material`]).
     pub fn set_wall_rolling_friction(&mut self, mu_r: Real) -> Result<()> {
         check("wall_rolling_friction", mu_r, mu_r >= 0.0, "μ_r ≥ 0")?;
-        let old: Vec<Real> = self.state.walls.iter().map(|w| w.rolling_friction).collect();
-        for w in &mut self.state.walls {
-            w.rolling_friction = mu_r;
-        }
-        self.mix_pair_tables();
-        if let Err(e) = self.check_time_step(self.config.dt, None) {
-            for (w, f) in self.state.walls.iter_mut().zip(old) {
-                w.rolling_friction = f;
-            }
-            self.mix_pair_tables();
-            return Err(e);
-        }
-        self.take_checkpoint();
-        Ok(())
+        self.set_every_wall(|w| &mut w.rolling_friction, mu_r)
     }
 
     /// Sets the friction μ_w of every wall (refused as [`World::set_material`]).
     pub fn set_wall_friction(&mut self, mu: Real) -> Result<()> {
         check("wall_friction", mu, mu >= 0.0, "μ_w ≥ 0")?;
-        let old: Vec<Real> = self.state.walls.iter().map(|w| w.friction).collect();
-        for w in &mut self.state.walls {
-            w.friction = mu;
-        }
-        self.mix_pair_tables();
-        if let Err(e) = self.check_time_step(self.config.dt, None) {
-            for (w, f) in self.state.walls.iter_mut().zip(old) {
-                w.friction = f;
-            }
-            self.mix_pair_tables();
-            return Err(e);
-        }
-        self.frictionless_springs_relaxed();
-        self.take_checkpoint();
-        Ok(())
+        self.set_every_wall(|w| &mut w.friction, mu)
     }
 
     /// Drops the tangential springs of every contact whose pair type now has no friction. The
@@ -272,31 +242,17 @@ impl World {
     pub fn set_body_rolling_friction(&mut self, b: usize, mu_r: Real) -> Result<()> {
         check("body", b as f64, b < self.state.bodies.len(), &format!("0 ≤ index < {}", self.state.bodies.len()))?;
         check("wall_rolling_friction", mu_r, mu_r >= 0.0, "μ_r ≥ 0")?;
-        let old = std::mem::replace(&mut self.state.bodies[b].rolling_friction, mu_r);
-        self.mix_pair_tables();
-        if let Err(e) = self.check_time_step(self.config.dt, None) {
-            self.state.bodies[b].rolling_friction = old;
-            self.mix_pair_tables();
-            return Err(e);
-        }
-        self.take_checkpoint();
-        Ok(())
+        self.mixed_change(
+            |w| std::mem::replace(&mut w.state.bodies[b].rolling_friction, mu_r),
+            |w, old| w.state.bodies[b].rolling_friction = old,
+        )
     }
 
     /// Sets the friction μ_i of body `b` (refused as [`World::set_material`]).
     pub fn set_body_friction(&mut self, b: usize, mu: Real) -> Result<()> {
         check("body", b as f64, b < self.state.bodies.len(), &format!("0 ≤ index < {}", self.state.bodies.len()))?;
         check("intruder_friction", mu, mu >= 0.0, "μ_i ≥ 0")?;
-        let old = std::mem::replace(&mut self.state.bodies[b].friction, mu);
-        self.mix_pair_tables();
-        if let Err(e) = self.check_time_step(self.config.dt, None) {
-            self.state.bodies[b].friction = old;
-            self.mix_pair_tables();
-            return Err(e);
-        }
-        self.frictionless_springs_relaxed();
-        self.take_checkpoint();
-        Ok(())
+        self.mixed_change(|w| std::mem::replace(&mut w.state.bodies[b].friction, mu), |w, old| w.state.bodies[b].friction = old)
     }
 
     /// Sets the time step (s), checked against the critical step.
