@@ -368,7 +368,7 @@ impl World {
                     };
                     let pp = self.pair_params(p.material[i as usize], p.material[j as usize]);
                     if rolls && pp.rolling > 0.0 {
-                        let c = pair_rolling(&kin, &law, pp, i as usize, j as usize);
+                        let c = pair_rolling(&kin, &model, pp, i as usize, j as usize);
                         audit.roll(&model, pp.rolling, c, dt, &mut pair_roll[k], &mut w);
                     } else if rolls {
                         pair_roll[k] = Vec3::ZERO;
@@ -400,7 +400,7 @@ impl World {
                         ..Default::default()
                     };
                     if rolls && pp.rolling > 0.0 {
-                        audit.roll(&model, pp.rolling, wall_rolling(&kin, &law, pp, wall, i), dt, &mut wall_roll[k], &mut w);
+                        audit.roll(&model, pp.rolling, wall_rolling(&kin, &model, pp, wall, i), dt, &mut wall_roll[k], &mut w);
                     } else if rolls {
                         wall_roll[k] = Vec3::ZERO;
                     }
@@ -432,7 +432,7 @@ impl World {
                         ..Default::default()
                     };
                     if rolls && pp.rolling > 0.0 {
-                        audit.roll(&model, pp.rolling, body_rolling(&kin, &law, pp, body, i), dt, &mut body_roll[k], &mut w);
+                        audit.roll(&model, pp.rolling, body_rolling(&kin, &model, pp, body, i), dt, &mut body_roll[k], &mut w);
                     } else if rolls {
                         body_roll[k] = Vec3::ZERO;
                     }

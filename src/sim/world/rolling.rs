@@ -6,7 +6,7 @@ use super::World;
 use crate::math::{Real, Vec3};
 use crate::sim::contact::rolling::rolling_law;
 use crate::sim::pass::rolling_pass::{body_rolling, pair_rolling, wall_rolling};
-use crate::sim::pass::{GrainField, PREFETCH_MIN_GRAINS, PassConstants, PassGrains};
+use crate::sim::pass::{GrainField, PassGrains};
 
 impl World {
     /// Adds every contact's rolling torque of this step to the grains' torques, advancing the
@@ -25,23 +25,12 @@ impl World {
             inv_mass: &p.inv_mass,
             material: &p.material,
         };
-        let law = PassConstants {
-            params: &self.pair_params,
-            n_materials,
-            model: &model,
-            dt,
-            tangential: self.tangential,
-            skip_frictionless: self.config.skips.frictionless_tangential,
-            uniform: None,
-            prefetch: p.x.len() >= PREFETCH_MIN_GRAINS,
-            kernel: self.kernel,
-        };
         let torque = &mut p.torque;
         let pairs = &mut s.pairs;
         for k in 0..pairs.first.len() {
             let (i, j) = (pairs.first[k] as usize, pairs.second[k] as usize);
             let pp = &self.pair_params[kin.material[i] as usize * n_materials + kin.material[j] as usize];
-            let c = if pp.rolling > 0.0 { pair_rolling(&kin, &law, pp, i, j) } else { None };
+            let c = if pp.rolling > 0.0 { pair_rolling(&kin, &model, pp, i, j) } else { None };
             let Some(c) = c else {
                 pairs.roll[k] = Vec3::ZERO;
                 continue;
@@ -54,7 +43,7 @@ impl World {
         for k in 0..wp.first.len() {
             let (w, i) = (wp.first[k] as usize, wp.second[k] as usize);
             let pp = &self.wall_params[w * n_materials + kin.material[i] as usize];
-            let c = if pp.rolling > 0.0 { wall_rolling(&kin, &law, pp, &s.walls[w], i) } else { None };
+            let c = if pp.rolling > 0.0 { wall_rolling(&kin, &model, pp, &s.walls[w], i) } else { None };
             let Some(c) = c else {
                 wp.roll[k] = Vec3::ZERO;
                 continue;
@@ -65,7 +54,7 @@ impl World {
         for k in 0..bp.first.len() {
             let (b, i) = (bp.first[k] as usize, bp.second[k] as usize);
             let pp = &self.body_params[b * n_materials + kin.material[i] as usize];
-            let c = if pp.rolling > 0.0 { body_rolling(&kin, &law, pp, &s.bodies[b], i) } else { None };
+            let c = if pp.rolling > 0.0 { body_rolling(&kin, &model, pp, &s.bodies[b], i) } else { None };
             let Some(c) = c else {
                 bp.roll[k] = Vec3::ZERO;
                 continue;
